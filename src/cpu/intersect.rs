@@ -1,0 +1,240 @@
+//! Ray-primitive intersection in f64 for the reference, each routine in its numerically careful
+//! form (the reasons are in the comments), and the offset that keeps a new ray off its surface.
+
+use glam::DVec3;
+
+use crate::scene::Shape;
+
+/// A ray `origin + t * direction`, t > 0; `direction` is unit length.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ray {
+    /// Where the ray starts (already offset from any surface it leaves).
+    pub origin: DVec3,
+    /// Unit direction.
+    pub direction: DVec3,
+}
+
+/// Distance along the ray and the outward geometric normal (unit) of the surface it meets.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Ray parameter t > 0 (the distance, since the direction is unit).
+    pub t: f64,
+    /// Outward geometric normal: from the sphere's centre, the plane's own normal, or the
+    /// triangle's winding (v1 - v0) x (v2 - v0). Not yet turned to face the ray.
+    pub normal: DVec3,
+}
+
+/// The nearest intersection with `t` in (0, t_max), if any.
+pub fn intersect(shape: &Shape, ray: &Ray, t_max: f64) -> Option<Hit> {
+    match shape {
+        Shape::Sphere { center, radius } => sphere(*center, *radius, ray, t_max),
+        Shape::Plane { point, normal } => plane(*point, *normal, ray, t_max),
+        Shape::Triangle { vertices } => triangle(vertices, ray, t_max),
+    }
+}
+
+/// Ray-sphere in the form of Haines et al., "Precision Improvements for Ray/Sphere
+/// Intersection" (Ray Tracing Gems, ch. 7). The naive discriminant b^2 - 4ac subtracts two
+/// nearly equal large numbers when the sphere is small against its distance; here it comes
+/// from |f - (f.d)d|^2, the squared distance of the centre from the ray's line, which has no
+/// such cancellation. The near root is c/q with q = -(b + sign(b) sqrt(disc)), which avoids
+/// subtracting sqrt(disc) from b.
+pub fn sphere(center: DVec3, radius: f64, ray: &Ray, t_max: f64) -> Option<Hit> {
+    let f = ray.origin - center;
+    let d = ray.direction;
+    let a = d.dot(d);
+    let b = f.dot(d);
+    let c = f.dot(f) - radius * radius;
+    let perp = f - (b / a) * d;
+    let disc = a * (radius * radius - perp.dot(perp));
+    if disc < 0.0 {
+        return None;
+    }
+    let q = -(b + b.signum() * disc.sqrt());
+    if q == 0.0 {
+        // Only when the origin lies on the sphere and the ray is tangent: no proper hit.
+        return None;
+    }
+    let (t0, t1) = (c / q, q / a);
+    let (near, far) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
+    let t = if near > 0.0 { near } else { far };
+    if !(t > 0.0 && t < t_max) {
+        return None;
+    }
+    let p = ray.origin + t * d;
+    Some(Hit {
+        t,
+        normal: (p - center) / radius,
+    })
+}
+
+/// Ray-plane: t = n.(p - o) / n.d; a ray parallel to the plane misses it.
+pub fn plane(point: DVec3, normal: DVec3, ray: &Ray, t_max: f64) -> Option<Hit> {
+    let denom = normal.dot(ray.direction);
+    if denom == 0.0 {
+        return None;
+    }
+    let t = normal.dot(point - ray.origin) / denom;
+    if !(t > 0.0 && t < t_max) {
+        return None;
+    }
+    Some(Hit {
+        t,
+        normal: normal.normalize(),
+    })
+}
+
+/// Watertight ray-triangle intersection (Woop, Benthin, Wald, "Watertight Ray/Triangle
+/// Intersection", JCGT 2013). The vertices are moved into a frame where the ray runs along +z
+/// from the origin, and the edge functions are evaluated there; a point on a shared edge gets
+/// the same edge function value from both triangles (same operands, same order), so a ray can
+/// never pass between two triangles that share an edge. Degenerate triangles (det = 0) are
+/// never hit.
+pub fn triangle(v: &[DVec3; 3], ray: &Ray, t_max: f64) -> Option<Hit> {
+    let d = ray.direction;
+    let kz = d.abs().max_position();
+    let mut kx = (kz + 1) % 3;
+    let mut ky = (kx + 1) % 3;
+    // Keep the winding of the sheared frame consistent with the ray's orientation.
+    if d[kz] < 0.0 {
+        std::mem::swap(&mut kx, &mut ky);
+    }
+    let sx = d[kx] / d[kz];
+    let sy = d[ky] / d[kz];
+    let sz = 1.0 / d[kz];
+
+    let a = v[0] - ray.origin;
+    let b = v[1] - ray.origin;
+    let c = v[2] - ray.origin;
+    let ax = a[kx] - sx * a[kz];
+    let ay = a[ky] - sy * a[kz];
+    let bx = b[kx] - sx * b[kz];
+    let by = b[ky] - sy * b[kz];
+    let cx = c[kx] - sx * c[kz];
+    let cy = c[ky] - sy * c[kz];
+
+    let u = cx * by - cy * bx;
+    let vv = ax * cy - ay * cx;
+    let w = bx * ay - by * ax;
+    if (u < 0.0 || vv < 0.0 || w < 0.0) && (u > 0.0 || vv > 0.0 || w > 0.0) {
+        return None;
+    }
+    let det = u + vv + w;
+    if det == 0.0 {
+        return None;
+    }
+    let t_scaled = u * (sz * a[kz]) + vv * (sz * b[kz]) + w * (sz * c[kz]);
+    let t = t_scaled / det;
+    if !(t > 0.0 && t < t_max) {
+        return None;
+    }
+    let n = (v[1] - v[0]).cross(v[2] - v[0]);
+    let len = n.length();
+    if len == 0.0 || !len.is_finite() {
+        return None;
+    }
+    Some(Hit { t, normal: n / len })
+}
+
+/// Moves a point off the surface it lies on, along `n` (the side the new ray leaves on), by an
+/// amount that scales with the point's magnitude: Wachter & Binder, "A Fast and Robust Method
+/// for Avoiding Self-Intersection" (Ray Tracing Gems, ch. 6). A fixed epsilon is either too
+/// small far from the origin (acne: the new ray hits its own surface) or too large near it
+/// (detached shadows, light leaking through thin objects). Adding an integer to the float's
+/// bit pattern moves it by a number of ulps, i.e. proportionally to its magnitude; near zero,
+/// where ulps become tiny, a small absolute offset takes over.
+///
+/// The constants are the chapter's f32 ones (origin 1/32, float scale 1/65536, int scale 256)
+/// with the float scale shrunk by 2^-29, the ratio of f64 to f32 ulps: the reference's own
+/// rounding error is that much smaller, so its offset is too.
+pub fn offset_origin(p: DVec3, n: DVec3) -> DVec3 {
+    const ORIGIN: f64 = 1.0 / 32.0;
+    const FLOAT_SCALE: f64 = 1.0 / 65536.0 / (1u64 << 29) as f64;
+    const INT_SCALE: f64 = 256.0;
+    let mut out = p;
+    for i in 0..3 {
+        let offset = (INT_SCALE * n[i]) as i64;
+        let bits = p[i].to_bits() as i64;
+        let moved = f64::from_bits(if p[i] < 0.0 {
+            bits.wrapping_sub(offset)
+        } else {
+            bits.wrapping_add(offset)
+        } as u64);
+        out[i] = if p[i].abs() < ORIGIN {
+            p[i] + FLOAT_SCALE * n[i]
+        } else {
+            moved
+        };
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ray(o: [f64; 3], d: [f64; 3]) -> Ray {
+        Ray {
+            origin: DVec3::from_array(o),
+            direction: DVec3::from_array(d).normalize(),
+        }
+    }
+
+    #[test]
+    fn sphere_hit_from_outside_and_inside() {
+        let r = ray([0.0, 0.0, 5.0], [0.0, 0.0, -1.0]);
+        let h = sphere(DVec3::ZERO, 1.0, &r, f64::INFINITY).unwrap();
+        assert_eq!(h.t, 4.0);
+        assert_eq!(h.normal, DVec3::Z);
+        let r = ray([0.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        let h = sphere(DVec3::ZERO, 2.0, &r, f64::INFINITY).unwrap();
+        assert_eq!(h.t, 2.0);
+        assert!(sphere(DVec3::ZERO, 2.0, &r, 1.5).is_none());
+    }
+
+    #[test]
+    fn triangle_edges_shared_by_two_triangles_are_watertight() {
+        let quad = [
+            [
+                DVec3::new(-1.0, -1.0, 0.0),
+                DVec3::new(1.0, -1.0, 0.0),
+                DVec3::new(1.0, 1.0, 0.0),
+            ],
+            [
+                DVec3::new(-1.0, -1.0, 0.0),
+                DVec3::new(1.0, 1.0, 0.0),
+                DVec3::new(-1.0, 1.0, 0.0),
+            ],
+        ];
+        // Rays aimed exactly at points of the shared diagonal and at its end vertices.
+        for i in 0..=40 {
+            let s = -1.0 + i as f64 * 0.05;
+            let r = ray([0.3, -0.2, 3.0], [s - 0.3, s + 0.2, -3.0]);
+            let hits = quad
+                .iter()
+                .filter(|t| triangle(t, &r, f64::INFINITY).is_some())
+                .count();
+            assert!(hits >= 1, "ray through diagonal point {s} fell through");
+        }
+    }
+
+    #[test]
+    fn degenerate_triangles_are_never_hit() {
+        let a = DVec3::new(-1.0, 0.0, 0.0);
+        let b = DVec3::new(1.0, 0.0, 0.0);
+        let r = ray([0.0, 0.0, 3.0], [0.0, 0.0, -1.0]);
+        assert!(triangle(&[a, b, b], &r, f64::INFINITY).is_none());
+        assert!(triangle(&[a, b, DVec3::ZERO], &r, f64::INFINITY).is_none());
+    }
+
+    #[test]
+    fn offset_grows_with_magnitude_and_moves_along_n() {
+        let n = DVec3::Y;
+        for y in [1e-3, 1.0, 1e5, -1e5] {
+            let p = DVec3::new(0.0, y, 0.0);
+            let q = offset_origin(p, n);
+            assert!(q.y > p.y, "{y}");
+            assert!(q.y - p.y < 1e-9 * y.abs().max(1.0), "{y}");
+        }
+    }
+}

@@ -1,0 +1,309 @@
+//! The CPU reference renderer: a recursive `trace` in f64 that reads like the laboratory's
+//! pseudo-code, run over row bands on all cores. It is the truth the GPU is measured against.
+
+pub mod intersect;
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+pub use intersect::Ray;
+
+use crate::scene::{CameraBasis, MaterialKind, Scene};
+use crate::{Image, Result, sample};
+
+/// What a render did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RenderStats {
+    /// Every ray traced: camera rays, secondary (mirror and refraction) rays and shadow rays.
+    pub rays: u64,
+    /// Wall-clock time of the render.
+    pub elapsed: Duration,
+}
+
+impl RenderStats {
+    /// Millions of rays per second.
+    pub fn mrays_per_s(&self) -> f64 {
+        self.rays as f64 / self.elapsed.as_secs_f64().max(1e-9) / 1e6
+    }
+}
+
+/// The closest hit of a ray: where, the normal there, how far, and which object.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Intersection {
+    /// The hit point.
+    pub point: DVec3,
+    /// Unit normal turned to face the incoming ray.
+    pub normal: DVec3,
+    /// Distance from the ray's origin.
+    pub distance: f64,
+    /// Index of the object in [`Scene::objects`].
+    pub object: usize,
+    /// Whether the ray arrived on the side the outward normal points to (entering a solid).
+    pub front_face: bool,
+}
+
+/// Renders `scene` with the reference renderer.
+///
+/// ```
+/// let mut scene = whitted::Scene::builtin("cornell").unwrap();
+/// scene.render.width = 16;
+/// scene.render.height = 16;
+/// let (image, _) = whitted::cpu::render(&scene).unwrap();
+/// assert_eq!(image.non_finite_count(), 0);
+/// ```
+pub fn render(scene: &Scene) -> Result<(Image, RenderStats)> {
+    render_with_progress(scene, &|_, _| {})
+}
+
+/// Like [`render`], calling `progress(rows_done, rows_total)` as rows finish (from any thread).
+pub fn render_with_progress(
+    scene: &Scene,
+    progress: &(dyn Fn(u32, u32) + Sync),
+) -> Result<(Image, RenderStats)> {
+    scene.validate()?;
+    let start = Instant::now();
+    let tracer = Tracer::new(scene)?;
+    let (w, h) = (scene.render.width, scene.render.height);
+    let mut image = Image::new(w, h);
+    let rays = AtomicU64::new(0);
+    let rows_done = AtomicU64::new(0);
+    image
+        .pixels
+        .par_chunks_mut(w as usize)
+        .enumerate()
+        .for_each(|(y, row)| {
+            let mut count = 0u64;
+            for (x, px) in row.iter_mut().enumerate() {
+                let c = tracer.pixel(x as u32, y as u32, &mut count);
+                *px = [c.x as f32, c.y as f32, c.z as f32];
+            }
+            rays.fetch_add(count, Ordering::Relaxed);
+            let done = rows_done.fetch_add(1, Ordering::Relaxed) + 1;
+            progress(done as u32, h);
+        });
+    let stats = RenderStats {
+        rays: rays.into_inner(),
+        elapsed: start.elapsed(),
+    };
+    Ok((image, stats))
+}
+
+/// The reference's view of one scene: the scene plus its camera frame.
+pub struct Tracer<'a> {
+    scene: &'a Scene,
+    basis: CameraBasis,
+}
+
+impl<'a> Tracer<'a> {
+    /// Prepares `scene` (which must be valid) for tracing.
+    pub fn new(scene: &'a Scene) -> Result<Tracer<'a>> {
+        let basis = scene
+            .camera
+            .basis()
+            .map_err(|e| crate::Error::Invalid(format!("camera: {e}")))?;
+        Ok(Tracer { scene, basis })
+    }
+
+    /// The camera ray through the point (x + sx, y + sy) of the image, as scene-format.md
+    /// defines it.
+    pub fn camera_ray(&self, x: u32, y: u32, sx: f64, sy: f64) -> Ray {
+        let r = &self.scene.render;
+        let (w, h) = (r.width as f64, r.height as f64);
+        let b = &self.basis;
+        let px = (2.0 * (x as f64 + sx) / w - 1.0) * b.tan_half_fov * w / h;
+        let py = (1.0 - 2.0 * (y as f64 + sy) / h) * b.tan_half_fov;
+        Ray {
+            origin: self.scene.camera.position,
+            direction: (px * b.right + py * b.up + b.forward).normalize(),
+        }
+    }
+
+    /// The average of the pixel's samples; `rays` counts every ray traced.
+    pub fn pixel(&self, x: u32, y: u32, rays: &mut u64) -> DVec3 {
+        let r = &self.scene.render;
+        let index = y * r.width + x;
+        let mut sum = DVec3::ZERO;
+        for s in 0..r.samples {
+            let (sx, sy) = sample::sample_offset(index, s, r.samples);
+            let ray = self.camera_ray(x, y, sx as f64, sy as f64);
+            sum += self.trace(&ray, 0, rays);
+        }
+        sum / r.samples as f64
+    }
+
+    /// The closest object the ray meets, if any.
+    pub fn closest_hit(&self, ray: &Ray) -> Option<Intersection> {
+        let mut best: Option<(usize, intersect::Hit)> = None;
+        for (i, object) in self.scene.objects.iter().enumerate() {
+            let t_max = best.map_or(f64::INFINITY, |(_, h)| h.t);
+            if let Some(hit) = intersect::intersect(&object.shape, ray, t_max) {
+                best = Some((i, hit));
+            }
+        }
+        best.map(|(object, hit)| {
+            let front_face = hit.normal.dot(ray.direction) < 0.0;
+            Intersection {
+                point: ray.origin + hit.t * ray.direction,
+                normal: if front_face { hit.normal } else { -hit.normal },
+                distance: hit.t,
+                object,
+                front_face,
+            }
+        })
+    }
+
+    /// Whether an object that blocks shadows lies on the ray before `distance`.
+    pub fn occluded(&self, ray: &Ray, distance: f64) -> bool {
+        self.scene.objects.iter().any(|o| {
+            self.scene.material_of(o).shadow
+                && intersect::intersect(&o.shape, ray, distance).is_some()
+        })
+    }
+
+    /// The colour a ray brings back; `depth` is the number of secondary rays before it.
+    pub fn trace(&self, ray: &Ray, depth: u32, rays: &mut u64) -> DVec3 {
+        *rays += 1;
+        let Some(hit) = self.closest_hit(ray) else {
+            return self.scene.render.background;
+        };
+        let object = &self.scene.objects[hit.object];
+        let m = self.scene.material_of(object);
+        let local = self.local(&hit, ray.direction, rays);
+        // A secondary ray is spawned only from a hit at depth < max_depth; one that cannot be
+        // spawned contributes black.
+        if depth >= self.scene.render.max_depth {
+            return local;
+        }
+        let reflected = |rays: &mut u64| {
+            let r = Ray {
+                origin: intersect::offset_origin(hit.point, hit.normal),
+                direction: reflect(ray.direction, hit.normal),
+            };
+            self.trace(&r, depth + 1, rays)
+        };
+        match m.kind {
+            MaterialKind::Diffuse => local,
+            MaterialKind::Mirror => local + m.tint * reflected(rays),
+            MaterialKind::Refractive { ior, fresnel } => {
+                // The normal faces the incoming medium: entering, n1 = 1 and n2 = ior.
+                let (n1, n2) = if hit.front_face {
+                    (1.0, ior)
+                } else {
+                    (ior, 1.0)
+                };
+                let refracted = refract(ray.direction, hit.normal, n1, n2);
+                let Some((dir_t, f)) = refracted else {
+                    // Total internal reflection: the reflected ray is traced instead (F = 1).
+                    return local + m.tint * reflected(rays);
+                };
+                let transmitted = |rays: &mut u64| {
+                    let r = Ray {
+                        origin: intersect::offset_origin(hit.point, -hit.normal),
+                        direction: dir_t,
+                    };
+                    self.trace(&r, depth + 1, rays)
+                };
+                if fresnel {
+                    let mut c = DVec3::ZERO;
+                    if f > 0.0 {
+                        c += f * reflected(rays);
+                    }
+                    if f < 1.0 {
+                        c += (1.0 - f) * transmitted(rays);
+                    }
+                    local + m.tint * c
+                } else {
+                    local + m.tint * transmitted(rays)
+                }
+            }
+        }
+    }
+
+    /// The local Phong term: ambient, plus diffuse and specular from every light that is on
+    /// the normal's side and not shadowed.
+    pub fn local(&self, hit: &Intersection, dir: DVec3, rays: &mut u64) -> DVec3 {
+        let scene = self.scene;
+        let m = scene.material_of(&scene.objects[hit.object]);
+        let n = hit.normal;
+        let v = -dir;
+        let mut c = m.color * m.ambient * scene.render.ambient;
+        let origin = intersect::offset_origin(hit.point, n);
+        for light in &scene.lights {
+            let to_light = light.position - origin;
+            let dist = to_light.length();
+            if dist == 0.0 || !dist.is_finite() {
+                continue;
+            }
+            let l = to_light / dist;
+            let n_dot_l = n.dot(l);
+            if n_dot_l <= 0.0 {
+                continue;
+            }
+            *rays += 1;
+            if self.occluded(
+                &Ray {
+                    origin,
+                    direction: l,
+                },
+                dist,
+            ) {
+                continue;
+            }
+            let il = light.radiance();
+            let r = 2.0 * n_dot_l * n - l;
+            c +=
+                m.color * m.diffuse * n_dot_l * il + m.specular * phong(r.dot(v), m.shininess) * il;
+        }
+        c
+    }
+}
+
+/// max(0, x)^n with 0^0 = 1, defined the same way on both backends (the GPU's pow is
+/// exp2(n log2 x), which is NaN or wrong at x = 0).
+pub fn phong(x: f64, n: f64) -> f64 {
+    if n == 0.0 {
+        1.0
+    } else if x <= 0.0 {
+        0.0
+    } else {
+        x.powf(n)
+    }
+}
+
+/// Mirror direction D - 2 (N.D) N.
+pub fn reflect(d: DVec3, n: DVec3) -> DVec3 {
+    d - 2.0 * n.dot(d) * n
+}
+
+/// Snell's law with `n` facing the incoming medium (index n1) and n2 beyond: the refracted
+/// direction and the exact unpolarised Fresnel reflectance, or None under total internal
+/// reflection. 1 - cos^2 is clamped at 0 and TIR is detected before the square root.
+pub fn refract(d: DVec3, n: DVec3, n1: f64, n2: f64) -> Option<(DVec3, f64)> {
+    let eta = n1 / n2;
+    let cos_i = (-n.dot(d)).clamp(0.0, 1.0);
+    let sin2_i = (1.0 - cos_i * cos_i).max(0.0);
+    let sin2_t = eta * eta * sin2_i;
+    if sin2_t >= 1.0 {
+        return None;
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    let t = eta * d + (eta * cos_i - cos_t) * n;
+    let len = t.length();
+    if len == 0.0 || !len.is_finite() {
+        return None;
+    }
+    let rs = (n1 * cos_i - n2 * cos_t) / (n1 * cos_i + n2 * cos_t);
+    let rp = (n1 * cos_t - n2 * cos_i) / (n1 * cos_t + n2 * cos_i);
+    let f = 0.5 * (rs * rs + rp * rp);
+    Some((
+        t / len,
+        if f.is_finite() {
+            f.clamp(0.0, 1.0)
+        } else {
+            1.0
+        },
+    ))
+}

@@ -1,0 +1,72 @@
+//! `whitted`: recursive (Whitted-style) ray tracing on the GPU through a WGSL compute shader,
+//! checked against a CPU reference renderer in the same crate.
+//!
+//! The pieces, in the order data flows through them:
+//!
+//! - [`Scene`]: the neutral model (objects, lights, materials, camera, render settings), loaded
+//!   from the TOML format of `scene-format.md` or built in code.
+//! - [`cpu::render`]: the reference renderer, a recursive `trace` in f64 on all cores.
+//! - [`Image`]: a linear float RGB image, written as PNG (clamped, no gamma) or EXR (linear f32).
+//!
+//! ```
+//! use whitted::{Scene, cpu};
+//!
+//! let mut scene = Scene::builtin("cornell").unwrap();
+//! scene.render.width = 32;
+//! scene.render.height = 32;
+//! let (image, stats) = cpu::render(&scene).unwrap();
+//! assert_eq!((image.width, image.height), (32, 32));
+//! assert!(stats.rays >= 32 * 32);
+//! ```
+
+pub mod cpu;
+pub mod image;
+pub mod sample;
+pub mod scene;
+
+pub use crate::image::Image;
+pub use crate::scene::{
+    Camera, Light, Material, MaterialId, MaterialKind, Object, RenderSettings, Scene, Shape,
+};
+
+/// Everything that can go wrong in the library. Each variant says what and where.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A scene file (or string) is malformed or invalid; `line` and `column` are 1-based.
+    #[error("{origin}:{line}:{column}: {message}")]
+    Scene {
+        /// The file path, or a name such as `<string>` or `builtin:cornell`.
+        origin: String,
+        /// 1-based line of the offending text.
+        line: usize,
+        /// 1-based column (in characters) of the offending text.
+        column: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// A scene built in code breaks a rule (there is no file position to report).
+    #[error("invalid scene: {0}")]
+    Invalid(String),
+    /// Reading or writing a file failed.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file involved.
+        path: String,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// Encoding an image failed, or the output path is not usable.
+    #[error("{path}: {message}")]
+    Output {
+        /// The output file.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// There is no scene built in under that name.
+    #[error("unknown built-in scene `{0}` (built in: {names})", names = scene::BUILTIN_NAMES.join(", "))]
+    UnknownBuiltin(String),
+}
+
+/// Shorthand for results whose error is [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,569 @@
+//! The neutral scene model read by both backends: objects, lights, materials, camera, settings.
+
+mod load;
+
+use glam::DVec3;
+
+use crate::{Error, Result};
+
+/// Names accepted by [`Scene::builtin`].
+pub const BUILTIN_NAMES: &[&str] = &["cornell"];
+
+const CORNELL_TOML: &str = include_str!("../scenes/cornell.toml");
+
+/// Per-render settings (the `[render]` table), read alike by both backends.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderSettings {
+    /// Image width in pixels, 1..=16384.
+    pub width: u32,
+    /// Image height in pixels, 1..=16384.
+    pub height: u32,
+    /// Rays per pixel, 1..=4096 (1 = through the pixel centre).
+    pub samples: u32,
+    /// Secondary rays allowed along one camera path, 0..=64.
+    pub max_depth: u32,
+    /// Colour returned by a ray that hits nothing (linear RGB).
+    pub background: DVec3,
+    /// Ambient light intensity Ia (linear RGB).
+    pub ambient: DVec3,
+}
+
+impl Default for RenderSettings {
+    fn default() -> Self {
+        RenderSettings {
+            width: 512,
+            height: 512,
+            samples: 1,
+            max_depth: 5,
+            background: DVec3::ZERO,
+            ambient: DVec3::ONE,
+        }
+    }
+}
+
+/// Limits of [`RenderSettings`], shared by validation and documentation.
+pub mod limits {
+    /// Largest width or height.
+    pub const MAX_DIMENSION: u32 = 16384;
+    /// Largest samples per pixel.
+    pub const MAX_SAMPLES: u32 = 4096;
+    /// Largest max_depth.
+    pub const MAX_DEPTH: u32 = 64;
+}
+
+/// A pinhole camera (the `[camera]` table).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Camera {
+    /// Eye position.
+    pub position: DVec3,
+    /// Point the camera looks at.
+    pub look_at: DVec3,
+    /// Approximate up direction; must not be parallel to the view direction.
+    pub up: DVec3,
+    /// Vertical field of view in degrees, in (0, 180).
+    pub fov: f64,
+}
+
+impl Default for Camera {
+    fn default() -> Self {
+        Camera {
+            position: DVec3::new(0.0, 0.0, 3.9),
+            look_at: DVec3::ZERO,
+            up: DVec3::Y,
+            fov: 40.0,
+        }
+    }
+}
+
+/// The orthonormal frame of a camera: forward, right and true up, as scene-format.md defines.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraBasis {
+    /// normalize(look_at - position).
+    pub forward: DVec3,
+    /// normalize(forward x up).
+    pub right: DVec3,
+    /// right x forward.
+    pub up: DVec3,
+    /// tan(fov / 2).
+    pub tan_half_fov: f64,
+}
+
+impl Camera {
+    /// The camera's frame, or why it has none (position equal to look_at, up parallel to the
+    /// view direction or zero, fov out of range, non-finite numbers).
+    pub fn basis(&self) -> Result<CameraBasis, FieldError> {
+        check_vec("position", self.position)?;
+        check_vec("look_at", self.look_at)?;
+        check_vec("up", self.up)?;
+        check_finite("fov", self.fov)?;
+        let to = self.look_at - self.position;
+        if !to.is_finite() || to.length() == 0.0 {
+            return Err(FieldError::new(
+                "look_at",
+                "camera look_at equals its position: there is no view direction",
+            ));
+        }
+        let forward = to.normalize();
+        let side = forward.cross(self.up);
+        // Relative test: |f x up| = |up| sin(angle); below 1e-9 |up| the frame is meaningless.
+        if side.length() <= 1e-9 * self.up.length() || self.up.length_squared() == 0.0 {
+            return Err(FieldError::new(
+                "up",
+                "camera up is zero or parallel to the view direction",
+            ));
+        }
+        if !(self.fov > 0.0 && self.fov < 180.0) {
+            return Err(FieldError::new(
+                "fov",
+                format!("camera fov must be in (0, 180) degrees, got {}", self.fov),
+            ));
+        }
+        let right = side.normalize();
+        Ok(CameraBasis {
+            forward,
+            right,
+            up: right.cross(forward),
+            tan_half_fov: (self.fov.to_radians() * 0.5).tan(),
+        })
+    }
+}
+
+/// Index of a material in [`Scene::materials`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct MaterialId(pub usize);
+
+/// How a material treats the ray that hits it, beyond the local Phong term.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MaterialKind {
+    /// Local Phong term only.
+    Diffuse,
+    /// Local term plus `tint` times the mirror-reflected ray.
+    Mirror,
+    /// Local term plus `tint` times the refracted ray (or the reflected one under total
+    /// internal reflection); with `fresnel`, both rays weighted by the exact Fresnel reflectance.
+    Refractive {
+        /// Index of refraction of the inside (the outside is 1.0); > 0.
+        ior: f64,
+        /// Trace both rays, weighted by the dielectric Fresnel reflectance.
+        fresnel: bool,
+    },
+}
+
+/// A surface material (a `[materials.NAME]` table).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// The name objects refer to it by.
+    pub name: String,
+    /// Diffuse, mirror or refractive.
+    pub kind: MaterialKind,
+    /// Colour C (linear RGB).
+    pub color: DVec3,
+    /// Ambient coefficient ka.
+    pub ambient: f64,
+    /// Diffuse coefficient kd.
+    pub diffuse: f64,
+    /// Specular coefficient ks.
+    pub specular: f64,
+    /// Phong exponent n, >= 0.
+    pub shininess: f64,
+    /// Multiplies the colour the secondary ray brings back (mirror and refractive).
+    pub tint: DVec3,
+    /// Whether the object blocks shadow rays.
+    pub shadow: bool,
+}
+
+impl Material {
+    /// A material of the given kind with the defaults of scene-format.md (`shadow` is true for
+    /// diffuse and mirror, false for refractive).
+    pub fn new(name: &str, kind: MaterialKind) -> Material {
+        Material {
+            name: name.to_string(),
+            kind,
+            color: DVec3::splat(0.75),
+            ambient: 0.1,
+            diffuse: 0.7,
+            specular: 0.0,
+            shininess: 32.0,
+            tint: DVec3::ONE,
+            shadow: !matches!(kind, MaterialKind::Refractive { .. }),
+        }
+    }
+
+    /// Checks the rules of the format.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        for (key, v) in [("color", self.color), ("tint", self.tint)] {
+            check_vec(key, v)?;
+        }
+        for (key, v) in [
+            ("ambient", self.ambient),
+            ("diffuse", self.diffuse),
+            ("specular", self.specular),
+        ] {
+            check_finite(key, v)?;
+        }
+        check_finite("shininess", self.shininess)?;
+        if self.shininess < 0.0 {
+            return Err(FieldError::new(
+                "shininess",
+                format!("shininess must be >= 0, got {}", self.shininess),
+            ));
+        }
+        if let MaterialKind::Refractive { ior, .. } = self.kind {
+            check_finite("ior", ior)?;
+            if ior <= 0.0 {
+                return Err(FieldError::new(
+                    "ior",
+                    format!("ior must be > 0, got {ior}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The geometry of an object.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    /// A sphere; radius > 0.
+    Sphere {
+        /// Centre.
+        center: DVec3,
+        /// Radius, > 0.
+        radius: f64,
+    },
+    /// An infinite plane through `point` with the (non-zero, not necessarily unit) `normal`.
+    Plane {
+        /// A point on the plane.
+        point: DVec3,
+        /// The plane's normal; must not be zero.
+        normal: DVec3,
+    },
+    /// A triangle (quads and meshes are expanded into these at load time).
+    Triangle {
+        /// The three corners.
+        vertices: [DVec3; 3],
+    },
+}
+
+impl Shape {
+    /// Checks the rules of the format.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        match self {
+            Shape::Sphere { center, radius } => {
+                check_vec("center", *center)?;
+                check_finite("radius", *radius)?;
+                if *radius <= 0.0 {
+                    return Err(FieldError::new(
+                        "radius",
+                        format!("radius must be > 0, got {radius}"),
+                    ));
+                }
+            }
+            Shape::Plane { point, normal } => {
+                check_vec("point", *point)?;
+                check_vec("normal", *normal)?;
+                if normal.length_squared() == 0.0 {
+                    return Err(FieldError::new("normal", "plane normal must not be zero"));
+                }
+            }
+            Shape::Triangle { vertices } => {
+                for v in vertices {
+                    check_vec("vertices", *v)?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One object: a shape and the material it is made of.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Object {
+    /// Its geometry.
+    pub shape: Shape,
+    /// Index into [`Scene::materials`].
+    pub material: MaterialId,
+}
+
+/// A point light (a `[[lights]]` table); no distance attenuation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Light {
+    /// Where it is.
+    pub position: DVec3,
+    /// Its colour (linear RGB).
+    pub color: DVec3,
+    /// Multiplies `color`.
+    pub intensity: f64,
+}
+
+impl Light {
+    /// A white light of intensity 1 at `position`.
+    pub fn new(position: DVec3) -> Light {
+        Light {
+            position,
+            color: DVec3::ONE,
+            intensity: 1.0,
+        }
+    }
+
+    /// Il = color * intensity.
+    pub fn radiance(&self) -> DVec3 {
+        self.color * self.intensity
+    }
+
+    /// Checks the rules of the format.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        check_vec("position", self.position)?;
+        check_vec("color", self.color)?;
+        check_finite("intensity", self.intensity)
+    }
+}
+
+/// A scene: lists of objects and lights, the materials they use, a camera and render settings.
+///
+/// Build one in code:
+///
+/// ```
+/// use glam::DVec3;
+/// use whitted::{Light, Material, MaterialKind, Scene, Shape};
+///
+/// let mut scene = Scene::new();
+/// let white = scene.add_material(Material::new("white", MaterialKind::Diffuse));
+/// scene.add_object(Shape::Sphere { center: DVec3::ZERO, radius: 1.0 }, white);
+/// scene.add_light(Light::new(DVec3::new(0.0, 5.0, 5.0)));
+/// assert_eq!((scene.object_count(), scene.light_count()), (1, 1));
+/// scene.validate().unwrap();
+/// ```
+///
+/// or load one from TOML (see [`Scene::from_toml_str`] and [`Scene::load`]).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Scene {
+    /// Resolution, samples, depth, background and ambient light.
+    pub render: RenderSettings,
+    /// The camera.
+    pub camera: Camera,
+    /// All materials; objects refer to them by [`MaterialId`].
+    pub materials: Vec<Material>,
+    /// All objects (quads and meshes already expanded into triangles).
+    pub objects: Vec<Object>,
+    /// All point lights.
+    pub lights: Vec<Light>,
+}
+
+impl Scene {
+    /// An empty scene with the default camera and settings.
+    pub fn new() -> Scene {
+        Scene::default()
+    }
+
+    /// Adds a material and returns its id. A material of the same name is replaced.
+    pub fn add_material(&mut self, material: Material) -> MaterialId {
+        if let Some(id) = self.material_id(&material.name) {
+            self.materials[id.0] = material;
+            return id;
+        }
+        self.materials.push(material);
+        MaterialId(self.materials.len() - 1)
+    }
+
+    /// The id of the material called `name`, if there is one.
+    pub fn material_id(&self, name: &str) -> Option<MaterialId> {
+        self.materials
+            .iter()
+            .position(|m| m.name == name)
+            .map(MaterialId)
+    }
+
+    /// Adds an object made of `material`.
+    pub fn add_object(&mut self, shape: Shape, material: MaterialId) {
+        self.objects.push(Object { shape, material });
+    }
+
+    /// Adds a point light.
+    pub fn add_light(&mut self, light: Light) {
+        self.lights.push(light);
+    }
+
+    /// How many objects the scene holds (a quad counts as its two triangles).
+    pub fn object_count(&self) -> usize {
+        self.objects.len()
+    }
+
+    /// How many lights the scene holds.
+    pub fn light_count(&self) -> usize {
+        self.lights.len()
+    }
+
+    /// The material of an object.
+    pub fn material_of(&self, object: &Object) -> &Material {
+        &self.materials[object.material.0]
+    }
+
+    /// Checks every rule of the format on a scene built in code (a loaded scene has passed
+    /// them already, with file positions in its errors).
+    pub fn validate(&self) -> Result<()> {
+        let invalid = |what: String| Error::Invalid(what);
+        self.render
+            .validate()
+            .map_err(|e| invalid(format!("render: {e}")))?;
+        self.camera
+            .basis()
+            .map_err(|e| invalid(format!("camera: {e}")))?;
+        for m in &self.materials {
+            m.validate()
+                .map_err(|e| invalid(format!("material `{}`: {e}", m.name)))?;
+        }
+        for (i, o) in self.objects.iter().enumerate() {
+            o.shape
+                .validate()
+                .map_err(|e| invalid(format!("object {i}: {e}")))?;
+            if o.material.0 >= self.materials.len() {
+                return Err(invalid(format!(
+                    "object {i}: material id {} does not exist",
+                    o.material.0
+                )));
+            }
+        }
+        for (i, l) in self.lights.iter().enumerate() {
+            l.validate()
+                .map_err(|e| invalid(format!("light {i}: {e}")))?;
+        }
+        Ok(())
+    }
+
+    /// Things that are legal but probably not what the author meant (no objects, no lights).
+    pub fn warnings(&self) -> Vec<String> {
+        let mut w = Vec::new();
+        if self.objects.is_empty() {
+            w.push("the scene has no objects: every pixel is the background".to_string());
+        }
+        if self.lights.is_empty() {
+            w.push("the scene has no lights: only the ambient term lights it".to_string());
+        }
+        w
+    }
+
+    /// Loads a scene from a TOML string; `origin` names it in error messages.
+    ///
+    /// ```
+    /// let scene = whitted::Scene::from_toml_str(r#"
+    ///     [camera]
+    ///     [materials.white]
+    ///     [[objects]]
+    ///     type = "sphere"
+    ///     center = [0, 0, 0]
+    ///     radius = 1
+    ///     material = "white"
+    /// "#, "<example>").unwrap();
+    /// assert_eq!(scene.object_count(), 1);
+    ///
+    /// let err = whitted::Scene::from_toml_str("[camera]\nfov = 200\n", "bad.toml").unwrap_err();
+    /// assert!(err.to_string().starts_with("bad.toml:2:7:"), "{err}");
+    /// ```
+    pub fn from_toml_str(text: &str, origin: &str) -> Result<Scene> {
+        load::parse(text, origin, None)
+    }
+
+    /// Loads a scene file; mesh paths are relative to its folder.
+    pub fn load(path: impl AsRef<std::path::Path>) -> Result<Scene> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        load::parse(&text, &path.display().to_string(), path.parent())
+    }
+
+    /// A scene compiled into the crate, by name (see [`BUILTIN_NAMES`]).
+    ///
+    /// ```
+    /// let cornell = whitted::Scene::builtin("cornell").unwrap();
+    /// assert_eq!(cornell.object_count(), 12); // five quads of two triangles, two spheres
+    /// ```
+    pub fn builtin(name: &str) -> Result<Scene> {
+        match name {
+            "cornell" => load::parse(CORNELL_TOML, "builtin:cornell", None),
+            _ => Err(Error::UnknownBuiltin(name.to_string())),
+        }
+    }
+
+    /// Loads `spec` as a file if it names one (or ends in `.toml`), otherwise as a built-in.
+    pub fn open(spec: &str) -> Result<Scene> {
+        let path = std::path::Path::new(spec);
+        if path.exists() || spec.ends_with(".toml") {
+            Scene::load(path)
+        } else {
+            Scene::builtin(spec)
+        }
+    }
+}
+
+impl RenderSettings {
+    /// Checks the ranges of the format.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        use limits::*;
+        check_range("width", self.width, 1, MAX_DIMENSION)?;
+        check_range("height", self.height, 1, MAX_DIMENSION)?;
+        check_range("samples", self.samples, 1, MAX_SAMPLES)?;
+        check_range("max_depth", self.max_depth, 0, MAX_DEPTH)?;
+        check_vec("background", self.background)?;
+        check_vec("ambient", self.ambient)
+    }
+}
+
+/// A broken rule: which key of its table is at fault, and what is wrong.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FieldError {
+    /// The key (as spelled in the scene file) whose value breaks the rule.
+    pub key: &'static str,
+    /// What is wrong, in words.
+    pub message: String,
+}
+
+impl FieldError {
+    fn new(key: &'static str, message: impl Into<String>) -> FieldError {
+        FieldError {
+            key,
+            message: message.into(),
+        }
+    }
+}
+
+impl std::fmt::Display for FieldError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+fn check_range(key: &'static str, v: u32, lo: u32, hi: u32) -> Result<(), FieldError> {
+    if v < lo || v > hi {
+        return Err(FieldError::new(
+            key,
+            format!("{key} must be in {lo}..={hi}, got {v}"),
+        ));
+    }
+    Ok(())
+}
+
+fn check_finite(key: &'static str, v: f64) -> Result<(), FieldError> {
+    if !v.is_finite() {
+        return Err(FieldError::new(
+            key,
+            format!("{key} must be a finite number, got {v}"),
+        ));
+    }
+    Ok(())
+}
+
+fn check_vec(key: &'static str, v: DVec3) -> Result<(), FieldError> {
+    if !v.is_finite() {
+        return Err(FieldError::new(
+            key,
+            format!(
+                "{key} must hold finite numbers, got [{}, {}, {}]",
+                v.x, v.y, v.z
+            ),
+        ));
+    }
+    Ok(())
+}
