@@ -143,20 +143,33 @@ impl Image {
     }
 }
 
-/// Writes `bytes` to a temporary file next to `path` and renames it over `path`, so that a
-/// reader never sees a partial file and a failure leaves any existing file as it was.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let shown = path.display().to_string();
+/// Checks, before any work is done, that an image can be saved at `path`: a known extension
+/// and an existing folder. Returns the format.
+pub fn check_output_path(path: &Path) -> Result<Format> {
+    let format = Format::from_path(path)?;
+    output_dir(path)?;
+    Ok(format)
+}
+
+fn output_dir(path: &Path) -> Result<std::path::PathBuf> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => std::path::PathBuf::from("."),
     };
     if !dir.is_dir() {
         return Err(Error::Output {
-            path: shown,
+            path: path.display().to_string(),
             message: format!("the folder {} does not exist", dir.display()),
         });
     }
+    Ok(dir)
+}
+
+/// Writes `bytes` to a temporary file next to `path` and renames it over `path`, so that a
+/// reader never sees a partial file and a failure leaves any existing file as it was.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    let shown = path.display().to_string();
+    let dir = output_dir(path)?;
     let name = path.file_name().ok_or_else(|| Error::Output {
         path: shown.clone(),
         message: "the output path names no file".into(),

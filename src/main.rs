@@ -11,7 +11,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use whitted::scene::limits;
-use whitted::{Scene, cpu, image::Format};
+use whitted::{Scene, cpu};
 
 /// Recursive (Whitted-style) ray tracing on the GPU, checked against a CPU reference.
 ///
@@ -101,7 +101,7 @@ fn load(spec: &str, overrides: &Overrides) -> Result<Scene> {
 
 fn render(args: RenderArgs) -> Result<()> {
     // Refuse a bad output path before spending time on the render.
-    Format::from_path(&args.output)?;
+    whitted::image::check_output_path(&args.output)?;
     let scene = load(&args.scene, &args.overrides)?;
     let r = &scene.render;
     let (image, stats) = match args.backend {

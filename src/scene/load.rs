@@ -245,26 +245,14 @@ fn material(src: &Source, name: &str, m: Spanned<RawMaterial>) -> Result<Materia
     let m = m.into_inner();
     let kind_span = m.kind.as_ref().map_or(sp.table.clone(), |k| k.span());
     let kind_name = sp.take("type", m.kind).unwrap_or_else(|| "diffuse".into());
-    let refractive_only = [
-        ("ior", m.ior.as_ref().map(|v| v.span())),
-        ("fresnel", m.fresnel.as_ref().map(|v| v.span())),
-    ];
-    let tint_span = m.tint.as_ref().map(|v| v.span());
+    // `tint`, `ior` and `fresnel` are accepted on every type (scene-format.md's own example
+    // writes them on a diffuse material) and used only where the type needs them.
+    let ior = sp.take("ior", m.ior).unwrap_or(1.5);
+    let fresnel = sp.take("fresnel", m.fresnel).unwrap_or(false);
     let kind = match kind_name.as_str() {
-        "diffuse" => {
-            if let Some(span) = tint_span {
-                return Err(src.error(
-                    span,
-                    "`tint` applies only to mirror and refractive materials",
-                ));
-            }
-            MaterialKind::Diffuse
-        }
+        "diffuse" => MaterialKind::Diffuse,
         "mirror" => MaterialKind::Mirror,
-        "refractive" => MaterialKind::Refractive {
-            ior: sp.take("ior", m.ior).unwrap_or(1.5),
-            fresnel: sp.take("fresnel", m.fresnel).unwrap_or(false),
-        },
+        "refractive" => MaterialKind::Refractive { ior, fresnel },
         other => {
             return Err(src.error(
                 kind_span,
@@ -274,14 +262,6 @@ fn material(src: &Source, name: &str, m: Spanned<RawMaterial>) -> Result<Materia
             ));
         }
     };
-    if !matches!(kind, MaterialKind::Refractive { .. })
-        && let Some((key, Some(span))) = refractive_only.into_iter().find(|(_, s)| s.is_some())
-    {
-        return Err(src.error(
-            span,
-            format!("`{key}` applies only to refractive materials"),
-        ));
-    }
     let d = Material::new(name, kind);
     let material = Material {
         name: name.to_string(),

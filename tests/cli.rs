@@ -1,0 +1,147 @@
+//! The real `whitted` binary: renders to PNG and EXR, one-line errors with positions, and
+//! output files that are written whole or not at all.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn whitted(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_whitted"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("whitted-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A failed run: non-zero exit, exactly one line on stderr, no panic.
+fn assert_one_line_error(o: &Output) -> String {
+    let err = stderr(o);
+    assert!(!o.status.success(), "expected failure, stderr: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err:?}");
+    err
+}
+
+#[test]
+fn renders_the_cornell_box_on_the_cpu_to_png_and_exr() {
+    let dir = temp_dir("render");
+    for name in ["c.png", "c.exr"] {
+        let out = dir.join(name);
+        let o = whitted(&[
+            "render",
+            "--backend",
+            "cpu",
+            "--width",
+            "40",
+            "--height",
+            "30",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let summary = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            summary.contains("cpu 40x30 1 spp") && summary.contains("Mrays/s"),
+            "{summary}"
+        );
+        let img = whitted::Image::open(&out).unwrap();
+        assert_eq!((img.width, img.height), (40, 30));
+        assert!(img.pixels.iter().any(|p| p[0] > 0.3), "not all black");
+    }
+    // No temporary file is left beside the outputs.
+    let names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_scene_error_is_one_line_with_file_line_and_column_and_keeps_the_old_output() {
+    let dir = temp_dir("bad");
+    let scene = dir.join("bad.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\n[[objects]]\ntype = \"sphere\"\nradius = -1\n",
+    )
+    .unwrap();
+    let out = dir.join("keep.png");
+    std::fs::write(&out, b"precious").unwrap();
+    let o = whitted(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let err = assert_one_line_error(&o);
+    assert!(err.contains(&format!("{}:2:1:", scene.display())), "{err}");
+    assert_eq!(std::fs::read(&out).unwrap(), b"precious");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bad_output_paths_are_refused_before_rendering() {
+    let dir = temp_dir("out");
+    let jpg = dir.join("x.jpg");
+    let err = assert_one_line_error(&whitted(&[
+        "render",
+        "--backend",
+        "cpu",
+        "-o",
+        jpg.to_str().unwrap(),
+    ]));
+    assert!(err.contains(".png or .exr"), "{err}");
+    assert!(!jpg.exists());
+    let missing = dir.join("no/such/folder/x.png");
+    let err = assert_one_line_error(&whitted(&[
+        "render",
+        "--backend",
+        "cpu",
+        "--width",
+        "8",
+        "--height",
+        "8",
+        "-o",
+        missing.to_str().unwrap(),
+    ]));
+    assert!(err.contains("does not exist"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn unknown_scene_names_and_files_are_reported() {
+    let err = assert_one_line_error(&whitted(&["render", "kitchen", "--backend", "cpu"]));
+    assert!(err.contains("kitchen") && err.contains("cornell"), "{err}");
+    let err = assert_one_line_error(&whitted(&["render", "missing.toml", "--backend", "cpu"]));
+    assert!(err.contains("missing.toml"), "{err}");
+}
+
+#[test]
+fn flags_out_of_range_are_refused() {
+    let o = whitted(&["render", "--backend", "cpu", "--width", "0"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--width"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("panicked"));
+}
+
+#[test]
+fn help_explains_the_commands() {
+    let o = whitted(&["render", "--help"]);
+    assert!(o.status.success());
+    let help = String::from_utf8_lossy(&o.stdout);
+    for word in ["--backend", "--samples", "--max-depth", ".exr", "cornell"] {
+        assert!(help.contains(word), "{word} missing from:\n{help}");
+    }
+}
