@@ -239,3 +239,117 @@ mod tests {
         assert!(!Path::new("out.jpg").exists());
     }
 }
+
+/// How two images of the same size differ, per channel of every pixel.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Difference {
+    /// Pixels compared.
+    pub pixels: usize,
+    /// Largest absolute channel difference (over pixels where both are finite).
+    pub max_abs: f32,
+    /// Root mean square of the channel differences.
+    pub rmse: f64,
+    /// Pixels with some channel differing by more than 1/255 (one step of an 8-bit PNG).
+    pub over_1_255: usize,
+    /// Pixels with some channel differing by more than 0.1.
+    pub over_0_1: usize,
+    /// Pixels of the first image with a NaN or infinite channel.
+    pub non_finite_a: usize,
+    /// Pixels of the second image with a NaN or infinite channel.
+    pub non_finite_b: usize,
+}
+
+impl Difference {
+    /// The share of pixels within 1/255 on every channel.
+    pub fn share_within_1_255(&self) -> f64 {
+        1.0 - self.over_1_255 as f64 / self.pixels.max(1) as f64
+    }
+}
+
+/// Compares two images of the same size.
+///
+/// ```
+/// let a = whitted::Image::new(2, 2);
+/// let mut b = a.clone();
+/// b.pixels[3] = [0.0, 0.5, 0.0];
+/// let d = whitted::image::difference(&a, &b).unwrap();
+/// assert_eq!((d.over_1_255, d.max_abs), (1, 0.5));
+/// ```
+pub fn difference(a: &Image, b: &Image) -> Result<Difference> {
+    if (a.width, a.height) != (b.width, b.height) {
+        return Err(Error::Invalid(format!(
+            "cannot compare a {}x{} image with a {}x{} one",
+            a.width, a.height, b.width, b.height
+        )));
+    }
+    let mut d = Difference {
+        pixels: a.pixels.len(),
+        ..Difference::default()
+    };
+    let mut sum_sq = 0.0f64;
+    for (p, q) in a.pixels.iter().zip(&b.pixels) {
+        let fa = p.iter().all(|v| v.is_finite());
+        let fb = q.iter().all(|v| v.is_finite());
+        d.non_finite_a += !fa as usize;
+        d.non_finite_b += !fb as usize;
+        if !(fa && fb) {
+            d.over_1_255 += 1;
+            d.over_0_1 += 1;
+            continue;
+        }
+        let mut worst = 0.0f32;
+        for i in 0..3 {
+            let e = (p[i] - q[i]).abs();
+            worst = worst.max(e);
+            sum_sq += (e as f64) * (e as f64);
+        }
+        d.max_abs = d.max_abs.max(worst);
+        d.over_1_255 += (worst > 1.0 / 255.0) as usize;
+        d.over_0_1 += (worst > 0.1) as usize;
+    }
+    d.rmse = (sum_sq / (3 * d.pixels.max(1)) as f64).sqrt();
+    Ok(d)
+}
+
+/// A picture of where two images differ: black where they agree, then blue, green, yellow
+/// and red as the largest channel difference rises to `scale` and beyond; magenta where
+/// either pixel is NaN or infinite.
+pub fn difference_image(a: &Image, b: &Image, scale: f32) -> Result<Image> {
+    difference(a, b)?;
+    let pixels = a
+        .pixels
+        .iter()
+        .zip(&b.pixels)
+        .map(|(p, q)| {
+            if !p.iter().chain(q).all(|v| v.is_finite()) {
+                return [1.0, 0.0, 1.0];
+            }
+            let e = (0..3).map(|i| (p[i] - q[i]).abs()).fold(0.0, f32::max);
+            heat((e / scale).clamp(0.0, 1.0))
+        })
+        .collect();
+    Ok(Image {
+        width: a.width,
+        height: a.height,
+        pixels,
+    })
+}
+
+/// Black -> blue -> green -> yellow -> red over t in [0, 1].
+pub fn heat(t: f32) -> [f32; 3] {
+    const STOPS: [[f32; 3]; 5] = [
+        [0.0, 0.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [1.0, 0.0, 0.0],
+    ];
+    if t <= 0.0 {
+        return STOPS[0];
+    }
+    let x = t.min(1.0) * 4.0;
+    let i = (x.floor() as usize).min(3);
+    let f = x - i as f32;
+    let (lo, hi) = (STOPS[i], STOPS[i + 1]);
+    [0, 1, 2].map(|c| lo[c] + (hi[c] - lo[c]) * f)
+}

@@ -20,10 +20,13 @@
 //! ```
 
 pub mod cpu;
+pub mod gpu;
 pub mod image;
+pub mod layout;
 pub mod sample;
 pub mod scene;
 
+pub use crate::gpu::GpuRenderer;
 pub use crate::image::Image;
 pub use crate::scene::{
     Camera, Light, Material, MaterialId, MaterialKind, Object, RenderSettings, Scene, Shape,
@@ -63,9 +66,38 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// No GPU adapter could be found (the message says how to install one).
+    #[error("{0}")]
+    NoAdapter(String),
+    /// The GPU failed: shader compilation, a device loss, a readback.
+    #[error("{0}")]
+    Gpu(String),
+    /// The scene needs more than the device allows.
+    #[error("{0}")]
+    Limits(String),
     /// There is no scene built in under that name.
     #[error("unknown built-in scene `{0}` (built in: {names})", names = scene::BUILTIN_NAMES.join(", "))]
     UnknownBuiltin(String),
+}
+
+/// What a render did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RenderStats {
+    /// Every ray traced: camera rays, secondary (mirror and refraction) rays and shadow rays.
+    pub rays: u64,
+    /// Wall-clock time of the whole render, setup included.
+    pub elapsed: std::time::Duration,
+    /// Of `elapsed`, the time spent compiling shaders and creating pipelines (zero on the CPU
+    /// and when the pipeline came from the cache).
+    pub setup: std::time::Duration,
+}
+
+impl RenderStats {
+    /// Millions of rays per second over `elapsed - setup`.
+    pub fn mrays_per_s(&self) -> f64 {
+        let t = self.elapsed.saturating_sub(self.setup).as_secs_f64();
+        self.rays as f64 / t.max(1e-9) / 1e6
+    }
 }
 
 /// Shorthand for results whose error is [`Error`].

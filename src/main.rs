@@ -6,12 +6,12 @@ use std::process::ExitCode;
 use std::sync::Once;
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use whitted::scene::limits;
-use whitted::{Scene, cpu};
+use whitted::{GpuRenderer, Scene, cpu};
 
 /// Recursive (Whitted-style) ray tracing on the GPU, checked against a CPU reference.
 ///
@@ -71,6 +71,7 @@ enum Backend {
 }
 
 fn main() -> ExitCode {
+    quiet_headless_vulkan();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => render(args),
@@ -82,6 +83,23 @@ fn main() -> ExitCode {
             let msg: Vec<String> = e.chain().map(|c| c.to_string()).collect();
             eprintln!("error: {}", msg.join(": "));
             ExitCode::FAILURE
+        }
+    }
+}
+
+/// Mesa's implicit Vulkan layer `device_select` probes for a Wayland display while adapters are
+/// enumerated; without XDG_RUNTIME_DIR (a headless machine, CI) that probe can only fail, and
+/// libwayland prints "error: XDG_RUNTIME_DIR is invalid" twice on stderr, which would break the
+/// one-line error contract. There the layer has no display to choose for, so it is switched
+/// off (its documented NODEVICE_SELECT switch), unless the user has set that variable.
+fn quiet_headless_vulkan() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none()
+        && std::env::var_os("NODEVICE_SELECT").is_none()
+    {
+        // SAFETY: called first thing in main, before any other thread exists.
+        #[allow(unsafe_code)]
+        unsafe {
+            std::env::set_var("NODEVICE_SELECT", "1");
         }
     }
 }
@@ -104,23 +122,25 @@ fn render(args: RenderArgs) -> Result<()> {
     whitted::image::check_output_path(&args.output)?;
     let scene = load(&args.scene, &args.overrides)?;
     let r = &scene.render;
-    let (image, stats) = match args.backend {
+    let (image, stats, backend) = match args.backend {
         Backend::Cpu => {
-            let bar = Progress::new(r.height as u64, "rows");
-            cpu::render_with_progress(&scene, &|done, _| bar.set(done as u64))
-                .context("CPU render failed")?
+            let bar = Progress::new();
+            let (image, stats) =
+                cpu::render_with_progress(&scene, &|done, total| bar.set(done, total))
+                    .context("CPU render failed")?;
+            (image, stats, "cpu".to_string())
         }
         Backend::Gpu => {
-            bail!("the GPU backend is not available in this version yet; use --backend cpu")
+            let gpu = GpuRenderer::new()?;
+            let bar = Progress::new();
+            let (image, stats) =
+                gpu.render_with_progress(&scene, &|done, total| bar.set(done, total))?;
+            (image, stats, format!("gpu [{}]", gpu.adapter_summary()))
         }
     };
     image.save(&args.output)?;
     println!(
-        "{} {}x{} {} spp depth {}: {:.3} s, {} rays, {:.2} Mrays/s -> {}",
-        match args.backend {
-            Backend::Gpu => "gpu",
-            Backend::Cpu => "cpu",
-        },
+        "{backend} {}x{} {} spp depth {}: {:.3} s, {} rays, {:.2} Mrays/s -> {}",
         r.width,
         r.height,
         r.samples,
@@ -142,10 +162,10 @@ struct Progress {
 }
 
 impl Progress {
-    fn new(total: u64, unit: &str) -> Progress {
-        let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
+    fn new() -> Progress {
+        let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
         if let Ok(style) =
-            ProgressStyle::with_template(&format!("{{bar:40}} {{pos}}/{{len}} {unit} {{eta}}"))
+            ProgressStyle::with_template("{bar:40} {percent:>3}% of the samples, {eta} left")
         {
             bar.set_style(style);
         }
@@ -156,12 +176,16 @@ impl Progress {
         }
     }
 
-    fn set(&self, pos: u64) {
+    /// Moves the bar to `done` of `total` camera samples (from any thread).
+    fn set(&self, done: u64, total: u64) {
         if self.start.elapsed() > Duration::from_secs(1) && std::io::stderr().is_terminal() {
             self.show
                 .call_once(|| self.bar.set_draw_target(ProgressDrawTarget::stderr()));
         }
-        self.bar.set_position(pos);
+        if self.bar.length() != Some(total) {
+            self.bar.set_length(total);
+        }
+        self.bar.set_position(done);
     }
 }
 

@@ -4,7 +4,7 @@
 pub mod intersect;
 
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -12,23 +12,7 @@ use rayon::prelude::*;
 pub use intersect::Ray;
 
 use crate::scene::{CameraBasis, MaterialKind, Scene};
-use crate::{Image, Result, sample};
-
-/// What a render did.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct RenderStats {
-    /// Every ray traced: camera rays, secondary (mirror and refraction) rays and shadow rays.
-    pub rays: u64,
-    /// Wall-clock time of the render.
-    pub elapsed: Duration,
-}
-
-impl RenderStats {
-    /// Millions of rays per second.
-    pub fn mrays_per_s(&self) -> f64 {
-        self.rays as f64 / self.elapsed.as_secs_f64().max(1e-9) / 1e6
-    }
-}
+use crate::{Image, RenderStats, Result, sample};
 
 /// The closest hit of a ray: where, the normal there, how far, and which object.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,10 +42,11 @@ pub fn render(scene: &Scene) -> Result<(Image, RenderStats)> {
     render_with_progress(scene, &|_, _| {})
 }
 
-/// Like [`render`], calling `progress(rows_done, rows_total)` as rows finish (from any thread).
+/// Like [`render`], calling `progress(done, total)` as rows finish (from any thread), in camera
+/// samples (pixels times samples per pixel).
 pub fn render_with_progress(
     scene: &Scene,
-    progress: &(dyn Fn(u32, u32) + Sync),
+    progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<(Image, RenderStats)> {
     scene.validate()?;
     let start = Instant::now();
@@ -82,11 +67,13 @@ pub fn render_with_progress(
             }
             rays.fetch_add(count, Ordering::Relaxed);
             let done = rows_done.fetch_add(1, Ordering::Relaxed) + 1;
-            progress(done as u32, h);
+            let per_row = w as u64 * scene.render.samples as u64;
+            progress(done * per_row, h as u64 * per_row);
         });
     let stats = RenderStats {
         rays: rays.into_inner(),
         elapsed: start.elapsed(),
+        setup: std::time::Duration::ZERO,
     };
     Ok((image, stats))
 }

@@ -1,0 +1,593 @@
+//! The GPU host: adapter and device (created once), buffers packed from the scene, a pipeline
+//! cache keyed by the shader specialisation, tiled dispatch and readback.
+
+pub mod shader;
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use wgpu::util::DeviceExt;
+
+use crate::layout::{self, Packed, Params};
+use crate::{Error, Image, RenderStats, Result, Scene};
+pub use shader::ShaderKey;
+
+/// Camera samples (pixels x samples per pixel) one dispatch may trace. On lavapipe with 2 cores
+/// a Cornell-box sample costs about 0.1-0.3 us, so a dispatch lasts tens of milliseconds: far
+/// from any driver watchdog, and often enough to move a progress bar.
+pub const SAMPLES_PER_DISPATCH: u32 = 1 << 18;
+
+/// See [`GpuRenderer::loop_cap`].
+pub const LLVMPIPE_LOOP_CAP: u32 = 65535;
+
+/// How a render is cut into dispatches: tiles of pixels, and samples per pixel per dispatch.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Plan {
+    /// Tile width in pixels.
+    pub tile_w: u32,
+    /// Tile height in pixels.
+    pub tile_h: u32,
+    /// Samples of each pixel traced by one dispatch (the first guess; a dispatch that comes
+    /// near the loop cap is re-run with fewer).
+    pub samples_per_dispatch: u32,
+    /// The adapter's loop cap, if it has one ([`GpuRenderer::loop_cap`]).
+    pub loop_cap: Option<u32>,
+}
+
+/// A generous guess of the loop iterations one sample costs (every ray tests every object,
+/// every light casts a shadow ray that tests every object), used to plan dispatches on
+/// adapters with a loop cap. Dispatches that get too close to the cap are re-run anyway.
+fn loops_per_sample(p: &Packed, key: &ShaderKey) -> u64 {
+    let objects = (p.spheres.len() + p.planes.len() + p.triangles.len()) as u64;
+    let lights = p.lights.len() as u64;
+    let per_ray = 1 + objects + lights * (1 + objects);
+    let depth = p.params.max_depth as u64;
+    let rays = match (key.secondary, key.fresnel) {
+        (false, _) => 1,
+        (true, false) => depth + 1,
+        (true, true) => 2 * (depth + 1),
+    };
+    // The sample loop itself and the sample-position hash's few loops.
+    8 + rays * per_ray
+}
+
+/// Workgroup size of the trace entry point (`@workgroup_size(8, 8, 1)` in trace.wgsl).
+const WORKGROUP: u32 = 8;
+
+/// A GPU device that renders any number of scenes; create it once and reuse it.
+///
+/// ```no_run
+/// // no_run: the doctest binary cannot count on a GPU adapter; tests/parity.rs runs this on
+/// // lavapipe and fails loudly when no adapter is found.
+/// let gpu = whitted::gpu::GpuRenderer::new()?;
+/// println!("{}", gpu.adapter_summary());
+/// let scene = whitted::Scene::builtin("cornell")?;
+/// let (image, stats) = gpu.render(&scene)?;
+/// image.save("cornell.png")?;
+/// println!("{:.2} Mrays/s", stats.mrays_per_s());
+/// # Ok::<(), whitted::Error>(())
+/// ```
+pub struct GpuRenderer {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    info: wgpu::AdapterInfo,
+    pipelines: Mutex<HashMap<ShaderKey, wgpu::ComputePipeline>>,
+    samples_pipeline: Mutex<Option<wgpu::ComputePipeline>>,
+    /// Errors wgpu reports outside an error scope (it would panic by default).
+    errors: Arc<Mutex<Vec<String>>>,
+    /// Set when the device is lost (driver reset, out of memory).
+    lost: Arc<Mutex<Option<String>>>,
+}
+
+impl GpuRenderer {
+    /// Opens a GPU following wgpu's environment conventions: `WGPU_BACKEND` (e.g. `vulkan`)
+    /// picks the backends, `WGPU_ADAPTER_NAME` a substring of the adapter's name, and
+    /// `WGPU_POWER_PREF` (`low` / `high`) the preference otherwise.
+    pub fn new() -> Result<GpuRenderer> {
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapter = pollster::block_on(pick_adapter(&instance))?;
+        let info = adapter.get_info();
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("whitted"),
+            required_features: wgpu::Features::empty(),
+            // Everything the adapter offers: large scenes need its full storage-buffer size.
+            required_limits: adapter.limits(),
+            ..Default::default()
+        }))
+        .map_err(|e| Error::Gpu(format!("could not open the device of {}: {e}", info.name)))?;
+        let errors = Arc::new(Mutex::new(Vec::new()));
+        let sink = errors.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            if let Ok(mut v) = sink.lock() {
+                v.push(e.to_string());
+            }
+        }));
+        let lost = Arc::new(Mutex::new(None));
+        let flag = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            if let Ok(mut l) = flag.lock() {
+                *l = Some(format!("{reason:?}: {message}"));
+            }
+        });
+        Ok(GpuRenderer {
+            device,
+            queue,
+            info,
+            pipelines: Mutex::new(HashMap::new()),
+            samples_pipeline: Mutex::new(None),
+            errors,
+            lost,
+        })
+    }
+
+    /// The adapter's name, backend and driver.
+    pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
+        &self.info
+    }
+
+    /// One line naming the adapter, its backend and driver, e.g.
+    /// `llvmpipe (LLVM 15.0.6, 256 bits), Vulkan, llvmpipe Mesa 22.3.6 (LLVM 15.0.6)`.
+    pub fn adapter_summary(&self) -> String {
+        let i = &self.info;
+        format!(
+            "{}, {:?}, {} {}",
+            i.name, i.backend, i.driver, i.driver_info
+        )
+    }
+
+    /// The device's limits (what [`GpuRenderer::render`] checks a scene against).
+    pub fn limits(&self) -> wgpu::Limits {
+        self.device.limits()
+    }
+
+    /// Renders `scene` on the GPU.
+    pub fn render(&self, scene: &Scene) -> Result<(Image, RenderStats)> {
+        self.render_with_progress(scene, &|_, _| {})
+    }
+
+    /// Like [`GpuRenderer::render`], calling `progress(done, total)` after each dispatch, in
+    /// camera samples (pixels times samples per pixel).
+    pub fn render_with_progress(
+        &self,
+        scene: &Scene,
+        progress: &(dyn Fn(u64, u64) + Sync),
+    ) -> Result<(Image, RenderStats)> {
+        let start = Instant::now();
+        let packed = layout::pack(scene)?;
+        let key = ShaderKey::for_scene(&packed);
+        let setup_start = Instant::now();
+        let pipeline = self.trace_pipeline(&key)?;
+        let setup = setup_start.elapsed();
+        let (image, rays) = self.dispatch_tiles(&pipeline, &packed, &key, progress)?;
+        Ok((
+            image,
+            RenderStats {
+                rays,
+                elapsed: start.elapsed(),
+                setup,
+            },
+        ))
+    }
+
+    fn check(&self, what: &str) -> Result<()> {
+        if let Some(reason) = self.lost.lock().ok().and_then(|l| l.clone()) {
+            return Err(Error::Gpu(format!(
+                "the GPU device was lost during {what} ({reason})"
+            )));
+        }
+        let errors: Vec<String> = self
+            .errors
+            .lock()
+            .map(|mut e| std::mem::take(&mut *e))
+            .unwrap_or_default();
+        if let Some(first) = errors.first() {
+            return Err(Error::Gpu(format!(
+                "{what} failed: {}",
+                first.lines().collect::<Vec<_>>().join(" ")
+            )));
+        }
+        Ok(())
+    }
+
+    fn compile(&self, label: &str, source: String) -> Result<wgpu::ComputePipeline> {
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = self
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(label),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            });
+        let pipeline = self
+            .device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(label),
+                layout: None,
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(format!(
+                "compiling the {label} shader failed: {e}"
+            )));
+        }
+        self.check("shader compilation")?;
+        Ok(pipeline)
+    }
+
+    fn trace_pipeline(&self, key: &ShaderKey) -> Result<wgpu::ComputePipeline> {
+        if let Some(p) = self.pipelines.lock().ok().and_then(|m| m.get(key).cloned()) {
+            return Ok(p);
+        }
+        let pipeline = self.compile("trace", shader::trace_source(key))?;
+        if let Ok(mut m) = self.pipelines.lock() {
+            m.insert(*key, pipeline.clone());
+        }
+        Ok(pipeline)
+    }
+
+    fn storage<T: bytemuck::Pod>(&self, label: &str, data: &[T]) -> Result<wgpu::Buffer> {
+        let bytes: &[u8] = bytemuck::cast_slice(data);
+        let limits = self.device.limits();
+        if bytes.len() as u64 > limits.max_storage_buffer_binding_size
+            || bytes.len() as u64 > limits.max_buffer_size
+        {
+            return Err(Error::Limits(format!(
+                "the scene's {label} take {} bytes, more than this GPU's storage-buffer limit of {} bytes ({})",
+                bytes.len(),
+                limits
+                    .max_storage_buffer_binding_size
+                    .min(limits.max_buffer_size),
+                self.info.name
+            )));
+        }
+        Ok(self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytes,
+                usage: wgpu::BufferUsages::STORAGE,
+            }))
+    }
+
+    /// How renders of `scene` are cut into dispatches on this adapter.
+    pub fn plan(&self, scene: &Scene) -> Result<Plan> {
+        let packed = layout::pack(scene)?;
+        Ok(self.plan_packed(&packed, &ShaderKey::for_scene(&packed)))
+    }
+
+    fn plan_packed(&self, p: &Packed, key: &ShaderKey) -> Plan {
+        let samples = p.params.samples;
+        let loop_cap = self.loop_cap();
+        let samples_per_dispatch = match loop_cap {
+            Some(cap) => {
+                let budget = (cap / 4) as u64;
+                (budget / loops_per_sample(p, key)).clamp(1, samples as u64) as u32
+            }
+            None => samples,
+        };
+        let (tile_w, tile_h) = tile_size(p.params.width, p.params.height, samples_per_dispatch);
+        Plan {
+            tile_w,
+            tile_h,
+            samples_per_dispatch,
+            loop_cap,
+        }
+    }
+
+    /// The number of loop iterations after which this adapter's driver silently ends a shader
+    /// invocation's loops, if it has such a cap.
+    ///
+    /// llvmpipe, the CPU driver behind Mesa's lavapipe, stops every loop of an invocation once
+    /// all its loops together have run 65535 iterations (LP_MAX_TGSI_LOOP_ITERATIONS, one
+    /// counter shared by every loop of a shader): the image simply comes out darker. Measured
+    /// here: a 16x16 Cornell box lost 42% of its rays at 2048 samples in one dispatch.
+    pub fn loop_cap(&self) -> Option<u32> {
+        let i = &self.info;
+        (i.driver.to_lowercase().contains("llvmpipe") || i.name.to_lowercase().contains("llvmpipe"))
+            .then_some(LLVMPIPE_LOOP_CAP)
+    }
+
+    fn dispatch_tiles(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        p: &Packed,
+        key: &ShaderKey,
+        progress: &(dyn Fn(u64, u64) + Sync),
+    ) -> Result<(Image, u64)> {
+        let (width, height) = (p.params.width, p.params.height);
+        let samples = p.params.samples;
+        let plan = self.plan_packed(p, key);
+        let (tile_w, tile_h) = (plan.tile_w, plan.tile_h);
+        let out_size = std::mem::size_of::<layout::PixelOut>() as u64;
+        // The tile may grow when fewer samples go into each dispatch; size for the largest.
+        let (max_w, max_h) = tile_size(width, height, 1);
+        let tile_bytes = max_w as u64 * max_h as u64 * out_size;
+
+        let params_buf = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("params"),
+            size: std::mem::size_of::<Params>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        // A binding may not be empty: a scene without materials still gets one (never read).
+        let materials = if p.materials.is_empty() {
+            vec![layout::Material::default()]
+        } else {
+            p.materials.clone()
+        };
+        let mut buffers: Vec<(u32, wgpu::Buffer)> =
+            vec![(1, self.storage("materials", &materials)?)];
+        if !p.lights.is_empty() {
+            buffers.push((2, self.storage("lights", &p.lights)?));
+        }
+        if !p.spheres.is_empty() {
+            buffers.push((3, self.storage("spheres", &p.spheres)?));
+        }
+        if !p.planes.is_empty() {
+            buffers.push((4, self.storage("planes", &p.planes)?));
+        }
+        if !p.triangles.is_empty() {
+            buffers.push((5, self.storage("triangles", &p.triangles)?));
+        }
+        let output = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("output"),
+            size: tile_bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: tile_bytes,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut entries = vec![wgpu::BindGroupEntry {
+            binding: 0,
+            resource: params_buf.as_entire_binding(),
+        }];
+        for (binding, buf) in &buffers {
+            entries.push(wgpu::BindGroupEntry {
+                binding: *binding,
+                resource: buf.as_entire_binding(),
+            });
+        }
+        entries.push(wgpu::BindGroupEntry {
+            binding: 6,
+            resource: output.as_entire_binding(),
+        });
+        let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("trace"),
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &entries,
+        });
+        self.check("creating the scene's buffers")?;
+
+        // Sums of each pixel's samples over all dispatches, in f64 like the reference.
+        let mut sums = vec![[0.0f64; 3]; width as usize * height as usize];
+        let mut rays = 0u64;
+        let total = width as u64 * height as u64 * samples as u64;
+        let mut done = 0u64;
+        let mut chunk = plan.samples_per_dispatch;
+        for y0 in (0..height).step_by(tile_h as usize) {
+            for x0 in (0..width).step_by(tile_w as usize) {
+                let (w, h) = (tile_w.min(width - x0), tile_h.min(height - y0));
+                let mut start = 0;
+                while start < samples {
+                    let count = chunk.min(samples - start);
+                    let params = Params {
+                        tile_x: x0,
+                        tile_y: y0,
+                        tile_w: w,
+                        tile_h: h,
+                        sample_start: start,
+                        sample_count: count,
+                        ..p.params
+                    };
+                    self.queue
+                        .write_buffer(&params_buf, 0, bytemuck::bytes_of(&params));
+                    let mut encoder = self
+                        .device
+                        .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+                    {
+                        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                            label: Some("trace"),
+                            timestamp_writes: None,
+                        });
+                        pass.set_pipeline(pipeline);
+                        pass.set_bind_group(0, &bind_group, &[]);
+                        pass.dispatch_workgroups(w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP), 1);
+                    }
+                    let used = w as u64 * h as u64 * out_size;
+                    encoder.copy_buffer_to_buffer(&output, 0, &staging, 0, used);
+                    self.queue.submit([encoder.finish()]);
+                    let out: Vec<layout::PixelOut> = self.read_back(&staging, used)?;
+                    let most = out.iter().map(|o| o.loops).max().unwrap_or(0);
+                    if let Some(cap) = plan.loop_cap
+                        && most >= cap / 2
+                    {
+                        // Close enough to the driver's cap that some loop may have been cut
+                        // short: trace fewer samples per dispatch and do this one again.
+                        if count == 1 {
+                            return Err(Error::Limits(format!(
+                                "one sample of this scene needs about {most} shader loop iterations; \
+                                 {} ends shader loops after {cap}, which would darken the image: \
+                                 use fewer objects, lights or max_depth, or another adapter",
+                                self.info.name
+                            )));
+                        }
+                        chunk = (count / 2).max(1);
+                        continue;
+                    }
+                    for row in 0..h {
+                        for col in 0..w {
+                            let o = &out[(row * w + col) as usize];
+                            let s = &mut sums
+                                [((y0 + row) as usize) * width as usize + (x0 + col) as usize];
+                            for (acc, v) in s.iter_mut().zip(o.sum) {
+                                *acc += v as f64;
+                            }
+                            rays += o.rays as u64;
+                        }
+                    }
+                    start += count;
+                    done += w as u64 * h as u64 * count as u64;
+                    progress(done, total);
+                }
+            }
+        }
+        let n = samples as f64;
+        let image = Image {
+            width,
+            height,
+            pixels: sums.iter().map(|s| s.map(|v| (v / n) as f32)).collect(),
+        };
+        Ok((image, rays))
+    }
+
+    /// Waits for the queue, maps `len` bytes of `buf` and copies them out.
+    fn read_back<T: bytemuck::Pod>(&self, buf: &wgpu::Buffer, len: u64) -> Result<Vec<T>> {
+        let slice = buf.slice(0..len);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| Error::Gpu(format!("waiting for the GPU failed: {e}")))?;
+        self.check("rendering")?;
+        match rx.recv_timeout(Duration::from_secs(60)) {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(Error::Gpu(format!("reading the image back failed: {e}"))),
+            Err(_) => return Err(Error::Gpu("reading the image back timed out".into())),
+        }
+        let words = {
+            let view = slice
+                .get_mapped_range()
+                .map_err(|e| Error::Gpu(format!("reading the image back failed: {e}")))?;
+            bytemuck::pod_collect_to_vec::<u8, T>(&view)
+        };
+        buf.unmap();
+        Ok(words)
+    }
+
+    /// The sample positions the GPU computes for `samples` samples in each of `pixels`
+    /// (row-major pixel indices), in order: for checking them against [`crate::sample`].
+    pub fn sample_offsets(&self, pixels: &[u32], samples: u32) -> Result<Vec<(f32, f32)>> {
+        let pipeline = {
+            let mut slot = self
+                .samples_pipeline
+                .lock()
+                .map_err(|_| Error::Gpu("pipeline cache poisoned".into()))?;
+            if slot.is_none() {
+                *slot = Some(self.compile("samples", shader::samples_source())?);
+            }
+            slot.clone()
+                .ok_or_else(|| Error::Gpu("no pipeline".into()))?
+        };
+        let n = pixels.len() as u32 * samples;
+        if n == 0 {
+            return Ok(Vec::new());
+        }
+        let query = [pixels.len() as u32, samples, 0, 0];
+        let query_buf = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("query"),
+                contents: bytemuck::cast_slice(&query),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+        let pixel_buf = self.storage("pixels", pixels)?;
+        let bytes = n as u64 * 8;
+        let out = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("positions"),
+            size: bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("positions readback"),
+            size: bytes,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("samples"),
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: query_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: pixel_buf.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: out.as_entire_binding(),
+                },
+            ],
+        });
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &bind_group, &[]);
+            pass.dispatch_workgroups(n.div_ceil(64), 1, 1);
+        }
+        encoder.copy_buffer_to_buffer(&out, 0, &staging, 0, bytes);
+        self.queue.submit([encoder.finish()]);
+        let words: Vec<u32> = self.read_back(&staging, bytes)?;
+        Ok(words
+            .chunks_exact(2)
+            .map(|w| (f32::from_bits(w[0]), f32::from_bits(w[1])))
+            .collect())
+    }
+}
+
+/// The tile a dispatch of `samples` samples per pixel covers: whole rows where they fit
+/// [`SAMPLES_PER_DISPATCH`], otherwise part of a row (at least one workgroup's width).
+pub fn tile_size(width: u32, height: u32, samples: u32) -> (u32, u32) {
+    let pixels = (SAMPLES_PER_DISPATCH / samples.max(1)).max(WORKGROUP * WORKGROUP);
+    let tile_w = width.min(pixels);
+    let tile_h = height.min((pixels / tile_w).max(1));
+    (tile_w, tile_h)
+}
+
+async fn pick_adapter(instance: &wgpu::Instance) -> Result<wgpu::Adapter> {
+    const HOW: &str = "install a Vulkan driver (on Debian/Ubuntu without a GPU: \
+                       `apt-get install mesa-vulkan-drivers` for the lavapipe software driver), \
+                       or render with --backend cpu";
+    if let Ok(wanted) = std::env::var("WGPU_ADAPTER_NAME") {
+        let wanted = wanted.to_lowercase();
+        let adapters = instance.enumerate_adapters(wgpu::Backends::all()).await;
+        let names: Vec<String> = adapters.iter().map(|a| a.get_info().name).collect();
+        return adapters
+            .into_iter()
+            .find(|a| a.get_info().name.to_lowercase().contains(&wanted))
+            .ok_or_else(|| {
+                Error::NoAdapter(format!(
+                    "no GPU adapter's name contains WGPU_ADAPTER_NAME={wanted:?} (found: {})",
+                    if names.is_empty() {
+                        "none".to_string()
+                    } else {
+                        names.join(", ")
+                    }
+                ))
+            });
+    }
+    instance
+        .request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::from_env().unwrap_or_default(),
+            compatible_surface: None,
+            ..Default::default()
+        })
+        .await
+        .map_err(|e| Error::NoAdapter(format!("no GPU adapter found ({e}); {HOW}")))
+}

@@ -1,0 +1,172 @@
+//! Composing the WGSL source for a scene: the shared pieces of `shaders/` joined in order, the
+//! code for primitive kinds and materials the scene lacks left out (`//#if NAME` ... `//#else`
+//! ... `//#endif` lines), and the bounce stack sized by a constant. A scene pays only for what
+//! it contains, and pipelines are cached by the [`ShaderKey`].
+
+use crate::layout::{Packed, kind};
+
+const TYPES: &str = include_str!("../../shaders/types.wgsl");
+const BINDINGS: &str = include_str!("../../shaders/bindings.wgsl");
+const RNG: &str = include_str!("../../shaders/rng.wgsl");
+const INTERSECT: &str = include_str!("../../shaders/intersect.wgsl");
+const SHADE: &str = include_str!("../../shaders/shade.wgsl");
+const TRACE: &str = include_str!("../../shaders/trace.wgsl");
+const SAMPLES: &str = include_str!("../../shaders/samples.wgsl");
+
+/// What the trace shader is specialised to: which primitive kinds and material features occur
+/// in the scene, and how deep the bounce stack must be.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ShaderKey {
+    /// The scene has spheres.
+    pub spheres: bool,
+    /// The scene has planes.
+    pub planes: bool,
+    /// The scene has (hittable) triangles.
+    pub triangles: bool,
+    /// The scene has lights.
+    pub lights: bool,
+    /// Some object is a mirror or refractive and max_depth > 0: secondary rays exist.
+    pub secondary: bool,
+    /// Some object is refractive.
+    pub refractive: bool,
+    /// Some refractive object has `fresnel = true` (a hit may spawn two rays).
+    pub fresnel: bool,
+    /// Entries of the pending-ray stack: 1, or max_depth + 1 with fresnel materials.
+    pub stack_size: u32,
+}
+
+impl ShaderKey {
+    /// The key for a packed scene: only materials that some object uses count.
+    pub fn for_scene(p: &Packed) -> ShaderKey {
+        let used = p
+            .spheres
+            .iter()
+            .map(|s| s.material)
+            .chain(p.planes.iter().map(|s| s.material))
+            .chain(p.triangles.iter().map(|s| s.material))
+            .filter_map(|m| p.materials.get(m as usize));
+        let (mut mirror, mut refractive, mut fresnel) = (false, false, false);
+        for m in used {
+            mirror |= m.kind == kind::MIRROR;
+            refractive |= m.kind == kind::REFRACTIVE;
+            fresnel |= m.kind == kind::REFRACTIVE && m.fresnel != 0;
+        }
+        let depth = p.params.max_depth;
+        let secondary = (mirror || refractive) && depth > 0;
+        ShaderKey {
+            spheres: !p.spheres.is_empty(),
+            planes: !p.planes.is_empty(),
+            triangles: !p.triangles.is_empty(),
+            lights: !p.lights.is_empty(),
+            secondary,
+            refractive: secondary && refractive,
+            fresnel: secondary && fresnel,
+            stack_size: if secondary && fresnel { depth + 1 } else { 1 },
+        }
+    }
+
+    fn flags(&self) -> [(&'static str, bool); 7] {
+        [
+            ("SPHERES", self.spheres),
+            ("PLANES", self.planes),
+            ("TRIANGLES", self.triangles),
+            ("LIGHTS", self.lights),
+            ("SECONDARY", self.secondary),
+            ("REFRACTIVE", self.refractive),
+            ("FRESNEL", self.fresnel),
+        ]
+    }
+
+    /// Every key the host can produce, up to the stack size (which only changes a constant):
+    /// for validating all variants in tests.
+    pub fn all(stack_sizes: &[u32]) -> Vec<ShaderKey> {
+        let mut keys = Vec::new();
+        for bits in 0u32..128 {
+            let b = |i: u32| bits & (1 << i) != 0;
+            let (secondary, refractive, fresnel) = (b(4), b(5), b(6));
+            // refractive needs secondary, fresnel needs refractive: skip impossible keys.
+            if (refractive && !secondary) || (fresnel && !refractive) {
+                continue;
+            }
+            for &stack_size in stack_sizes {
+                if !fresnel && stack_size != 1 {
+                    continue;
+                }
+                keys.push(ShaderKey {
+                    spheres: b(0),
+                    planes: b(1),
+                    triangles: b(2),
+                    lights: b(3),
+                    secondary,
+                    refractive,
+                    fresnel,
+                    stack_size,
+                });
+            }
+        }
+        keys
+    }
+}
+
+/// The trace shader's source for `key`.
+pub fn trace_source(key: &ShaderKey) -> String {
+    let mut src = format!(
+        "// Composed by whitted for {key:?}\nconst STACK_SIZE: u32 = {}u;\n",
+        key.stack_size
+    );
+    for part in [TYPES, BINDINGS, RNG, INTERSECT, SHADE, TRACE] {
+        src.push_str(&preprocess(part, &key.flags()));
+        src.push('\n');
+    }
+    src
+}
+
+/// The source of the sample-position entry point (rng.wgsl and its own bindings).
+pub fn samples_source() -> String {
+    format!("{RNG}\n{SAMPLES}")
+}
+
+/// Keeps or drops the lines between `//#if NAME`, `//#else` and `//#endif` (nestable).
+/// The directives are trusted input (our own shader files); an unknown name counts as false.
+fn preprocess(src: &str, flags: &[(&str, bool)]) -> String {
+    let mut out = String::with_capacity(src.len());
+    // Each open block: (whether its condition holds, whether the enclosing text is kept).
+    let mut stack: Vec<(bool, bool)> = Vec::new();
+    let mut keep = true;
+    for line in src.lines() {
+        let t = line.trim();
+        if let Some(name) = t.strip_prefix("//#if ") {
+            let cond = flags.iter().any(|(n, v)| *n == name.trim() && *v);
+            stack.push((cond, keep));
+            keep = keep && cond;
+        } else if t == "//#else" {
+            if let Some(&(cond, outer)) = stack.last() {
+                keep = outer && !cond;
+            }
+        } else if t == "//#endif" {
+            if let Some((_, outer)) = stack.pop() {
+                keep = outer;
+            }
+        } else if keep {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn preprocess_keeps_the_taken_branches() {
+        let src = "a\n//#if X\nb\n//#if Y\nc\n//#else\nd\n//#endif\n//#else\ne\n//#endif\nf\n";
+        assert_eq!(
+            preprocess(src, &[("X", true), ("Y", false)]),
+            "a\nb\nd\nf\n"
+        );
+        assert_eq!(preprocess(src, &[("X", true), ("Y", true)]), "a\nb\nc\nf\n");
+        assert_eq!(preprocess(src, &[("X", false), ("Y", true)]), "a\ne\nf\n");
+    }
+}

@@ -1,0 +1,263 @@
+//! The only place where GPU bytes are defined: `#[repr(C)]` Pod structs with the same names and
+//! fields as those of `shaders/types.wgsl`, every padding field explicit, and [`pack`], which
+//! turns a [`Scene`] into them.
+//!
+//! Positions are made camera-relative in f64 before they are rounded to f32: a scene far from
+//! the origin keeps the precision of one near it, since what matters to the image is where
+//! things are relative to the eye.
+#![allow(unsafe_code)] // bytemuck's derives emit `unsafe impl Pod`; they check the layout.
+
+use bytemuck::{Pod, Zeroable};
+use glam::DVec3;
+
+use crate::scene::{MaterialKind, Scene, Shape};
+use crate::{Error, Result};
+
+/// Per-render settings and the camera frame, one uniform read by the trace shader.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+#[allow(missing_docs)]
+pub struct Params {
+    pub right: [f32; 3],
+    pub tan_half_fov: f32,
+    pub up: [f32; 3],
+    /// width / height
+    pub aspect: f32,
+    pub forward: [f32; 3],
+    pub _pad0: u32,
+    pub background: [f32; 3],
+    pub _pad1: u32,
+    pub ambient: [f32; 3],
+    pub _pad2: u32,
+    pub width: u32,
+    pub height: u32,
+    pub samples: u32,
+    pub max_depth: u32,
+    /// The tile this dispatch covers: its top-left pixel and size.
+    pub tile_x: u32,
+    pub tile_y: u32,
+    pub tile_w: u32,
+    pub tile_h: u32,
+    pub n_spheres: u32,
+    pub n_planes: u32,
+    pub n_triangles: u32,
+    pub n_lights: u32,
+    /// This dispatch traces samples `sample_start .. sample_start + sample_count`.
+    pub sample_start: u32,
+    pub sample_count: u32,
+    pub _pad3: u32,
+    pub _pad4: u32,
+}
+
+/// What one dispatch leaves for one pixel: the sum of the colours of the samples it traced,
+/// the rays it traced and the loop iterations it ran.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+#[allow(missing_docs)]
+pub struct PixelOut {
+    pub sum: [f32; 3],
+    pub rays: u32,
+    pub loops: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+/// A sphere (camera-relative centre).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+#[allow(missing_docs)]
+pub struct Sphere {
+    pub center: [f32; 3],
+    pub radius: f32,
+    pub material: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+/// An infinite plane (camera-relative point, unit normal).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+#[allow(missing_docs)]
+pub struct Plane {
+    pub point: [f32; 3],
+    pub material: u32,
+    pub normal: [f32; 3],
+    pub _pad0: u32,
+}
+
+/// A triangle (camera-relative vertices) with its unit winding normal, computed in f64.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+#[allow(missing_docs)]
+pub struct Triangle {
+    pub v0: [f32; 3],
+    pub material: u32,
+    pub v1: [f32; 3],
+    pub _pad0: u32,
+    pub v2: [f32; 3],
+    pub _pad1: u32,
+    pub normal: [f32; 3],
+    pub _pad2: u32,
+}
+
+/// A material; `kind` is 0 diffuse, 1 mirror, 2 refractive.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+#[allow(missing_docs)]
+pub struct Material {
+    pub color: [f32; 3],
+    pub kind: u32,
+    pub tint: [f32; 3],
+    pub ior: f32,
+    pub ambient: f32,
+    pub diffuse: f32,
+    pub specular: f32,
+    pub shininess: f32,
+    pub shadow: u32,
+    pub fresnel: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+}
+
+/// A point light (camera-relative position) with radiance = color * intensity.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+#[allow(missing_docs)]
+pub struct Light {
+    pub position: [f32; 3],
+    pub _pad0: u32,
+    pub radiance: [f32; 3],
+    pub _pad1: u32,
+}
+
+/// Material kind codes shared with the shader (`KIND_*` in types.wgsl).
+pub mod kind {
+    /// Local term only.
+    pub const DIFFUSE: u32 = 0;
+    /// Reflects.
+    pub const MIRROR: u32 = 1;
+    /// Refracts (and reflects under total internal reflection or with fresnel).
+    pub const REFRACTIVE: u32 = 2;
+}
+
+/// A scene in GPU form. `params` has the tile fields zeroed; the renderer sets them.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Packed {
+    /// Settings, camera frame and object counts.
+    pub params: Params,
+    /// All materials, indexed by the primitives' `material`.
+    pub materials: Vec<Material>,
+    /// All lights.
+    pub lights: Vec<Light>,
+    /// All spheres.
+    pub spheres: Vec<Sphere>,
+    /// All planes.
+    pub planes: Vec<Plane>,
+    /// All triangles that can be hit (degenerate ones, which never are, are left out).
+    pub triangles: Vec<Triangle>,
+}
+
+fn f3(v: DVec3) -> [f32; 3] {
+    v.as_vec3().to_array()
+}
+
+/// Packs a (valid) scene, every position relative to the camera.
+pub fn pack(scene: &Scene) -> Result<Packed> {
+    scene.validate()?;
+    let basis = scene
+        .camera
+        .basis()
+        .map_err(|e| Error::Invalid(format!("camera: {e}")))?;
+    let eye = scene.camera.position;
+    let r = &scene.render;
+    let mut p = Packed {
+        params: Params {
+            right: f3(basis.right),
+            tan_half_fov: basis.tan_half_fov as f32,
+            up: f3(basis.up),
+            aspect: (r.width as f64 / r.height as f64) as f32,
+            forward: f3(basis.forward),
+            background: f3(r.background),
+            ambient: f3(r.ambient),
+            width: r.width,
+            height: r.height,
+            samples: r.samples,
+            max_depth: r.max_depth,
+            ..Params::default()
+        },
+        ..Packed::default()
+    };
+    p.materials = scene
+        .materials
+        .iter()
+        .map(|m| {
+            let (kind, ior, fresnel) = match m.kind {
+                MaterialKind::Diffuse => (kind::DIFFUSE, 1.0, false),
+                MaterialKind::Mirror => (kind::MIRROR, 1.0, false),
+                MaterialKind::Refractive { ior, fresnel } => (kind::REFRACTIVE, ior, fresnel),
+            };
+            Material {
+                color: f3(m.color),
+                kind,
+                tint: f3(m.tint),
+                ior: ior as f32,
+                ambient: m.ambient as f32,
+                diffuse: m.diffuse as f32,
+                specular: m.specular as f32,
+                shininess: m.shininess as f32,
+                shadow: m.shadow as u32,
+                fresnel: fresnel as u32,
+                ..Material::default()
+            }
+        })
+        .collect();
+    p.lights = scene
+        .lights
+        .iter()
+        .map(|l| Light {
+            position: f3(l.position - eye),
+            radiance: f3(l.radiance()),
+            ..Light::default()
+        })
+        .collect();
+    for o in &scene.objects {
+        let material = o.material.0 as u32;
+        match &o.shape {
+            Shape::Sphere { center, radius } => p.spheres.push(Sphere {
+                center: f3(*center - eye),
+                radius: *radius as f32,
+                material,
+                ..Sphere::default()
+            }),
+            Shape::Plane { point, normal } => p.planes.push(Plane {
+                point: f3(*point - eye),
+                material,
+                normal: f3(normal.normalize()),
+                ..Plane::default()
+            }),
+            Shape::Triangle {
+                vertices: [a, b, c],
+            } => {
+                let n = (*b - *a).cross(*c - *a);
+                if n.length_squared() == 0.0 || !n.is_finite() {
+                    continue;
+                }
+                p.triangles.push(Triangle {
+                    v0: f3(*a - eye),
+                    material,
+                    v1: f3(*b - eye),
+                    v2: f3(*c - eye),
+                    normal: f3(n.normalize()),
+                    ..Triangle::default()
+                });
+            }
+        }
+    }
+    p.params.n_spheres = p.spheres.len() as u32;
+    p.params.n_planes = p.planes.len() as u32;
+    p.params.n_triangles = p.triangles.len() as u32;
+    p.params.n_lights = p.lights.len() as u32;
+    Ok(p)
+}

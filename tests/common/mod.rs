@@ -1,0 +1,118 @@
+//! Shared test helpers: the one GPU of a test binary (or a loud failure without one), and the
+//! CPU-vs-GPU parity check with its thresholds and failure images.
+#![allow(dead_code)] // each test binary uses its own subset
+
+use std::path::PathBuf;
+use std::sync::OnceLock;
+
+use whitted::image::{Difference, difference, difference_image};
+use whitted::{GpuRenderer, Image, Scene};
+
+/// Share of pixels that must be within 1/255 of the CPU reference on every channel. Set on
+/// llvmpipe (LLVM 15.0.6, 256 bits), Mesa 22.3.6, Vulkan, wgpu 30: the rest are the discrete
+/// flips where f32 and f64 round to different sides of a silhouette, a shadow edge or a
+/// total-internal-reflection boundary.
+pub const MIN_SHARE_WITHIN_1_255: f64 = 0.999;
+
+/// The GPU renderer shared by the tests of one binary; `None` only when WHITTED_SKIP_GPU=1
+/// asks to skip (the caller then prints "skipped"). Without an adapter the test fails.
+pub fn gpu() -> Option<&'static GpuRenderer> {
+    static GPU: OnceLock<Result<GpuRenderer, String>> = OnceLock::new();
+    if std::env::var("WHITTED_SKIP_GPU").as_deref() == Ok("1") {
+        return None;
+    }
+    match GPU.get_or_init(|| GpuRenderer::new().map_err(|e| e.to_string())) {
+        Ok(g) => Some(g),
+        Err(e) => panic!(
+            "no GPU adapter for the GPU tests: {e}\n(set WHITTED_SKIP_GPU=1 to skip them explicitly)"
+        ),
+    }
+}
+
+/// Runs `body` with the GPU, or prints that the test was skipped on request.
+pub fn with_gpu(test: &str, body: impl FnOnce(&GpuRenderer)) {
+    match gpu() {
+        Some(g) => body(g),
+        None => eprintln!("{test}: skipped (WHITTED_SKIP_GPU=1)"),
+    }
+}
+
+/// Where failure images go: `target/tmp/parity/`.
+pub fn artifacts_dir() -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("parity");
+    let _ = std::fs::create_dir_all(&dir);
+    dir
+}
+
+/// Whether `d` meets the parity thresholds; the reason when not.
+pub fn parity_verdict(d: &Difference) -> Result<(), String> {
+    if d.non_finite_a > 0 || d.non_finite_b > 0 {
+        return Err(format!(
+            "{} NaN/Inf pixels in the reference, {} on the GPU",
+            d.non_finite_a, d.non_finite_b
+        ));
+    }
+    if d.share_within_1_255() < MIN_SHARE_WITHIN_1_255 {
+        return Err(format!(
+            "only {:.4}% of pixels within 1/255 (need {:.1}%)",
+            100.0 * d.share_within_1_255(),
+            100.0 * MIN_SHARE_WITHIN_1_255
+        ));
+    }
+    Ok(())
+}
+
+/// Writes expected | actual | difference PNGs for `name` and returns their paths.
+pub fn write_failure_images(name: &str, expected: &Image, actual: &Image) -> Vec<PathBuf> {
+    let dir = artifacts_dir();
+    let mut paths = Vec::new();
+    let diff = difference_image(expected, actual, 0.1).expect("same size");
+    for (suffix, img) in [
+        ("expected", expected),
+        ("actual", actual),
+        ("difference", &diff),
+    ] {
+        let p = dir.join(format!("{name}-{suffix}.png"));
+        if img.save(&p).is_ok() {
+            paths.push(p);
+        }
+    }
+    paths
+}
+
+/// Renders `scene` on both backends and compares the GPU image with the reference.
+pub fn render_both(gpu: &GpuRenderer, scene: &Scene) -> (Image, Image, Difference) {
+    let (expected, _) = whitted::cpu::render(scene).expect("CPU render");
+    let (actual, _) = gpu.render(scene).expect("GPU render");
+    let d = difference(&expected, &actual).expect("same size");
+    (expected, actual, d)
+}
+
+/// Asserts GPU-vs-CPU parity on `scene`, printing the figures; on failure writes the images.
+pub fn assert_parity(gpu: &GpuRenderer, name: &str, scene: &Scene) -> Difference {
+    let (expected, actual, d) = render_both(gpu, scene);
+    report(name, &d);
+    if let Err(why) = parity_verdict(&d) {
+        let paths = write_failure_images(name, &expected, &actual);
+        panic!("{name}: GPU differs from the CPU reference: {why}; images: {paths:?}");
+    }
+    d
+}
+
+pub fn report(name: &str, d: &Difference) {
+    eprintln!(
+        "{name}: {} px, {} over 1/255 ({:.4}%), {} over 0.1, max {:.5}, rmse {:.6}",
+        d.pixels,
+        d.over_1_255,
+        100.0 * (1.0 - d.share_within_1_255()),
+        d.over_0_1,
+        d.max_abs,
+        d.rmse
+    );
+}
+
+/// A scene file of tests/scenes/.
+pub fn scene(rel: &str) -> Scene {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/").to_string() + rel;
+    Scene::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}

@@ -1,0 +1,245 @@
+//! GPU against the CPU reference on lavapipe (or whatever adapter wgpu picks): the built-in
+//! Cornell box and small scenes that cover each feature, a negative control that proves the
+//! comparison can fail, and the sample positions bit for bit.
+//!
+//! Without an adapter these tests fail; WHITTED_SKIP_GPU=1 reports them as skipped.
+
+mod common;
+
+use common::{assert_parity, parity_verdict, render_both, report, scene, with_gpu};
+use whitted::{Scene, Shape};
+
+fn cornell(size: u32) -> Scene {
+    let mut s = Scene::builtin("cornell").unwrap();
+    s.render.width = size;
+    s.render.height = size;
+    s
+}
+
+#[test]
+fn cornell_box_256() {
+    with_gpu("cornell_box_256", |gpu| {
+        assert_parity(gpu, "cornell_256", &cornell(256));
+    });
+}
+
+#[test]
+fn mirror_chain() {
+    with_gpu("mirror_chain", |gpu| {
+        assert_parity(gpu, "mirror_chain", &scene("parity/mirror_chain.toml"));
+    });
+}
+
+#[test]
+fn refraction_into_and_out_of_spheres_and_boxes() {
+    with_gpu("glass_in_out", |gpu| {
+        assert_parity(gpu, "glass_in_out", &scene("parity/glass_in_out.toml"));
+    });
+}
+
+#[test]
+fn total_internal_reflection() {
+    with_gpu("total_internal", |gpu| {
+        assert_parity(gpu, "total_internal", &scene("parity/total_internal.toml"));
+    });
+}
+
+#[test]
+fn fresnel_ray_trees() {
+    with_gpu("fresnel", |gpu| {
+        assert_parity(gpu, "fresnel", &scene("parity/fresnel.toml"));
+    });
+}
+
+#[test]
+fn triangles_and_planes() {
+    with_gpu("triangles_planes", |gpu| {
+        assert_parity(
+            gpu,
+            "triangles_planes",
+            &scene("parity/triangles_planes.toml"),
+        );
+    });
+}
+
+#[test]
+fn supersampling() {
+    with_gpu("supersampled", |gpu| {
+        assert_parity(gpu, "supersampled", &scene("parity/supersampled.toml"));
+    });
+}
+
+#[test]
+fn every_depth_and_an_empty_scene() {
+    with_gpu("depths", |gpu| {
+        // 256 pixels wide: the box's corner edges run through pixel centres exactly (the camera
+        // is symmetric), and those ties flip between walls; at 64x64 they alone are 0.4%.
+        for depth in [0, 1, 2, 64] {
+            let mut s = cornell(256);
+            s.render.max_depth = depth;
+            assert_parity(gpu, &format!("cornell_depth_{depth}"), &s);
+        }
+        let mut empty = Scene::from_toml_str(
+            "[camera]\n[render]\nbackground = [0.2, 0.4, 0.6]\n",
+            "empty",
+        )
+        .unwrap();
+        empty.render.width = 16;
+        empty.render.height = 16;
+        let (image, stats) = gpu.render(&empty).unwrap();
+        assert!(image.pixels.iter().all(|p| *p == [0.2, 0.4, 0.6]));
+        assert_eq!(stats.rays, 256);
+    });
+}
+
+/// The negative control: the comparison must fail against a scene whose mirror sphere moved
+/// by 5% of its radius (0.02 units), or a passing parity test would prove nothing.
+#[test]
+fn negative_control_a_sphere_moved_by_five_percent_of_its_radius_fails() {
+    with_gpu("negative_control", |gpu| {
+        let reference = cornell(256);
+        let mut moved = reference.clone();
+        let mut n = 0;
+        for o in &mut moved.objects {
+            if let Shape::Sphere { center, radius } = &mut o.shape
+                && center.x < 0.0
+            {
+                center.x += 0.05 * *radius;
+                n += 1;
+            }
+        }
+        assert_eq!(n, 1);
+        let (expected, _) = whitted::cpu::render(&reference).unwrap();
+        let (actual, _) = gpu.render(&moved).unwrap();
+        let d = whitted::image::difference(&expected, &actual).unwrap();
+        report("negative_control", &d);
+        assert!(
+            parity_verdict(&d).is_err(),
+            "the parity check passed an image with a moved sphere"
+        );
+        // And the unmoved scene passes the same check on the same renderer.
+        let (_, _, same) = render_both(gpu, &reference);
+        assert!(parity_verdict(&same).is_ok());
+    });
+}
+
+#[test]
+fn sample_positions_match_the_cpu_bit_for_bit() {
+    with_gpu("sample_positions", |gpu| {
+        let pixels: Vec<u32> = (0..64)
+            .map(|i| i * 7919 + 13)
+            .chain([0, u32::MAX])
+            .collect();
+        for samples in [1u32, 2, 3, 4, 7, 16, 64, 100, 4096] {
+            let pixels = if samples > 100 {
+                &pixels[..4]
+            } else {
+                &pixels[..]
+            };
+            let gpu_offsets = gpu.sample_offsets(pixels, samples).unwrap();
+            let mut i = 0;
+            for &p in pixels {
+                for s in 0..samples {
+                    let (cx, cy) = whitted::sample::sample_offset(p, s, samples);
+                    let (gx, gy) = gpu_offsets[i];
+                    assert_eq!(
+                        (cx.to_bits(), cy.to_bits()),
+                        (gx.to_bits(), gy.to_bits()),
+                        "pixel {p} sample {s}/{samples}: cpu ({cx}, {cy}) gpu ({gx}, {gy})"
+                    );
+                    i += 1;
+                }
+            }
+            assert_eq!(i, gpu_offsets.len());
+        }
+    });
+}
+
+#[test]
+fn tiles_and_sample_chunks_cover_the_image_exactly_once() {
+    with_gpu("tiles", |gpu| {
+        // Many samples make small tiles and, on llvmpipe, several dispatches per tile; the last
+        // tile of this image is a partial one.
+        let mut s = cornell(200);
+        s.render.height = 10;
+        s.render.samples = 1000;
+        s.render.max_depth = 1;
+        let plan = gpu.plan(&s).unwrap();
+        assert!(plan.tile_h < 10 && 10 % plan.tile_h != 0, "{plan:?}");
+        assert!(
+            plan.loop_cap.is_none() || plan.samples_per_dispatch < 1000,
+            "{plan:?}"
+        );
+        let (expected, cpu_stats) = whitted::cpu::render(&s).unwrap();
+        let (actual, gpu_stats) = gpu.render(&s).unwrap();
+        let d = whitted::image::difference(&expected, &actual).unwrap();
+        report("tiles_1000spp", &d);
+        assert!(d.max_abs < 1e-3, "{d:?}");
+        // Every camera sample traced once: ray counts agree up to shadow-edge flips.
+        let diff = cpu_stats.rays.abs_diff(gpu_stats.rays);
+        assert!(
+            diff * 10_000 < cpu_stats.rays,
+            "{cpu_stats:?} vs {gpu_stats:?}"
+        );
+    });
+}
+
+/// llvmpipe silently ends shader loops after 65535 iterations per invocation; before the
+/// renderer split samples across dispatches, this image came out 30-60% too dark.
+#[test]
+fn llvmpipe_loop_cap_does_not_darken_many_sample_renders() {
+    with_gpu("loop_cap", |gpu| {
+        let mut s = cornell(16);
+        s.render.samples = 2048;
+        s.render.max_depth = 1;
+        let (expected, _) = whitted::cpu::render(&s).unwrap();
+        let (actual, _) = gpu.render(&s).unwrap();
+        let d = whitted::image::difference(&expected, &actual).unwrap();
+        report("loop_cap_2048spp", &d);
+        assert!(d.max_abs < 1e-3, "{d:?}");
+
+        // A fresnel ray tree deeper than the plan's guess: dispatches near the cap are re-run
+        // with fewer samples, and the image still matches.
+        let mut deep = scene("parity/fresnel.toml");
+        deep.render.width = 24;
+        deep.render.height = 24;
+        deep.render.samples = 64;
+        deep.render.max_depth = 12;
+        assert_parity(gpu, "fresnel_depth_12", &deep);
+    });
+}
+
+#[test]
+fn a_sample_too_heavy_for_the_loop_cap_is_refused_not_darkened() {
+    with_gpu("heavy_sample", |gpu| {
+        let mut s = Scene::new();
+        s.render.width = 8;
+        s.render.height = 8;
+        let m = s.add_material(whitted::Material::new("m", whitted::MaterialKind::Diffuse));
+        for i in 0..5000 {
+            let x = (i % 100) as f64 * 0.02 - 1.0;
+            let y = (i / 100) as f64 * 0.04 - 1.0;
+            let v = |dx: f64, dy: f64| glam::DVec3::new(x + dx, y + dy, -2.0);
+            s.add_object(
+                Shape::Triangle {
+                    vertices: [v(0.0, 0.0), v(0.02, 0.0), v(0.0, 0.04)],
+                },
+                m,
+            );
+        }
+        for i in 0..8 {
+            s.add_light(whitted::Light::new(glam::DVec3::new(i as f64, 2.0, 2.0)));
+        }
+        match (gpu.loop_cap(), gpu.render(&s)) {
+            (Some(_), Err(whitted::Error::Limits(msg))) => {
+                eprintln!("refused as expected: {msg}");
+                assert!(msg.contains("loop"), "{msg}");
+            }
+            (Some(_), other) => panic!("expected a Limits error, got {:?}", other.map(|r| r.1)),
+            (None, result) => {
+                let (img, _) = result.expect("adapters without a loop cap render it");
+                assert_eq!(img.non_finite_count(), 0);
+            }
+        }
+    });
+}
