@@ -140,12 +140,17 @@ fn render(args: RenderArgs) -> Result<()> {
     };
     image.save(&args.output)?;
     println!(
-        "{backend} {}x{} {} spp depth {}: {:.3} s, {} rays, {:.2} Mrays/s -> {}",
+        "{backend} {}x{} {} spp depth {}: {:.3} s{}, {} rays, {:.2} Mrays/s -> {}",
         r.width,
         r.height,
         r.samples,
         r.max_depth,
         stats.elapsed.as_secs_f64(),
+        if args.backend == Backend::Gpu {
+            format!(" (shader compile {:.3} s)", stats.setup.as_secs_f64())
+        } else {
+            String::new()
+        },
         stats.rays,
         stats.mrays_per_s(),
         args.output.display()

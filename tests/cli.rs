@@ -145,3 +145,64 @@ fn help_explains_the_commands() {
         assert!(help.contains(word), "{word} missing from:\n{help}");
     }
 }
+
+#[test]
+fn renders_on_the_gpu_by_default() {
+    if std::env::var("WHITTED_SKIP_GPU").as_deref() == Ok("1") {
+        eprintln!("renders_on_the_gpu_by_default: skipped (WHITTED_SKIP_GPU=1)");
+        return;
+    }
+    let dir = temp_dir("gpu");
+    let out = dir.join("g.png");
+    let o = whitted(&[
+        "render",
+        "--width",
+        "32",
+        "--height",
+        "24",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        o.status.success(),
+        "no GPU adapter? (set WHITTED_SKIP_GPU=1 to skip) {}",
+        stderr(&o)
+    );
+    let summary = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        summary.starts_with("gpu [") && summary.contains("32x24"),
+        "{summary}"
+    );
+    assert!(
+        stderr(&o).is_empty(),
+        "stderr should be quiet: {}",
+        stderr(&o)
+    );
+    let img = whitted::Image::open(&out).unwrap();
+    assert_eq!((img.width, img.height), (32, 24));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn without_an_adapter_the_gpu_backend_says_how_to_get_one() {
+    let dir = temp_dir("noadapter");
+    let out = dir.join("keep.png");
+    std::fs::write(&out, b"precious").unwrap();
+    for (key, value) in [
+        ("WGPU_ADAPTER_NAME", "no-such-adapter-anywhere"),
+        ("WGPU_BACKEND", "metal"),
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_whitted"))
+            .args(["render", "-o", out.to_str().unwrap()])
+            .env(key, value)
+            .output()
+            .unwrap();
+        let err = assert_one_line_error(&o);
+        assert!(err.contains("adapter"), "{key}: {err}");
+        if key == "WGPU_BACKEND" {
+            assert!(err.contains("mesa-vulkan-drivers"), "{err}");
+        }
+        assert_eq!(std::fs::read(&out).unwrap(), b"precious");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,0 +1,271 @@
+//! Host and shader cannot drift apart: every struct shared with Rust has, in naga's layout of
+//! the composed WGSL, the size and member offsets of the #[repr(C)] Rust struct; and every
+//! shader variant the host can compose parses and validates. No GPU needed.
+
+use std::mem::{offset_of, size_of};
+
+use naga::proc::Layouter;
+use naga::valid::{Capabilities, ValidationFlags, Validator};
+use whitted::gpu::{ShaderKey, shader};
+use whitted::layout;
+
+fn parse(src: &str) -> naga::Module {
+    naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(src)))
+}
+
+fn validate(module: &naga::Module, src: &str) {
+    Validator::new(ValidationFlags::all(), Capabilities::empty())
+        .validate(module)
+        .unwrap_or_else(|e| panic!("{}", e.emit_to_string(src)));
+}
+
+/// (size, [(member, offset)]) of the WGSL struct `name`, from naga's Layouter.
+fn wgsl_layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
+    let mut layouter = Layouter::default();
+    layouter.update(module.to_ctx()).expect("layout");
+    let (handle, ty) = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("no struct {name} in the shader"));
+    let naga::TypeInner::Struct { members, .. } = &ty.inner else {
+        panic!("{name} is not a struct");
+    };
+    let members = members
+        .iter()
+        .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+        .collect();
+    (layouter[handle].size, members)
+}
+
+macro_rules! rust_layout {
+    ($t:ty { $($f:ident),* $(,)? }) => {
+        (
+            size_of::<$t>() as u32,
+            vec![$((stringify!($f).to_string(), offset_of!($t, $f) as u32)),*],
+        )
+    };
+}
+
+fn full_key() -> ShaderKey {
+    ShaderKey {
+        spheres: true,
+        planes: true,
+        triangles: true,
+        lights: true,
+        secondary: true,
+        refractive: true,
+        fresnel: true,
+        stack_size: 6,
+    }
+}
+
+#[test]
+fn shared_structs_have_the_same_layout_on_both_sides() {
+    let src = shader::trace_source(&full_key());
+    let module = parse(&src);
+    let cases = [
+        (
+            "Params",
+            rust_layout!(layout::Params {
+                right,
+                tan_half_fov,
+                up,
+                aspect,
+                forward,
+                _pad0,
+                background,
+                _pad1,
+                ambient,
+                _pad2,
+                width,
+                height,
+                samples,
+                max_depth,
+                tile_x,
+                tile_y,
+                tile_w,
+                tile_h,
+                n_spheres,
+                n_planes,
+                n_triangles,
+                n_lights,
+                sample_start,
+                sample_count,
+                _pad3,
+                _pad4,
+            }),
+        ),
+        (
+            "Sphere",
+            rust_layout!(layout::Sphere {
+                center,
+                radius,
+                material,
+                _pad0,
+                _pad1,
+                _pad2
+            }),
+        ),
+        (
+            "Plane",
+            rust_layout!(layout::Plane {
+                point,
+                material,
+                normal,
+                _pad0
+            }),
+        ),
+        (
+            "Triangle",
+            rust_layout!(layout::Triangle {
+                v0,
+                material,
+                v1,
+                _pad0,
+                v2,
+                _pad1,
+                normal,
+                _pad2
+            }),
+        ),
+        (
+            "Material",
+            rust_layout!(layout::Material {
+                color,
+                kind,
+                tint,
+                ior,
+                ambient,
+                diffuse,
+                specular,
+                shininess,
+                shadow,
+                fresnel,
+                _pad0,
+                _pad1
+            }),
+        ),
+        (
+            "Light",
+            rust_layout!(layout::Light {
+                position,
+                _pad0,
+                radiance,
+                _pad1
+            }),
+        ),
+        (
+            "PixelOut",
+            rust_layout!(layout::PixelOut {
+                sum,
+                rays,
+                loops,
+                _pad0,
+                _pad1,
+                _pad2
+            }),
+        ),
+    ];
+    for (name, rust) in cases {
+        assert_eq!(wgsl_layout(&module, name), rust, "struct {name}");
+    }
+}
+
+#[test]
+fn the_layout_check_notices_a_drift() {
+    // Negative control: the same comparison on a WGSL struct with one member moved.
+    let src = shader::trace_source(&full_key()).replace(
+        "struct Light {\n    position: vec3<f32>,\n    _pad0: u32,",
+        "struct Light {\n    _pad0: u32,\n    position: vec3<f32>,",
+    );
+    let module = parse(&src);
+    let rust = rust_layout!(layout::Light {
+        position,
+        _pad0,
+        radiance,
+        _pad1
+    });
+    assert_ne!(wgsl_layout(&module, "Light"), rust);
+}
+
+#[test]
+fn every_shader_variant_parses_and_validates() {
+    let keys = ShaderKey::all(&[1, 2, 65]);
+    assert!(keys.len() > 40, "{}", keys.len());
+    for key in keys {
+        let src = shader::trace_source(&key);
+        let module = parse(&src);
+        validate(&module, &src);
+        // Code for a missing primitive kind is left out, bindings and all.
+        assert_eq!(
+            src.contains("var<storage, read> spheres"),
+            key.spheres,
+            "{key:?}"
+        );
+        assert_eq!(
+            src.contains("var<storage, read> triangles"),
+            key.triangles,
+            "{key:?}"
+        );
+        assert_eq!(
+            src.contains("fn refract_dir") && src.contains("r.ok"),
+            key.refractive,
+            "{key:?}"
+        );
+    }
+    let src = shader::samples_source();
+    validate(&parse(&src), &src);
+}
+
+#[test]
+fn keys_follow_the_scene() {
+    let mut cornell = whitted::Scene::builtin("cornell").unwrap();
+    let key = ShaderKey::for_scene(&layout::pack(&cornell).unwrap());
+    assert_eq!(
+        key,
+        ShaderKey {
+            spheres: true,
+            planes: false,
+            triangles: true,
+            lights: true,
+            secondary: true,
+            refractive: true,
+            fresnel: false,
+            stack_size: 1,
+        }
+    );
+    cornell.render.max_depth = 0;
+    let key = ShaderKey::for_scene(&layout::pack(&cornell).unwrap());
+    assert!(!key.secondary && !key.refractive);
+    let fresnel = whitted::Scene::load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/scenes/parity/fresnel.toml"
+    ))
+    .unwrap();
+    let key = ShaderKey::for_scene(&layout::pack(&fresnel).unwrap());
+    assert!(key.fresnel);
+    assert_eq!(key.stack_size, fresnel.render.max_depth + 1);
+}
+
+#[test]
+fn packing_is_camera_relative_in_f64() {
+    let mut s = whitted::Scene::builtin("cornell").unwrap();
+    let near = layout::pack(&s).unwrap();
+    let shift = glam::DVec3::new(1e5, -2e5, 3e5);
+    s.camera.position += shift;
+    s.camera.look_at += shift;
+    for o in &mut s.objects {
+        match &mut o.shape {
+            whitted::Shape::Sphere { center, .. } => *center += shift,
+            whitted::Shape::Plane { point, .. } => *point += shift,
+            whitted::Shape::Triangle { vertices } => vertices.iter_mut().for_each(|v| *v += shift),
+        }
+    }
+    for l in &mut s.lights {
+        l.position += shift;
+    }
+    let far = layout::pack(&s).unwrap();
+    // The shift is exactly representable, so the camera-relative f32 data are identical.
+    assert_eq!(near, far);
+}
