@@ -333,18 +333,7 @@ impl GpuRenderer {
         if !p.triangles.is_empty() {
             buffers.push((5, self.storage("triangles", &p.triangles)?));
         }
-        let output = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("output"),
-            size: tile_bytes,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("readback"),
-            size: tile_bytes,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let output = Output::new(&self.device, "output", tile_bytes);
         let mut entries = vec![wgpu::BindGroupEntry {
             binding: 0,
             resource: params_buf.as_entire_binding(),
@@ -357,7 +346,7 @@ impl GpuRenderer {
         }
         entries.push(wgpu::BindGroupEntry {
             binding: 6,
-            resource: output.as_entire_binding(),
+            resource: output.buffer.as_entire_binding(),
         });
         let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("trace"),
@@ -389,22 +378,10 @@ impl GpuRenderer {
                     };
                     self.queue
                         .write_buffer(&params_buf, 0, bytemuck::bytes_of(&params));
-                    let mut encoder = self
-                        .device
-                        .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
-                    {
-                        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                            label: Some("trace"),
-                            timestamp_writes: None,
-                        });
-                        pass.set_pipeline(pipeline);
-                        pass.set_bind_group(0, &bind_group, &[]);
-                        pass.dispatch_workgroups(w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP), 1);
-                    }
+                    let groups = [w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP)];
                     let used = w as u64 * h as u64 * out_size;
-                    encoder.copy_buffer_to_buffer(&output, 0, &staging, 0, used);
-                    self.queue.submit([encoder.finish()]);
-                    let out: Vec<layout::PixelOut> = self.read_back(&staging, used)?;
+                    let out: Vec<layout::PixelOut> =
+                        self.dispatch(pipeline, &bind_group, groups, &output, used)?;
                     let most = out.iter().map(|o| o.loops).max().unwrap_or(0);
                     if let Some(cap) = plan.loop_cap
                         && most >= cap / 2
@@ -446,6 +423,29 @@ impl GpuRenderer {
             pixels: sums.iter().map(|s| s.map(|v| (v / n) as f32)).collect(),
         };
         Ok((image, rays))
+    }
+
+    /// Runs one dispatch of `groups` workgroups and reads the first `len` bytes of its output.
+    fn dispatch<T: bytemuck::Pod>(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        bind_group: &wgpu::BindGroup,
+        groups: [u32; 2],
+        out: &Output,
+        len: u64,
+    ) -> Result<Vec<T>> {
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, bind_group, &[]);
+            pass.dispatch_workgroups(groups[0], groups[1], 1);
+        }
+        encoder.copy_buffer_to_buffer(&out.buffer, 0, &out.staging, 0, len);
+        self.queue.submit([encoder.finish()]);
+        self.read_back(&out.staging, len)
     }
 
     /// Waits for the queue, maps `len` bytes of `buf` and copies them out.
@@ -502,18 +502,7 @@ impl GpuRenderer {
             });
         let pixel_buf = self.storage("pixels", pixels)?;
         let bytes = n as u64 * 8;
-        let out = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("positions"),
-            size: bytes,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("positions readback"),
-            size: bytes,
-            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
+        let out = Output::new(&self.device, "positions", bytes);
         let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("samples"),
             layout: &pipeline.get_bind_group_layout(0),
@@ -528,26 +517,39 @@ impl GpuRenderer {
                 },
                 wgpu::BindGroupEntry {
                     binding: 2,
-                    resource: out.as_entire_binding(),
+                    resource: out.buffer.as_entire_binding(),
                 },
             ],
         });
-        let mut encoder = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
-            pass.set_pipeline(&pipeline);
-            pass.set_bind_group(0, &bind_group, &[]);
-            pass.dispatch_workgroups(n.div_ceil(64), 1, 1);
-        }
-        encoder.copy_buffer_to_buffer(&out, 0, &staging, 0, bytes);
-        self.queue.submit([encoder.finish()]);
-        let words: Vec<u32> = self.read_back(&staging, bytes)?;
+        let words: Vec<u32> =
+            self.dispatch(&pipeline, &bind_group, [n.div_ceil(64), 1], &out, bytes)?;
         Ok(words
             .chunks_exact(2)
             .map(|w| (f32::from_bits(w[0]), f32::from_bits(w[1])))
             .collect())
+    }
+}
+
+/// A storage buffer a shader writes and the mappable buffer it is copied to for reading.
+struct Output {
+    buffer: wgpu::Buffer,
+    staging: wgpu::Buffer,
+}
+
+impl Output {
+    fn new(device: &wgpu::Device, label: &str, size: u64) -> Output {
+        let make = |usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        Output {
+            buffer: make(wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC),
+            staging: make(wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST),
+        }
     }
 }
 
