@@ -2,8 +2,27 @@
 // for each are written there), closest-hit and shadow (any-hit) queries over the scene.
 
 // Haines et al. (Ray Tracing Gems ch. 7): discriminant from the centre's distance to the ray's
-// line, near root c / q. Returns t in (0, t_max), or -1.
+// line, near root c / q. Returns t in (0, t_max), or -1. (NAIVE_SPHERE: the textbook formula,
+// kept to measure what this buys.)
 fn hit_sphere(center: vec3<f32>, radius: f32, o: vec3<f32>, d: vec3<f32>, t_max: f32) -> f32 {
+//#if NAIVE_SPHERE
+    let fn_ = o - center;
+    let an = dot(d, d);
+    let bn = 2.0 * dot(fn_, d);
+    let cn = dot(fn_, fn_) - radius * radius;
+    let dn = bn * bn - 4.0 * an * cn;
+    if dn < 0.0 {
+        return -1.0;
+    }
+    let sq = sqrt(dn);
+    let n0 = (-bn - sq) / (2.0 * an);
+    let n1 = (-bn + sq) / (2.0 * an);
+    let tn = select(n1, n0, n0 > 0.0);
+    if tn > 0.0 && tn < t_max {
+        return tn;
+    }
+    return -1.0;
+//#else
     let f = o - center;
     let a = dot(d, d);
     let b = dot(f, d);
@@ -26,6 +45,7 @@ fn hit_sphere(center: vec3<f32>, radius: f32, o: vec3<f32>, d: vec3<f32>, t_max:
         return t;
     }
     return -1.0;
+//#endif
 }
 
 fn hit_plane(point: vec3<f32>, normal: vec3<f32>, o: vec3<f32>, d: vec3<f32>, t_max: f32) -> f32 {
@@ -100,11 +120,17 @@ fn hit_triangle(v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, o: vec3<f32>, sh: S
 }
 
 // Wachter & Binder (Ray Tracing Gems ch. 6): move p off its surface along n by 256 ulps of
-// each coordinate, or by 1/65536 absolute where |p| < 1/32 and ulps are too small.
-fn offset_origin(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+// each coordinate, or, where |p| < scale / 32 and ulps are too small, by scale / 65536; scale
+// is max(|origin|, t) of the ray that found p (src/cpu/intersect.rs says why).
+// (FIXED_OFFSET: a fixed distance, kept to measure what this buys.)
+fn offset_origin(p: vec3<f32>, n: vec3<f32>, scale: f32) -> vec3<f32> {
+//#if FIXED_OFFSET
+    return p + FIXED_OFFSET_DISTANCE * n;
+//#else
     let of_i = vec3<i32>(256.0 * n);
     let p_i = bitcast<vec3<f32>>(bitcast<vec3<i32>>(p) + select(of_i, -of_i, p < vec3<f32>(0.0)));
-    return select(p_i, p + (1.0 / 65536.0) * n, abs(p) < vec3<f32>(1.0 / 32.0));
+    return select(p_i, p + (scale / 65536.0) * n, abs(p) < vec3<f32>(scale / 32.0));
+//#endif
 }
 
 struct Hit {

@@ -13,11 +13,12 @@ fn phong(x: f32, n: f32) -> f32 {
 }
 
 // Ambient, plus diffuse and specular from every light on the normal's side that no
-// shadow-blocking object hides. `n` faces the incoming ray `d`; counts the shadow rays.
-fn local_light(m: Material, p: vec3<f32>, n: vec3<f32>, d: vec3<f32>, rays: ptr<function, u32>) -> vec3<f32> {
+// shadow-blocking object hides. `n` faces the incoming ray `d`; `scale` is offset_origin's;
+// counts the shadow rays.
+fn local_light(m: Material, p: vec3<f32>, n: vec3<f32>, d: vec3<f32>, scale: f32, rays: ptr<function, u32>) -> vec3<f32> {
     var c = m.color * m.ambient * params.ambient;
 //#if LIGHTS
-    let origin = offset_origin(p, n);
+    let origin = offset_origin(p, n, scale);
     let v = -d;
     for (var i = 0u; i < params.n_lights; i++) {
         loops += 1u;

@@ -34,14 +34,16 @@ fn trace(o0: vec3<f32>, d0: vec3<f32>, rays: ptr<function, u32>) -> vec3<f32> {
         let front = dot(surf.normal, ray.dir) < 0.0;
         let n = select(-surf.normal, surf.normal, front);
         let m = materials[surf.material];
-        color += ray.weight * local_light(m, p, n, ray.dir, rays);
+        let o = abs(ray.origin);
+        let scale = max(max(o.x, o.y), max(o.z, h.t));
+        color += ray.weight * local_light(m, p, n, ray.dir, scale, rays);
 //#if SECONDARY
         // A secondary ray is spawned only from a hit at depth < max_depth.
         if ray.depth >= params.max_depth || m.kind == KIND_DIFFUSE {
             continue;
         }
         let w = ray.weight * m.tint;
-        var next = Pending(offset_origin(p, n), ray.depth + 1u, reflect_dir(ray.dir, n), w);
+        var next = Pending(offset_origin(p, n, scale), ray.depth + 1u, reflect_dir(ray.dir, n), w);
 //#if REFRACTIVE
         if m.kind == KIND_REFRACTIVE {
             var n1 = 1.0;
@@ -52,7 +54,7 @@ fn trace(o0: vec3<f32>, d0: vec3<f32>, rays: ptr<function, u32>) -> vec3<f32> {
             }
             let r = refract_dir(ray.dir, n, n1, n2);
             if r.ok {
-                let through = Pending(offset_origin(p, -n), ray.depth + 1u, r.dir, w);
+                let through = Pending(offset_origin(p, -n, scale), ray.depth + 1u, r.dir, w);
 //#if FRESNEL
                 if m.fresnel != 0u {
                     if r.fresnel < 1.0 && sp < STACK_SIZE {

@@ -311,6 +311,185 @@ pub fn difference(a: &Image, b: &Image) -> Result<Difference> {
     Ok(d)
 }
 
+/// Everything `whitted compare` reports about a test image against a reference.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ErrorReport {
+    /// Counts, maximum and RMSE.
+    pub difference: Difference,
+    /// Peak signal-to-noise ratio in dB for a peak of 1 (infinite for identical images).
+    pub psnr: f64,
+    /// Mean of NVIDIA's FLIP perceptual error over the 8-bit (PNG) encodings, in [0, 1].
+    pub flip_mean: f32,
+    /// 99th percentile of the per-pixel error (the largest channel difference).
+    pub p99: f32,
+    /// 99.9th percentile of the per-pixel error.
+    pub p999: f32,
+}
+
+/// Compares `test` with `reference` by every measure [`ErrorReport`] holds.
+pub fn error_report(reference: &Image, test: &Image) -> Result<ErrorReport> {
+    let difference = difference(reference, test)?;
+    let mut errors: Vec<f32> = reference
+        .pixels
+        .iter()
+        .zip(&test.pixels)
+        .map(|(p, q)| {
+            let e = (0..3).map(|i| (p[i] - q[i]).abs()).fold(0.0f32, f32::max);
+            if e.is_nan() { f32::INFINITY } else { e }
+        })
+        .collect();
+    errors.sort_by(f32::total_cmp);
+    let percentile = |q: f64| {
+        if errors.is_empty() {
+            return 0.0;
+        }
+        let i = ((errors.len() as f64 * q).ceil() as usize).clamp(1, errors.len()) - 1;
+        errors[i]
+    };
+    let psnr = if difference.rmse == 0.0 {
+        f64::INFINITY
+    } else {
+        20.0 * (1.0 / difference.rmse).log10()
+    };
+    Ok(ErrorReport {
+        difference,
+        psnr,
+        flip_mean: flip_mean(reference, test),
+        p99: percentile(0.99),
+        p999: percentile(0.999),
+    })
+}
+
+/// Mean FLIP error (Andersson et al. 2020, through the nv-flip crate, as wgpu's own image
+/// tests use it) between the 8-bit encodings the PNG writer would produce. Sizes must match.
+pub fn flip_mean(reference: &Image, test: &Image) -> f32 {
+    let as_flip =
+        |img: &Image| nv_flip::FlipImageRgb8::with_data(img.width, img.height, &img.to_rgb8());
+    let map = nv_flip::flip(
+        as_flip(reference),
+        as_flip(test),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
+    nv_flip::FlipPool::from_image(&map).mean()
+}
+
+/// The lower end of the heat map's logarithmic scale: errors at or below it are black.
+pub const HEAT_MIN: f32 = 1e-4;
+
+/// Where an error falls on the heat map's scale: log10 from [`HEAT_MIN`] (0) to 1 (1).
+pub fn heat_position(e: f32) -> f32 {
+    ((e.max(HEAT_MIN).log10() - HEAT_MIN.log10()) / -HEAT_MIN.log10()).clamp(0.0, 1.0)
+}
+
+/// The sheet `whitted compare --diff` writes: reference | test | heat map of the per-pixel
+/// error on a log scale, with a legend strip under the heat map (ticks at 1e-4 ... 1).
+/// NaN or infinite pixels show magenta.
+pub fn comparison_sheet(reference: &Image, test: &Image) -> Result<Image> {
+    difference(reference, test)?;
+    let (w, h) = (reference.width, reference.height);
+    let zoom = if w >= 256 { 2 } else { 1 };
+    let gap = 4;
+    let legend_h = 10 + 7 * zoom;
+    let mut sheet = Image {
+        width: 3 * w + 2 * gap,
+        height: h + gap + legend_h,
+        pixels: vec![[0.15; 3]; ((3 * w + 2 * gap) * (h + gap + legend_h)) as usize],
+    };
+    let heat_map: Vec<[f32; 3]> = reference
+        .pixels
+        .iter()
+        .zip(&test.pixels)
+        .map(|(p, q)| {
+            if !p.iter().chain(q).all(|v| v.is_finite()) {
+                return [1.0, 0.0, 1.0];
+            }
+            let e = (0..3).map(|i| (p[i] - q[i]).abs()).fold(0.0f32, f32::max);
+            if e <= HEAT_MIN {
+                [0.0; 3]
+            } else {
+                heat(heat_position(e))
+            }
+        })
+        .collect();
+    for (panel, pixels) in [&reference.pixels, &test.pixels, &heat_map]
+        .into_iter()
+        .enumerate()
+    {
+        let x0 = panel as u32 * (w + gap);
+        for y in 0..h {
+            for x in 0..w {
+                sheet.put(x0 + x, y, pixels[(y * w + x) as usize]);
+            }
+        }
+    }
+    // The legend: the colour ramp under the heat map, and a label under each decade.
+    let x0 = 2 * (w + gap);
+    let y0 = h + gap;
+    for x in 0..w {
+        let c = heat(x as f32 / (w - 1).max(1) as f32);
+        for y in 0..6 {
+            sheet.put(x0 + x, y0 + y, c);
+        }
+    }
+    for (i, label) in ["1e-4", "1e-3", "1e-2", "0.1", "1"].iter().enumerate() {
+        let at = x0 + (i as u32 * (w - 1)) / 4;
+        for y in 6..9 {
+            sheet.put(at, y0 + y, [1.0; 3]);
+        }
+        let text_w = label.len() as u32 * 4 * zoom;
+        let tx = at
+            .saturating_sub(text_w / 2)
+            .clamp(x0, (x0 + w).saturating_sub(text_w));
+        sheet.text(tx, y0 + 10, label, zoom);
+    }
+    Ok(sheet)
+}
+
+impl Image {
+    fn put(&mut self, x: u32, y: u32, c: [f32; 3]) {
+        if x < self.width && y < self.height {
+            self.pixels[(y * self.width + x) as usize] = c;
+        }
+    }
+
+    /// Draws `text` in a 3x5 pixel font (digits, '.', '-', 'e'), white, `zoom` times larger.
+    fn text(&mut self, x: u32, y: u32, text: &str, zoom: u32) {
+        for (i, ch) in text.chars().enumerate() {
+            let rows = glyph(ch);
+            for (r, bits) in rows.iter().enumerate() {
+                for col in 0..3u32 {
+                    if bits & (0b100 >> col) != 0 {
+                        for dy in 0..zoom {
+                            for dx in 0..zoom {
+                                self.put(
+                                    x + (i as u32 * 4 + col) * zoom + dx,
+                                    y + r as u32 * zoom + dy,
+                                    [1.0; 3],
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Rows (top to bottom, 3 bits each) of the legend font.
+fn glyph(c: char) -> [u8; 5] {
+    match c {
+        '0' => [0b111, 0b101, 0b101, 0b101, 0b111],
+        '1' => [0b010, 0b110, 0b010, 0b010, 0b111],
+        '2' => [0b111, 0b001, 0b111, 0b100, 0b111],
+        '3' => [0b111, 0b001, 0b111, 0b001, 0b111],
+        '4' => [0b101, 0b101, 0b111, 0b001, 0b001],
+        '.' => [0b000, 0b000, 0b000, 0b000, 0b010],
+        '-' => [0b000, 0b000, 0b111, 0b000, 0b000],
+        'e' => [0b000, 0b111, 0b111, 0b100, 0b111],
+        _ => [0; 5],
+    }
+}
+
 /// A picture of where two images differ: black where they agree, then blue, green, yellow
 /// and red as the largest channel difference rises to `scale` and beyond; magenta where
 /// either pixel is NaN or infinite.

@@ -10,7 +10,7 @@
 use bytemuck::{Pod, Zeroable};
 use glam::DVec3;
 
-use crate::scene::{MaterialKind, Scene, Shape};
+use crate::scene::{MaterialKind, Numerics, Scene, Shape};
 use crate::{Error, Result};
 
 /// Per-render settings and the camera frame, one uniform read by the trace shader.
@@ -157,6 +157,8 @@ pub struct Packed {
     pub planes: Vec<Plane>,
     /// All triangles that can be hit (degenerate ones, which never are, are left out).
     pub triangles: Vec<Triangle>,
+    /// The numerical methods the shader is composed with.
+    pub numerics: Numerics,
 }
 
 fn f3(v: DVec3) -> [f32; 3] {
@@ -187,6 +189,7 @@ pub fn pack(scene: &Scene) -> Result<Packed> {
             max_depth: r.max_depth,
             ..Params::default()
         },
+        numerics: r.numerics,
         ..Packed::default()
     };
     p.materials = scene

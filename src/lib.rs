@@ -29,7 +29,8 @@ pub mod scene;
 pub use crate::gpu::GpuRenderer;
 pub use crate::image::Image;
 pub use crate::scene::{
-    Camera, Light, Material, MaterialId, MaterialKind, Object, RenderSettings, Scene, Shape,
+    Camera, Light, Material, MaterialId, MaterialKind, Numerics, Object, RayOffset, RenderSettings,
+    Scene, Shape, SphereFormula,
 };
 
 /// Everything that can go wrong in the library. Each variant says what and where.

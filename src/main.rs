@@ -1,4 +1,5 @@
-//! The `whitted` command line: render a scene to PNG or EXR on the GPU or the CPU reference.
+//! The `whitted` command line: render a scene to PNG or EXR on the GPU or the CPU reference,
+//! and compare the two.
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -11,7 +12,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use whitted::scene::limits;
-use whitted::{GpuRenderer, Scene, cpu};
+use whitted::{GpuRenderer, Numerics, RayOffset, Scene, SphereFormula, cpu};
 
 /// Recursive (Whitted-style) ray tracing on the GPU, checked against a CPU reference.
 ///
@@ -28,6 +29,44 @@ struct Cli {
 enum Command {
     /// Render a scene to a PNG (8-bit, clamped, no gamma) or EXR (linear 32-bit float) file.
     Render(RenderArgs),
+    /// Render a scene on the GPU and on the CPU reference and print how far apart they are.
+    ///
+    /// The table gives the largest channel error, RMSE, PSNR, mean FLIP, the 99th and 99.9th
+    /// percentile of the per-pixel error, the pixels over 1/255 and over 0.1, NaN/Inf counts
+    /// and each backend's time. With a --max-... or --min-psnr threshold the exit status is 3
+    /// when a measure misses it (1 is kept for errors), so scripts and CI can use it.
+    Compare(CompareArgs),
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    /// Scene file (.toml) or built-in scene name.
+    #[arg(default_value = "cornell")]
+    scene: String,
+    /// Write a PNG sheet: CPU image | GPU image | heat map of the per-pixel error (log scale,
+    /// black <= 1e-4, then blue, green, yellow, red at 1; magenta for NaN/Inf) with a legend.
+    #[arg(long, value_name = "DIFF.png")]
+    diff: Option<PathBuf>,
+    #[command(flatten)]
+    overrides: Overrides,
+    /// Fail (exit 3) if the largest channel error exceeds this.
+    #[arg(long, value_name = "X")]
+    max_abs: Option<f64>,
+    /// Fail if the RMSE exceeds this.
+    #[arg(long, value_name = "X")]
+    max_rmse: Option<f64>,
+    /// Fail if the PSNR (dB) is below this.
+    #[arg(long, value_name = "DB")]
+    min_psnr: Option<f64>,
+    /// Fail if the mean FLIP error exceeds this.
+    #[arg(long, value_name = "X")]
+    max_flip: Option<f64>,
+    /// Fail if the share of pixels (0..1) with a channel over 1/255 exceeds this.
+    #[arg(long, value_name = "SHARE")]
+    max_over_1_255: Option<f64>,
+    /// Fail if the share of pixels (0..1) with a channel over 0.1 exceeds this.
+    #[arg(long, value_name = "SHARE")]
+    max_over_0_1: Option<f64>,
 }
 
 #[derive(Args)]
@@ -60,6 +99,31 @@ struct Overrides {
     /// Secondary (mirror / refraction) rays allowed along one camera path.
     #[arg(long, value_parser = clap::value_parser!(u32).range(0..=limits::MAX_DEPTH as i64))]
     max_depth: Option<u32>,
+    /// Ray-sphere solver, for measurements: the stable default or the textbook formula.
+    #[arg(long, value_enum, default_value_t = SphereArg::Stable)]
+    sphere_formula: SphereArg,
+    /// Self-intersection guard, for measurements: `scaled` (the default, proportional to the
+    /// hit point's magnitude) or a fixed distance such as 1e-4.
+    #[arg(long, default_value = "scaled", value_parser = parse_offset)]
+    ray_offset: RayOffset,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum SphereArg {
+    /// Haines et al., Ray Tracing Gems ch. 7.
+    Stable,
+    /// (-b +- sqrt(b^2 - 4ac)) / 2a.
+    Naive,
+}
+
+fn parse_offset(s: &str) -> Result<RayOffset, String> {
+    if s == "scaled" {
+        return Ok(RayOffset::Scaled);
+    }
+    match s.parse::<f64>() {
+        Ok(e) if e.is_finite() && e >= 0.0 => Ok(RayOffset::Fixed(e)),
+        _ => Err(format!("expected `scaled` or a distance >= 0, got `{s}`")),
+    }
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -74,10 +138,11 @@ fn main() -> ExitCode {
     quiet_headless_vulkan();
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Render(args) => render(args),
+        Command::Render(args) => render(args).map(|()| ExitCode::SUCCESS),
+        Command::Compare(args) => compare(args),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(e) => {
             // One line: the chain of causes joined, the innermost names the file and position.
             let msg: Vec<String> = e.chain().map(|c| c.to_string()).collect();
@@ -111,6 +176,13 @@ fn load(spec: &str, overrides: &Overrides) -> Result<Scene> {
     r.height = overrides.height.unwrap_or(r.height);
     r.samples = overrides.samples.unwrap_or(r.samples);
     r.max_depth = overrides.max_depth.unwrap_or(r.max_depth);
+    r.numerics = Numerics {
+        sphere: match overrides.sphere_formula {
+            SphereArg::Stable => SphereFormula::Stable,
+            SphereArg::Naive => SphereFormula::Naive,
+        },
+        offset: overrides.ray_offset,
+    };
     for w in scene.warnings() {
         eprintln!("warning: {spec}: {w}");
     }
@@ -156,6 +228,133 @@ fn render(args: RenderArgs) -> Result<()> {
         args.output.display()
     );
     Ok(())
+}
+
+fn compare(args: CompareArgs) -> Result<ExitCode> {
+    if let Some(diff) = &args.diff {
+        whitted::image::check_output_path(diff)?;
+    }
+    let scene = load(&args.scene, &args.overrides)?;
+    let gpu = GpuRenderer::new()?;
+    let bar = Progress::new();
+    let (gpu_image, gpu_stats) =
+        gpu.render_with_progress(&scene, &|done, total| bar.set(done, total))?;
+    let (cpu_image, cpu_stats) =
+        cpu::render_with_progress(&scene, &|done, total| bar.set(done, total))?;
+    drop(bar);
+    let rep = whitted::image::error_report(&cpu_image, &gpu_image)?;
+    let d = &rep.difference;
+    let r = &scene.render;
+    let share = |n: usize| 100.0 * n as f64 / d.pixels.max(1) as f64;
+    println!(
+        "compare {} {}x{} {} spp depth {}: gpu [{}] against the cpu reference (f64)",
+        args.scene,
+        r.width,
+        r.height,
+        r.samples,
+        r.max_depth,
+        gpu.adapter_summary()
+    );
+    if !r.numerics.is_robust() {
+        println!("numerics: {:?}", r.numerics);
+    }
+    let rows: Vec<(&str, String)> = vec![
+        ("max abs error", format!("{:.6}", d.max_abs)),
+        ("RMSE", format!("{:.6}", d.rmse)),
+        ("PSNR", format!("{:.2} dB", rep.psnr)),
+        ("mean FLIP", format!("{:.6}", rep.flip_mean)),
+        ("99th percentile error", format!("{:.6}", rep.p99)),
+        ("99.9th percentile error", format!("{:.6}", rep.p999)),
+        (
+            "pixels over 1/255",
+            format!(
+                "{} of {} ({:.4}%)",
+                d.over_1_255,
+                d.pixels,
+                share(d.over_1_255)
+            ),
+        ),
+        (
+            "pixels over 0.1",
+            format!("{} ({:.4}%)", d.over_0_1, share(d.over_0_1)),
+        ),
+        (
+            "NaN/Inf pixels (cpu / gpu)",
+            format!("{} / {}", d.non_finite_a, d.non_finite_b),
+        ),
+        (
+            "time cpu",
+            format!(
+                "{:.3} s, {} rays, {:.2} Mrays/s",
+                cpu_stats.elapsed.as_secs_f64(),
+                cpu_stats.rays,
+                cpu_stats.mrays_per_s()
+            ),
+        ),
+        (
+            "time gpu",
+            format!(
+                "{:.3} s (shader compile {:.3} s), {} rays, {:.2} Mrays/s",
+                gpu_stats.elapsed.as_secs_f64(),
+                gpu_stats.setup.as_secs_f64(),
+                gpu_stats.rays,
+                gpu_stats.mrays_per_s()
+            ),
+        ),
+    ];
+    for (k, v) in &rows {
+        println!("  {k:<28} {v}");
+    }
+    if let Some(path) = &args.diff {
+        whitted::image::comparison_sheet(&cpu_image, &gpu_image)?.save(path)?;
+        println!(
+            "  {:<28} {} (cpu | gpu | error heat map, log scale 1e-4 .. 1)",
+            "difference image",
+            path.display()
+        );
+    }
+    let over = |n: usize| n as f64 / d.pixels.max(1) as f64;
+    let checks = [
+        ("max abs error", d.max_abs as f64, args.max_abs, false),
+        ("RMSE", d.rmse, args.max_rmse, false),
+        ("PSNR", rep.psnr, args.min_psnr, true),
+        ("mean FLIP", rep.flip_mean as f64, args.max_flip, false),
+        (
+            "share over 1/255",
+            over(d.over_1_255),
+            args.max_over_1_255,
+            false,
+        ),
+        ("share over 0.1", over(d.over_0_1), args.max_over_0_1, false),
+    ];
+    let mut failed = false;
+    for (name, value, limit, is_min) in checks {
+        let Some(limit) = limit else { continue };
+        // A NaN measure never meets a threshold.
+        let ok = if is_min {
+            value.partial_cmp(&limit).is_some_and(|o| o.is_ge())
+        } else {
+            value.partial_cmp(&limit).is_some_and(|o| o.is_le())
+        };
+        let bad = !ok;
+        if bad {
+            failed = true;
+            eprintln!(
+                "threshold exceeded: {name} is {value:.6}, {} {limit}",
+                if is_min { "below" } else { "above" }
+            );
+        }
+    }
+    // NaN or Inf on either side fails any threshold check.
+    if (d.non_finite_a > 0 || d.non_finite_b > 0) && checks.iter().any(|c| c.2.is_some()) {
+        failed = true;
+        eprintln!("threshold exceeded: NaN/Inf pixels present");
+    }
+    Ok(if failed {
+        ExitCode::from(3)
+    } else {
+        ExitCode::SUCCESS
+    })
 }
 
 /// A progress bar on stderr that appears only once the work has taken about a second, and

@@ -159,7 +159,7 @@ fn a_ray_through_a_glass_slab_leaves_parallel_to_how_it_entered() {
         // Snell: sin t = sin i / 1.5.
         assert!((d1.x - a.sin() / 1.5).abs() < 1e-12, "{angle}");
         let inside = Ray {
-            origin: cpu::intersect::offset_origin(entry.point, -entry.normal),
+            origin: cpu::intersect::offset_origin(entry.point, -entry.normal, entry.scale),
             direction: d1,
         };
         let exit = tracer.closest_hit(&inside).unwrap();

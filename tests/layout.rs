@@ -57,6 +57,8 @@ fn full_key() -> ShaderKey {
         refractive: true,
         fresnel: true,
         stack_size: 6,
+        naive_sphere: false,
+        fixed_offset: None,
     }
 }
 
@@ -233,6 +235,8 @@ fn keys_follow_the_scene() {
             refractive: true,
             fresnel: false,
             stack_size: 1,
+            naive_sphere: false,
+            fixed_offset: None,
         }
     );
     cornell.render.max_depth = 0;

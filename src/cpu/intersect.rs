@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 
-use crate::scene::Shape;
+use crate::scene::{RayOffset, Shape, SphereFormula};
 
 /// A ray `origin + t * direction`, t > 0; `direction` is unit length.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -26,8 +26,16 @@ pub struct Hit {
 
 /// The nearest intersection with `t` in (0, t_max), if any.
 pub fn intersect(shape: &Shape, ray: &Ray, t_max: f64) -> Option<Hit> {
+    intersect_with(shape, ray, t_max, SphereFormula::Stable)
+}
+
+/// [`intersect`] with a choice of sphere solver.
+pub fn intersect_with(shape: &Shape, ray: &Ray, t_max: f64, formula: SphereFormula) -> Option<Hit> {
     match shape {
-        Shape::Sphere { center, radius } => sphere(*center, *radius, ray, t_max),
+        Shape::Sphere { center, radius } => match formula {
+            SphereFormula::Stable => sphere(*center, *radius, ray, t_max),
+            SphereFormula::Naive => sphere_naive(*center, *radius, ray, t_max),
+        },
         Shape::Plane { point, normal } => plane(*point, *normal, ray, t_max),
         Shape::Triangle { vertices } => triangle(vertices, ray, t_max),
     }
@@ -57,6 +65,31 @@ pub fn sphere(center: DVec3, radius: f64, ray: &Ray, t_max: f64) -> Option<Hit> 
     }
     let (t0, t1) = (c / q, q / a);
     let (near, far) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
+    let t = if near > 0.0 { near } else { far };
+    if !(t > 0.0 && t < t_max) {
+        return None;
+    }
+    let p = ray.origin + t * d;
+    Some(Hit {
+        t,
+        normal: (p - center) / radius,
+    })
+}
+
+/// The textbook ray-sphere solution, kept to measure what [`sphere`] buys: b^2 - 4ac cancels
+/// catastrophically when the sphere is small against its distance from the ray's origin.
+pub fn sphere_naive(center: DVec3, radius: f64, ray: &Ray, t_max: f64) -> Option<Hit> {
+    let f = ray.origin - center;
+    let d = ray.direction;
+    let a = d.dot(d);
+    let b = 2.0 * f.dot(d);
+    let c = f.dot(f) - radius * radius;
+    let disc = b * b - 4.0 * a * c;
+    if disc < 0.0 {
+        return None;
+    }
+    let sq = disc.sqrt();
+    let (near, far) = ((-b - sq) / (2.0 * a), (-b + sq) / (2.0 * a));
     let t = if near > 0.0 { near } else { far };
     if !(t > 0.0 && t < t_max) {
         return None;
@@ -136,6 +169,16 @@ pub fn triangle(v: &[DVec3; 3], ray: &Ray, t_max: f64) -> Option<Hit> {
     Some(Hit { t, normal: n / len })
 }
 
+/// Moves a new ray's origin off its surface by the chosen method: [`offset_origin`], or a
+/// fixed distance along `n`. `scale` is the magnitude of the computation that produced `p`
+/// (see [`offset_origin`]).
+pub fn spawn_origin(p: DVec3, n: DVec3, scale: f64, method: RayOffset) -> DVec3 {
+    match method {
+        RayOffset::Scaled => offset_origin(p, n, scale),
+        RayOffset::Fixed(eps) => p + eps * n,
+    }
+}
+
 /// Moves a point off the surface it lies on, along `n` (the side the new ray leaves on), by an
 /// amount that scales with the point's magnitude: Wachter & Binder, "A Fast and Robust Method
 /// for Avoiding Self-Intersection" (Ray Tracing Gems, ch. 6). A fixed epsilon is either too
@@ -147,10 +190,15 @@ pub fn triangle(v: &[DVec3; 3], ray: &Ray, t_max: f64) -> Option<Hit> {
 /// The constants are the chapter's f32 ones (origin 1/32, float scale 1/65536, int scale 256)
 /// with the float scale shrunk by 2^-29, the ratio of f64 to f32 ulps: the reference's own
 /// rounding error is that much smaller, so its offset is too.
-pub fn offset_origin(p: DVec3, n: DVec3) -> DVec3 {
-    const ORIGIN: f64 = 1.0 / 32.0;
-    const FLOAT_SCALE: f64 = 1.0 / 65536.0 / (1u64 << 29) as f64;
+///
+/// One change: the chapter's near-origin threshold and absolute offset assume a scene of unit
+/// size. Near zero the error of `p` is set not by `p` but by the numbers it was computed from,
+/// the ray's origin and its length, so both are multiplied by `scale` = max(|origin|, t) of
+/// the ray that found `p`: a 2 mm scene then gets offsets 1000 times smaller than a 2 m one.
+pub fn offset_origin(p: DVec3, n: DVec3, scale: f64) -> DVec3 {
     const INT_SCALE: f64 = 256.0;
+    let origin = scale / 32.0;
+    let float_scale = scale / 65536.0 / (1u64 << 29) as f64;
     let mut out = p;
     for i in 0..3 {
         let offset = (INT_SCALE * n[i]) as i64;
@@ -160,8 +208,8 @@ pub fn offset_origin(p: DVec3, n: DVec3) -> DVec3 {
         } else {
             bits.wrapping_add(offset)
         } as u64);
-        out[i] = if p[i].abs() < ORIGIN {
-            p[i] + FLOAT_SCALE * n[i]
+        out[i] = if p[i].abs() < origin {
+            p[i] + float_scale * n[i]
         } else {
             moved
         };
@@ -232,7 +280,7 @@ mod tests {
         let n = DVec3::Y;
         for y in [1e-3, 1.0, 1e5, -1e5] {
             let p = DVec3::new(0.0, y, 0.0);
-            let q = offset_origin(p, n);
+            let q = offset_origin(p, n, 1.0);
             assert!(q.y > p.y, "{y}");
             assert!(q.y - p.y < 1e-9 * y.abs().max(1.0), "{y}");
         }

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 
 pub use intersect::Ray;
 
-use crate::scene::{CameraBasis, MaterialKind, Scene};
+use crate::scene::{CameraBasis, MaterialKind, RayOffset, Scene, SphereFormula};
 use crate::{Image, RenderStats, Result, sample};
 
 /// The closest hit of a ray: where, the normal there, how far, and which object.
@@ -27,6 +27,9 @@ pub struct Intersection {
     pub object: usize,
     /// Whether the ray arrived on the side the outward normal points to (entering a solid).
     pub front_face: bool,
+    /// The magnitude of the numbers `point` was computed from (the largest coordinate of the
+    /// ray's origin, or the distance), which bounds its rounding error near zero.
+    pub scale: f64,
 }
 
 /// Renders `scene` with the reference renderer.
@@ -82,6 +85,8 @@ pub fn render_with_progress(
 pub struct Tracer<'a> {
     scene: &'a Scene,
     basis: CameraBasis,
+    sphere: SphereFormula,
+    offset: RayOffset,
 }
 
 impl<'a> Tracer<'a> {
@@ -91,7 +96,13 @@ impl<'a> Tracer<'a> {
             .camera
             .basis()
             .map_err(|e| crate::Error::Invalid(format!("camera: {e}")))?;
-        Ok(Tracer { scene, basis })
+        let n = scene.render.numerics;
+        Ok(Tracer {
+            scene,
+            basis,
+            sphere: n.sphere,
+            offset: n.offset,
+        })
     }
 
     /// The camera ray through the point (x + sx, y + sy) of the image, as scene-format.md
@@ -126,7 +137,7 @@ impl<'a> Tracer<'a> {
         let mut best: Option<(usize, intersect::Hit)> = None;
         for (i, object) in self.scene.objects.iter().enumerate() {
             let t_max = best.map_or(f64::INFINITY, |(_, h)| h.t);
-            if let Some(hit) = intersect::intersect(&object.shape, ray, t_max) {
+            if let Some(hit) = intersect::intersect_with(&object.shape, ray, t_max, self.sphere) {
                 best = Some((i, hit));
             }
         }
@@ -138,6 +149,7 @@ impl<'a> Tracer<'a> {
                 distance: hit.t,
                 object,
                 front_face,
+                scale: ray.origin.abs().max_element().max(hit.t),
             }
         })
     }
@@ -146,7 +158,7 @@ impl<'a> Tracer<'a> {
     pub fn occluded(&self, ray: &Ray, distance: f64) -> bool {
         self.scene.objects.iter().any(|o| {
             self.scene.material_of(o).shadow
-                && intersect::intersect(&o.shape, ray, distance).is_some()
+                && intersect::intersect_with(&o.shape, ray, distance, self.sphere).is_some()
         })
     }
 
@@ -166,7 +178,7 @@ impl<'a> Tracer<'a> {
         }
         let reflected = |rays: &mut u64| {
             let r = Ray {
-                origin: intersect::offset_origin(hit.point, hit.normal),
+                origin: intersect::spawn_origin(hit.point, hit.normal, hit.scale, self.offset),
                 direction: reflect(ray.direction, hit.normal),
             };
             self.trace(&r, depth + 1, rays)
@@ -188,7 +200,12 @@ impl<'a> Tracer<'a> {
                 };
                 let transmitted = |rays: &mut u64| {
                     let r = Ray {
-                        origin: intersect::offset_origin(hit.point, -hit.normal),
+                        origin: intersect::spawn_origin(
+                            hit.point,
+                            -hit.normal,
+                            hit.scale,
+                            self.offset,
+                        ),
                         direction: dir_t,
                     };
                     self.trace(&r, depth + 1, rays)
@@ -217,7 +234,7 @@ impl<'a> Tracer<'a> {
         let n = hit.normal;
         let v = -dir;
         let mut c = m.color * m.ambient * scene.render.ambient;
-        let origin = intersect::offset_origin(hit.point, n);
+        let origin = intersect::spawn_origin(hit.point, n, hit.scale, self.offset);
         for light in &scene.lights {
             let to_light = light.position - origin;
             let dist = to_light.length();

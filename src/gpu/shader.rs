@@ -4,6 +4,7 @@
 //! it contains, and pipelines are cached by the [`ShaderKey`].
 
 use crate::layout::{Packed, kind};
+use crate::scene::{RayOffset, SphereFormula};
 
 const TYPES: &str = include_str!("../../shaders/types.wgsl");
 const BINDINGS: &str = include_str!("../../shaders/bindings.wgsl");
@@ -33,6 +34,10 @@ pub struct ShaderKey {
     pub fresnel: bool,
     /// Entries of the pending-ray stack: 1, or max_depth + 1 with fresnel materials.
     pub stack_size: u32,
+    /// The textbook sphere formula instead of the stable one (for measurements).
+    pub naive_sphere: bool,
+    /// A fixed ray offset (the bits of an f32 distance) instead of the scaled one.
+    pub fixed_offset: Option<u32>,
 }
 
 impl ShaderKey {
@@ -62,11 +67,18 @@ impl ShaderKey {
             refractive: secondary && refractive,
             fresnel: secondary && fresnel,
             stack_size: if secondary && fresnel { depth + 1 } else { 1 },
+            naive_sphere: p.numerics.sphere == SphereFormula::Naive,
+            fixed_offset: match p.numerics.offset {
+                RayOffset::Scaled => None,
+                RayOffset::Fixed(e) => Some((e as f32).to_bits()),
+            },
         }
     }
 
-    fn flags(&self) -> [(&'static str, bool); 7] {
+    fn flags(&self) -> [(&'static str, bool); 9] {
         [
+            ("NAIVE_SPHERE", self.naive_sphere),
+            ("FIXED_OFFSET", self.fixed_offset.is_some()),
             ("SPHERES", self.spheres),
             ("PLANES", self.planes),
             ("TRIANGLES", self.triangles),
@@ -101,9 +113,17 @@ impl ShaderKey {
                     refractive,
                     fresnel,
                     stack_size,
+                    naive_sphere: false,
+                    fixed_offset: None,
                 });
             }
         }
+        // The naive variants on the fullest key.
+        let mut full = *keys.last().expect("at least one key");
+        full.naive_sphere = true;
+        keys.push(full);
+        full.fixed_offset = Some(1e-4f32.to_bits());
+        keys.push(full);
         keys
     }
 }
@@ -114,6 +134,12 @@ pub fn trace_source(key: &ShaderKey) -> String {
         "// Composed by whitted for {key:?}\nconst STACK_SIZE: u32 = {}u;\n",
         key.stack_size
     );
+    if let Some(bits) = key.fixed_offset {
+        src.push_str(&format!(
+            "const FIXED_OFFSET_DISTANCE: f32 = {:e};\n",
+            f32::from_bits(bits)
+        ));
+    }
     for part in [TYPES, BINDINGS, RNG, INTERSECT, SHADE, TRACE] {
         src.push_str(&preprocess(part, &key.flags()));
         src.push('\n');

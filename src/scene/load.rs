@@ -186,6 +186,7 @@ pub(super) fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result
             max_depth: int(&mut sp, "max_depth", r.max_depth, d.max_depth)?,
             background: sp.take("background", r.background).map_or(d.background, v3),
             ambient: sp.take("ambient", r.ambient).map_or(d.ambient, v3),
+            numerics: d.numerics,
         };
         scene
             .render

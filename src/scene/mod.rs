@@ -26,6 +26,47 @@ pub struct RenderSettings {
     pub background: DVec3,
     /// Ambient light intensity Ia (linear RGB).
     pub ambient: DVec3,
+    /// How both renderers guard against rounding error. Not part of the scene file: the
+    /// robust default is what the format means; the naive variants exist to measure what the
+    /// care buys (`whitted compare` and `whitted bench` take them as flags).
+    pub numerics: Numerics,
+}
+
+/// Numerical methods of intersection and ray spawning, on both backends.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Numerics {
+    /// How ray-sphere intersections are solved.
+    pub sphere: SphereFormula,
+    /// How a new ray's origin is moved off the surface it leaves.
+    pub offset: RayOffset,
+}
+
+impl Numerics {
+    /// Whether these are the robust defaults.
+    pub fn is_robust(&self) -> bool {
+        *self == Numerics::default()
+    }
+}
+
+/// The ray-sphere solver.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SphereFormula {
+    /// Haines et al. (Ray Tracing Gems ch. 7): no catastrophic cancellation.
+    #[default]
+    Stable,
+    /// The textbook (-b +- sqrt(b^2 - 4ac)) / 2a, which loses small far spheres in f32.
+    Naive,
+}
+
+/// The self-intersection guard for secondary and shadow rays.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum RayOffset {
+    /// Wachter & Binder (Ray Tracing Gems ch. 6): an offset proportional to the point's
+    /// magnitude, along the geometric normal.
+    #[default]
+    Scaled,
+    /// A fixed distance along the normal, whatever the scale of the scene.
+    Fixed(f64),
 }
 
 impl Default for RenderSettings {
@@ -37,6 +78,7 @@ impl Default for RenderSettings {
             max_depth: 5,
             background: DVec3::ZERO,
             ambient: DVec3::ONE,
+            numerics: Numerics::default(),
         }
     }
 }
@@ -507,7 +549,16 @@ impl RenderSettings {
         check_range("samples", self.samples, 1, MAX_SAMPLES)?;
         check_range("max_depth", self.max_depth, 0, MAX_DEPTH)?;
         check_vec("background", self.background)?;
-        check_vec("ambient", self.ambient)
+        check_vec("ambient", self.ambient)?;
+        if let RayOffset::Fixed(e) = self.numerics.offset
+            && !(e.is_finite() && e >= 0.0)
+        {
+            return Err(FieldError::new(
+                "numerics",
+                format!("a fixed ray offset must be finite and >= 0, got {e}"),
+            ));
+        }
+        Ok(())
     }
 }
 
