@@ -233,6 +233,39 @@ mod tests {
     }
 
     #[test]
+    fn error_report_measures_a_known_difference() {
+        let a = Image::new(10, 10);
+        let mut b = a.clone();
+        b.pixels[0] = [0.5, 0.0, 0.0];
+        b.pixels[1] = [0.0, 0.002, 0.0];
+        let r = error_report(&a, &b).unwrap();
+        assert_eq!(r.difference.over_1_255, 1);
+        assert_eq!(r.difference.over_0_1, 1);
+        assert_eq!(r.difference.max_abs, 0.5);
+        // 100 pixels: the 99th percentile is the second largest error, the 99.9th the largest.
+        assert_eq!((r.p99, r.p999), (0.002, 0.5));
+        let mse = (0.25f64 + 0.002f64 * 0.002) / 300.0;
+        assert!(
+            (r.psnr - 10.0 * (1.0 / mse).log10()).abs() < 1e-3,
+            "{}",
+            r.psnr
+        );
+        assert!(r.flip_mean > 0.0);
+        assert_eq!(error_report(&a, &a).unwrap().flip_mean, 0.0);
+        assert!(error_report(&a, &a).unwrap().psnr.is_infinite());
+    }
+
+    #[test]
+    fn the_heat_scale_is_logarithmic_from_1e4_to_1() {
+        assert_eq!(heat_position(1e-5), 0.0);
+        assert_eq!(heat_position(1e-4), 0.0);
+        assert!((heat_position(1e-2) - 0.5).abs() < 1e-6);
+        assert_eq!(heat_position(2.0), 1.0);
+        assert_eq!(heat(0.0), [0.0; 3]);
+        assert_eq!(heat(1.0), [1.0, 0.0, 0.0]);
+    }
+
+    #[test]
     fn unknown_extension_is_refused_before_writing() {
         let e = Image::new(1, 1).save("out.jpg").unwrap_err();
         assert!(e.to_string().contains(".png or .exr"), "{e}");
@@ -431,8 +464,16 @@ pub fn comparison_sheet(reference: &Image, test: &Image) -> Result<Image> {
             sheet.put(x0 + x, y0 + y, c);
         }
     }
+    // Every decade gets a tick; labels skip decades where the strip is too narrow for them.
+    let step = if w / 4 >= 18 * zoom { 1 } else { 2 };
     for (i, label) in ["1e-4", "1e-3", "1e-2", "0.1", "1"].iter().enumerate() {
         let at = x0 + (i as u32 * (w - 1)) / 4;
+        if i % step != 0 {
+            for y in 6..8 {
+                sheet.put(at, y0 + y, [1.0; 3]);
+            }
+            continue;
+        }
         for y in 6..9 {
             sheet.put(at, y0 + y, [1.0; 3]);
         }

@@ -206,3 +206,77 @@ fn without_an_adapter_the_gpu_backend_says_how_to_get_one() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn compare_prints_the_table_writes_the_sheet_and_fails_thresholds() {
+    if std::env::var("WHITTED_SKIP_GPU").as_deref() == Ok("1") {
+        eprintln!("compare_prints_the_table: skipped (WHITTED_SKIP_GPU=1)");
+        return;
+    }
+    let dir = temp_dir("compare");
+    let sheet = dir.join("diff.png");
+    let args = [
+        "compare",
+        "--width",
+        "48",
+        "--height",
+        "40",
+        "--diff",
+        sheet.to_str().unwrap(),
+    ];
+    let o = whitted(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    for row in [
+        "max abs error",
+        "RMSE",
+        "PSNR",
+        "mean FLIP",
+        "99th percentile",
+        "99.9th percentile",
+        "pixels over 1/255",
+        "pixels over 0.1",
+        "NaN/Inf",
+        "time cpu",
+        "time gpu",
+        "difference image",
+    ] {
+        assert!(out.contains(row), "{row} missing from:\n{out}");
+    }
+    let img = whitted::Image::open(&sheet).unwrap();
+    assert_eq!(img.width, 3 * 48 + 8, "cpu | gpu | heat map side by side");
+    assert!(img.height > 40, "with a legend strip under the images");
+
+    // A threshold that the box meets passes; one it cannot meet exits with 3.
+    let mut ok = args.to_vec();
+    ok.extend(["--max-over-1-255", "0.5", "--min-psnr", "10"]);
+    assert!(whitted(&ok).status.success());
+    let mut strict = args.to_vec();
+    strict.extend(["--max-abs", "0", "--max-rmse", "0"]);
+    let o = whitted(&strict);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("threshold exceeded"), "{}", stderr(&o));
+    // The naive sphere formula on a far sphere blows every threshold.
+    let far = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/scenes/hard/far_sphere.toml"
+    );
+    let o = whitted(&[
+        "compare",
+        far,
+        "--sphere-formula",
+        "naive",
+        "--max-over-1-255",
+        "0.01",
+    ]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn compare_refuses_a_bad_diff_path_before_rendering() {
+    let err = assert_one_line_error(&whitted(&["compare", "--diff", "/no/such/dir/d.png"]));
+    assert!(err.contains("does not exist"), "{err}");
+    let err = assert_one_line_error(&whitted(&["compare", "--diff", "d.bmp"]));
+    assert!(err.contains(".png or .exr"), "{err}");
+}
