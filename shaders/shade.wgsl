@@ -22,7 +22,7 @@ fn local_light(m: Material, p: vec3<f32>, n: vec3<f32>, d: vec3<f32>, scale: f32
     let v = -d;
     for (var i = 0u; i < params.n_lights; i++) {
         loops += 1u;
-        let light = lights[i];
+        let light = light_at(i);
         let to_light = light.position - origin;
         let dist = length(to_light);
         if !(dist > 0.0 && dist < T_INF) {

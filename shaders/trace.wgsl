@@ -1,7 +1,9 @@
 // The entry point: per pixel, the camera rays of every sample, each ray tree evaluated
 // iteratively with an explicit stack of pending rays (WGSL has no recursion).
-// STACK_SIZE is composed in by the host: 1 without fresnel materials (every hit spawns at most
-// one ray), max_depth + 1 with them (each level leaves at most one sibling waiting).
+// STACK_SIZE is composed in by the host: max_depth + 1 with fresnel materials (each level
+// leaves at most one sibling waiting). Without them every hit spawns at most one ray, and the
+// stack is a single slot: no dynamically indexed array, which llvmpipe keeps in memory and
+// reaches with a gather per SIMD lane.
 
 struct Pending {
     origin: vec3<f32>,
@@ -10,19 +12,53 @@ struct Pending {
     weight: vec3<f32>,
 }
 
+//#if FRESNEL
 var<private> stack: array<Pending, STACK_SIZE>;
+var<private> sp: u32;
+
+fn push(p: Pending) {
+    if sp < STACK_SIZE {
+        stack[sp] = p;
+        sp += 1u;
+    }
+}
+
+fn pop() -> Pending {
+    sp -= 1u;
+    return stack[sp];
+}
+
+fn pending() -> bool {
+    return sp > 0u;
+}
+//#else
+var<private> slot: Pending;
+var<private> full: bool;
+
+fn push(p: Pending) {
+    slot = p;
+    full = true;
+}
+
+fn pop() -> Pending {
+    full = false;
+    return slot;
+}
+
+fn pending() -> bool {
+    return full;
+}
+//#endif
 
 fn trace(o0: vec3<f32>, d0: vec3<f32>, rays: ptr<function, u32>) -> vec3<f32> {
     var color = vec3<f32>(0.0);
-    stack[0] = Pending(o0, 0u, d0, vec3<f32>(1.0));
-    var sp = 1u;
+    push(Pending(o0, 0u, d0, vec3<f32>(1.0)));
     loop {
-        if sp == 0u {
+        if !pending() {
             break;
         }
         loops += 1u;
-        sp -= 1u;
-        let ray = stack[sp];
+        let ray = pop();
         *rays += 1u;
         let h = closest_hit(ray.origin, ray.dir);
         if h.prim == PRIM_NONE {
@@ -33,7 +69,7 @@ fn trace(o0: vec3<f32>, d0: vec3<f32>, rays: ptr<function, u32>) -> vec3<f32> {
         let surf = surface(h, p);
         let front = dot(surf.normal, ray.dir) < 0.0;
         let n = select(-surf.normal, surf.normal, front);
-        let m = materials[surf.material];
+        let m = material_at(surf.material);
         let o = abs(ray.origin);
         let scale = max(max(o.x, o.y), max(o.z, h.t));
         color += ray.weight * local_light(m, p, n, ray.dir, scale, rays);
@@ -57,10 +93,10 @@ fn trace(o0: vec3<f32>, d0: vec3<f32>, rays: ptr<function, u32>) -> vec3<f32> {
                 let through = Pending(offset_origin(p, -n, scale), ray.depth + 1u, r.dir, w);
 //#if FRESNEL
                 if m.fresnel != 0u {
-                    if r.fresnel < 1.0 && sp < STACK_SIZE {
-                        stack[sp] = through;
-                        stack[sp].weight = w * (1.0 - r.fresnel);
-                        sp += 1u;
+                    if r.fresnel < 1.0 {
+                        var t = through;
+                        t.weight = w * (1.0 - r.fresnel);
+                        push(t);
                     }
                     if r.fresnel <= 0.0 {
                         continue;
@@ -76,16 +112,13 @@ fn trace(o0: vec3<f32>, d0: vec3<f32>, rays: ptr<function, u32>) -> vec3<f32> {
             // Under total internal reflection `next` stays the reflected ray.
         }
 //#endif
-        if sp < STACK_SIZE {
-            stack[sp] = next;
-            sp += 1u;
-        }
+        push(next);
 //#endif
     }
     return color;
 }
 
-@compute @workgroup_size(8, 8, 1)
+@compute @workgroup_size(WG_X, WG_Y, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if gid.x >= params.tile_w || gid.y >= params.tile_h {
         return;
@@ -105,8 +138,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let px = (2.0 * (f32(x) + off.x) / w - 1.0) * params.tan_half_fov * params.aspect;
         let py = (1.0 - 2.0 * (f32(y) + off.y) / h) * params.tan_half_fov;
         let d = normalize(px * params.right + py * params.up + params.forward);
-        // The camera sits at the origin: the host moved the scene (in f64) to put it there.
-        sum += trace(vec3<f32>(0.0), d, &rays);
+        // The camera sits at the origin (params.eye = 0): the host moved the scene, in f64,
+        // to put it there.
+        sum += trace(params.eye, d, &rays);
     }
     output[gid.y * params.tile_w + gid.x] = PixelOut(sum, rays, loops, 0u, 0u, 0u);
 }

@@ -29,6 +29,10 @@ struct Params {
     sample_count: u32,
     _pad3: u32,
     _pad4: u32,
+    // Where camera rays start: the origin, unless the scene is packed in world coordinates
+    // (a measurement of what camera-relative packing buys).
+    eye: vec3<f32>,
+    _pad5: u32,
 }
 
 // What one dispatch leaves for a pixel: the sum of its samples' colours (the host adds the

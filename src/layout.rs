@@ -47,6 +47,9 @@ pub struct Params {
     pub sample_count: u32,
     pub _pad3: u32,
     pub _pad4: u32,
+    /// Where camera rays start: zero, unless the scene is packed in world coordinates.
+    pub eye: [f32; 3],
+    pub _pad5: u32,
 }
 
 /// What one dispatch leaves for one pixel: the sum of the colours of the samples it traced,
@@ -172,8 +175,13 @@ pub fn pack(scene: &Scene) -> Result<Packed> {
         .camera
         .basis()
         .map_err(|e| Error::Invalid(format!("camera: {e}")))?;
-    let eye = scene.camera.position;
     let r = &scene.render;
+    // Camera-relative unless asked not to (a measurement of what it buys).
+    let eye = if r.numerics.camera_relative {
+        scene.camera.position
+    } else {
+        DVec3::ZERO
+    };
     let mut p = Packed {
         params: Params {
             right: f3(basis.right),
@@ -187,6 +195,7 @@ pub fn pack(scene: &Scene) -> Result<Packed> {
             height: r.height,
             samples: r.samples,
             max_depth: r.max_depth,
+            eye: f3(scene.camera.position - eye),
             ..Params::default()
         },
         numerics: r.numerics,

@@ -11,6 +11,7 @@ use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+use whitted::gpu::ShaderChoice;
 use whitted::scene::limits;
 use whitted::{GpuRenderer, Numerics, RayOffset, Scene, SphereFormula, cpu};
 
@@ -49,6 +50,8 @@ struct CompareArgs {
     diff: Option<PathBuf>,
     #[command(flatten)]
     overrides: Overrides,
+    #[command(flatten)]
+    shader: ShaderArgs,
     /// Fail (exit 3) if the largest channel error exceeds this.
     #[arg(long, value_name = "X")]
     max_abs: Option<f64>,
@@ -82,6 +85,38 @@ struct RenderArgs {
     backend: Backend,
     #[command(flatten)]
     overrides: Overrides,
+    #[command(flatten)]
+    shader: ShaderArgs,
+}
+
+/// How the scene reaches the GPU.
+#[derive(Args)]
+struct ShaderArgs {
+    /// The shader variant: `baked` writes a small scene's primitives into the shader as
+    /// constants (fastest on lavapipe, one compile per scene), `specialised` keeps them in
+    /// storage buffers with only the code the scene needs, `generic` is one shader for every
+    /// scene; `auto` bakes scenes of at most 64 primitives and specialises the rest.
+    #[arg(long, value_enum, default_value_t = ShaderArg::Auto)]
+    shader: ShaderArg,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ShaderArg {
+    Auto,
+    Generic,
+    Specialised,
+    Baked,
+}
+
+impl ShaderArgs {
+    fn choice(&self) -> ShaderChoice {
+        match self.shader {
+            ShaderArg::Auto => ShaderChoice::Auto,
+            ShaderArg::Generic => ShaderChoice::Generic,
+            ShaderArg::Specialised => ShaderChoice::Specialised,
+            ShaderArg::Baked => ShaderChoice::Baked,
+        }
+    }
 }
 
 /// Flags that override the scene file's `[render]` table.
@@ -182,6 +217,7 @@ fn load(spec: &str, overrides: &Overrides) -> Result<Scene> {
             SphereArg::Naive => SphereFormula::Naive,
         },
         offset: overrides.ray_offset,
+        camera_relative: true,
     };
     for w in scene.warnings() {
         eprintln!("warning: {spec}: {w}");
@@ -206,7 +242,9 @@ fn render(args: RenderArgs) -> Result<()> {
             let gpu = GpuRenderer::new()?;
             let bar = Progress::new();
             let (image, stats) =
-                gpu.render_with_progress(&scene, &|done, total| bar.set(done, total))?;
+                gpu.render_with(&scene, args.shader.choice(), &|done, total| {
+                    bar.set(done, total)
+                })?;
             (image, stats, format!("gpu [{}]", gpu.adapter_summary()))
         }
     };
@@ -238,7 +276,9 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
     let gpu = GpuRenderer::new()?;
     let bar = Progress::new();
     let (gpu_image, gpu_stats) =
-        gpu.render_with_progress(&scene, &|done, total| bar.set(done, total))?;
+        gpu.render_with(&scene, args.shader.choice(), &|done, total| {
+            bar.set(done, total)
+        })?;
     let (cpu_image, cpu_stats) =
         cpu::render_with_progress(&scene, &|done, total| bar.set(done, total))?;
     drop(bar);

@@ -6,7 +6,7 @@ use std::mem::{offset_of, size_of};
 
 use naga::proc::Layouter;
 use naga::valid::{Capabilities, ValidationFlags, Validator};
-use whitted::gpu::{ShaderKey, shader};
+use whitted::gpu::{ShaderChoice, ShaderKey, shader};
 use whitted::layout;
 
 fn parse(src: &str) -> naga::Module {
@@ -59,12 +59,13 @@ fn full_key() -> ShaderKey {
         stack_size: 6,
         naive_sphere: false,
         fixed_offset: None,
+        baked: None,
     }
 }
 
 #[test]
 fn shared_structs_have_the_same_layout_on_both_sides() {
-    let src = shader::trace_source(&full_key());
+    let src = shader::trace_source(&full_key(), None);
     let module = parse(&src);
     let cases = [
         (
@@ -96,6 +97,8 @@ fn shared_structs_have_the_same_layout_on_both_sides() {
                 sample_count,
                 _pad3,
                 _pad4,
+                eye,
+                _pad5,
             }),
         ),
         (
@@ -177,7 +180,7 @@ fn shared_structs_have_the_same_layout_on_both_sides() {
 #[test]
 fn the_layout_check_notices_a_drift() {
     // Negative control: the same comparison on a WGSL struct with one member moved.
-    let src = shader::trace_source(&full_key()).replace(
+    let src = shader::trace_source(&full_key(), None).replace(
         "struct Light {\n    position: vec3<f32>,\n    _pad0: u32,",
         "struct Light {\n    _pad0: u32,\n    position: vec3<f32>,",
     );
@@ -196,7 +199,7 @@ fn every_shader_variant_parses_and_validates() {
     let keys = ShaderKey::all(&[1, 2, 65]);
     assert!(keys.len() > 40, "{}", keys.len());
     for key in keys {
-        let src = shader::trace_source(&key);
+        let src = shader::trace_source(&key, None);
         let module = parse(&src);
         validate(&module, &src);
         // Code for a missing primitive kind is left out, bindings and all.
@@ -237,6 +240,7 @@ fn keys_follow_the_scene() {
             stack_size: 1,
             naive_sphere: false,
             fixed_offset: None,
+            baked: None,
         }
     );
     cornell.render.max_depth = 0;
@@ -272,4 +276,38 @@ fn packing_is_camera_relative_in_f64() {
     let far = layout::pack(&s).unwrap();
     // The shift is exactly representable, so the camera-relative f32 data are identical.
     assert_eq!(near, far);
+}
+
+#[test]
+fn baked_and_generic_shaders_validate_for_every_test_scene() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes");
+    let mut scenes = vec![whitted::Scene::builtin("cornell").unwrap()];
+    for dir in ["parity", "hard"] {
+        let mut paths: Vec<_> = std::fs::read_dir(format!("{root}/{dir}"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        paths.sort();
+        scenes.extend(paths.iter().map(|p| whitted::Scene::load(p).unwrap()));
+    }
+    assert!(scenes.len() >= 20);
+    for s in &scenes {
+        let p = layout::pack(s).unwrap();
+        for choice in [
+            ShaderChoice::Generic,
+            ShaderChoice::Specialised,
+            ShaderChoice::Baked,
+        ] {
+            let key = ShaderKey::choose(&p, choice);
+            let src = shader::trace_source(&key, Some(&p));
+            validate(&parse(&src), &src);
+            let baked = choice == ShaderChoice::Baked;
+            assert_eq!(key.baked.is_some(), baked);
+            // A baked shader reads no primitive from a buffer.
+            assert_eq!(
+                src.contains("var<storage, read> triangles"),
+                !baked && key.triangles
+            );
+        }
+    }
 }

@@ -160,20 +160,23 @@ fn tiles_and_sample_chunks_cover_the_image_exactly_once() {
     with_gpu("tiles", |gpu| {
         // Many samples make small tiles and, on llvmpipe, several dispatches per tile; the last
         // tile of this image is a partial one.
-        let mut s = cornell(200);
-        s.render.height = 10;
-        s.render.samples = 1000;
+        use whitted::gpu::ShaderChoice;
+        let mut s = cornell(400);
+        s.render.height = 23;
+        s.render.samples = 300;
         s.render.max_depth = 1;
-        let plan = gpu.plan(&s).unwrap();
-        assert!(plan.tile_h < 10 && 10 % plan.tile_h != 0, "{plan:?}");
+        let plan = gpu.plan(&s, ShaderChoice::Specialised).unwrap();
+        assert!(plan.tile_h < 23 && 23 % plan.tile_h != 0, "{plan:?}");
         assert!(
-            plan.loop_cap.is_none() || plan.samples_per_dispatch < 1000,
+            plan.loop_cap.is_none() || plan.samples_per_dispatch < 300,
             "{plan:?}"
         );
         let (expected, cpu_stats) = whitted::cpu::render(&s).unwrap();
-        let (actual, gpu_stats) = gpu.render(&s).unwrap();
+        let (actual, gpu_stats) = gpu
+            .render_with(&s, ShaderChoice::Specialised, &|_, _| {})
+            .unwrap();
         let d = whitted::image::difference(&expected, &actual).unwrap();
-        report("tiles_1000spp", &d);
+        report("tiles_300spp", &d);
         assert!(d.max_abs < 1e-3, "{d:?}");
         // Every camera sample traced once: ray counts agree up to shadow-edge flips.
         let diff = cpu_stats.rays.abs_diff(gpu_stats.rays);
@@ -239,6 +242,37 @@ fn a_sample_too_heavy_for_the_loop_cap_is_refused_not_darkened() {
             (None, result) => {
                 let (img, _) = result.expect("adapters without a loop cap render it");
                 assert_eq!(img.non_finite_count(), 0);
+            }
+        }
+    });
+}
+
+#[test]
+fn every_shader_variant_matches_the_reference() {
+    with_gpu("shader_variants", |gpu| {
+        use whitted::gpu::ShaderChoice;
+        let mut box_ = cornell(128);
+        box_.render.height = 113;
+        for (name, s) in [
+            ("cornell", box_),
+            ("fresnel", scene("parity/fresnel.toml")),
+            ("glass_in_out", scene("parity/glass_in_out.toml")),
+        ] {
+            let (expected, cpu_stats) = whitted::cpu::render(&s).unwrap();
+            for choice in [
+                ShaderChoice::Generic,
+                ShaderChoice::Specialised,
+                ShaderChoice::Baked,
+            ] {
+                let (actual, stats) = gpu.render_with(&s, choice, &|_, _| {}).unwrap();
+                let d = whitted::image::difference(&expected, &actual).unwrap();
+                report(&format!("{name} {choice:?}"), &d);
+                assert!(parity_verdict(&d).is_ok(), "{name} {choice:?}: {d:?}");
+                let diff = cpu_stats.rays.abs_diff(stats.rays);
+                assert!(
+                    diff * 1000 <= cpu_stats.rays,
+                    "{name} {choice:?}: rays {cpu_stats:?} vs {stats:?}"
+                );
             }
         }
     });

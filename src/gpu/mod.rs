@@ -1,6 +1,7 @@
 //! The GPU host: adapter and device (created once), buffers packed from the scene, a pipeline
 //! cache keyed by the shader specialisation, tiled dispatch and readback.
 
+pub mod bake;
 pub mod shader;
 
 use std::collections::HashMap;
@@ -11,12 +12,13 @@ use wgpu::util::DeviceExt;
 
 use crate::layout::{self, Packed, Params};
 use crate::{Error, Image, RenderStats, Result, Scene};
-pub use shader::ShaderKey;
+pub use shader::{ShaderChoice, ShaderKey};
 
-/// Camera samples (pixels x samples per pixel) one dispatch may trace. On lavapipe with 2 cores
-/// a Cornell-box sample costs about 0.1-0.3 us, so a dispatch lasts tens of milliseconds: far
-/// from any driver watchdog, and often enough to move a progress bar.
-pub const SAMPLES_PER_DISPATCH: u32 = 1 << 18;
+/// The work one dispatch may do, in estimated shader loop iterations (pixels x samples x
+/// [`loops_per_sample`]). On lavapipe with 2 cores that is about 0.1 s (measured: the baked
+/// Cornell box runs 3e8 of them a second): far from any driver watchdog, often enough to move
+/// a progress bar, and long enough that the per-dispatch overhead is small.
+pub const WORK_PER_DISPATCH: u64 = 1 << 25;
 
 /// See [`GpuRenderer::loop_cap`].
 pub const LLVMPIPE_LOOP_CAP: u32 = 65535;
@@ -39,7 +41,12 @@ pub struct Plan {
 /// every light casts a shadow ray that tests every object), used to plan dispatches on
 /// adapters with a loop cap. Dispatches that get too close to the cap are re-run anyway.
 fn loops_per_sample(p: &Packed, key: &ShaderKey) -> u64 {
-    let objects = (p.spheres.len() + p.planes.len() + p.triangles.len()) as u64;
+    // Baked shaders test their objects in straight-line code, without a loop.
+    let objects = if key.baked.is_some() {
+        0
+    } else {
+        (p.spheres.len() + p.planes.len() + p.triangles.len()) as u64
+    };
     let lights = p.lights.len() as u64;
     let per_ray = 1 + objects + lights * (1 + objects);
     let depth = p.params.max_depth as u64;
@@ -52,8 +59,8 @@ fn loops_per_sample(p: &Packed, key: &ShaderKey) -> u64 {
     8 + rays * per_ray
 }
 
-/// Workgroup size of the trace entry point (`@workgroup_size(8, 8, 1)` in trace.wgsl).
-const WORKGROUP: u32 = 8;
+/// Workgroup size of the trace entry point (composed into trace.wgsl as WG_X, WG_Y).
+pub const WORKGROUP: [u32; 2] = [8, 8];
 
 /// A GPU device that renders any number of scenes; create it once and reuse it.
 ///
@@ -154,11 +161,22 @@ impl GpuRenderer {
         scene: &Scene,
         progress: &(dyn Fn(u64, u64) + Sync),
     ) -> Result<(Image, RenderStats)> {
+        self.render_with(scene, ShaderChoice::Auto, progress)
+    }
+
+    /// Renders with a chosen shader variant (see [`ShaderChoice`]), reporting progress as
+    /// [`GpuRenderer::render_with_progress`] does.
+    pub fn render_with(
+        &self,
+        scene: &Scene,
+        choice: ShaderChoice,
+        progress: &(dyn Fn(u64, u64) + Sync),
+    ) -> Result<(Image, RenderStats)> {
         let start = Instant::now();
         let packed = layout::pack(scene)?;
-        let key = ShaderKey::for_scene(&packed);
+        let key = ShaderKey::choose(&packed, choice);
         let setup_start = Instant::now();
-        let pipeline = self.trace_pipeline(&key)?;
+        let pipeline = self.trace_pipeline(&key, &packed)?;
         let setup = setup_start.elapsed();
         let (image, rays) = self.dispatch_tiles(&pipeline, &packed, &key, progress)?;
         Ok((
@@ -218,11 +236,11 @@ impl GpuRenderer {
         Ok(pipeline)
     }
 
-    fn trace_pipeline(&self, key: &ShaderKey) -> Result<wgpu::ComputePipeline> {
+    fn trace_pipeline(&self, key: &ShaderKey, packed: &Packed) -> Result<wgpu::ComputePipeline> {
         if let Some(p) = self.pipelines.lock().ok().and_then(|m| m.get(key).cloned()) {
             return Ok(p);
         }
-        let pipeline = self.compile("trace", shader::trace_source(key))?;
+        let pipeline = self.compile("trace", shader::trace_source(key, Some(packed)))?;
         if let Ok(mut m) = self.pipelines.lock() {
             m.insert(*key, pipeline.clone());
         }
@@ -254,22 +272,27 @@ impl GpuRenderer {
     }
 
     /// How renders of `scene` are cut into dispatches on this adapter.
-    pub fn plan(&self, scene: &Scene) -> Result<Plan> {
+    pub fn plan(&self, scene: &Scene, choice: ShaderChoice) -> Result<Plan> {
         let packed = layout::pack(scene)?;
-        Ok(self.plan_packed(&packed, &ShaderKey::for_scene(&packed)))
+        Ok(self.plan_packed(&packed, &ShaderKey::choose(&packed, choice)))
     }
 
     fn plan_packed(&self, p: &Packed, key: &ShaderKey) -> Plan {
         let samples = p.params.samples;
         let loop_cap = self.loop_cap();
+        let per_sample = loops_per_sample(p, key);
         let samples_per_dispatch = match loop_cap {
             Some(cap) => {
                 let budget = (cap / 4) as u64;
-                (budget / loops_per_sample(p, key)).clamp(1, samples as u64) as u32
+                (budget / per_sample).clamp(1, samples as u64) as u32
             }
             None => samples,
         };
-        let (tile_w, tile_h) = tile_size(p.params.width, p.params.height, samples_per_dispatch);
+        let (tile_w, tile_h) = tile_size(
+            p.params.width,
+            p.params.height,
+            samples_per_dispatch as u64 * per_sample,
+        );
         Plan {
             tile_w,
             tile_h,
@@ -303,56 +326,77 @@ impl GpuRenderer {
         let plan = self.plan_packed(p, key);
         let (tile_w, tile_h) = (plan.tile_w, plan.tile_h);
         let out_size = std::mem::size_of::<layout::PixelOut>() as u64;
-        // The tile may grow when fewer samples go into each dispatch; size for the largest.
-        let (max_w, max_h) = tile_size(width, height, 1);
-        let tile_bytes = max_w as u64 * max_h as u64 * out_size;
+        let tile_bytes = tile_w as u64 * tile_h as u64 * out_size;
 
-        let params_buf = self.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("params"),
-            size: std::mem::size_of::<Params>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
         // A binding may not be empty: a scene without materials still gets one (never read).
         let materials = if p.materials.is_empty() {
             vec![layout::Material::default()]
         } else {
             p.materials.clone()
         };
-        let mut buffers: Vec<(u32, wgpu::Buffer)> =
-            vec![(1, self.storage("materials", &materials)?)];
-        if !p.lights.is_empty() {
-            buffers.push((2, self.storage("lights", &p.lights)?));
+        let mut buffers: Vec<(u32, wgpu::Buffer)> = Vec::new();
+        // The bindings the shader declares: none for a baked one; for a generic one all of
+        // them, an empty list getting one zeroed element (a binding may not be empty; the
+        // counts in `params` keep it unread).
+        if key.baked.is_none() {
+            buffers.push((1, self.storage("materials", &materials)?));
+            fn or_one<T: Copy + Default>(v: &[T]) -> Vec<T> {
+                if v.is_empty() {
+                    vec![T::default()]
+                } else {
+                    v.to_vec()
+                }
+            }
+            if key.lights {
+                buffers.push((2, self.storage("lights", &or_one(&p.lights))?));
+            }
+            if key.spheres {
+                buffers.push((3, self.storage("spheres", &or_one(&p.spheres))?));
+            }
+            if key.planes {
+                buffers.push((4, self.storage("planes", &or_one(&p.planes))?));
+            }
+            if key.triangles {
+                buffers.push((5, self.storage("triangles", &or_one(&p.triangles))?));
+            }
         }
-        if !p.spheres.is_empty() {
-            buffers.push((3, self.storage("spheres", &p.spheres)?));
-        }
-        if !p.planes.is_empty() {
-            buffers.push((4, self.storage("planes", &p.planes)?));
-        }
-        if !p.triangles.is_empty() {
-            buffers.push((5, self.storage("triangles", &p.triangles)?));
-        }
-        let output = Output::new(&self.device, "output", tile_bytes);
-        let mut entries = vec![wgpu::BindGroupEntry {
-            binding: 0,
-            resource: params_buf.as_entire_binding(),
-        }];
-        for (binding, buf) in &buffers {
-            entries.push(wgpu::BindGroupEntry {
-                binding: *binding,
-                resource: buf.as_entire_binding(),
-            });
-        }
-        entries.push(wgpu::BindGroupEntry {
-            binding: 6,
-            resource: output.buffer.as_entire_binding(),
-        });
-        let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("trace"),
-            layout: &pipeline.get_bind_group_layout(0),
-            entries: &entries,
-        });
+        // Two sets of per-dispatch resources, so that one dispatch runs while the previous
+        // one's results are read back and added up.
+        let slots: Vec<Slot> = (0..2)
+            .map(|_| {
+                let params = self.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("params"),
+                    size: std::mem::size_of::<Params>() as u64,
+                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    mapped_at_creation: false,
+                });
+                let output = Output::new(&self.device, "output", tile_bytes);
+                let mut entries = vec![wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: params.as_entire_binding(),
+                }];
+                for (binding, buf) in &buffers {
+                    entries.push(wgpu::BindGroupEntry {
+                        binding: *binding,
+                        resource: buf.as_entire_binding(),
+                    });
+                }
+                entries.push(wgpu::BindGroupEntry {
+                    binding: 6,
+                    resource: output.buffer.as_entire_binding(),
+                });
+                let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("trace"),
+                    layout: &pipeline.get_bind_group_layout(0),
+                    entries: &entries,
+                });
+                Slot {
+                    params,
+                    output,
+                    bind_group,
+                }
+            })
+            .collect();
         self.check("creating the scene's buffers")?;
 
         // Sums of each pixel's samples over all dispatches, in f64 like the reference.
@@ -361,60 +405,102 @@ impl GpuRenderer {
         let total = width as u64 * height as u64 * samples as u64;
         let mut done = 0u64;
         let mut chunk = plan.samples_per_dispatch;
-        for y0 in (0..height).step_by(tile_h as usize) {
-            for x0 in (0..width).step_by(tile_w as usize) {
-                let (w, h) = (tile_w.min(width - x0), tile_h.min(height - y0));
-                let mut start = 0;
-                while start < samples {
-                    let count = chunk.min(samples - start);
-                    let params = Params {
-                        tile_x: x0,
-                        tile_y: y0,
-                        tile_w: w,
-                        tile_h: h,
-                        sample_start: start,
-                        sample_count: count,
-                        ..p.params
+        let tiles: Vec<(u32, u32)> = (0..height)
+            .step_by(tile_h as usize)
+            .flat_map(|y0| (0..width).step_by(tile_w as usize).map(move |x0| (x0, y0)))
+            .collect();
+        // Fresh work comes from the tiles in order, `chunk` samples at a time; work that came
+        // too close to the loop cap comes back, halved, through `retry`.
+        let (mut tile, mut start) = (0usize, 0u32);
+        let mut retry: std::collections::VecDeque<Work> = Default::default();
+        let mut in_flight: std::collections::VecDeque<(Work, usize, wgpu::SubmissionIndex)> =
+            Default::default();
+        let mut free: Vec<usize> = vec![1, 0];
+        loop {
+            while let Some(&slot) = free.last() {
+                let work = if let Some(w) = retry.pop_front() {
+                    w
+                } else if tile < tiles.len() {
+                    let (x0, y0) = tiles[tile];
+                    let w = Work {
+                        x0,
+                        y0,
+                        w: tile_w.min(width - x0),
+                        h: tile_h.min(height - y0),
+                        start,
+                        count: chunk.min(samples - start),
                     };
-                    self.queue
-                        .write_buffer(&params_buf, 0, bytemuck::bytes_of(&params));
-                    let groups = [w.div_ceil(WORKGROUP), h.div_ceil(WORKGROUP)];
-                    let used = w as u64 * h as u64 * out_size;
-                    let out: Vec<layout::PixelOut> =
-                        self.dispatch(pipeline, &bind_group, groups, &output, used)?;
-                    let most = out.iter().map(|o| o.loops).max().unwrap_or(0);
-                    if let Some(cap) = plan.loop_cap
-                        && most >= cap / 2
-                    {
-                        // Close enough to the driver's cap that some loop may have been cut
-                        // short: trace fewer samples per dispatch and do this one again.
-                        if count == 1 {
-                            return Err(Error::Limits(format!(
-                                "one sample of this scene needs about {most} shader loop iterations; \
-                                 {} ends shader loops after {cap}, which would darken the image: \
-                                 use fewer objects, lights or max_depth, or another adapter",
-                                self.info.name
-                            )));
-                        }
-                        chunk = (count / 2).max(1);
-                        continue;
+                    start += w.count;
+                    if start >= samples {
+                        (tile, start) = (tile + 1, 0);
                     }
-                    for row in 0..h {
-                        for col in 0..w {
-                            let o = &out[(row * w + col) as usize];
-                            let s = &mut sums
-                                [((y0 + row) as usize) * width as usize + (x0 + col) as usize];
-                            for (acc, v) in s.iter_mut().zip(o.sum) {
-                                *acc += v as f64;
-                            }
-                            rays += o.rays as u64;
-                        }
+                    w
+                } else {
+                    break;
+                };
+                free.pop();
+                let params = Params {
+                    tile_x: work.x0,
+                    tile_y: work.y0,
+                    tile_w: work.w,
+                    tile_h: work.h,
+                    sample_start: work.start,
+                    sample_count: work.count,
+                    ..p.params
+                };
+                let s = &slots[slot];
+                self.queue
+                    .write_buffer(&s.params, 0, bytemuck::bytes_of(&params));
+                let groups = [work.w.div_ceil(WORKGROUP[0]), work.h.div_ceil(WORKGROUP[1])];
+                let index = self.submit(pipeline, &s.bind_group, groups, &s.output, work.bytes());
+                in_flight.push_back((work, slot, index));
+            }
+            let Some((work, slot, index)) = in_flight.pop_front() else {
+                break;
+            };
+            let out: Vec<layout::PixelOut> =
+                self.collect(&slots[slot].output.staging, work.bytes(), index)?;
+            free.push(slot);
+            let most = out.iter().map(|o| o.loops).max().unwrap_or(0);
+            if let Some(cap) = plan.loop_cap
+                && most >= cap / 2
+            {
+                // Close enough to the driver's cap that some loop may have been cut short:
+                // trace fewer samples per dispatch, and this work again in two halves.
+                if work.count == 1 {
+                    return Err(Error::Limits(format!(
+                        "one sample of this scene needs about {most} shader loop iterations; \
+                         {} ends shader loops after {cap}, which would darken the image: \
+                         use fewer objects, lights or max_depth, or another adapter",
+                        self.info.name
+                    )));
+                }
+                let half = work.count / 2;
+                chunk = chunk.min(half);
+                retry.push_front(Work {
+                    start: work.start + half,
+                    count: work.count - half,
+                    ..work
+                });
+                retry.push_front(Work {
+                    count: half,
+                    ..work
+                });
+                continue;
+            }
+            for row in 0..work.h {
+                for col in 0..work.w {
+                    let o = &out[(row * work.w + col) as usize];
+                    let s = &mut sums
+                        [((work.y0 + row) as usize) * width as usize + (work.x0 + col) as usize];
+                    for (acc, v) in s.iter_mut().zip(o.sum) {
+                        *acc += v as f64;
                     }
-                    start += count;
-                    done += w as u64 * h as u64 * count as u64;
-                    progress(done, total);
+                    rays += o.rays as u64;
                 }
             }
+            done += work.w as u64 * work.h as u64 * work.count as u64;
+            progress(done, total);
         }
         let n = samples as f64;
         let image = Image {
@@ -425,15 +511,16 @@ impl GpuRenderer {
         Ok((image, rays))
     }
 
-    /// Runs one dispatch of `groups` workgroups and reads the first `len` bytes of its output.
-    fn dispatch<T: bytemuck::Pod>(
+    /// Submits one dispatch of `groups` workgroups and the copy of the first `len` bytes of
+    /// its output to the mappable buffer, which it starts mapping; see [`Self::collect`].
+    fn submit(
         &self,
         pipeline: &wgpu::ComputePipeline,
         bind_group: &wgpu::BindGroup,
         groups: [u32; 2],
         out: &Output,
         len: u64,
-    ) -> Result<Vec<T>> {
+    ) -> wgpu::SubmissionIndex {
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
@@ -444,19 +531,26 @@ impl GpuRenderer {
             pass.dispatch_workgroups(groups[0], groups[1], 1);
         }
         encoder.copy_buffer_to_buffer(&out.buffer, 0, &out.staging, 0, len);
-        self.queue.submit([encoder.finish()]);
-        self.read_back(&out.staging, len)
+        self.queue.submit([encoder.finish()])
     }
 
-    /// Waits for the queue, maps `len` bytes of `buf` and copies them out.
-    fn read_back<T: bytemuck::Pod>(&self, buf: &wgpu::Buffer, len: u64) -> Result<Vec<T>> {
+    /// Waits for submission `index`, then maps `len` bytes of `buf` and copies them out.
+    fn collect<T: bytemuck::Pod>(
+        &self,
+        buf: &wgpu::Buffer,
+        len: u64,
+        index: wgpu::SubmissionIndex,
+    ) -> Result<Vec<T>> {
         let slice = buf.slice(0..len);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
         self.device
-            .poll(wgpu::PollType::wait_indefinitely())
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(index),
+                timeout: None,
+            })
             .map_err(|e| Error::Gpu(format!("waiting for the GPU failed: {e}")))?;
         self.check("rendering")?;
         match rx.recv_timeout(Duration::from_secs(60)) {
@@ -521,13 +615,37 @@ impl GpuRenderer {
                 },
             ],
         });
-        let words: Vec<u32> =
-            self.dispatch(&pipeline, &bind_group, [n.div_ceil(64), 1], &out, bytes)?;
+        let index = self.submit(&pipeline, &bind_group, [n.div_ceil(64), 1], &out, bytes);
+        let words: Vec<u32> = self.collect(&out.staging, bytes, index)?;
         Ok(words
             .chunks_exact(2)
             .map(|w| (f32::from_bits(w[0]), f32::from_bits(w[1])))
             .collect())
     }
+}
+
+/// One dispatch's share of a render: a tile and a range of its samples.
+#[derive(Clone, Copy, Debug)]
+struct Work {
+    x0: u32,
+    y0: u32,
+    w: u32,
+    h: u32,
+    start: u32,
+    count: u32,
+}
+
+impl Work {
+    fn bytes(&self) -> u64 {
+        self.w as u64 * self.h as u64 * std::mem::size_of::<layout::PixelOut>() as u64
+    }
+}
+
+/// The resources of one dispatch in flight.
+struct Slot {
+    params: wgpu::Buffer,
+    output: Output,
+    bind_group: wgpu::BindGroup,
 }
 
 /// A storage buffer a shader writes and the mappable buffer it is copied to for reading.
@@ -553,10 +671,11 @@ impl Output {
     }
 }
 
-/// The tile a dispatch of `samples` samples per pixel covers: whole rows where they fit
-/// [`SAMPLES_PER_DISPATCH`], otherwise part of a row (at least one workgroup's width).
-pub fn tile_size(width: u32, height: u32, samples: u32) -> (u32, u32) {
-    let pixels = (SAMPLES_PER_DISPATCH / samples.max(1)).max(WORKGROUP * WORKGROUP);
+/// The tile a dispatch covers when each pixel costs `work` loop iterations: whole rows where
+/// they fit [`WORK_PER_DISPATCH`], otherwise part of a row (at least one workgroup).
+pub fn tile_size(width: u32, height: u32, work: u64) -> (u32, u32) {
+    let pixels = (WORK_PER_DISPATCH / work.max(1))
+        .clamp((WORKGROUP[0] * WORKGROUP[1]) as u64, u32::MAX as u64) as u32;
     let tile_w = width.min(pixels);
     let tile_h = height.min((pixels / tile_w).max(1));
     (tile_w, tile_h)

@@ -38,7 +38,29 @@ pub struct ShaderKey {
     pub naive_sphere: bool,
     /// A fixed ray offset (the bits of an f32 distance) instead of the scaled one.
     pub fixed_offset: Option<u32>,
+    /// The scene's primitives and lights are compiled in ([`super::bake`]); the value is
+    /// [`super::bake::fingerprint`] of what was baked.
+    pub baked: Option<u64>,
 }
+
+/// Which shader variant renders a scene.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum ShaderChoice {
+    /// Baked for scenes of at most [`BAKE_LIMIT`] primitives, specialised otherwise.
+    #[default]
+    Auto,
+    /// One shader for every scene: every primitive kind and material feature, the deepest
+    /// stack, the scene in storage buffers.
+    Generic,
+    /// Only the primitive kinds and material features the scene uses, the stack it needs,
+    /// the scene in storage buffers.
+    Specialised,
+    /// Specialised, and the primitives and lights written into the source as constants.
+    Baked,
+}
+
+/// The largest scene (spheres + planes + triangles) that [`ShaderChoice::Auto`] bakes.
+pub const BAKE_LIMIT: usize = 64;
 
 impl ShaderKey {
     /// The key for a packed scene: only materials that some object uses count.
@@ -72,11 +94,38 @@ impl ShaderKey {
                 RayOffset::Scaled => None,
                 RayOffset::Fixed(e) => Some((e as f32).to_bits()),
             },
+            baked: None,
         }
     }
 
-    fn flags(&self) -> [(&'static str, bool); 9] {
+    /// The key of `choice` for a packed scene.
+    pub fn choose(p: &Packed, choice: ShaderChoice) -> ShaderKey {
+        let specialised = ShaderKey::for_scene(p);
+        let primitives = p.spheres.len() + p.planes.len() + p.triangles.len();
+        match choice {
+            ShaderChoice::Generic => ShaderKey {
+                spheres: true,
+                planes: true,
+                triangles: true,
+                lights: true,
+                secondary: true,
+                refractive: true,
+                fresnel: true,
+                stack_size: crate::scene::limits::MAX_DEPTH + 1,
+                ..specialised
+            },
+            ShaderChoice::Specialised => specialised,
+            ShaderChoice::Auto if primitives > BAKE_LIMIT => specialised,
+            ShaderChoice::Auto | ShaderChoice::Baked => ShaderKey {
+                baked: Some(super::bake::fingerprint(p)),
+                ..specialised
+            },
+        }
+    }
+
+    fn flags(&self) -> [(&'static str, bool); 10] {
         [
+            ("BAKED", self.baked.is_some()),
             ("NAIVE_SPHERE", self.naive_sphere),
             ("FIXED_OFFSET", self.fixed_offset.is_some()),
             ("SPHERES", self.spheres),
@@ -115,6 +164,7 @@ impl ShaderKey {
                     stack_size,
                     naive_sphere: false,
                     fixed_offset: None,
+                    baked: None,
                 });
             }
         }
@@ -128,12 +178,17 @@ impl ShaderKey {
     }
 }
 
-/// The trace shader's source for `key`.
-pub fn trace_source(key: &ShaderKey) -> String {
+/// The trace shader's source for `key`; a baked key needs the packed scene it was made for.
+pub fn trace_source(key: &ShaderKey, scene: Option<&Packed>) -> String {
     let mut src = format!(
         "// Composed by whitted for {key:?}\nconst STACK_SIZE: u32 = {}u;\n",
         key.stack_size
     );
+    src.push_str(&format!(
+        "const WG_X: u32 = {}u;\nconst WG_Y: u32 = {}u;\n",
+        super::WORKGROUP[0],
+        super::WORKGROUP[1]
+    ));
     if let Some(bits) = key.fixed_offset {
         src.push_str(&format!(
             "const FIXED_OFFSET_DISTANCE: f32 = {:e};\n",
@@ -143,6 +198,12 @@ pub fn trace_source(key: &ShaderKey) -> String {
     for part in [TYPES, BINDINGS, RNG, INTERSECT, SHADE, TRACE] {
         src.push_str(&preprocess(part, &key.flags()));
         src.push('\n');
+        if part == INTERSECT
+            && key.baked.is_some()
+            && let Some(p) = scene
+        {
+            src.push_str(&super::bake::code(p));
+        }
     }
     src
 }

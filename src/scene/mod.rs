@@ -33,12 +33,26 @@ pub struct RenderSettings {
 }
 
 /// Numerical methods of intersection and ray spawning, on both backends.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Numerics {
     /// How ray-sphere intersections are solved.
     pub sphere: SphereFormula,
     /// How a new ray's origin is moved off the surface it leaves.
     pub offset: RayOffset,
+    /// Whether the GPU gets the scene moved (in f64) so that the camera sits at the origin,
+    /// or in world coordinates rounded to f32. The CPU reference works in f64 world
+    /// coordinates either way.
+    pub camera_relative: bool,
+}
+
+impl Default for Numerics {
+    fn default() -> Self {
+        Numerics {
+            sphere: SphereFormula::Stable,
+            offset: RayOffset::Scaled,
+            camera_relative: true,
+        }
+    }
 }
 
 impl Numerics {
