@@ -422,7 +422,7 @@ pub fn comparison_sheet(reference: &Image, test: &Image) -> Result<Image> {
     let (w, h) = (reference.width, reference.height);
     let zoom = if w >= 256 { 2 } else { 1 };
     let gap = 4;
-    let legend_h = 10 + 7 * zoom;
+    let legend_h = 10 + crate::font::HEIGHT * zoom + 2;
     let mut sheet = Image {
         width: 3 * w + 2 * gap,
         height: h + gap + legend_h,
@@ -464,11 +464,16 @@ pub fn comparison_sheet(reference: &Image, test: &Image) -> Result<Image> {
             sheet.put(x0 + x, y0 + y, c);
         }
     }
-    // Every decade gets a tick; labels skip decades where the strip is too narrow for them.
-    let step = if w / 4 >= 18 * zoom { 1 } else { 2 };
+    // Every decade gets a tick; labels skip decades where the strip is too narrow for them
+    // (the end labels are pushed inwards, so neighbours need one and a half labels of room).
+    let room = crate::font::text_width("1e-4", zoom) * 3 / 2 + 4;
+    let step = [1, 2, 4]
+        .into_iter()
+        .find(|s| w / 4 * s >= room)
+        .unwrap_or(4);
     for (i, label) in ["1e-4", "1e-3", "1e-2", "0.1", "1"].iter().enumerate() {
         let at = x0 + (i as u32 * (w - 1)) / 4;
-        if i % step != 0 {
+        if !(i as u32).is_multiple_of(step) {
             for y in 6..8 {
                 sheet.put(at, y0 + y, [1.0; 3]);
             }
@@ -477,11 +482,11 @@ pub fn comparison_sheet(reference: &Image, test: &Image) -> Result<Image> {
         for y in 6..9 {
             sheet.put(at, y0 + y, [1.0; 3]);
         }
-        let text_w = label.len() as u32 * 4 * zoom;
+        let text_w = crate::font::text_width(label, zoom);
         let tx = at
             .saturating_sub(text_w / 2)
-            .clamp(x0, (x0 + w).saturating_sub(text_w));
-        sheet.text(tx, y0 + 10, label, zoom);
+            .clamp(x0, (x0 + w).saturating_sub(text_w).max(x0));
+        crate::font::draw_text(&mut sheet, tx, y0 + 10, label, zoom, [1.0; 3]);
     }
     Ok(sheet)
 }
@@ -491,43 +496,6 @@ impl Image {
         if x < self.width && y < self.height {
             self.pixels[(y * self.width + x) as usize] = c;
         }
-    }
-
-    /// Draws `text` in a 3x5 pixel font (digits, '.', '-', 'e'), white, `zoom` times larger.
-    fn text(&mut self, x: u32, y: u32, text: &str, zoom: u32) {
-        for (i, ch) in text.chars().enumerate() {
-            let rows = glyph(ch);
-            for (r, bits) in rows.iter().enumerate() {
-                for col in 0..3u32 {
-                    if bits & (0b100 >> col) != 0 {
-                        for dy in 0..zoom {
-                            for dx in 0..zoom {
-                                self.put(
-                                    x + (i as u32 * 4 + col) * zoom + dx,
-                                    y + r as u32 * zoom + dy,
-                                    [1.0; 3],
-                                );
-                            }
-                        }
-                    }
-                }
-            }
-        }
-    }
-}
-
-/// Rows (top to bottom, 3 bits each) of the legend font.
-fn glyph(c: char) -> [u8; 5] {
-    match c {
-        '0' => [0b111, 0b101, 0b101, 0b101, 0b111],
-        '1' => [0b010, 0b110, 0b010, 0b010, 0b111],
-        '2' => [0b111, 0b001, 0b111, 0b100, 0b111],
-        '3' => [0b111, 0b001, 0b111, 0b001, 0b111],
-        '4' => [0b101, 0b101, 0b111, 0b001, 0b001],
-        '.' => [0b000, 0b000, 0b000, 0b000, 0b010],
-        '-' => [0b000, 0b000, 0b111, 0b000, 0b000],
-        'e' => [0b000, 0b111, 0b111, 0b100, 0b111],
-        _ => [0; 5],
     }
 }
 

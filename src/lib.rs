@@ -19,10 +19,13 @@
 //! assert!(stats.rays >= 32 * 32);
 //! ```
 
+pub mod bench;
 pub mod cpu;
+pub mod font;
 pub mod gpu;
 pub mod image;
 pub mod layout;
+pub mod plot;
 pub mod sample;
 pub mod scene;
 

@@ -37,6 +37,40 @@ enum Command {
     /// and each backend's time. With a --max-... or --min-psnr threshold the exit status is 3
     /// when a measure misses it (1 is kept for errors), so scripts and CI can use it.
     Compare(CompareArgs),
+    /// Measure speed against error: every configuration timed (a warm-up, then the median of
+    /// --runs renders; compile time apart) and measured against a converged f64 CPU reference.
+    ///
+    /// Families: samples per pixel 1, 4, 16, 64 (against 1024), max_depth 1, 2, 3, 5, 8
+    /// (against 64), GPU f32 against CPU f64, the generic / specialised / baked shader
+    /// variants, and on the Cornell box (and the box moved by 1e5) robust numerics against the
+    /// naive sphere formula, fixed epsilons and world-space f32 coordinates. Prints a table
+    /// and writes it as CSV, and an error-against-time plot as PNG.
+    Bench(BenchArgs),
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// Scene files or built-in names; default: cornell, tir_dense, grazing_plane.
+    scenes: Vec<String>,
+    /// Width of every render.
+    #[arg(long, default_value_t = 160, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    width: u32,
+    /// Height of every render (160x135 keeps width - height odd, so that no pixel centre lies
+    /// exactly on an edge of the Cornell box, where two walls tie).
+    #[arg(long, default_value_t = 135, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    height: u32,
+    /// Timed renders per configuration, after one warm-up.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=100))]
+    runs: u64,
+    /// Samples per pixel of the converged reference for the sample-count family.
+    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_SAMPLES as i64))]
+    reference_samples: u32,
+    /// Where to write the table as CSV.
+    #[arg(long, default_value = "bench.csv")]
+    csv: PathBuf,
+    /// Where to write the error-against-time plot (PNG).
+    #[arg(long, default_value = "bench.png")]
+    plot: PathBuf,
 }
 
 #[derive(Args)]
@@ -172,9 +206,11 @@ enum Backend {
 fn main() -> ExitCode {
     quiet_headless_vulkan();
     let cli = Cli::parse();
+
     let result = match cli.command {
         Command::Render(args) => render(args).map(|()| ExitCode::SUCCESS),
         Command::Compare(args) => compare(args),
+        Command::Bench(args) => bench(args).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,
@@ -395,6 +431,70 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
     } else {
         ExitCode::SUCCESS
     })
+}
+
+fn bench(args: BenchArgs) -> Result<()> {
+    whitted::image::check_output_path(&args.plot)?;
+    if args.csv.extension().and_then(|e| e.to_str()) != Some("csv") {
+        anyhow::bail!(
+            "{}: the table file's name must end in .csv",
+            args.csv.display()
+        );
+    }
+    let names: Vec<String> = if args.scenes.is_empty() {
+        ["cornell", "tir_dense", "grazing_plane"]
+            .map(String::from)
+            .to_vec()
+    } else {
+        args.scenes.clone()
+    };
+    let mut scenes = Vec::new();
+    for n in &names {
+        let scene = Scene::open(n)?;
+        let short = std::path::Path::new(n)
+            .file_stem()
+            .map_or(n.clone(), |s| s.to_string_lossy().into_owned());
+        scenes.push((short, scene));
+    }
+    let t = Instant::now();
+    let gpu = GpuRenderer::new()?;
+    let device_ms = t.elapsed().as_secs_f64() * 1e3;
+    let options = whitted::bench::Options {
+        width: args.width,
+        height: args.height,
+        runs: args.runs as usize,
+        reference_samples: args.reference_samples,
+    };
+    println!(
+        "bench on gpu [{}]: device created in {device_ms:.0} ms; {}x{}, median of {} runs after a warm-up",
+        gpu.adapter_summary(),
+        options.width,
+        options.height,
+        options.runs
+    );
+    println!(
+        "{:<14} {:<4} {:<9} {:<18} {:>9} {:>10} {:>9} {:>10} {:>9} {:>8}",
+        "scene", "", "family", "config", "ms", "compile ms", "Mrays/s", "RMSE", "FLIP", ">1/255"
+    );
+    let rows = whitted::bench::run(&gpu, &scenes, &options, &mut |r| {
+        println!(
+            "{:<14} {:<4} {:<9} {:<18} {:>9.2} {:>10} {:>9.2} {:>10.2e} {:>9.2e} {:>7.3}%",
+            r.scene,
+            r.backend,
+            r.family,
+            r.config,
+            r.ms,
+            r.compile_ms.map_or("-".to_string(), |c| format!("{c:.0}")),
+            r.mrays_per_s,
+            r.rmse,
+            r.flip,
+            100.0 * r.over_1_255
+        );
+    })?;
+    whitted::image::write_atomically(&args.csv, whitted::bench::csv(&rows).as_bytes())?;
+    whitted::bench::plot(&rows).save(&args.plot)?;
+    println!("wrote {} and {}", args.csv.display(), args.plot.display());
+    Ok(())
 }
 
 /// A progress bar on stderr that appears only once the work has taken about a second, and

@@ -280,3 +280,43 @@ fn compare_refuses_a_bad_diff_path_before_rendering() {
     let err = assert_one_line_error(&whitted(&["compare", "--diff", "d.bmp"]));
     assert!(err.contains(".png or .exr"), "{err}");
 }
+
+#[test]
+fn bench_writes_the_table_the_csv_and_the_plot() {
+    if std::env::var("WHITTED_SKIP_GPU").as_deref() == Ok("1") {
+        eprintln!("bench_writes_the_table: skipped (WHITTED_SKIP_GPU=1)");
+        return;
+    }
+    let dir = temp_dir("bench");
+    let (csv, png) = (dir.join("b.csv"), dir.join("b.png"));
+    let o = whitted(&[
+        "bench",
+        "cornell",
+        "--width",
+        "24",
+        "--height",
+        "17",
+        "--runs",
+        "1",
+        "--reference-samples",
+        "16",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    for family in ["samples", "depth", "precision", "shader", "numerics"] {
+        assert!(out.contains(family), "{family} missing from:\n{out}");
+    }
+    let table = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = table.lines().collect();
+    assert!(lines[0].starts_with("scene,backend,family,config,ms,compile_ms"));
+    // 8 sample rows, 5 depth, 1 precision, 3 shader, 12 numerics.
+    assert_eq!(lines.len() - 1, 29, "{table}");
+    assert!(table.contains("cornell,gpu,numerics,world f32 +1e5,"));
+    let plot = whitted::Image::open(&png).unwrap();
+    assert_eq!(plot.width, 1000);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -6,10 +6,13 @@ use glam::DVec3;
 
 use crate::{Error, Result};
 
-/// Names accepted by [`Scene::builtin`].
-pub const BUILTIN_NAMES: &[&str] = &["cornell"];
+/// Names accepted by [`Scene::builtin`]: the laboratory's Cornell box, and two of the hard
+/// scenes of tests/scenes/hard that `whitted bench` measures by default.
+pub const BUILTIN_NAMES: &[&str] = &["cornell", "tir_dense", "grazing_plane"];
 
 const CORNELL_TOML: &str = include_str!("../scenes/cornell.toml");
+const TIR_DENSE_TOML: &str = include_str!("../../tests/scenes/hard/tir_dense.toml");
+const GRAZING_PLANE_TOML: &str = include_str!("../../tests/scenes/hard/grazing_plane.toml");
 
 /// Per-render settings (the `[render]` table), read alike by both backends.
 #[derive(Clone, Debug, PartialEq)]
@@ -539,6 +542,8 @@ impl Scene {
     pub fn builtin(name: &str) -> Result<Scene> {
         match name {
             "cornell" => load::parse(CORNELL_TOML, "builtin:cornell", None),
+            "tir_dense" => load::parse(TIR_DENSE_TOML, "builtin:tir_dense", None),
+            "grazing_plane" => load::parse(GRAZING_PLANE_TOML, "builtin:grazing_plane", None),
             _ => Err(Error::UnknownBuiltin(name.to_string())),
         }
     }

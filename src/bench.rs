@@ -1,0 +1,339 @@
+//! `whitted bench`: speed against error. Every configuration is timed (a warm-up render, then
+//! the median of several; compile time apart) and its image measured against a converged f64
+//! CPU reference of the same family: 1024 samples for the sample counts, depth 64 for the
+//! depth limits, the same settings for numerics, precision and shader variants.
+
+use std::time::Instant;
+
+use glam::DVec3;
+
+use crate::gpu::{GpuRenderer, ShaderChoice};
+use crate::image::error_report;
+use crate::scene::{RayOffset, Shape, SphereFormula};
+use crate::{Image, RenderStats, Result, Scene, cpu};
+
+/// What to measure.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Image width of every render.
+    pub width: u32,
+    /// Image height of every render.
+    pub height: u32,
+    /// Timed renders per configuration, after one warm-up.
+    pub runs: usize,
+    /// Samples per pixel of the converged reference for the sample-count family.
+    pub reference_samples: u32,
+}
+
+impl Default for Options {
+    /// 160x135: width - height odd, so that no pixel centre lies exactly on an edge of the
+    /// Cornell box where two walls tie (see tests/hard_cases.rs).
+    fn default() -> Self {
+        Options {
+            width: 160,
+            height: 135,
+            runs: 5,
+            reference_samples: 1024,
+        }
+    }
+}
+
+/// One measured configuration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    /// The scene's name.
+    pub scene: String,
+    /// "gpu" or "cpu".
+    pub backend: &'static str,
+    /// Which trade it belongs to: samples, depth, numerics, precision, shader.
+    pub family: &'static str,
+    /// The configuration within the family.
+    pub config: String,
+    /// Median render time in milliseconds (compile excluded).
+    pub ms: f64,
+    /// The warm-up render's extra time over the median: shader compilation and pipeline
+    /// creation, in milliseconds (GPU only).
+    pub compile_ms: Option<f64>,
+    /// Rays traced by one render.
+    pub rays: u64,
+    /// Millions of rays per second at the median time.
+    pub mrays_per_s: f64,
+    /// RMSE against the family's reference.
+    pub rmse: f64,
+    /// Mean FLIP against the family's reference.
+    pub flip: f32,
+    /// Share of pixels more than 1/255 off the reference on some channel.
+    pub over_1_255: f64,
+}
+
+/// A change to a scene's settings that makes one configuration.
+type Tweak = fn(&mut Scene);
+
+/// Timing of one configuration: its image, warm-up and median time, rays.
+struct Timed {
+    image: Image,
+    first_ms: f64,
+    median_ms: f64,
+    rays: u64,
+}
+
+fn timed(runs: usize, mut render: impl FnMut() -> Result<(Image, RenderStats)>) -> Result<Timed> {
+    let t = Instant::now();
+    let (image, stats) = render()?;
+    let first_ms = t.elapsed().as_secs_f64() * 1e3;
+    let mut times = Vec::new();
+    for _ in 0..runs {
+        let (_, s) = render()?;
+        times.push(s.elapsed.as_secs_f64() * 1e3);
+    }
+    times.sort_by(f64::total_cmp);
+    let median_ms = if times.is_empty() {
+        first_ms
+    } else {
+        times[times.len() / 2]
+    };
+    Ok(Timed {
+        image,
+        first_ms,
+        median_ms,
+        rays: stats.rays,
+    })
+}
+
+/// The Cornell box moved by (1e5, 1e5, 1e5), camera and light included.
+pub fn translated(scene: &Scene, by: f64) -> Scene {
+    let d = DVec3::splat(by);
+    let mut s = scene.clone();
+    s.camera.position += d;
+    s.camera.look_at += d;
+    for o in &mut s.objects {
+        match &mut o.shape {
+            Shape::Sphere { center, .. } => *center += d,
+            Shape::Plane { point, .. } => *point += d,
+            Shape::Triangle { vertices } => vertices.iter_mut().for_each(|v| *v += d),
+        }
+    }
+    for l in &mut s.lights {
+        l.position += d;
+    }
+    s
+}
+
+/// Measures every configuration of every scene, calling `log` with a line as each finishes.
+pub fn run(
+    gpu: &GpuRenderer,
+    scenes: &[(String, Scene)],
+    options: &Options,
+    log: &mut dyn FnMut(&Row),
+) -> Result<Vec<Row>> {
+    let mut rows = Vec::new();
+    let mut push = |row: Row, rows: &mut Vec<Row>| {
+        log(&row);
+        rows.push(row);
+    };
+    for (name, scene) in scenes {
+        let mut base = scene.clone();
+        base.render.width = options.width;
+        base.render.height = options.height;
+        base.render.samples = 1;
+        let row = |backend, family, config: String, t: &Timed, reference: &Image| -> Result<Row> {
+            let rep = error_report(reference, &t.image)?;
+            Ok(Row {
+                scene: name.clone(),
+                backend,
+                family,
+                config,
+                ms: t.median_ms,
+                compile_ms: (backend == "gpu").then(|| (t.first_ms - t.median_ms).max(0.0)),
+                rays: t.rays,
+                mrays_per_s: t.rays as f64 / (t.median_ms * 1e-3).max(1e-9) / 1e6,
+                rmse: rep.difference.rmse,
+                flip: rep.flip_mean,
+                over_1_255: 1.0 - rep.difference.share_within_1_255(),
+            })
+        };
+        let gpu_render = |s: &Scene, choice: ShaderChoice| {
+            let s = s.clone();
+            move || gpu.render_with(&s, choice, &|_, _| {})
+        };
+        let cpu_render = |s: &Scene| {
+            let s = s.clone();
+            move || cpu::render(&s)
+        };
+
+        // Sample counts against a converged reference.
+        let mut reference = base.clone();
+        reference.render.samples = options.reference_samples;
+        let (converged, _) = cpu::render(&reference)?;
+        let mut cpu_at_16 = None;
+        for n in [1, 4, 16, 64] {
+            let mut s = base.clone();
+            s.render.samples = n;
+            let g = timed(options.runs, gpu_render(&s, ShaderChoice::Auto))?;
+            push(
+                row("gpu", "samples", format!("{n} spp"), &g, &converged)?,
+                &mut rows,
+            );
+            let c = timed(options.runs, cpu_render(&s))?;
+            push(
+                row("cpu", "samples", format!("{n} spp"), &c, &converged)?,
+                &mut rows,
+            );
+            if n == 16 {
+                cpu_at_16 = Some(c.image);
+            }
+        }
+
+        // Depth limits against depth 64.
+        let mut deep = base.clone();
+        deep.render.max_depth = 64;
+        let (deepest, _) = cpu::render(&deep)?;
+        for d in [1, 2, 3, 5, 8] {
+            let mut s = base.clone();
+            s.render.max_depth = d;
+            let g = timed(options.runs, gpu_render(&s, ShaderChoice::Auto))?;
+            push(
+                row("gpu", "depth", format!("depth {d}"), &g, &deepest)?,
+                &mut rows,
+            );
+        }
+
+        // f32 on the GPU against the f64 reference at the same settings.
+        let (exact, _) = cpu::render(&base)?;
+        let g = timed(options.runs, gpu_render(&base, ShaderChoice::Auto))?;
+        push(
+            row("gpu", "precision", "f32 gpu".into(), &g, &exact)?,
+            &mut rows,
+        );
+
+        // How the scene reaches the shader, at 16 samples.
+        if let Some(cpu16) = &cpu_at_16 {
+            let mut s = base.clone();
+            s.render.samples = 16;
+            for (label, choice) in [
+                ("generic", ShaderChoice::Generic),
+                ("specialised", ShaderChoice::Specialised),
+                ("baked", ShaderChoice::Baked),
+            ] {
+                let g = timed(options.runs, gpu_render(&s, choice))?;
+                push(row("gpu", "shader", label.into(), &g, cpu16)?, &mut rows);
+            }
+        }
+
+        // Robust numerics against the naive variants, on the box and the box moved by 1e5.
+        if name == "cornell" {
+            for (tag, s) in [("", base.clone()), (" +1e5", translated(&base, 1e5))] {
+                let (exact, _) = cpu::render(&s)?;
+                let variants: [(&str, Tweak); 6] = [
+                    ("robust", |_| {}),
+                    ("naive sphere", |s| {
+                        s.render.numerics.sphere = SphereFormula::Naive
+                    }),
+                    ("eps 1e-3", |s| {
+                        s.render.numerics.offset = RayOffset::Fixed(1e-3)
+                    }),
+                    ("eps 1e-4", |s| {
+                        s.render.numerics.offset = RayOffset::Fixed(1e-4)
+                    }),
+                    ("eps 1e-5", |s| {
+                        s.render.numerics.offset = RayOffset::Fixed(1e-5)
+                    }),
+                    ("world f32", |s| s.render.numerics.camera_relative = false),
+                ];
+                for (label, apply) in variants {
+                    let mut v = s.clone();
+                    apply(&mut v);
+                    let g = timed(options.runs, gpu_render(&v, ShaderChoice::Auto))?;
+                    push(
+                        row("gpu", "numerics", format!("{label}{tag}"), &g, &exact)?,
+                        &mut rows,
+                    );
+                }
+            }
+        }
+    }
+    Ok(rows)
+}
+
+/// The rows as CSV, one line per configuration under a header.
+pub fn csv(rows: &[Row]) -> String {
+    let mut out = String::from(
+        "scene,backend,family,config,ms,compile_ms,rays,mrays_per_s,rmse,mean_flip,share_over_1_255\n",
+    );
+    for r in rows {
+        out.push_str(&format!(
+            "{},{},{},{},{:.3},{},{},{:.3},{:.6e},{:.6e},{:.6}\n",
+            r.scene,
+            r.backend,
+            r.family,
+            r.config,
+            r.ms,
+            r.compile_ms.map_or(String::new(), |c| format!("{c:.1}")),
+            r.rays,
+            r.mrays_per_s,
+            r.rmse,
+            r.flip,
+            r.over_1_255
+        ));
+    }
+    out
+}
+
+/// The error-against-time plots, one panel per scene stacked in one image: RMSE against median
+/// milliseconds, log-log, one labelled point per configuration, one colour per family and
+/// backend.
+pub fn plot(rows: &[Row]) -> Image {
+    let mut scenes: Vec<&str> = Vec::new();
+    for r in rows {
+        if !scenes.contains(&r.scene.as_str()) {
+            scenes.push(&r.scene);
+        }
+    }
+    let panels: Vec<Image> = scenes
+        .iter()
+        .map(|scene| {
+            let mut series: Vec<String> = Vec::new();
+            let mut points = Vec::new();
+            for r in rows.iter().filter(|r| r.scene == *scene) {
+                let name = format!("{} {}", r.family, r.backend);
+                let i = series.iter().position(|s| *s == name).unwrap_or_else(|| {
+                    series.push(name);
+                    series.len() - 1
+                });
+                points.push(crate::plot::Point {
+                    x: r.ms,
+                    // Exact agreement would sit at minus infinity; 1e-7 is below anything
+                    // an f32 image can show.
+                    y: r.rmse.max(1e-7),
+                    label: r.config.clone(),
+                    series: i,
+                });
+            }
+            crate::plot::loglog(
+                &points,
+                &series,
+                &format!("{scene}: error against time"),
+                "median render time (ms)",
+                "RMSE against the reference",
+            )
+        })
+        .collect();
+    let width = panels.iter().map(|p| p.width).max().unwrap_or(1);
+    let height = panels.iter().map(|p| p.height).sum::<u32>().max(1);
+    let mut out = Image {
+        width,
+        height,
+        pixels: vec![[1.0; 3]; (width * height) as usize],
+    };
+    let mut y0 = 0;
+    for p in &panels {
+        for y in 0..p.height {
+            let dst = ((y0 + y) * width) as usize;
+            let src = (y * p.width) as usize;
+            out.pixels[dst..dst + p.width as usize]
+                .copy_from_slice(&p.pixels[src..src + p.width as usize]);
+        }
+        y0 += p.height;
+    }
+    out
+}
