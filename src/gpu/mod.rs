@@ -360,9 +360,15 @@ impl GpuRenderer {
                 buffers.push((5, self.storage("triangles", &or_one(&p.triangles))?));
             }
         }
-        // Two sets of per-dispatch resources, so that one dispatch runs while the previous
-        // one's results are read back and added up.
-        let slots: Vec<Slot> = (0..2)
+        // Dispatches in flight: on a GPU two, so that one runs while the previous one's results
+        // are read back and added up; on a CPU adapter (lavapipe) one, since there the two
+        // compete for the same cores (measured: 36 against 33-34 Mrays/s, Cornell 1024x1024x16).
+        let in_flight_max = if self.info.device_type == wgpu::DeviceType::Cpu {
+            1
+        } else {
+            2
+        };
+        let slots: Vec<Slot> = (0..in_flight_max)
             .map(|_| {
                 let params = self.device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("params"),
@@ -415,7 +421,7 @@ impl GpuRenderer {
         let mut retry: std::collections::VecDeque<Work> = Default::default();
         let mut in_flight: std::collections::VecDeque<(Work, usize, wgpu::SubmissionIndex)> =
             Default::default();
-        let mut free: Vec<usize> = vec![1, 0];
+        let mut free: Vec<usize> = (0..in_flight_max).rev().collect();
         loop {
             while let Some(&slot) = free.last() {
                 let work = if let Some(w) = retry.pop_front() {
