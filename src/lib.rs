@@ -25,6 +25,7 @@ pub mod font;
 pub mod gpu;
 pub mod image;
 pub mod layout;
+pub mod mesh;
 pub mod plot;
 pub mod sample;
 pub mod scene;

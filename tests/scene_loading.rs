@@ -36,8 +36,8 @@ fn the_format_example_parses_with_its_defaults() {
         "/tests/scenes/format_example.toml"
     );
     let scene = Scene::load(path).unwrap();
-    // sphere + plane + triangle + quad (two triangles)
-    assert_eq!(scene.object_count(), 5);
+    // sphere + plane + triangle + quad (two triangles) + the eight faces of bunny.obj
+    assert_eq!(scene.object_count(), 13);
     assert_eq!(scene.light_count(), 1);
     assert_eq!(scene.render.width, 512);
     assert_eq!(scene.render.max_depth, 5);
@@ -81,12 +81,50 @@ fn defaults_apply_when_tables_are_left_out() {
 }
 
 #[test]
-fn a_mesh_object_is_refused_clearly_until_meshes_are_supported() {
-    let (line, col, msg) = error_of(&format!(
-        "{MINIMAL}[[objects]]\ntype = \"mesh\"\nfile = \"bunny.obj\"\nmaterial = \"m\"\n"
-    ));
-    assert_eq!((line, col), (4, 8));
-    assert!(msg.contains("mesh"), "{msg}");
+fn mesh_objects_load_relative_to_the_scene_file_scaled_then_translated() {
+    let dir = std::env::temp_dir().join(format!("whitted-mesh-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("models")).unwrap();
+    std::fs::write(
+        dir.join("models/tri.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+    )
+    .unwrap();
+    let scene_path = dir.join("s.toml");
+    let text =
+        |extra: &str| format!("{MINIMAL}[[objects]]\ntype = \"mesh\"\nmaterial = \"m\"\n{extra}\n");
+    std::fs::write(
+        &scene_path,
+        text("file = \"models/tri.obj\"\nscale = 2\ntranslate = [0, 0, -1]"),
+    )
+    .unwrap();
+    let s = Scene::load(&scene_path).unwrap();
+    assert_eq!(
+        s.objects[0].shape,
+        Shape::Triangle {
+            vertices: [
+                DVec3::new(0.0, 0.0, -1.0),
+                DVec3::new(2.0, 0.0, -1.0),
+                DVec3::new(0.0, 2.0, -1.0)
+            ]
+        }
+    );
+    // A missing file names itself and the scene line that asked for it.
+    std::fs::write(&scene_path, text("file = \"models/none.obj\"")).unwrap();
+    let e = Scene::load(&scene_path).unwrap_err().to_string();
+    assert!(e.contains(":6:8:") && e.contains("none.obj"), "{e}");
+    // A malformed file says so.
+    std::fs::write(dir.join("models/bad.obj"), "v 0 0 0\nf 1 2 3\n").unwrap();
+    std::fs::write(&scene_path, text("file = \"models/bad.obj\"")).unwrap();
+    let e = Scene::load(&scene_path).unwrap_err().to_string();
+    assert!(e.contains("bad.obj") && e.contains("malformed"), "{e}");
+    // Scale zero is refused; a mesh needs its file.
+    std::fs::write(&scene_path, text("file = \"models/tri.obj\"\nscale = 0")).unwrap();
+    let e = Scene::load(&scene_path).unwrap_err().to_string();
+    assert!(e.contains(":7:9:") && e.contains("scale"), "{e}");
+    let (line, _, msg) = error_of(&text(""));
+    assert_eq!(line, 3);
+    assert!(msg.contains("needs `file`"), "{msg}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 use std::ops::Range;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 use serde::Deserialize;
@@ -160,7 +160,6 @@ pub(super) fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result
         let span = e.span().unwrap_or(0..0);
         src.error(span, e.message().trim_end().to_string())
     })?;
-    let _ = base_dir; // meshes (relative to the scene file) are not supported yet
     let mut scene = Scene::new();
 
     if let Some(render) = raw.render {
@@ -219,7 +218,7 @@ pub(super) fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result
     }
 
     for o in raw.objects {
-        object(&src, &mut scene, o)?;
+        object(&src, &mut scene, o, base_dir)?;
     }
 
     for l in raw.lights {
@@ -281,7 +280,12 @@ fn material(src: &Source, name: &str, m: Spanned<RawMaterial>) -> Result<Materia
     Ok(material)
 }
 
-fn object(src: &Source, scene: &mut Scene, o: Spanned<RawObject>) -> Result<()> {
+fn object(
+    src: &Source,
+    scene: &mut Scene,
+    o: Spanned<RawObject>,
+    base_dir: Option<&Path>,
+) -> Result<()> {
     let mut sp = Spans::new(o.span());
     let o = o.into_inner();
     let Some(kind) = o.kind else {
@@ -388,10 +392,32 @@ fn object(src: &Source, scene: &mut Scene, o: Spanned<RawObject>) -> Result<()> 
             ]
         }
         _ => {
-            return Err(src.error(
-                kind_span,
-                "mesh objects (Wavefront OBJ) are not supported by this version",
-            ));
+            let file_span = o.file.as_ref().map(|f| f.span());
+            let file = sp.take("file", o.file).ok_or_else(|| need("file"))?;
+            let scale = sp.take("scale", o.scale).unwrap_or(1.0);
+            let translate = v3(sp.take("translate", o.translate).unwrap_or([0.0; 3]));
+            if !(scale.is_finite() && scale != 0.0) {
+                return Err(src.error(
+                    sp.of("scale"),
+                    format!("scale must be a finite, non-zero number, got {scale}"),
+                ));
+            }
+            if !translate.is_finite() {
+                return Err(src.error(sp.of("translate"), "translate must hold finite numbers"));
+            }
+            let path = base_dir.map_or_else(|| PathBuf::from(&file), |d| d.join(&file));
+            let triangles = crate::mesh::load_obj(&path).map_err(|msg| {
+                src.error(
+                    file_span.clone().unwrap_or(table.clone()),
+                    format!("mesh file {}: {msg}", path.display()),
+                )
+            })?;
+            triangles
+                .into_iter()
+                .map(|t| Shape::Triangle {
+                    vertices: t.map(|p| p * scale + translate),
+                })
+                .collect()
         }
     };
     for shape in shapes {

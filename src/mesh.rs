@@ -1,0 +1,209 @@
+//! Triangle meshes: Wavefront OBJ files (through tobj, polygons triangulated) and procedural
+//! meshes generated in code for tests and benchmarks (an icosphere, a torus), so that no large
+//! file has to be shipped.
+
+use std::path::Path;
+
+use glam::DVec3;
+
+/// A triangle soup: three corners per triangle.
+pub type Triangles = Vec<[DVec3; 3]>;
+
+/// The triangles of every object in an OBJ file, polygons fanned into triangles. The message
+/// of an error says what is wrong with the file (tobj reports no line numbers).
+pub fn load_obj(path: &Path) -> Result<Triangles, String> {
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        ignore_points: true,
+        ignore_lines: true,
+        ..Default::default()
+    };
+    let (models, _materials) = tobj::load_obj(path, &options).map_err(|e| match e {
+        tobj::LoadError::OpenFileFailed => match std::fs::metadata(path) {
+            Err(io) => io.to_string(),
+            Ok(_) => "cannot be opened".to_string(),
+        },
+        other => format!("malformed OBJ: {other}"),
+    })?;
+    let mut out = Triangles::new();
+    for m in &models {
+        let p = &m.mesh.positions;
+        let vertex = |i: u32| -> Result<DVec3, String> {
+            let i = i as usize * 3;
+            p.get(i..i + 3)
+                .map(|v| DVec3::new(v[0], v[1], v[2]))
+                .ok_or_else(|| {
+                    format!(
+                        "malformed OBJ: a face refers to vertex {} of {}",
+                        i / 3 + 1,
+                        p.len() / 3
+                    )
+                })
+        };
+        for f in m.mesh.indices.chunks(3) {
+            if f.len() == 3 {
+                out.push([vertex(f[0])?, vertex(f[1])?, vertex(f[2])?]);
+            }
+        }
+    }
+    if out.iter().flatten().any(|v| !v.is_finite()) {
+        return Err("malformed OBJ: a vertex is not a finite number".into());
+    }
+    if out.is_empty() {
+        return Err("the OBJ file has no faces".into());
+    }
+    Ok(out)
+}
+
+/// A unit icosphere with `20 * 4^subdivisions` triangles, wound outwards.
+pub fn icosphere(subdivisions: u32) -> Triangles {
+    let t = (1.0 + 5f64.sqrt()) / 2.0;
+    let v: Vec<DVec3> = [
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
+    ]
+    .iter()
+    .map(|a| DVec3::from_array(*a).normalize())
+    .collect();
+    const F: [[usize; 3]; 20] = [
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    let mut tris: Triangles = F.iter().map(|f| [v[f[0]], v[f[1]], v[f[2]]]).collect();
+    for _ in 0..subdivisions {
+        tris = tris
+            .iter()
+            .flat_map(|[a, b, c]| {
+                // Midpoints computed from the same two corners on both sides of an edge, so
+                // neighbouring triangles share them exactly (no cracks).
+                let mid = |p: DVec3, q: DVec3| {
+                    let (p, q) = if p.to_array() < q.to_array() {
+                        (p, q)
+                    } else {
+                        (q, p)
+                    };
+                    ((p + q) * 0.5).normalize()
+                };
+                let (ab, bc, ca) = (mid(*a, *b), mid(*b, *c), mid(*c, *a));
+                [[*a, ab, ca], [*b, bc, ab], [*c, ca, bc], [ab, bc, ca]]
+            })
+            .collect();
+    }
+    tris
+}
+
+/// A torus around the y axis with radii `major` and `minor`, `2 * nu * nv` triangles, wound
+/// outwards; vertices of neighbouring quads are computed once, so edges are shared exactly.
+pub fn torus(major: f64, minor: f64, nu: u32, nv: u32) -> Triangles {
+    let (nu, nv) = (nu.max(3), nv.max(3));
+    let point = |i: u32, j: u32| {
+        let u = (i % nu) as f64 / nu as f64 * std::f64::consts::TAU;
+        let v = (j % nv) as f64 / nv as f64 * std::f64::consts::TAU;
+        let r = major + minor * v.cos();
+        DVec3::new(r * u.cos(), minor * v.sin(), r * u.sin())
+    };
+    let grid: Vec<Vec<DVec3>> = (0..nu)
+        .map(|i| (0..nv).map(|j| point(i, j)).collect())
+        .collect();
+    let at = |i: u32, j: u32| grid[(i % nu) as usize][(j % nv) as usize];
+    let mut tris = Triangles::with_capacity((2 * nu * nv) as usize);
+    for i in 0..nu {
+        for j in 0..nv {
+            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+            tris.push([a, c, b]);
+            tris.push([a, d, c]);
+        }
+    }
+    tris
+}
+
+/// The smallest subdivision level of [`icosphere`] with at least `n` triangles, and torus
+/// grid sizes with about `n` triangles: for benchmarks at a chosen triangle count.
+pub fn torus_with(n: usize) -> Triangles {
+    let side = ((n as f64 / 2.0).sqrt().round() as u32).max(3);
+    torus(1.0, 0.35, side * 2, side.div_ceil(2).max(3))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every edge of a closed mesh is shared by exactly two triangles, in opposite directions.
+    fn assert_closed(tris: &Triangles) {
+        use std::collections::HashMap;
+        let key = |p: DVec3| p.to_array().map(f64::to_bits);
+        let mut edges: HashMap<([u64; 3], [u64; 3]), i32> = HashMap::new();
+        for t in tris {
+            for k in 0..3 {
+                let (a, b) = (key(t[k]), key(t[(k + 1) % 3]));
+                *edges.entry((a, b)).or_default() += 1;
+            }
+        }
+        for ((a, b), n) in &edges {
+            assert_eq!(*n, 1, "edge used twice in one direction");
+            assert_eq!(edges.get(&(*b, *a)), Some(&1), "edge without its twin");
+        }
+    }
+
+    #[test]
+    fn procedural_meshes_are_closed_and_sized() {
+        let s = icosphere(3);
+        assert_eq!(s.len(), 20 * 64);
+        assert_closed(&s);
+        for t in &s {
+            // Outward winding: the normal points away from the centre.
+            let n = (t[1] - t[0]).cross(t[2] - t[0]);
+            assert!(n.dot(t[0] + t[1] + t[2]) > 0.0);
+        }
+        let t = torus(1.0, 0.3, 24, 12);
+        assert_eq!(t.len(), 2 * 24 * 12);
+        assert_closed(&t);
+        assert!((torus_with(10_000).len() as f64 / 10_000.0 - 1.0).abs() < 0.1);
+    }
+
+    #[test]
+    fn obj_files_load_and_bad_ones_are_refused() {
+        let dir = std::env::temp_dir().join(format!("whitted-obj-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let good = dir.join("quad.obj");
+        std::fs::write(&good, "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").unwrap();
+        let tris = load_obj(&good).unwrap();
+        assert_eq!(tris.len(), 2, "a quad face is fanned into two triangles");
+        let bad = dir.join("bad.obj");
+        std::fs::write(&bad, "v 0 0 0\nv 1 0 0\nf 1 2 9\n").unwrap();
+        assert!(load_obj(&bad).unwrap_err().contains("malformed"));
+        let empty = dir.join("empty.obj");
+        std::fs::write(&empty, "# nothing\n").unwrap();
+        assert!(load_obj(&empty).unwrap_err().contains("no faces"));
+        assert!(load_obj(&dir.join("missing.obj")).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}
