@@ -26,6 +26,10 @@ fn light_at(i: u32) -> Light {
 //#if TRIANGLES
 @group(0) @binding(5) var<storage, read> triangles: array<Triangle>;
 //#endif
+//#if BVH
+@group(0) @binding(7) var<storage, read> bvh_nodes: array<BvhNode>;
+@group(0) @binding(8) var<storage, read> bvh_refs: array<u32>;
+//#endif
 //#endif
 // One entry per pixel of the tile.
 @group(0) @binding(6) var<storage, read_write> output: array<PixelOut>;

@@ -27,7 +27,8 @@ struct Params {
     // This dispatch traces samples sample_start .. sample_start + sample_count of each pixel.
     sample_start: u32,
     sample_count: u32,
-    _pad3: u32,
+    // Nodes of the BVH; 0 when spheres and triangles are tested in flat loops.
+    n_nodes: u32,
     _pad4: u32,
     // Where camera rays start: the origin, unless the scene is packed in world coordinates
     // (a measurement of what camera-relative packing buys).
@@ -91,6 +92,16 @@ struct Material {
     _pad0: u32,
     _pad1: u32,
 }
+
+struct BvhNode {
+    min: vec3<f32>,
+    first: u32,
+    max: vec3<f32>,
+    count: u32,
+}
+
+// The top bit of a BVH reference marks a sphere.
+const REF_SPHERE: u32 = 0x80000000u;
 
 struct Light {
     position: vec3<f32>,

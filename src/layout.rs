@@ -45,7 +45,9 @@ pub struct Params {
     /// This dispatch traces samples `sample_start .. sample_start + sample_count`.
     pub sample_start: u32,
     pub sample_count: u32,
-    pub _pad3: u32,
+    /// Nodes of the BVH (0: none; spheres and triangles are then tested in flat loops, whose
+    /// counts are zeroed while a BVH holds them).
+    pub n_nodes: u32,
     pub _pad4: u32,
     /// Where camera rays start: zero, unless the scene is packed in world coordinates.
     pub eye: [f32; 3],
@@ -135,6 +137,23 @@ pub struct Light {
     pub _pad1: u32,
 }
 
+/// A node of the flattened BVH (see [`crate::bvh`]): bounds rounded outwards to f32,
+/// camera-relative; `count == 0` for an interior node whose children are `first` and
+/// `first + 1`, else a leaf of `count` entries of `refs` from `first`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+#[allow(missing_docs)]
+pub struct BvhNode {
+    pub min: [f32; 3],
+    pub first: u32,
+    pub max: [f32; 3],
+    pub count: u32,
+}
+
+/// The top bit of a BVH reference: set for a sphere, clear for a triangle; the other bits
+/// index `spheres` or `triangles`.
+pub const REF_SPHERE: u32 = 1 << 31;
+
 /// Material kind codes shared with the shader (`KIND_*` in types.wgsl).
 pub mod kind {
     /// Local term only.
@@ -162,6 +181,13 @@ pub struct Packed {
     pub triangles: Vec<Triangle>,
     /// The numerical methods the shader is composed with.
     pub numerics: Numerics,
+    /// The BVH over spheres and triangles, for scenes of more than
+    /// [`crate::bvh::MIN_PRIMITIVES`] of them (empty otherwise).
+    pub nodes: Vec<BvhNode>,
+    /// Leaf entries of the BVH: [`REF_SPHERE`] | sphere index, or a triangle index.
+    pub refs: Vec<u32>,
+    /// Depth of the BVH (its traversal stack needs one entry less).
+    pub bvh_depth: u32,
 }
 
 fn f3(v: DVec3) -> [f32; 3] {
@@ -234,8 +260,21 @@ pub fn pack(scene: &Scene) -> Result<Packed> {
             ..Light::default()
         })
         .collect();
+    let finite = scene
+        .objects
+        .iter()
+        .filter(|o| !matches!(o.shape, Shape::Plane { .. }))
+        .count();
+    let use_bvh = finite > crate::bvh::MIN_PRIMITIVES;
+    // What each object became: its BVH reference code (spheres and triangles).
+    let mut code: Vec<Option<u32>> = Vec::with_capacity(scene.objects.len());
     for o in &scene.objects {
         let material = o.material.0 as u32;
+        code.push(match &o.shape {
+            Shape::Sphere { .. } => Some(REF_SPHERE | p.spheres.len() as u32),
+            Shape::Triangle { .. } => Some(p.triangles.len() as u32),
+            Shape::Plane { .. } => None,
+        });
         match &o.shape {
             Shape::Sphere { center, radius } => p.spheres.push(Sphere {
                 center: f3(*center - eye),
@@ -253,7 +292,10 @@ pub fn pack(scene: &Scene) -> Result<Packed> {
                 vertices: [a, b, c],
             } => {
                 let n = (*b - *a).cross(*c - *a);
-                if n.length_squared() == 0.0 || !n.is_finite() {
+                let degenerate = n.length_squared() == 0.0 || !n.is_finite();
+                // A flat loop leaves degenerate triangles out; a BVH keeps them so that its
+                // references stay those of the CPU's tree (they are never hit either way).
+                if degenerate && !use_bvh {
                     continue;
                 }
                 p.triangles.push(Triangle {
@@ -261,7 +303,11 @@ pub fn pack(scene: &Scene) -> Result<Packed> {
                     material,
                     v1: f3(*b - eye),
                     v2: f3(*c - eye),
-                    normal: f3(n.normalize()),
+                    normal: if degenerate {
+                        [0.0; 3]
+                    } else {
+                        f3(n.normalize())
+                    },
                     ..Triangle::default()
                 });
             }
@@ -271,5 +317,40 @@ pub fn pack(scene: &Scene) -> Result<Packed> {
     p.params.n_planes = p.planes.len() as u32;
     p.params.n_triangles = p.triangles.len() as u32;
     p.params.n_lights = p.lights.len() as u32;
+    if use_bvh {
+        // The CPU reference builds the same tree from the same objects.
+        let bvh = crate::bvh::Bvh::build(&scene.objects);
+        let down = |v: f64| {
+            let f = v as f32;
+            if f as f64 > v { f.next_down() } else { f }
+        };
+        let up = |v: f64| {
+            let f = v as f32;
+            if (f as f64) < v { f.next_up() } else { f }
+        };
+        p.nodes = bvh
+            .nodes
+            .iter()
+            .map(|n| {
+                let (lo, hi) = (n.bounds.min - eye, n.bounds.max - eye);
+                BvhNode {
+                    min: [down(lo.x), down(lo.y), down(lo.z)],
+                    first: n.first,
+                    max: [up(hi.x), up(hi.y), up(hi.z)],
+                    count: n.count,
+                }
+            })
+            .collect();
+        p.refs = bvh
+            .refs
+            .iter()
+            .map(|&i| code[i as usize].unwrap_or(0))
+            .collect();
+        p.bvh_depth = bvh.depth() as u32;
+        p.params.n_nodes = p.nodes.len() as u32;
+        // The flat loops skip what the tree holds.
+        p.params.n_spheres = 0;
+        p.params.n_triangles = 0;
+    }
     Ok(p)
 }

@@ -20,6 +20,7 @@
 //! ```
 
 pub mod bench;
+pub mod bvh;
 pub mod cpu;
 pub mod font;
 pub mod gpu;

@@ -60,12 +60,15 @@ fn full_key() -> ShaderKey {
         naive_sphere: false,
         fixed_offset: None,
         baked: None,
+        bvh: None,
     }
 }
 
 #[test]
 fn shared_structs_have_the_same_layout_on_both_sides() {
-    let src = shader::trace_source(&full_key(), None);
+    let mut key = full_key();
+    key.bvh = Some(8);
+    let src = shader::trace_source(&key, None);
     let module = parse(&src);
     let cases = [
         (
@@ -95,7 +98,7 @@ fn shared_structs_have_the_same_layout_on_both_sides() {
                 n_lights,
                 sample_start,
                 sample_count,
-                _pad3,
+                n_nodes,
                 _pad4,
                 eye,
                 _pad5,
@@ -158,6 +161,15 @@ fn shared_structs_have_the_same_layout_on_both_sides() {
                 _pad0,
                 radiance,
                 _pad1
+            }),
+        ),
+        (
+            "BvhNode",
+            rust_layout!(layout::BvhNode {
+                min,
+                first,
+                max,
+                count
             }),
         ),
         (
@@ -241,6 +253,7 @@ fn keys_follow_the_scene() {
             naive_sphere: false,
             fixed_offset: None,
             baked: None,
+            bvh: None,
         }
     );
     cornell.render.max_depth = 0;

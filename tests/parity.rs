@@ -219,13 +219,12 @@ fn a_sample_too_heavy_for_the_loop_cap_is_refused_not_darkened() {
         s.render.width = 8;
         s.render.height = 8;
         let m = s.add_material(whitted::Material::new("m", whitted::MaterialKind::Diffuse));
+        // Planes stay outside the BVH: 5000 of them are 5000 loop iterations per ray.
         for i in 0..5000 {
-            let x = (i % 100) as f64 * 0.02 - 1.0;
-            let y = (i / 100) as f64 * 0.04 - 1.0;
-            let v = |dx: f64, dy: f64| glam::DVec3::new(x + dx, y + dy, -2.0);
             s.add_object(
-                Shape::Triangle {
-                    vertices: [v(0.0, 0.0), v(0.02, 0.0), v(0.0, 0.04)],
+                Shape::Plane {
+                    point: glam::DVec3::new(0.0, 0.0, -2.0 - i as f64 * 1e-3),
+                    normal: glam::DVec3::Z,
                 },
                 m,
             );

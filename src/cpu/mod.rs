@@ -85,6 +85,10 @@ pub fn render_with_progress(
 pub struct Tracer<'a> {
     scene: &'a Scene,
     basis: CameraBasis,
+    /// Over the finite objects when there are more than [`crate::bvh::MIN_PRIMITIVES`].
+    bvh: Option<crate::bvh::Bvh>,
+    /// Objects the flat loop tests: all of them without a BVH, the planes with one.
+    flat: Vec<usize>,
     sphere: SphereFormula,
     offset: RayOffset,
 }
@@ -97,9 +101,23 @@ impl<'a> Tracer<'a> {
             .basis()
             .map_err(|e| crate::Error::Invalid(format!("camera: {e}")))?;
         let n = scene.render.numerics;
+        let finite = scene
+            .objects
+            .iter()
+            .filter(|o| !matches!(o.shape, crate::Shape::Plane { .. }))
+            .count();
+        let bvh =
+            (finite > crate::bvh::MIN_PRIMITIVES).then(|| crate::bvh::Bvh::build(&scene.objects));
+        let flat = (0..scene.objects.len())
+            .filter(|&i| {
+                bvh.is_none() || matches!(scene.objects[i].shape, crate::Shape::Plane { .. })
+            })
+            .collect();
         Ok(Tracer {
             scene,
             basis,
+            bvh,
+            flat,
             sphere: n.sphere,
             offset: n.offset,
         })
@@ -134,13 +152,22 @@ impl<'a> Tracer<'a> {
 
     /// The closest object the ray meets, if any.
     pub fn closest_hit(&self, ray: &Ray) -> Option<Intersection> {
-        let mut best: Option<(usize, intersect::Hit)> = None;
-        for (i, object) in self.scene.objects.iter().enumerate() {
-            let t_max = best.map_or(f64::INFINITY, |(_, h)| h.t);
-            if let Some(hit) = intersect::intersect_with(&object.shape, ray, t_max, self.sphere) {
-                best = Some((i, hit));
+        let best = std::cell::Cell::new(None::<(usize, intersect::Hit)>);
+        let t_max = || best.get().map_or(f64::INFINITY, |(_, h)| h.t);
+        let test = |i: usize| {
+            let shape = &self.scene.objects[i].shape;
+            if let Some(hit) = intersect::intersect_with(shape, ray, t_max(), self.sphere) {
+                best.set(Some((i, hit)));
             }
+            false
+        };
+        for &i in &self.flat {
+            test(i);
         }
+        if let Some(bvh) = &self.bvh {
+            bvh.traverse(ray.origin, ray.direction, t_max, test);
+        }
+        let best = best.get();
         best.map(|(object, hit)| {
             let front_face = hit.normal.dot(ray.direction) < 0.0;
             Intersection {
@@ -154,12 +181,36 @@ impl<'a> Tracer<'a> {
         })
     }
 
-    /// Whether an object that blocks shadows lies on the ray before `distance`.
+    /// Whether an object that blocks shadows lies on the ray before `distance`; stops at the
+    /// first one found.
     pub fn occluded(&self, ray: &Ray, distance: f64) -> bool {
-        self.scene.objects.iter().any(|o| {
+        let blocks = |i: usize| {
+            let o = &self.scene.objects[i];
             self.scene.material_of(o).shadow
                 && intersect::intersect_with(&o.shape, ray, distance, self.sphere).is_some()
-        })
+        };
+        if self.flat.iter().any(|&i| blocks(i)) {
+            return true;
+        }
+        let mut found = false;
+        if let Some(bvh) = &self.bvh {
+            bvh.traverse(
+                ray.origin,
+                ray.direction,
+                || distance,
+                |i| {
+                    found = blocks(i);
+                    found
+                },
+            );
+        }
+        found
+    }
+
+    /// Whether this tracer uses a BVH (scenes of more than [`crate::bvh::MIN_PRIMITIVES`]
+    /// spheres and triangles).
+    pub fn has_bvh(&self) -> bool {
+        self.bvh.is_some()
     }
 
     /// The colour a ray brings back; `depth` is the number of secondary rays before it.

@@ -41,9 +41,12 @@ pub struct Plan {
 /// every light casts a shadow ray that tests every object), used to plan dispatches on
 /// adapters with a loop cap. Dispatches that get too close to the cap are re-run anyway.
 fn loops_per_sample(p: &Packed, key: &ShaderKey) -> u64 {
-    // Baked shaders test their objects in straight-line code, without a loop.
+    // Baked shaders test their objects in straight-line code, without a loop; a BVH visits
+    // about two nodes per level and a few leaves.
     let objects = if key.baked.is_some() {
         0
+    } else if key.bvh.is_some() {
+        p.planes.len() as u64 + 4 * p.bvh_depth as u64 + 16
     } else {
         (p.spheres.len() + p.planes.len() + p.triangles.len()) as u64
     };
@@ -358,6 +361,10 @@ impl GpuRenderer {
             }
             if key.triangles {
                 buffers.push((5, self.storage("triangles", &or_one(&p.triangles))?));
+            }
+            if key.bvh.is_some() {
+                buffers.push((7, self.storage("BVH nodes", &or_one(&p.nodes))?));
+                buffers.push((8, self.storage("BVH references", &or_one(&p.refs))?));
             }
         }
         // Dispatches in flight: on a GPU two, so that one runs while the previous one's results

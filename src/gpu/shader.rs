@@ -41,6 +41,8 @@ pub struct ShaderKey {
     /// The scene's primitives and lights are compiled in ([`super::bake`]); the value is
     /// [`super::bake::fingerprint`] of what was baked.
     pub baked: Option<u64>,
+    /// Spheres and triangles are found through a BVH; the value is its traversal stack size.
+    pub bvh: Option<u32>,
 }
 
 /// Which shader variant renders a scene.
@@ -95,6 +97,7 @@ impl ShaderKey {
                 RayOffset::Fixed(e) => Some((e as f32).to_bits()),
             },
             baked: None,
+            bvh: (!p.nodes.is_empty()).then_some(p.bvh_depth.max(1)),
         }
     }
 
@@ -112,19 +115,23 @@ impl ShaderKey {
                 refractive: true,
                 fresnel: true,
                 stack_size: crate::scene::limits::MAX_DEPTH + 1,
+                // A tree deeper than 64 levels needs its own stack size.
+                bvh: Some(specialised.bvh.unwrap_or(1).max(64)),
                 ..specialised
             },
             ShaderChoice::Specialised => specialised,
             ShaderChoice::Auto if primitives > BAKE_LIMIT => specialised,
             ShaderChoice::Auto | ShaderChoice::Baked => ShaderKey {
                 baked: Some(super::bake::fingerprint(p)),
+                bvh: None,
                 ..specialised
             },
         }
     }
 
-    fn flags(&self) -> [(&'static str, bool); 10] {
+    fn flags(&self) -> [(&'static str, bool); 11] {
         [
+            ("BVH", self.bvh.is_some() && self.baked.is_none()),
             ("BAKED", self.baked.is_some()),
             ("NAIVE_SPHERE", self.naive_sphere),
             ("FIXED_OFFSET", self.fixed_offset.is_some()),
@@ -165,6 +172,7 @@ impl ShaderKey {
                     naive_sphere: false,
                     fixed_offset: None,
                     baked: None,
+                    bvh: None,
                 });
             }
         }
@@ -173,6 +181,10 @@ impl ShaderKey {
         full.naive_sphere = true;
         keys.push(full);
         full.fixed_offset = Some(1e-4f32.to_bits());
+        keys.push(full);
+        full.bvh = Some(24);
+        keys.push(full);
+        full.spheres = false;
         keys.push(full);
         keys
     }
@@ -189,6 +201,9 @@ pub fn trace_source(key: &ShaderKey, scene: Option<&Packed>) -> String {
         super::WORKGROUP[0],
         super::WORKGROUP[1]
     ));
+    if let Some(depth) = key.bvh {
+        src.push_str(&format!("const BVH_STACK: u32 = {depth}u;\n"));
+    }
     if let Some(bits) = key.fixed_offset {
         src.push_str(&format!(
             "const FIXED_OFFSET_DISTANCE: f32 = {:e};\n",

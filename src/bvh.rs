@@ -1,0 +1,307 @@
+//! A bounding volume hierarchy over a scene's finite primitives (spheres and triangles; infinite
+//! planes stay outside), built once per scene on the host with binned SAH and flattened into one
+//! array that the CPU reference (in f64) and the WGSL shader (in f32) both traverse, so that a
+//! ray costs about O(log n) instead of O(n).
+//!
+//! Layout: node `i` holds its bounds and either two children (`count == 0`, children at
+//! `first` and `first + 1`) or a leaf's `count` entries of `refs` from `first`. Children are
+//! stored side by side so that one index names both.
+
+use glam::DVec3;
+
+use crate::scene::{Object, Shape};
+
+/// Scenes with more finite primitives than this get a BVH (fewer are faster as a flat loop,
+/// and are baked into the shader by default).
+pub const MIN_PRIMITIVES: usize = 64;
+
+const BINS: usize = 16;
+const MAX_LEAF: usize = 4;
+
+/// An axis-aligned box.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    /// Smallest corner.
+    pub min: DVec3,
+    /// Largest corner.
+    pub max: DVec3,
+}
+
+impl Aabb {
+    /// The empty box (grows from nothing).
+    pub const EMPTY: Aabb = Aabb {
+        min: DVec3::INFINITY,
+        max: DVec3::NEG_INFINITY,
+    };
+
+    fn grow(&mut self, b: &Aabb) {
+        self.min = self.min.min(b.min);
+        self.max = self.max.max(b.max);
+    }
+
+    fn grow_point(&mut self, p: DVec3) {
+        self.min = self.min.min(p);
+        self.max = self.max.max(p);
+    }
+
+    fn area(&self) -> f64 {
+        let d = (self.max - self.min).max(DVec3::ZERO);
+        2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
+    }
+
+    /// Entry and exit distances of the ray (origin `o`, reciprocal direction `inv`) within
+    /// (0, t_max), if it meets the box. The exit is widened by 1 + 2 gamma(3) (pbrt's bound on
+    /// the rounding error of the slab computation), so that no ray that meets the box is lost
+    /// to rounding.
+    ///
+    /// A ray parallel to an axis (its reciprocal infinite) is inside that slab or misses the
+    /// box, decided directly: the slab formula would compute 0 * inf = NaN for an origin that
+    /// lies exactly on a face, as rays through mesh vertices often do.
+    pub fn hit(&self, o: DVec3, inv: DVec3, t_max: f64) -> Option<f64> {
+        let (mut near, mut far) = (0.0f64, t_max);
+        for k in 0..3 {
+            if inv[k].is_infinite() {
+                if o[k] < self.min[k] || o[k] > self.max[k] {
+                    return None;
+                }
+                continue;
+            }
+            let a = (self.min[k] - o[k]) * inv[k];
+            let b = (self.max[k] - o[k]) * inv[k];
+            let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
+            near = near.max(lo);
+            far = far.min(hi * (1.0 + 2.0 * gamma(3)));
+        }
+        (near <= far).then_some(near)
+    }
+}
+
+/// pbrt's gamma(n) = n eps / (1 - n eps) for f64.
+fn gamma(n: i32) -> f64 {
+    let e = f64::EPSILON * 0.5 * n as f64;
+    e / (1.0 - e)
+}
+
+/// The bounds of a finite shape (None for planes).
+pub fn bounds(shape: &Shape) -> Option<Aabb> {
+    match shape {
+        Shape::Sphere { center, radius } => Some(Aabb {
+            min: *center - DVec3::splat(*radius),
+            max: *center + DVec3::splat(*radius),
+        }),
+        Shape::Triangle { vertices } => {
+            let mut b = Aabb::EMPTY;
+            vertices.iter().for_each(|v| b.grow_point(*v));
+            Some(b)
+        }
+        Shape::Plane { .. } => None,
+    }
+}
+
+/// One node of the flattened tree.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Node {
+    /// Bounds of everything below.
+    pub bounds: Aabb,
+    /// First child (interior) or first entry of `refs` (leaf).
+    pub first: u32,
+    /// Entries of the leaf; 0 for an interior node.
+    pub count: u32,
+}
+
+/// A BVH over some of a scene's objects.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Bvh {
+    /// The nodes; node 0 is the root.
+    pub nodes: Vec<Node>,
+    /// Object indices (into `Scene::objects`) in leaf order.
+    pub refs: Vec<u32>,
+}
+
+impl Bvh {
+    /// Builds a tree over every finite object (spheres and triangles); an empty tree when
+    /// there are none.
+    pub fn build(objects: &[Object]) -> Bvh {
+        let mut items: Vec<(u32, Aabb, DVec3)> = objects
+            .iter()
+            .enumerate()
+            .filter_map(|(i, o)| bounds(&o.shape).map(|b| (i as u32, b, (b.min + b.max) * 0.5)))
+            .collect();
+        if items.is_empty() {
+            return Bvh::default();
+        }
+        let mut nodes = vec![Node {
+            bounds: Aabb::EMPTY,
+            first: 0,
+            count: 0,
+        }];
+        // (node index, range of items) still to split.
+        let mut todo = vec![(0usize, 0usize, items.len())];
+        while let Some((node, lo, hi)) = todo.pop() {
+            let mut b = Aabb::EMPTY;
+            let mut cb = Aabb::EMPTY;
+            for it in &items[lo..hi] {
+                b.grow(&it.1);
+                cb.grow_point(it.2);
+            }
+            nodes[node].bounds = b;
+            let n = hi - lo;
+            let split = if n <= MAX_LEAF {
+                None
+            } else {
+                sah_split(&mut items[lo..hi], &cb, &b)
+            };
+            match split {
+                Some(mid) => {
+                    let left = nodes.len();
+                    let empty = Node {
+                        bounds: Aabb::EMPTY,
+                        first: 0,
+                        count: 0,
+                    };
+                    nodes.push(empty);
+                    nodes.push(empty);
+                    nodes[node].first = left as u32;
+                    nodes[node].count = 0;
+                    todo.push((left, lo, lo + mid));
+                    todo.push((left + 1, lo + mid, hi));
+                }
+                None => {
+                    nodes[node].first = lo as u32;
+                    nodes[node].count = n as u32;
+                }
+            }
+        }
+        Bvh {
+            nodes,
+            refs: items.iter().map(|it| it.0).collect(),
+        }
+    }
+
+    /// Calls `visit(object)` for every object in a leaf the ray reaches, nearest child first,
+    /// with `t_max()` read before each box test; stops when `visit` returns true.
+    pub fn traverse(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        mut t_max: impl FnMut() -> f64,
+        mut visit: impl FnMut(usize) -> bool,
+    ) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        let inv = DVec3::ONE / d;
+        let mut stack: Vec<u32> = Vec::with_capacity(64);
+        let mut node = 0usize;
+        loop {
+            let n = &self.nodes[node];
+            if n.count > 0 {
+                for r in &self.refs[n.first as usize..(n.first + n.count) as usize] {
+                    if visit(*r as usize) {
+                        return;
+                    }
+                }
+            } else {
+                let (a, b) = (n.first as usize, n.first as usize + 1);
+                let tm = t_max();
+                let ha = self.nodes[a].bounds.hit(o, inv, tm);
+                let hb = self.nodes[b].bounds.hit(o, inv, tm);
+                match (ha, hb) {
+                    (Some(ta), Some(tb)) => {
+                        let (near, far) = if ta <= tb { (a, b) } else { (b, a) };
+                        stack.push(far as u32);
+                        node = near;
+                        continue;
+                    }
+                    (Some(_), None) => {
+                        node = a;
+                        continue;
+                    }
+                    (None, Some(_)) => {
+                        node = b;
+                        continue;
+                    }
+                    (None, None) => {}
+                }
+            }
+            match stack.pop() {
+                Some(n) => node = n as usize,
+                None => return,
+            }
+        }
+    }
+
+    /// The deepest path from the root, in nodes (the traversal stack needs at most this).
+    pub fn depth(&self) -> usize {
+        fn go(b: &Bvh, i: usize) -> usize {
+            let n = &b.nodes[i];
+            if n.count > 0 {
+                1
+            } else {
+                1 + go(b, n.first as usize).max(go(b, n.first as usize + 1))
+            }
+        }
+        if self.nodes.is_empty() {
+            0
+        } else {
+            go(self, 0)
+        }
+    }
+}
+
+/// Partitions `items` at the binned-SAH split of the centroid box `cb` (Wald 2007): 16 bins
+/// on the widest axis. Returns the size of the left part, or None when a leaf is cheaper.
+fn sah_split(items: &mut [(u32, Aabb, DVec3)], cb: &Aabb, b: &Aabb) -> Option<usize> {
+    let ext = cb.max - cb.min;
+    let axis = ext.max_position();
+    let n = items.len();
+    if ext[axis] <= 0.0 {
+        // All centroids coincide: split in the middle so that leaves stay small.
+        return (n > MAX_LEAF).then_some(n / 2);
+    }
+    let bin_of =
+        |c: DVec3| (((c[axis] - cb.min[axis]) / ext[axis] * BINS as f64) as usize).min(BINS - 1);
+    let mut counts = [0usize; BINS];
+    let mut boxes = [Aabb::EMPTY; BINS];
+    for it in items.iter() {
+        let k = bin_of(it.2);
+        counts[k] += 1;
+        boxes[k].grow(&it.1);
+    }
+    // Sweep from the right, then from the left, for the cost of each of the 15 planes.
+    let mut right_area = [0.0; BINS];
+    let mut right_count = [0usize; BINS];
+    let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
+    for k in (1..BINS).rev() {
+        acc.grow(&boxes[k]);
+        cnt += counts[k];
+        right_area[k] = acc.area();
+        right_count[k] = cnt;
+    }
+    let (mut acc, mut cnt) = (Aabb::EMPTY, 0);
+    let mut best = (f64::INFINITY, 0);
+    for k in 0..BINS - 1 {
+        acc.grow(&boxes[k]);
+        cnt += counts[k];
+        if cnt == 0 || right_count[k + 1] == 0 {
+            continue;
+        }
+        let cost = acc.area() * cnt as f64 + right_area[k + 1] * right_count[k + 1] as f64;
+        if cost < best.0 {
+            best = (cost, k);
+        }
+    }
+    let leaf_cost = b.area() * n as f64;
+    // A traversal step costs about one intersection test.
+    if best.0.is_infinite() || (n <= 16 && best.0 + b.area() >= leaf_cost) {
+        return (n > MAX_LEAF).then_some(n / 2);
+    }
+    let mut i = 0;
+    for j in 0..n {
+        if bin_of(items[j].2) <= best.1 {
+            items.swap(i, j);
+            i += 1;
+        }
+    }
+    Some(i.clamp(1, n - 1))
+}
