@@ -337,3 +337,93 @@ pub fn plot(rows: &[Row]) -> Image {
     }
     out
 }
+
+/// One size of the scaling run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScaleRow {
+    /// Triangles in the mesh.
+    pub triangles: usize,
+    /// Time to build the BVH, in milliseconds.
+    pub build_ms: f64,
+    /// Time to pack the scene for the GPU (the BVH build included), in milliseconds.
+    pub pack_ms: f64,
+    /// Median GPU render time in milliseconds (compile excluded).
+    pub gpu_ms: f64,
+    /// Median CPU render time in milliseconds.
+    pub cpu_ms: f64,
+    /// Rays of one render.
+    pub rays: u64,
+    /// GPU memory the scene takes (triangles, BVH nodes and references), per triangle.
+    pub gpu_bytes_per_triangle: f64,
+}
+
+/// A torus of about `triangles` triangles on a floor, lit, seen at `width` x `height`.
+pub fn mesh_scene(triangles: usize, width: u32, height: u32) -> Scene {
+    use crate::{Light, Material, MaterialKind};
+    let mut s = Scene::new();
+    s.render.width = width;
+    s.render.height = height;
+    s.camera.position = DVec3::new(0.0, 1.8, 3.2);
+    s.camera.look_at = DVec3::new(0.0, 0.0, 0.0);
+    let mut gold = Material::new("gold", MaterialKind::Diffuse);
+    gold.color = DVec3::new(0.9, 0.6, 0.2);
+    gold.specular = 0.4;
+    let gold = s.add_material(gold);
+    let floor = s.add_material(Material::new("floor", MaterialKind::Diffuse));
+    for t in crate::mesh::torus_with(triangles) {
+        s.add_object(Shape::Triangle { vertices: t }, gold);
+    }
+    s.add_object(
+        Shape::Plane {
+            point: DVec3::new(0.0, -0.4, 0.0),
+            normal: DVec3::Y,
+        },
+        floor,
+    );
+    s.add_light(crate::Light {
+        intensity: 1.0,
+        ..Light::new(DVec3::new(2.0, 4.0, 3.0))
+    });
+    s
+}
+
+/// The scaling run: a mesh at each triangle count, its BVH build time, GPU and CPU render time
+/// and GPU memory per triangle.
+pub fn scaling(
+    gpu: &GpuRenderer,
+    counts: &[usize],
+    options: &Options,
+    log: &mut dyn FnMut(&ScaleRow),
+) -> Result<Vec<ScaleRow>> {
+    let mut rows = Vec::new();
+    for &n in counts {
+        let s = mesh_scene(n, options.width, options.height);
+        let t = Instant::now();
+        let bvh = crate::bvh::Bvh::build(&s.objects);
+        let build_ms = t.elapsed().as_secs_f64() * 1e3;
+        drop(bvh);
+        let t = Instant::now();
+        let packed = crate::layout::pack(&s)?;
+        let pack_ms = t.elapsed().as_secs_f64() * 1e3;
+        let tris = packed.triangles.len();
+        let bytes = std::mem::size_of_val(packed.triangles.as_slice())
+            + std::mem::size_of_val(packed.nodes.as_slice())
+            + std::mem::size_of_val(packed.refs.as_slice());
+        let g = timed(options.runs, || {
+            gpu.render_with(&s, ShaderChoice::Auto, &|_, _| {})
+        })?;
+        let c = timed(options.runs.min(3), || cpu::render(&s))?;
+        let row = ScaleRow {
+            triangles: tris,
+            build_ms,
+            pack_ms,
+            gpu_ms: g.median_ms,
+            cpu_ms: c.median_ms,
+            rays: g.rays,
+            gpu_bytes_per_triangle: bytes as f64 / tris.max(1) as f64,
+        };
+        log(&row);
+        rows.push(row);
+    }
+    Ok(rows)
+}

@@ -71,6 +71,11 @@ struct BenchArgs {
     /// Where to write the error-against-time plot (PNG).
     #[arg(long, default_value = "bench.png")]
     plot: PathBuf,
+    /// Instead of the families: the scaling run, a mesh of about 1e3, 1e4, 1e5 and 1e6
+    /// triangles (at --width x --height, e.g. 512 x 512) with BVH build time, GPU and CPU
+    /// render time and GPU memory per triangle, written to --csv.
+    #[arg(long)]
+    scaling: bool,
 }
 
 #[derive(Args)]
@@ -459,6 +464,59 @@ fn bench(args: BenchArgs) -> Result<()> {
     let t = Instant::now();
     let gpu = GpuRenderer::new()?;
     let device_ms = t.elapsed().as_secs_f64() * 1e3;
+    if args.scaling {
+        let options = whitted::bench::Options {
+            width: args.width,
+            height: args.height,
+            runs: args.runs as usize,
+            reference_samples: 1,
+        };
+        println!(
+            "scaling on gpu [{}]: {}x{}, 1 sample, median of {} runs",
+            gpu.adapter_summary(),
+            args.width,
+            args.height,
+            args.runs
+        );
+        println!(
+            "{:>10} {:>10} {:>10} {:>10} {:>10} {:>10} {:>12}",
+            "triangles", "build ms", "pack ms", "gpu ms", "cpu ms", "gpu Mray/s", "gpu B/tri"
+        );
+        let rows = whitted::bench::scaling(
+            &gpu,
+            &[1_000, 10_000, 100_000, 1_000_000],
+            &options,
+            &mut |r| {
+                println!(
+                    "{:>10} {:>10.1} {:>10.1} {:>10.1} {:>10.1} {:>10.2} {:>12.1}",
+                    r.triangles,
+                    r.build_ms,
+                    r.pack_ms,
+                    r.gpu_ms,
+                    r.cpu_ms,
+                    r.rays as f64 / (r.gpu_ms * 1e-3) / 1e6,
+                    r.gpu_bytes_per_triangle
+                )
+            },
+        )?;
+        let mut csv =
+            String::from("triangles,build_ms,pack_ms,gpu_ms,cpu_ms,rays,gpu_bytes_per_triangle\n");
+        for r in &rows {
+            csv.push_str(&format!(
+                "{},{:.2},{:.2},{:.2},{:.2},{},{:.2}\n",
+                r.triangles,
+                r.build_ms,
+                r.pack_ms,
+                r.gpu_ms,
+                r.cpu_ms,
+                r.rays,
+                r.gpu_bytes_per_triangle
+            ));
+        }
+        whitted::image::write_atomically(&args.csv, csv.as_bytes())?;
+        println!("wrote {}", args.csv.display());
+        return Ok(());
+    }
     let options = whitted::bench::Options {
         width: args.width,
         height: args.height,
