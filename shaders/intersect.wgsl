@@ -139,6 +139,16 @@ struct Hit {
     index: u32,
 }
 
+// Decodes an octahedron-encoded unit normal (encode_normal in src/layout.rs).
+fn decode_normal(bits: u32) -> vec3<f32> {
+    let p = unpack2x16snorm(bits);
+    var n = vec3<f32>(p.x, p.y, 1.0 - abs(p.x) - abs(p.y));
+    let t = max(-n.z, 0.0);
+    n.x += select(t, -t, n.x >= 0.0);
+    n.y += select(t, -t, n.y >= 0.0);
+    return normalize(n);
+}
+
 // The outward geometric normal (unit) and the material of the primitive a hit names.
 struct Surface {
     normal: vec3<f32>,
@@ -381,7 +391,7 @@ fn surface(h: Hit, p: vec3<f32>) -> Surface {
 //#if TRIANGLES
     if h.prim == PRIM_TRIANGLE {
         let tri = triangles[h.index];
-        return Surface(tri.normal, tri.material);
+        return Surface(decode_normal(tri.normal_oct), tri.material);
     }
 //#endif
     return Surface(vec3<f32>(0.0, 0.0, 1.0), 0u);

@@ -71,11 +71,10 @@ struct Triangle {
     v0: vec3<f32>,
     material: u32,
     v1: vec3<f32>,
-    _pad0: u32,
+    // The unit normal, computed in f64 on the host, octahedron-encoded (src/layout.rs).
+    normal_oct: u32,
     v2: vec3<f32>,
-    _pad1: u32,
-    normal: vec3<f32>,
-    _pad2: u32,
+    _pad0: u32,
 }
 
 struct Material {

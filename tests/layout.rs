@@ -130,11 +130,9 @@ fn shared_structs_have_the_same_layout_on_both_sides() {
                 v0,
                 material,
                 v1,
-                _pad0,
+                normal_oct,
                 v2,
-                _pad1,
-                normal,
-                _pad2
+                _pad0
             }),
         ),
         (

@@ -155,9 +155,8 @@ pub fn code(p: &Packed) -> String {
         for (i, tr) in p.triangles.iter().enumerate() {
             let _ = writeln!(
                 w,
-                "                case {i}u: {{ return Surface({}, {}u); }}",
-                v3(tr.normal),
-                tr.material
+                "                case {i}u: {{ return Surface(decode_normal({}u), {}u); }}",
+                tr.normal_oct, tr.material
             );
         }
         let _ = writeln!(
