@@ -16,7 +16,7 @@ use crate::scene::{Object, Shape};
 pub const MIN_PRIMITIVES: usize = 64;
 
 const BINS: usize = 16;
-const MAX_LEAF: usize = 4;
+const MAX_LEAF: usize = 8;
 
 /// An axis-aligned box.
 #[derive(Clone, Copy, Debug, PartialEq)]
