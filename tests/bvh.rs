@@ -230,3 +230,31 @@ fn gpu_parity_on_a_mesh_scene() {
         common::assert_parity(gpu, "mesh_scene", &s);
     });
 }
+
+#[test]
+fn a_mesh_beyond_the_storage_buffer_limit_is_refused_before_allocating() {
+    if std::env::var("WHITTED_SKIP_GPU").as_deref() == Ok("1") {
+        eprintln!("storage_limit: skipped (WHITTED_SKIP_GPU=1)");
+        return;
+    }
+    // A device that allows 1 MiB per storage buffer, and 30,000 triangles (1.4 MB of them).
+    let small = whitted::GpuRenderer::with_limits(|mut l| {
+        l.max_storage_buffer_binding_size = 1 << 20;
+        l
+    })
+    .expect("no GPU adapter (set WHITTED_SKIP_GPU=1 to skip)");
+    let mut s = whitted::bench::mesh_scene(30_000, 32, 24);
+    s.render.width = 32;
+    match small.render(&s) {
+        Err(whitted::Error::Limits(msg)) => {
+            assert!(
+                msg.contains("triangles") && msg.contains("storage-buffer limit"),
+                "{msg}"
+            );
+        }
+        other => panic!("expected a Limits error, got {:?}", other.map(|r| r.1)),
+    }
+    // The same scene renders on a device with the adapter's own limits.
+    let (img, _) = common::gpu().expect("adapter").render(&s).unwrap();
+    assert_eq!(img.non_finite_count(), 0);
+}

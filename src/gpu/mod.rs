@@ -95,6 +95,12 @@ impl GpuRenderer {
     /// picks the backends, `WGPU_ADAPTER_NAME` a substring of the adapter's name, and
     /// `WGPU_POWER_PREF` (`low` / `high`) the preference otherwise.
     pub fn new() -> Result<GpuRenderer> {
+        GpuRenderer::with_limits(|limits| limits)
+    }
+
+    /// Like [`GpuRenderer::new`], with the device's limits chosen by `adjust` from everything
+    /// the adapter offers (say, to try how a smaller GPU would refuse a large scene).
+    pub fn with_limits(adjust: impl FnOnce(wgpu::Limits) -> wgpu::Limits) -> Result<GpuRenderer> {
         let instance =
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = pollster::block_on(pick_adapter(&instance))?;
@@ -103,7 +109,7 @@ impl GpuRenderer {
             label: Some("whitted"),
             required_features: wgpu::Features::empty(),
             // Everything the adapter offers: large scenes need its full storage-buffer size.
-            required_limits: adapter.limits(),
+            required_limits: adjust(adapter.limits()),
             ..Default::default()
         }))
         .map_err(|e| Error::Gpu(format!("could not open the device of {}: {e}", info.name)))?;
