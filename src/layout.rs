@@ -371,11 +371,26 @@ pub fn pack(scene: &Scene) -> Result<Packed> {
                 }
             })
             .collect();
+        // Spheres and triangles are stored in the order the leaves name them, so that a leaf's
+        // primitives lie side by side in memory (at a million triangles the scene is far larger
+        // than the caches of a CPU running lavapipe).
+        let (mut spheres, mut triangles) = (Vec::new(), Vec::new());
         p.refs = bvh
             .refs
             .iter()
-            .map(|&i| code[i as usize].unwrap_or(0))
+            .map(|&i| match code[i as usize] {
+                Some(c) if c & REF_SPHERE != 0 => {
+                    spheres.push(p.spheres[(c & !REF_SPHERE) as usize]);
+                    REF_SPHERE | (spheres.len() as u32 - 1)
+                }
+                Some(c) => {
+                    triangles.push(p.triangles[c as usize]);
+                    triangles.len() as u32 - 1
+                }
+                None => 0,
+            })
             .collect();
+        (p.spheres, p.triangles) = (spheres, triangles);
         p.bvh_depth = bvh.depth() as u32;
         p.params.n_nodes = p.nodes.len() as u32;
         // The flat loops skip what the tree holds.
