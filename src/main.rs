@@ -210,7 +210,21 @@ enum Backend {
 
 fn main() -> ExitCode {
     quiet_headless_vulkan();
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // --help and --version print as usual.
+        Err(e) if !e.use_stderr() => {
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+        // A usage error: its first line only (the contract is one line on stderr).
+        Err(e) => {
+            let text = e.to_string();
+            let first = text.lines().next().unwrap_or("error: invalid arguments");
+            eprintln!("{first} (see whitted --help)");
+            return ExitCode::from(2);
+        }
+    };
 
     let result = match cli.command {
         Command::Render(args) => render(args).map(|()| ExitCode::SUCCESS),
@@ -245,6 +259,58 @@ fn quiet_headless_vulkan() {
     }
 }
 
+/// The memory a render may plan to use: WHITTED_MAX_MEMORY (bytes, or with a K, M or G
+/// suffix) if set, else what the kernel reports as available (MemAvailable); None where
+/// neither is known.
+fn memory_available() -> Result<Option<u64>> {
+    if let Ok(v) = std::env::var("WHITTED_MAX_MEMORY") {
+        let t = v.trim();
+        let (digits, unit) = match t.char_indices().last() {
+            Some((i, c)) if c.is_ascii_alphabetic() => (&t[..i], c.to_ascii_uppercase()),
+            _ => (t, 'B'),
+        };
+        let scale: u64 = match unit {
+            'B' => 1,
+            'K' => 1 << 10,
+            'M' => 1 << 20,
+            'G' => 1 << 30,
+            _ => {
+                anyhow::bail!("WHITTED_MAX_MEMORY={v}: expected bytes, or a number with K, M or G")
+            }
+        };
+        let n: u64 = digits.trim().parse().map_err(|_| {
+            anyhow::anyhow!("WHITTED_MAX_MEMORY={v}: expected bytes, or a number with K, M or G")
+        })?;
+        return Ok(Some(n.saturating_mul(scale)));
+    }
+    let Ok(info) = std::fs::read_to_string("/proc/meminfo") else {
+        return Ok(None);
+    };
+    Ok(info
+        .lines()
+        .find_map(|l| l.strip_prefix("MemAvailable:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+        .map(|kb| kb * 1024))
+}
+
+/// Refuses, before allocating anything, a render that would need more memory than there is.
+fn check_memory(scene: &Scene) -> Result<()> {
+    let need = scene.memory_estimate();
+    if let Some(have) = memory_available()?
+        && need > have
+    {
+        let gb = |b: u64| b as f64 / (1u64 << 30) as f64;
+        anyhow::bail!(
+            "a {}x{} render of this scene needs about {:.1} GiB of memory, more than the {:.1} GiB available (set WHITTED_MAX_MEMORY to change the limit)",
+            scene.render.width,
+            scene.render.height,
+            gb(need),
+            gb(have)
+        );
+    }
+    Ok(())
+}
+
 fn load(spec: &str, overrides: &Overrides) -> Result<Scene> {
     let mut scene = Scene::open(spec)?;
     let r = &mut scene.render;
@@ -260,6 +326,7 @@ fn load(spec: &str, overrides: &Overrides) -> Result<Scene> {
         offset: overrides.ray_offset,
         camera_relative: true,
     };
+    check_memory(&scene)?;
     for w in scene.warnings() {
         eprintln!("warning: {spec}: {w}");
     }

@@ -297,11 +297,25 @@ impl GpuRenderer {
             }
             None => samples,
         };
-        let (tile_w, tile_h) = tile_size(
+        let (mut tile_w, mut tile_h) = tile_size(
             p.params.width,
             p.params.height,
             samples_per_dispatch as u64 * per_sample,
         );
+        // The tile's output buffer must fit the device's largest storage binding.
+        let limits = self.device.limits();
+        let max_pixels = (limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size)
+            / std::mem::size_of::<layout::PixelOut>() as u64)
+            .max(1);
+        while tile_w as u64 * tile_h as u64 > max_pixels {
+            if tile_h > 1 {
+                tile_h = tile_h.div_ceil(2);
+            } else {
+                tile_w = tile_w.div_ceil(2);
+            }
+        }
         Plan {
             tile_w,
             tile_h,
@@ -480,6 +494,10 @@ impl GpuRenderer {
             let out: Vec<layout::PixelOut> =
                 self.collect(&slots[slot].output.staging, work.bytes(), index)?;
             free.push(slot);
+            // Fault injection for the tests of a device lost mid-render (README, "Bad input").
+            if std::env::var("WHITTED_FAULT").as_deref() == Ok("device-lost") {
+                self.device.destroy();
+            }
             let most = out.iter().map(|o| o.loops).max().unwrap_or(0);
             if let Some(cap) = plan.loop_cap
                 && most >= cap / 2
@@ -570,7 +588,14 @@ impl GpuRenderer {
                 submission_index: Some(index),
                 timeout: None,
             })
-            .map_err(|e| Error::Gpu(format!("waiting for the GPU failed: {e}")))?;
+            .map_err(|e| {
+                // A lost device shows up here first; say so rather than what wgpu says.
+                self.check("rendering").err().unwrap_or_else(|| {
+                    Error::Gpu(format!(
+                        "the GPU device was lost or stopped answering during rendering: {e}"
+                    ))
+                })
+            })?;
         self.check("rendering")?;
         match rx.recv_timeout(Duration::from_secs(60)) {
             Ok(Ok(())) => {}

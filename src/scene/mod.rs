@@ -490,6 +490,15 @@ impl Scene {
         Ok(())
     }
 
+    /// A generous estimate of the memory a render of this scene needs on either backend, in
+    /// bytes: per pixel the linear image (12), the GPU's f64 sums (24), the PNG or EXR encoding
+    /// (up to 12) and a tile of GPU output (up to 32); per object its model and packed forms and
+    /// its BVH share (about 200); and a fixed 64 MiB for the rest.
+    pub fn memory_estimate(&self) -> u64 {
+        let pixels = self.render.width as u64 * self.render.height as u64;
+        pixels * 80 + self.objects.len() as u64 * 200 + (64 << 20)
+    }
+
     /// Things that are legal but probably not what the author meant (no objects, no lights).
     pub fn warnings(&self) -> Vec<String> {
         let mut w = Vec::new();

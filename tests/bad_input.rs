@@ -1,0 +1,416 @@
+//! Every row of the README's "Bad input" table, run through the real binary: the exit status,
+//! one line on stderr (naming the file, line and column where there is one), no panic, and an
+//! output file that was there before left byte for byte as it was.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const PRECIOUS: &[u8] = b"an earlier render that must survive";
+
+struct Case {
+    dir: PathBuf,
+    out: PathBuf,
+}
+
+impl Case {
+    fn new(name: &str) -> Case {
+        let dir = std::env::temp_dir().join(format!("whitted-bad-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let out = dir.join("out.png");
+        std::fs::write(&out, PRECIOUS).unwrap();
+        Case { dir, out }
+    }
+
+    fn scene(&self, text: &str) -> PathBuf {
+        let p = self.dir.join("scene.toml");
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    fn run(&self, args: &[&str], env: &[(&str, &str)]) -> Output {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_whitted"));
+        c.args(args);
+        for (k, v) in env {
+            c.env(k, v);
+        }
+        c.output().expect("the binary runs")
+    }
+
+    /// Renders `text` to the precious output; expects failure with one line containing
+    /// `at` (a "file:line:column:" prefix, or "" for none) and every one of `words`.
+    fn refuses(&self, text: &str, at: Option<(usize, usize)>, words: &[&str]) {
+        let scene = self.scene(text);
+        let o = self.run(
+            &[
+                "render",
+                scene.to_str().unwrap(),
+                "--backend",
+                "cpu",
+                "-o",
+                self.out.to_str().unwrap(),
+            ],
+            &[],
+        );
+        let err = one_line_failure(&o, &self.out);
+        if let Some((line, col)) = at {
+            let prefix = format!("error: {}:{line}:{col}: ", scene.display());
+            assert!(err.starts_with(&prefix), "expected {prefix:?} in {err:?}");
+        }
+        for w in words {
+            assert!(err.contains(w), "{w:?} missing from {err:?}");
+        }
+    }
+}
+
+impl Drop for Case {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// Non-zero exit, exactly one line on stderr, no panic, the old output unchanged.
+fn one_line_failure(o: &Output, out: &Path) -> String {
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert!(!o.status.success(), "expected a failure; stderr: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "one line on stderr: {err:?}"
+    );
+    assert_eq!(
+        std::fs::read(out).unwrap(),
+        PRECIOUS,
+        "the earlier output was touched"
+    );
+    err
+}
+
+const MAT: &str = "[camera]\n[materials.m]\n";
+
+fn sphere(extra: &str) -> String {
+    format!("{MAT}[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nmaterial = \"m\"\n{extra}\n")
+}
+
+#[test]
+fn malformed_toml() {
+    Case::new("malformed").refuses("[camera\nfov = 3\n", Some((1, 8)), &[]);
+}
+
+#[test]
+fn unknown_keys() {
+    Case::new("unknown").refuses("[camera]\nzoom = 2\n", Some((2, 1)), &["zoom"]);
+}
+
+#[test]
+fn wrong_types() {
+    Case::new("types").refuses(
+        "[camera]\nfov = \"wide\"\n",
+        Some((2, 7)),
+        &["invalid type"],
+    );
+}
+
+#[test]
+fn missing_camera() {
+    Case::new("camera").refuses("[render]\nwidth = 8\n", Some((1, 1)), &["[camera]"]);
+}
+
+#[test]
+fn a_material_that_does_not_exist() {
+    let text = "[camera]\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"gold\"\n";
+    Case::new("material").refuses(text, Some((6, 12)), &["`gold` is not defined"]);
+}
+
+#[test]
+fn duplicate_material_names() {
+    Case::new("dup").refuses(
+        "[camera]\n[materials.m]\n[materials.m]\n",
+        Some((3, 12)),
+        &["duplicate"],
+    );
+}
+
+#[test]
+fn radius_zero_or_negative() {
+    let c = Case::new("radius");
+    c.refuses(
+        &sphere("radius = 0"),
+        Some((7, 10)),
+        &["radius must be > 0"],
+    );
+    c.refuses(
+        &sphere("radius = -2"),
+        Some((7, 10)),
+        &["radius must be > 0"],
+    );
+}
+
+#[test]
+fn zero_plane_normal_and_zero_up() {
+    let c = Case::new("zero");
+    let plane = format!(
+        "{MAT}[[objects]]\ntype = \"plane\"\npoint = [0, 0, 0]\nnormal = [0, 0, 0]\nmaterial = \"m\"\n"
+    );
+    c.refuses(&plane, Some((6, 10)), &["normal must not be zero"]);
+    c.refuses("[camera]\nup = [0, 0, 0]\n", Some((2, 6)), &["up is zero"]);
+}
+
+#[test]
+fn camera_position_equal_to_look_at() {
+    Case::new("lookat").refuses(
+        "[camera]\nposition = [1, 1, 1]\nlook_at = [1, 1, 1]\n",
+        Some((3, 11)),
+        &["look_at equals"],
+    );
+}
+
+#[test]
+fn up_parallel_to_the_view_direction() {
+    Case::new("parallel").refuses("[camera]\nup = [0, 0, 5]\n", Some((2, 6)), &["parallel"]);
+}
+
+#[test]
+fn fov_outside_0_to_180() {
+    let c = Case::new("fov");
+    for fov in ["0", "180", "-10", "400"] {
+        c.refuses(
+            &format!("[camera]\nfov = {fov}\n"),
+            Some((2, 7)),
+            &["fov must be in (0, 180)"],
+        );
+    }
+}
+
+#[test]
+fn sizes_samples_and_depth_out_of_range_in_the_file() {
+    let c = Case::new("ranges");
+    for (key, value, words) in [
+        ("width", "0", "width must be in 1..=16384"),
+        ("width", "-3", "width must be a non-negative integer"),
+        ("height", "1000000000", "height must be in 1..=16384"),
+        ("samples", "0", "samples must be in 1..=4096"),
+        ("samples", "100000", "samples must be in 1..=4096"),
+        ("max_depth", "65", "max_depth must be in 0..=64"),
+        (
+            "max_depth",
+            "-1",
+            "max_depth must be a non-negative integer",
+        ),
+    ] {
+        let text = format!("[camera]\n[render]\n{key} = {value}\n");
+        c.refuses(&text, Some((3, key.len() + 4)), &[words]);
+    }
+}
+
+#[test]
+fn sizes_samples_and_depth_out_of_range_as_flags() {
+    let c = Case::new("flags");
+    for (flag, value) in [
+        ("--width", "0"),
+        ("--height", "-5"),
+        ("--width", "99999"),
+        ("--samples", "0"),
+        ("--samples", "5000"),
+        ("--max-depth", "65"),
+    ] {
+        let arg = format!("{flag}={value}");
+        let o = c.run(&["render", &arg, "-o", c.out.to_str().unwrap()], &[]);
+        let err = one_line_failure(&o, &c.out);
+        assert!(err.contains(flag), "{err}");
+        assert_eq!(o.status.code(), Some(2));
+    }
+}
+
+#[test]
+fn a_render_that_needs_more_memory_than_there_is() {
+    let c = Case::new("memory");
+    let o = c.run(
+        &[
+            "render",
+            "--width",
+            "16384",
+            "--height",
+            "16384",
+            "-o",
+            c.out.to_str().unwrap(),
+        ],
+        &[("WHITTED_MAX_MEMORY", "512M")],
+    );
+    let err = one_line_failure(&o, &c.out);
+    assert!(err.contains("needs about") && err.contains("GiB"), "{err}");
+}
+
+#[test]
+fn ior_zero_or_negative() {
+    let c = Case::new("ior");
+    for ior in ["0", "-1.5"] {
+        let text = format!("[camera]\n[materials.g]\ntype = \"refractive\"\nior = {ior}\n");
+        c.refuses(&text, Some((4, 7)), &["ior must be > 0"]);
+    }
+}
+
+#[test]
+fn nan_and_infinite_numbers() {
+    let c = Case::new("nan");
+    c.refuses(&sphere("radius = nan"), Some((7, 10)), &["finite"]);
+    c.refuses(&sphere("radius = inf"), Some((7, 10)), &["finite"]);
+    c.refuses(
+        "[camera]\nlook_at = [0, -inf, 0]\n",
+        Some((2, 11)),
+        &["finite"],
+    );
+    c.refuses(
+        "[camera]\n[[lights]]\nposition = [0, 1, 0]\ncolor = [nan, 1, 1]\n",
+        Some((4, 9)),
+        &["finite"],
+    );
+}
+
+#[test]
+fn a_missing_or_malformed_obj_file() {
+    let c = Case::new("obj");
+    let mesh = |file: &str| {
+        format!("{MAT}[[objects]]\ntype = \"mesh\"\nfile = \"{file}\"\nmaterial = \"m\"\n")
+    };
+    c.refuses(&mesh("nowhere.obj"), Some((5, 8)), &["nowhere.obj"]);
+    std::fs::write(c.dir.join("broken.obj"), "v 0 0\nf 1 2 3\n").unwrap();
+    c.refuses(
+        &mesh("broken.obj"),
+        Some((5, 8)),
+        &["broken.obj", "malformed"],
+    );
+}
+
+/// Renders that succeed with a warning: exit 0, the warning on stderr, the image written.
+fn warns(name: &str, text: &str, warning: &str) {
+    let c = Case::new(name);
+    let scene = c.scene(text);
+    let o = c.run(
+        &[
+            "render",
+            scene.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--width",
+            "8",
+            "--height",
+            "6",
+            "-o",
+            c.out.to_str().unwrap(),
+        ],
+        &[],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("warning") && err.contains(warning), "{err}");
+    let img = whitted::Image::open(&c.out).unwrap();
+    assert_eq!((img.width, img.height), (8, 6));
+}
+
+#[test]
+fn an_empty_scene_renders_the_background_with_a_warning() {
+    warns(
+        "empty",
+        "[camera]\n[render]\nbackground = [0.2, 0.4, 0.6]\n",
+        "no objects",
+    );
+}
+
+#[test]
+fn no_lights_renders_the_ambient_term_with_a_warning() {
+    warns("dark", &sphere("radius = 1"), "no lights");
+}
+
+#[test]
+fn an_output_folder_that_does_not_exist_or_is_not_writable() {
+    let c = Case::new("folder");
+    for path in [
+        "/no/such/folder/x.png",
+        "/proc/whitted-cannot-write-here.png",
+    ] {
+        let o = c.run(
+            &[
+                "render",
+                "--backend",
+                "cpu",
+                "--width",
+                "4",
+                "--height",
+                "4",
+                "-o",
+                path,
+            ],
+            &[],
+        );
+        let err = one_line_failure(&o, &c.out);
+        assert!(err.contains(path), "{err}");
+        assert!(!Path::new(path).exists());
+    }
+    // A file where the folder should be.
+    let path = c.out.join("x.png");
+    let o = c.run(
+        &["render", "--backend", "cpu", "-o", path.to_str().unwrap()],
+        &[],
+    );
+    one_line_failure(&o, &c.out);
+}
+
+#[test]
+fn an_unknown_output_extension() {
+    let c = Case::new("ext");
+    let jpg = c.dir.join("x.jpg");
+    let o = c.run(
+        &["render", "--backend", "cpu", "-o", jpg.to_str().unwrap()],
+        &[],
+    );
+    let err = one_line_failure(&o, &c.out);
+    assert!(err.contains(".png or .exr"), "{err}");
+    assert!(!jpg.exists());
+}
+
+#[test]
+fn no_gpu_adapter() {
+    let c = Case::new("adapter");
+    let o = c.run(
+        &["render", "-o", c.out.to_str().unwrap()],
+        &[("WGPU_BACKEND", "metal")],
+    );
+    let err = one_line_failure(&o, &c.out);
+    assert!(
+        err.contains("no GPU adapter") && err.contains("mesa-vulkan-drivers"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_device_lost_mid_render_is_reported_and_leaves_no_file() {
+    if std::env::var("WHITTED_SKIP_GPU").as_deref() == Ok("1") {
+        eprintln!("device_lost: skipped (WHITTED_SKIP_GPU=1)");
+        return;
+    }
+    let c = Case::new("lost");
+    // Several dispatches, so that the device goes after the first.
+    let o = c.run(
+        &[
+            "render",
+            "--width",
+            "400",
+            "--height",
+            "300",
+            "--samples",
+            "64",
+            "-o",
+            c.out.to_str().unwrap(),
+        ],
+        &[("WHITTED_FAULT", "device-lost")],
+    );
+    let err = one_line_failure(&o, &c.out);
+    assert!(err.contains("GPU device was lost"), "{err}");
+    let names: Vec<_> = std::fs::read_dir(&c.dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 1, "no temporary or partial file: {names:?}");
+}
