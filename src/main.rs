@@ -234,9 +234,20 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            // One line: the chain of causes joined, the innermost names the file and position.
-            let msg: Vec<String> = e.chain().map(|c| c.to_string()).collect();
-            eprintln!("error: {}", msg.join(": "));
+            // One line: the chain of causes joined, skipping a cause that an outer message
+            // already quotes (the library's errors include their source in their text).
+            let mut msg = String::new();
+            for c in e.chain() {
+                let c = c.to_string();
+                if msg.contains(&c) {
+                    continue;
+                }
+                if !msg.is_empty() {
+                    msg.push_str(": ");
+                }
+                msg.push_str(&c);
+            }
+            eprintln!("error: {}", msg.replace('\n', " "));
             ExitCode::FAILURE
         }
     }
