@@ -299,6 +299,11 @@ impl Difference {
     }
 }
 
+/// The largest channel difference of two pixels.
+fn pixel_error(p: &[f32; 3], q: &[f32; 3]) -> f32 {
+    (0..3).map(|i| (p[i] - q[i]).abs()).fold(0.0f32, f32::max)
+}
+
 /// Compares two images of the same size.
 ///
 /// ```
@@ -367,7 +372,7 @@ pub fn error_report(reference: &Image, test: &Image) -> Result<ErrorReport> {
         .iter()
         .zip(&test.pixels)
         .map(|(p, q)| {
-            let e = (0..3).map(|i| (p[i] - q[i]).abs()).fold(0.0f32, f32::max);
+            let e = pixel_error(p, q);
             if e.is_nan() { f32::INFINITY } else { e }
         })
         .collect();
@@ -428,22 +433,7 @@ pub fn comparison_sheet(reference: &Image, test: &Image) -> Result<Image> {
         height: h + gap + legend_h,
         pixels: vec![[0.15; 3]; ((3 * w + 2 * gap) * (h + gap + legend_h)) as usize],
     };
-    let heat_map: Vec<[f32; 3]> = reference
-        .pixels
-        .iter()
-        .zip(&test.pixels)
-        .map(|(p, q)| {
-            if !p.iter().chain(q).all(|v| v.is_finite()) {
-                return [1.0, 0.0, 1.0];
-            }
-            let e = (0..3).map(|i| (p[i] - q[i]).abs()).fold(0.0f32, f32::max);
-            if e <= HEAT_MIN {
-                [0.0; 3]
-            } else {
-                heat(heat_position(e))
-            }
-        })
-        .collect();
+    let heat_map = difference_image(reference, test)?.pixels;
     for (panel, pixels) in [&reference.pixels, &test.pixels, &heat_map]
         .into_iter()
         .enumerate()
@@ -499,10 +489,10 @@ impl Image {
     }
 }
 
-/// A picture of where two images differ: black where they agree, then blue, green, yellow
-/// and red as the largest channel difference rises to `scale` and beyond; magenta where
-/// either pixel is NaN or infinite.
-pub fn difference_image(a: &Image, b: &Image, scale: f32) -> Result<Image> {
+/// A picture of where two images differ: the per-pixel error (largest channel difference)
+/// on the log scale of [`heat_position`], black at or below [`HEAT_MIN`], then blue, green,
+/// yellow and red at 1; magenta where either pixel is NaN or infinite.
+pub fn difference_image(a: &Image, b: &Image) -> Result<Image> {
     difference(a, b)?;
     let pixels = a
         .pixels
@@ -512,8 +502,12 @@ pub fn difference_image(a: &Image, b: &Image, scale: f32) -> Result<Image> {
             if !p.iter().chain(q).all(|v| v.is_finite()) {
                 return [1.0, 0.0, 1.0];
             }
-            let e = (0..3).map(|i| (p[i] - q[i]).abs()).fold(0.0, f32::max);
-            heat((e / scale).clamp(0.0, 1.0))
+            let e = pixel_error(p, q);
+            if e <= HEAT_MIN {
+                [0.0; 3]
+            } else {
+                heat(heat_position(e))
+            }
         })
         .collect();
     Ok(Image {

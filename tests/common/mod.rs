@@ -66,7 +66,7 @@ pub fn parity_verdict(d: &Difference) -> Result<(), String> {
 pub fn write_failure_images(name: &str, expected: &Image, actual: &Image) -> Vec<PathBuf> {
     let dir = artifacts_dir();
     let mut paths = Vec::new();
-    let diff = difference_image(expected, actual, 0.1).expect("same size");
+    let diff = difference_image(expected, actual).expect("same size");
     for (suffix, img) in [
         ("expected", expected),
         ("actual", actual),
