@@ -65,15 +65,7 @@ pub fn sphere(center: DVec3, radius: f64, ray: &Ray, t_max: f64) -> Option<Hit> 
     }
     let (t0, t1) = (c / q, q / a);
     let (near, far) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
-    let t = if near > 0.0 { near } else { far };
-    if !(t > 0.0 && t < t_max) {
-        return None;
-    }
-    let p = ray.origin + t * d;
-    Some(Hit {
-        t,
-        normal: (p - center) / radius,
-    })
+    sphere_hit(center, radius, ray, near, far, t_max)
 }
 
 /// The textbook ray-sphere solution, kept to measure what [`sphere`] buys: b^2 - 4ac cancels
@@ -90,11 +82,23 @@ pub fn sphere_naive(center: DVec3, radius: f64, ray: &Ray, t_max: f64) -> Option
     }
     let sq = disc.sqrt();
     let (near, far) = ((-b - sq) / (2.0 * a), (-b + sq) / (2.0 * a));
+    sphere_hit(center, radius, ray, near, far, t_max)
+}
+
+/// The nearer of a sphere's two roots that lies in (0, t_max), and the outward normal there.
+fn sphere_hit(
+    center: DVec3,
+    radius: f64,
+    ray: &Ray,
+    near: f64,
+    far: f64,
+    t_max: f64,
+) -> Option<Hit> {
     let t = if near > 0.0 { near } else { far };
     if !(t > 0.0 && t < t_max) {
         return None;
     }
-    let p = ray.origin + t * d;
+    let p = ray.origin + t * ray.direction;
     Some(Hit {
         t,
         normal: (p - center) / radius,
