@@ -15,7 +15,7 @@ use crate::{Error, Image, RenderStats, Result, Scene};
 pub use shader::{ShaderChoice, ShaderKey};
 
 /// The work one dispatch may do, in estimated shader loop iterations (pixels x samples x
-/// the estimate of `loops_per_sample`). On lavapipe with 2 cores that is about 0.1 s (measured: the baked
+/// iterations per sample). On lavapipe with 2 cores that is about 0.1 s (measured: the baked
 /// Cornell box runs 3e8 of them a second): far from any driver watchdog, often enough to move
 /// a progress bar, and long enough that the per-dispatch overhead is small.
 pub const WORK_PER_DISPATCH: u64 = 1 << 25;
