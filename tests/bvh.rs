@@ -258,3 +258,28 @@ fn a_mesh_beyond_the_storage_buffer_limit_is_refused_before_allocating() {
     let (img, _) = common::gpu().expect("adapter").render(&s).unwrap();
     assert_eq!(img.non_finite_count(), 0);
 }
+
+#[test]
+fn a_glass_mesh_with_fresnel_trees_through_the_bvh_matches_the_reference() {
+    common::with_gpu("glass_mesh", |gpu| {
+        let mut s = whitted::bench::mesh_scene(2_000, 96, 73);
+        let mut glass = Material::new(
+            "glass",
+            MaterialKind::Refractive {
+                ior: 1.5,
+                fresnel: true,
+            },
+        );
+        (glass.ambient, glass.diffuse, glass.specular) = (0.0, 0.0, 0.5);
+        let g = s.add_material(glass);
+        for o in &mut s.objects {
+            if matches!(o.shape, Shape::Triangle { .. }) {
+                o.material = g;
+            }
+        }
+        s.render.max_depth = 6;
+        s.render.background = DVec3::new(0.2, 0.3, 0.5);
+        assert!(Tracer::new(&s).unwrap().has_bvh());
+        common::assert_parity(gpu, "glass_torus_fresnel", &s);
+    });
+}
