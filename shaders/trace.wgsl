@@ -12,12 +12,18 @@ struct Pending {
     weight: vec3<f32>,
 }
 
+// Whether a weight is still finite: tints up to 1e6 multiplied along a deep path can overflow
+// f32, and an infinite weight times a zero colour would be NaN; such a ray is dropped.
+fn finite_weight(w: vec3<f32>) -> bool {
+    return all(abs(w) < vec3<f32>(T_INF));
+}
+
 //#if FRESNEL
 var<private> stack: array<Pending, STACK_SIZE>;
 var<private> sp: u32;
 
 fn push(p: Pending) {
-    if sp < STACK_SIZE {
+    if sp < STACK_SIZE && finite_weight(p.weight) {
         stack[sp] = p;
         sp += 1u;
     }
@@ -37,7 +43,7 @@ var<private> full: bool;
 
 fn push(p: Pending) {
     slot = p;
-    full = true;
+    full = finite_weight(p.weight);
 }
 
 fn pop() -> Pending {

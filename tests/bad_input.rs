@@ -414,3 +414,58 @@ fn a_device_lost_mid_render_is_reported_and_leaves_no_file() {
         .collect();
     assert_eq!(names.len(), 1, "no temporary or partial file: {names:?}");
 }
+
+#[test]
+fn numbers_too_large_for_the_gpus_f32() {
+    let c = Case::new("huge");
+    c.refuses(
+        &sphere("radius = 1e16"),
+        Some((7, 10)),
+        &["magnitude at most 1e15"],
+    );
+    c.refuses(
+        "[camera]\n[[lights]]\nposition = [0, 1, 0]\nintensity = 1e39\n",
+        Some((4, 13)),
+        &["magnitude at most 1e6"],
+    );
+    c.refuses(
+        "[camera]\n[materials.m]\ncolor = [1, 2e6, 1]\n",
+        Some((3, 9)),
+        &["magnitude at most 1e6"],
+    );
+}
+
+#[test]
+fn tints_that_overflow_f32_along_a_deep_path_give_no_nan() {
+    if std::env::var("WHITTED_SKIP_GPU").as_deref() == Ok("1") {
+        eprintln!("overflowing_tints: skipped (WHITTED_SKIP_GPU=1)");
+        return;
+    }
+    // Two facing mirrors of tint 1e6 at depth 64: weights reach 1e6^64 long before the end.
+    let c = Case::new("tints");
+    let text = "[render]\nmax_depth = 64\n[camera]\nposition = [0, 0, 0]\nlook_at = [0, 0, -1]\nfov = 10\n\
+        [materials.m]\ntype = \"mirror\"\ntint = [1e6, 1e6, 0]\n\
+        [[objects]]\ntype = \"plane\"\npoint = [0, 0, -1]\nnormal = [0, 0, 1]\nmaterial = \"m\"\n\
+        [[objects]]\ntype = \"plane\"\npoint = [0, 0, 1]\nnormal = [0, 0, -1]\nmaterial = \"m\"\n";
+    let scene = c.scene(text);
+    let exr = c.dir.join("t.exr");
+    let o = c.run(
+        &[
+            "render",
+            scene.to_str().unwrap(),
+            "--width",
+            "8",
+            "--height",
+            "8",
+            "-o",
+            exr.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = whitted::Image::open(&exr).unwrap();
+    assert!(
+        img.pixels.iter().flatten().all(|v| !v.is_nan()),
+        "NaN on the GPU"
+    );
+}

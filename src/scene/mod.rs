@@ -108,6 +108,12 @@ pub mod limits {
     pub const MAX_SAMPLES: u32 = 4096;
     /// Largest max_depth.
     pub const MAX_DEPTH: u32 = 64;
+    /// Largest magnitude of a coordinate or length: its square, and dot products of such
+    /// vectors, stay well inside f32's range (3.4e38) on the GPU.
+    pub const MAX_COORDINATE: f64 = 1e15;
+    /// Largest magnitude of a colour, coefficient, intensity, tint, shininess or ior: products
+    /// of the five or so of them in one shading term stay inside f32's range on the GPU.
+    pub const MAX_RADIOMETRIC: f64 = 1e6;
 }
 
 /// A pinhole camera (the `[camera]` table).
@@ -151,10 +157,10 @@ impl Camera {
     /// The camera's frame, or why it has none (position equal to look_at, up parallel to the
     /// view direction or zero, fov out of range, non-finite numbers).
     pub fn basis(&self) -> Result<CameraBasis, FieldError> {
-        check_vec("position", self.position)?;
-        check_vec("look_at", self.look_at)?;
-        check_vec("up", self.up)?;
-        check_finite("fov", self.fov)?;
+        check_vec("position", self.position, Kind::Geometry)?;
+        check_vec("look_at", self.look_at, Kind::Geometry)?;
+        check_vec("up", self.up, Kind::Geometry)?;
+        check_finite("fov", self.fov, Kind::Geometry)?;
         let to = self.look_at - self.position;
         if !to.is_finite() || to.length() == 0.0 {
             return Err(FieldError::new(
@@ -251,16 +257,16 @@ impl Material {
     /// Checks the rules of the format.
     pub fn validate(&self) -> Result<(), FieldError> {
         for (key, v) in [("color", self.color), ("tint", self.tint)] {
-            check_vec(key, v)?;
+            check_vec(key, v, Kind::Radiometric)?;
         }
         for (key, v) in [
             ("ambient", self.ambient),
             ("diffuse", self.diffuse),
             ("specular", self.specular),
         ] {
-            check_finite(key, v)?;
+            check_finite(key, v, Kind::Radiometric)?;
         }
-        check_finite("shininess", self.shininess)?;
+        check_finite("shininess", self.shininess, Kind::Radiometric)?;
         if self.shininess < 0.0 {
             return Err(FieldError::new(
                 "shininess",
@@ -268,7 +274,7 @@ impl Material {
             ));
         }
         if let MaterialKind::Refractive { ior, .. } = self.kind {
-            check_finite("ior", ior)?;
+            check_finite("ior", ior, Kind::Radiometric)?;
             if ior <= 0.0 {
                 return Err(FieldError::new(
                     "ior",
@@ -309,8 +315,8 @@ impl Shape {
     pub fn validate(&self) -> Result<(), FieldError> {
         match self {
             Shape::Sphere { center, radius } => {
-                check_vec("center", *center)?;
-                check_finite("radius", *radius)?;
+                check_vec("center", *center, Kind::Geometry)?;
+                check_finite("radius", *radius, Kind::Geometry)?;
                 if *radius <= 0.0 {
                     return Err(FieldError::new(
                         "radius",
@@ -319,15 +325,15 @@ impl Shape {
                 }
             }
             Shape::Plane { point, normal } => {
-                check_vec("point", *point)?;
-                check_vec("normal", *normal)?;
+                check_vec("point", *point, Kind::Geometry)?;
+                check_vec("normal", *normal, Kind::Geometry)?;
                 if normal.length_squared() == 0.0 {
                     return Err(FieldError::new("normal", "plane normal must not be zero"));
                 }
             }
             Shape::Triangle { vertices } => {
                 for v in vertices {
-                    check_vec("vertices", *v)?;
+                    check_vec("vertices", *v, Kind::Geometry)?;
                 }
             }
         }
@@ -372,9 +378,9 @@ impl Light {
 
     /// Checks the rules of the format.
     pub fn validate(&self) -> Result<(), FieldError> {
-        check_vec("position", self.position)?;
-        check_vec("color", self.color)?;
-        check_finite("intensity", self.intensity)
+        check_vec("position", self.position, Kind::Geometry)?;
+        check_vec("color", self.color, Kind::Radiometric)?;
+        check_finite("intensity", self.intensity, Kind::Radiometric)
     }
 }
 
@@ -576,8 +582,8 @@ impl RenderSettings {
         check_range("height", self.height, 1, MAX_DIMENSION)?;
         check_range("samples", self.samples, 1, MAX_SAMPLES)?;
         check_range("max_depth", self.max_depth, 0, MAX_DEPTH)?;
-        check_vec("background", self.background)?;
-        check_vec("ambient", self.ambient)?;
+        check_vec("background", self.background, Kind::Radiometric)?;
+        check_vec("ambient", self.ambient, Kind::Radiometric)?;
         if let RayOffset::Fixed(e) = self.numerics.offset
             && !(e.is_finite() && e >= 0.0)
         {
@@ -624,23 +630,62 @@ fn check_range(key: &'static str, v: u32, lo: u32, hi: u32) -> Result<(), FieldE
     Ok(())
 }
 
-fn check_finite(key: &'static str, v: f64) -> Result<(), FieldError> {
+/// Which magnitude limit a number obeys.
+#[derive(Clone, Copy)]
+enum Kind {
+    /// A coordinate or length ([`limits::MAX_COORDINATE`]).
+    Geometry,
+    /// A colour, coefficient, intensity ([`limits::MAX_RADIOMETRIC`]).
+    Radiometric,
+}
+
+impl Kind {
+    fn limit(self) -> f64 {
+        match self {
+            Kind::Geometry => limits::MAX_COORDINATE,
+            Kind::Radiometric => limits::MAX_RADIOMETRIC,
+        }
+    }
+}
+
+fn check_finite(key: &'static str, v: f64, kind: Kind) -> Result<(), FieldError> {
     if !v.is_finite() {
         return Err(FieldError::new(
             key,
             format!("{key} must be a finite number, got {v}"),
         ));
     }
+    if v.abs() > kind.limit() {
+        return Err(FieldError::new(
+            key,
+            format!(
+                "{key} must be a finite number of magnitude at most {:e}, got {v:e}",
+                kind.limit()
+            ),
+        ));
+    }
     Ok(())
 }
 
-fn check_vec(key: &'static str, v: DVec3) -> Result<(), FieldError> {
+fn check_vec(key: &'static str, v: DVec3, kind: Kind) -> Result<(), FieldError> {
     if !v.is_finite() {
         return Err(FieldError::new(
             key,
             format!(
                 "{key} must hold finite numbers, got [{}, {}, {}]",
                 v.x, v.y, v.z
+            ),
+        ));
+    }
+    if v.abs().max_element() > kind.limit() {
+        return Err(FieldError::new(
+            key,
+            format!(
+                "{key} must hold finite numbers of magnitude at most {:e}, got [{:e}, {:e}, {:e}]",
+                kind.limit(),
+                v.x,
+                v.y,
+                v.z
             ),
         ));
     }
