@@ -77,14 +77,17 @@ struct Timed {
     rays: u64,
 }
 
+/// Times renders: the warm-up and the median, each without the scene's preparation (BVH build
+/// and packing, which the scaling run reports on its own), so that they are tracing times plus,
+/// for the warm-up, any shader compilation.
 fn timed(runs: usize, mut render: impl FnMut() -> Result<(Image, RenderStats)>) -> Result<Timed> {
-    let t = Instant::now();
+    let ms = |s: &RenderStats| s.elapsed.saturating_sub(s.build).as_secs_f64() * 1e3;
     let (image, stats) = render()?;
-    let first_ms = t.elapsed().as_secs_f64() * 1e3;
+    let first_ms = ms(&stats);
     let mut times = Vec::new();
     for _ in 0..runs {
         let (_, s) = render()?;
-        times.push(s.elapsed.as_secs_f64() * 1e3);
+        times.push(ms(&s));
     }
     times.sort_by(f64::total_cmp);
     let median_ms = if times.is_empty() {

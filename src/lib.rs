@@ -91,18 +91,25 @@ pub enum Error {
 pub struct RenderStats {
     /// Every ray traced: camera rays, secondary (mirror and refraction) rays and shadow rays.
     pub rays: u64,
-    /// Wall-clock time of the whole render, setup included.
+    /// Wall-clock time of the whole render, preparation included.
     pub elapsed: std::time::Duration,
     /// Of `elapsed`, the time spent compiling shaders and creating pipelines (zero on the CPU
     /// and when the pipeline came from the cache).
     pub setup: std::time::Duration,
+    /// Of `elapsed`, the time spent preparing the scene: building its BVH, and on the GPU
+    /// packing it into buffers.
+    pub build: std::time::Duration,
 }
 
 impl RenderStats {
-    /// Millions of rays per second over `elapsed - setup`.
+    /// The time spent tracing: `elapsed` less `setup` and `build`.
+    pub fn trace_time(&self) -> std::time::Duration {
+        self.elapsed.saturating_sub(self.setup + self.build)
+    }
+
+    /// Millions of rays per second over [`RenderStats::trace_time`].
     pub fn mrays_per_s(&self) -> f64 {
-        let t = self.elapsed.saturating_sub(self.setup).as_secs_f64();
-        self.rays as f64 / t.max(1e-9) / 1e6
+        self.rays as f64 / self.trace_time().as_secs_f64().max(1e-9) / 1e6
     }
 }
 

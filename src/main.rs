@@ -375,11 +375,7 @@ fn render(args: RenderArgs) -> Result<()> {
         r.samples,
         r.max_depth,
         stats.elapsed.as_secs_f64(),
-        if args.backend == Backend::Gpu {
-            format!(" (shader compile {:.3} s)", stats.setup.as_secs_f64())
-        } else {
-            String::new()
-        },
+        time_parts(&stats, args.backend == Backend::Gpu),
         stats.rays,
         stats.mrays_per_s(),
         args.output.display()
@@ -444,8 +440,9 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
         (
             "time cpu",
             format!(
-                "{:.3} s, {} rays, {:.2} Mrays/s",
+                "{:.3} s{}, {} rays, {:.2} Mrays/s",
                 cpu_stats.elapsed.as_secs_f64(),
+                time_parts(&cpu_stats, false),
                 cpu_stats.rays,
                 cpu_stats.mrays_per_s()
             ),
@@ -453,9 +450,9 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
         (
             "time gpu",
             format!(
-                "{:.3} s (shader compile {:.3} s), {} rays, {:.2} Mrays/s",
+                "{:.3} s{}, {} rays, {:.2} Mrays/s",
                 gpu_stats.elapsed.as_secs_f64(),
-                gpu_stats.setup.as_secs_f64(),
+                time_parts(&gpu_stats, true),
                 gpu_stats.rays,
                 gpu_stats.mrays_per_s()
             ),
@@ -631,6 +628,23 @@ fn bench(args: BenchArgs) -> Result<()> {
     whitted::bench::plot(&rows).save(&args.plot)?;
     println!("wrote {} and {}", args.csv.display(), args.plot.display());
     Ok(())
+}
+
+/// The parts of a render's time that are not tracing, for the summary line: shader compilation
+/// (GPU) and the scene's preparation (BVH, packing) when it is noticeable.
+fn time_parts(stats: &whitted::RenderStats, gpu: bool) -> String {
+    let mut parts = Vec::new();
+    if gpu {
+        parts.push(format!("shader compile {:.3} s", stats.setup.as_secs_f64()));
+    }
+    if stats.build.as_secs_f64() >= 0.0005 {
+        parts.push(format!("scene build {:.3} s", stats.build.as_secs_f64()));
+    }
+    if parts.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", parts.join(", "))
+    }
 }
 
 /// A progress bar on stderr that appears only once the work has taken about a second, and

@@ -54,6 +54,7 @@ pub fn render_with_progress(
     scene.validate()?;
     let start = Instant::now();
     let tracer = Tracer::new(scene)?;
+    let build = start.elapsed();
     let (w, h) = (scene.render.width, scene.render.height);
     let mut image = Image::new(w, h);
     let rays = AtomicU64::new(0);
@@ -77,6 +78,7 @@ pub fn render_with_progress(
         rays: rays.into_inner(),
         elapsed: start.elapsed(),
         setup: std::time::Duration::ZERO,
+        build,
     };
     Ok((image, stats))
 }

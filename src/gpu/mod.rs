@@ -183,6 +183,7 @@ impl GpuRenderer {
     ) -> Result<(Image, RenderStats)> {
         let start = Instant::now();
         let packed = layout::pack(scene)?;
+        let build = start.elapsed();
         let key = ShaderKey::choose(&packed, choice);
         let setup_start = Instant::now();
         let pipeline = self.trace_pipeline(&key, &packed)?;
@@ -194,6 +195,7 @@ impl GpuRenderer {
                 rays,
                 elapsed: start.elapsed(),
                 setup,
+                build,
             },
         ))
     }
