@@ -103,7 +103,7 @@ fn timed(runs: usize, mut render: impl FnMut() -> Result<(Image, RenderStats)>) 
     })
 }
 
-/// The Cornell box moved by (1e5, 1e5, 1e5), camera and light included.
+/// `scene` moved by `by` along every axis, camera and lights included.
 pub fn translated(scene: &Scene, by: f64) -> Scene {
     let d = DVec3::splat(by);
     let mut s = scene.clone();
@@ -383,10 +383,7 @@ pub fn mesh_scene(triangles: usize, width: u32, height: u32) -> Scene {
         },
         floor,
     );
-    s.add_light(crate::Light {
-        intensity: 1.0,
-        ..Light::new(DVec3::new(2.0, 4.0, 3.0))
-    });
+    s.add_light(Light::new(DVec3::new(2.0, 4.0, 3.0)));
     s
 }
 

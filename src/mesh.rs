@@ -145,8 +145,8 @@ pub fn torus(major: f64, minor: f64, nu: u32, nv: u32) -> Triangles {
     tris
 }
 
-/// The smallest subdivision level of [`icosphere`] with at least `n` triangles, and torus
-/// grid sizes with about `n` triangles: for benchmarks at a chosen triangle count.
+/// A torus (major radius 1, minor 0.35) of about `n` triangles (within 10%), for benchmarks at
+/// a chosen triangle count.
 pub fn torus_with(n: usize) -> Triangles {
     let side = ((n as f64 / 2.0).sqrt().round() as u32).max(3);
     torus(1.0, 0.35, side * 2, side.div_ceil(2).max(3))

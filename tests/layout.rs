@@ -269,23 +269,11 @@ fn keys_follow_the_scene() {
 
 #[test]
 fn packing_is_camera_relative_in_f64() {
-    let mut s = whitted::Scene::builtin("cornell").unwrap();
+    let s = whitted::Scene::builtin("cornell").unwrap();
     let near = layout::pack(&s).unwrap();
-    let shift = glam::DVec3::new(1e5, -2e5, 3e5);
-    s.camera.position += shift;
-    s.camera.look_at += shift;
-    for o in &mut s.objects {
-        match &mut o.shape {
-            whitted::Shape::Sphere { center, .. } => *center += shift,
-            whitted::Shape::Plane { point, .. } => *point += shift,
-            whitted::Shape::Triangle { vertices } => vertices.iter_mut().for_each(|v| *v += shift),
-        }
-    }
-    for l in &mut s.lights {
-        l.position += shift;
-    }
-    let far = layout::pack(&s).unwrap();
-    // The shift is exactly representable, so the camera-relative f32 data are identical.
+    let far = layout::pack(&whitted::bench::translated(&s, 1e5)).unwrap();
+    // Moving by 1e5 and back in f64 changes a coordinate by about 1e-11, far below what f32
+    // resolves, so the camera-relative f32 data are identical.
     assert_eq!(near, far);
 }
 

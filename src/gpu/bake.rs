@@ -110,60 +110,41 @@ pub fn code(p: &Packed) -> String {
 
     let _ = writeln!(w, "fn surface(h: Hit, p: vec3<f32>) -> Surface {{");
     let _ = writeln!(w, "    switch h.prim {{");
-    if !p.spheres.is_empty() {
-        let _ = writeln!(
-            w,
-            "        case PRIM_SPHERE: {{\n            switch h.index {{"
-        );
-        for (i, sp) in p.spheres.iter().enumerate() {
-            let _ = writeln!(
-                w,
-                "                case {i}u: {{ return Surface((p - {}) / {}, {}u); }}",
-                v3(sp.center),
-                f(sp.radius),
-                sp.material
-            );
+    // One `case` of the outer switch per primitive kind present, one inner case per primitive.
+    let kind_case = |w: &mut String, prim: &str, returns: Vec<String>| {
+        if returns.is_empty() {
+            return;
+        }
+        let _ = writeln!(w, "        case {prim}: {{\n            switch h.index {{");
+        for (i, r) in returns.iter().enumerate() {
+            let _ = writeln!(w, "                case {i}u: {{ return {r}; }}");
         }
         let _ = writeln!(
             w,
             "                default: {{}}\n            }}\n        }}"
         );
-    }
-    if !p.planes.is_empty() {
-        let _ = writeln!(
-            w,
-            "        case PRIM_PLANE: {{\n            switch h.index {{"
-        );
-        for (i, pl) in p.planes.iter().enumerate() {
-            let _ = writeln!(
-                w,
-                "                case {i}u: {{ return Surface({}, {}u); }}",
-                v3(pl.normal),
-                pl.material
-            );
-        }
-        let _ = writeln!(
-            w,
-            "                default: {{}}\n            }}\n        }}"
-        );
-    }
-    if !p.triangles.is_empty() {
-        let _ = writeln!(
-            w,
-            "        case PRIM_TRIANGLE: {{\n            switch h.index {{"
-        );
-        for (i, tr) in p.triangles.iter().enumerate() {
-            let _ = writeln!(
-                w,
-                "                case {i}u: {{ return Surface(decode_normal({}u), {}u); }}",
-                tr.normal_oct, tr.material
-            );
-        }
-        let _ = writeln!(
-            w,
-            "                default: {{}}\n            }}\n        }}"
-        );
-    }
+    };
+    let spheres = p.spheres.iter().map(|sp| {
+        format!(
+            "Surface((p - {}) / {}, {}u)",
+            v3(sp.center),
+            f(sp.radius),
+            sp.material
+        )
+    });
+    kind_case(w, "PRIM_SPHERE", spheres.collect());
+    let planes = p
+        .planes
+        .iter()
+        .map(|pl| format!("Surface({}, {}u)", v3(pl.normal), pl.material));
+    kind_case(w, "PRIM_PLANE", planes.collect());
+    let triangles = p.triangles.iter().map(|tr| {
+        format!(
+            "Surface(decode_normal({}u), {}u)",
+            tr.normal_oct, tr.material
+        )
+    });
+    kind_case(w, "PRIM_TRIANGLE", triangles.collect());
     let _ = writeln!(w, "        default: {{}}\n    }}");
     let _ = writeln!(w, "    return Surface(vec3<f32>(0.0, 0.0, 1.0), 0u);\n}}\n");
 

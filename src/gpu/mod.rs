@@ -451,6 +451,9 @@ impl GpuRenderer {
         let mut in_flight: std::collections::VecDeque<(Work, usize, wgpu::SubmissionIndex)> =
             Default::default();
         let mut free: Vec<usize> = (0..in_flight_max).rev().collect();
+        // Fault injection for the test of a device lost mid-render (README, "Bad input"): the
+        // device goes after the first dispatch.
+        let lose_device = std::env::var("WHITTED_FAULT").as_deref() == Ok("device-lost");
         loop {
             while let Some(&slot) = free.last() {
                 let work = if let Some(w) = retry.pop_front() {
@@ -496,8 +499,7 @@ impl GpuRenderer {
             let out: Vec<layout::PixelOut> =
                 self.collect(&slots[slot].output.staging, work.bytes(), index)?;
             free.push(slot);
-            // Fault injection for the tests of a device lost mid-render (README, "Bad input").
-            if std::env::var("WHITTED_FAULT").as_deref() == Ok("device-lost") {
+            if lose_device {
                 self.device.destroy();
             }
             let most = out.iter().map(|o| o.loops).max().unwrap_or(0);
