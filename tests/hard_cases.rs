@@ -173,7 +173,9 @@ mod analytic {
     }
 
     /// Asserts that at least 99.9% of the unambiguous pixels are within 1/255 of the closed form.
-    pub fn assert_matches(name: &str, expected: &[Pixel], img: &Image) {
+    /// Whether at most 0.1% of the unambiguous pixels are more than 1/255 off the closed form;
+    /// (off, checked).
+    pub fn matches(expected: &[Pixel], img: &Image) -> (bool, usize, usize) {
         let mut checked = 0;
         let mut off = 0;
         for (e, p) in expected.iter().zip(&img.pixels) {
@@ -186,6 +188,12 @@ mod analytic {
                 .fold(0.0, f32::max);
             off += (worst > 1.0 / 255.0) as usize;
         }
+        (off * 1000 <= checked, off, checked)
+    }
+
+    /// Asserts that at least 99.9% of the unambiguous pixels are within 1/255 of the closed form.
+    pub fn assert_matches(name: &str, expected: &[Pixel], img: &Image) {
+        let (_, off, checked) = matches(expected, img);
         eprintln!("{name}: {off} of {checked} unambiguous pixels off the closed form");
         assert!(
             checked > expected.len() / 2,
@@ -313,6 +321,17 @@ fn grazing_rays_and_a_grazing_light_give_no_acne_and_attached_shadows() {
         analytic::assert_matches("grazing_plane (cpu)", &expected, &cpu_image(&s).0);
         analytic::assert_matches("grazing_plane (gpu)", &expected, &gpu_image(gpu, &s).0);
         assert_parity(gpu, "grazing_plane parity", &s);
+        // Negative control: acne is lit floor wrongly found in shadow; at this grazing angle
+        // the light adds only about 2/255, so check that an image with every point shadowed
+        // (the light removed) fails the same comparison.
+        let mut dark = s.clone();
+        dark.lights.clear();
+        let (ok, off, checked) = analytic::matches(&expected, &gpu_image(gpu, &dark).0);
+        eprintln!("grazing_plane negative control: {off} of {checked} off");
+        assert!(
+            !ok,
+            "the closed-form check passed an image without the light"
+        );
     });
 }
 
@@ -347,18 +366,26 @@ fn contact_shadows_are_present() {
             "{} contact pixels",
             near_contact.len()
         );
-        for (backend, img) in [("cpu", cpu_image(&s).0), ("gpu", gpu_image(gpu, &s).0)] {
-            for &i in &near_contact {
+        // The first contact pixel that is lit, if any.
+        let lit = |img: &Image| {
+            near_contact.iter().copied().find(|&i| {
                 let p = img.pixels[i];
-                for c in 0..3 {
-                    assert!(
-                        (p[c] - floor_ambient[c] as f32).abs() <= 1.0 / 255.0,
-                        "{backend}: contact pixel {i} is lit: {p:?}"
-                    );
-                }
+                (0..3).any(|c| (p[c] - floor_ambient[c] as f32).abs() > 1.0 / 255.0)
+            })
+        };
+        for (backend, img) in [("cpu", cpu_image(&s).0), ("gpu", gpu_image(gpu, &s).0)] {
+            if let Some(i) = lit(&img) {
+                panic!("{backend}: contact pixel {i} is lit: {:?}", img.pixels[i]);
             }
             analytic::assert_matches(&format!("contact_shadows ({backend})"), &expected, &img);
         }
+        // Negative control: without the spheres the same floor pixels are lit, and the check
+        // says so.
+        let bare = without(&s, &[1, 2, 3]);
+        assert!(
+            lit(&gpu_image(gpu, &bare).0).is_some(),
+            "the contact check cannot fail"
+        );
         assert_parity(gpu, "contact_shadows parity", &s);
     });
 }
@@ -383,6 +410,13 @@ fn the_camera_inside_a_glass_sphere_sees_the_room_unbent() {
         let (expected, _) = cpu_image(&without(&s, &[0]));
         assert_both_match(gpu, "camera_inside_glass", &s, &expected);
         assert_parity(gpu, "camera_inside_glass parity", &s);
+        // Negative control: from off the centre the rays leave obliquely and bend, and the
+        // same comparison fails.
+        let mut off = s.clone();
+        off.camera.position.x += 0.3;
+        off.camera.look_at.x += 0.3;
+        let d = difference(&expected, &gpu_image(gpu, &off).0).unwrap();
+        assert!(parity_verdict(&d).is_err(), "{d:?}");
     });
 }
 
@@ -393,6 +427,14 @@ fn a_sphere_of_ior_one_disappears() {
         let (expected, _) = cpu_image(&without(&s, &[0]));
         assert_both_match(gpu, "ior_one", &s, &expected);
         assert_parity(gpu, "ior_one parity", &s);
+        // Negative control: at ior 1.1 the sphere shows, and the same comparison fails.
+        let mut visible = s.clone();
+        visible.materials[s.objects[0].material.0].kind = whitted::MaterialKind::Refractive {
+            ior: 1.1,
+            fresnel: false,
+        };
+        let d = difference(&expected, &gpu_image(gpu, &visible).0).unwrap();
+        assert!(parity_verdict(&d).is_err(), "{d:?}");
     });
 }
 
@@ -454,6 +496,12 @@ fn no_ray_escapes_a_closed_triangle_box() {
             assert_eq!(leaks, 0, "{backend}: {leaks} pixels show the background");
         }
         assert_parity(gpu, "closed_box_inside parity", &s);
+        // Negative control: with one triangle taken out, the leak count sees the hole.
+        let (holed, _) = gpu_image(gpu, &without(&s, &[0]));
+        assert!(
+            holed.pixels.contains(&[1.0, 0.0, 1.0]),
+            "the leak check cannot fail"
+        );
     });
 }
 
