@@ -16,7 +16,6 @@ fn cmj_permute(i_in: u32, l: u32, p: u32) -> u32 {
     w |= w >> 16u;
     var i = i_in;
     loop {
-        loops += 1u;
         i ^= p;
         i *= 0xe170893du;
         i ^= p >> 16u;
@@ -63,14 +62,12 @@ fn cmj_rand(i_in: u32, p: u32) -> f32 {
 fn cmj_grid(n: u32) -> vec2<u32> {
     var m = u32(sqrt(f32(n)));
     loop {
-        loops += 1u;
         if m * m >= n {
             break;
         }
         m += 1u;
     }
     loop {
-        loops += 1u;
         if m <= 1u || (m - 1u) * (m - 1u) < n {
             break;
         }
@@ -80,12 +77,26 @@ fn cmj_grid(n: u32) -> vec2<u32> {
     return vec2<u32>(m, (n + m - 1u) / m);
 }
 
-// Offset of sample s of n inside pixel `pixel` (row-major index), in [0, 1)^2.
-fn sample_offset(pixel: u32, s: u32, n: u32) -> vec2<f32> {
+// The most iterations cmj_permute's loop can take for a length l: it walks a cycle of a
+// permutation of [0, w], w + 1 the next power of two >= l, until it lands below l, meeting each
+// of the w + 1 - l values beyond l at most once. The trace entry point charges this bound to
+// its loop budget before it computes a sample position.
+fn permute_bound(l: u32) -> u32 {
+    var w = max(l, 1u) - 1u;
+    w |= w >> 1u;
+    w |= w >> 2u;
+    w |= w >> 4u;
+    w |= w >> 8u;
+    w |= w >> 16u;
+    return w + 2u - max(l, 1u);
+}
+
+// Offset of sample s of n inside pixel `pixel` (row-major index), in [0, 1)^2; g is
+// cmj_grid(n), computed once by the caller (its loops stay out of the caller's loops).
+fn sample_offset(pixel: u32, s: u32, n: u32, g: vec2<u32>) -> vec2<f32> {
     if n <= 1u {
         return vec2<f32>(0.5, 0.5);
     }
-    let g = cmj_grid(n);
     let m = g.x;
     let k = g.y;
     let p = pcg_hash(pixel);

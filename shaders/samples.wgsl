@@ -1,9 +1,6 @@
 // Entry point that writes the sample positions of rng.wgsl, so a test can compare them bit
 // for bit with src/sample.rs.
 
-// Counted by rng.wgsl's loops (used by the trace entry point's loop budget).
-var<private> loops: u32;
-
 struct SampleQuery {
     count: u32,
     samples: u32,
@@ -21,6 +18,6 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if i >= query.count * query.samples {
         return;
     }
-    let off = sample_offset(pixels[i / query.samples], i % query.samples, query.samples);
+    let off = sample_offset(pixels[i / query.samples], i % query.samples, query.samples, cmj_grid(query.samples));
     positions[i] = bitcast<vec2<u32>>(off);
 }

@@ -1,5 +1,5 @@
-// Local Phong shading with shadow rays, and refraction by Snell's law with the exact Fresnel
-// reflectance: the same rules as src/cpu/mod.rs.
+// The Phong highlight, reflection, and refraction by Snell's law with the exact Fresnel
+// reflectance: the same rules as src/cpu/mod.rs (the light loop is shade_lights in trace.wgsl).
 
 // max(0, x)^n with 0^0 = 1; pow is exp2(n log2 x), which is wrong or NaN at x = 0.
 fn phong(x: f32, n: f32) -> f32 {
@@ -10,39 +10,6 @@ fn phong(x: f32, n: f32) -> f32 {
         return 0.0;
     }
     return pow(x, n);
-}
-
-// Ambient, plus diffuse and specular from every light on the normal's side that no
-// shadow-blocking object hides. `n` faces the incoming ray `d`; `scale` is offset_origin's;
-// counts the shadow rays.
-fn local_light(m: Material, p: vec3<f32>, n: vec3<f32>, d: vec3<f32>, scale: f32, rays: ptr<function, u32>) -> vec3<f32> {
-    var c = m.color * m.ambient * params.ambient;
-//#if LIGHTS
-    let origin = offset_origin(p, n, scale);
-    let v = -d;
-    for (var i = 0u; i < params.n_lights; i++) {
-        loops += 1u;
-        let light = light_at(i);
-        let to_light = light.position - origin;
-        let dist = length(to_light);
-        if !(dist > 0.0 && dist < T_INF) {
-            continue;
-        }
-        let l = to_light / dist;
-        let n_dot_l = dot(n, l);
-        if n_dot_l <= 0.0 {
-            continue;
-        }
-        *rays += 1u;
-        if occluded(origin, l, dist) {
-            continue;
-        }
-        let r = 2.0 * n_dot_l * n - l;
-        c += m.color * m.diffuse * n_dot_l * light.radiance
-            + m.specular * phong(dot(r, v), m.shininess) * light.radiance;
-    }
-//#endif
-    return c;
 }
 
 fn reflect_dir(d: vec3<f32>, n: vec3<f32>) -> vec3<f32> {

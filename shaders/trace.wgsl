@@ -1,9 +1,21 @@
 // The entry point: per pixel, the camera rays of every sample, each ray tree evaluated
-// iteratively with an explicit stack of pending rays (WGSL has no recursion).
+// iteratively with an explicit stack of pending rays (WGSL has no recursion), as one loop of
+// steps over a small state machine whose whole state can be saved and resumed.
+//
+// Bounded work per invocation (src/gpu/budget.rs has the proof): every loop iteration first
+// charges its weight, 1 + the loops inside its body, to the invocation's budget
+// (params.budget). An invocation that cannot pay for its next iteration stops where it is,
+// saves its state (the pending rays, the ray being traced, the query under way with its BVH
+// stack, the colour of the sample in progress) to its resume record and reports itself
+// suspended; the host dispatches the tile again and it goes on from there. On llvmpipe, which
+// ends every loop of a SIMD vector after 65535 iterations in all, the budget keeps the
+// vector's count far below that, whatever its lanes do. No ray is ever cut short.
+//
 // STACK_SIZE is composed in by the host: max_depth + 1 with fresnel materials (each level
 // leaves at most one sibling waiting). Without them every hit spawns at most one ray, and the
 // stack is a single slot: no dynamically indexed array, which llvmpipe keeps in memory and
-// reaches with a gather per SIMD lane.
+// reaches with a gather per SIMD lane. STEP_WEIGHT, LIGHT_WEIGHT are composed in too
+// (src/gpu/shader.rs), and tests/shader_structure.rs checks them against the code.
 
 struct Pending {
     origin: vec3<f32>,
@@ -18,14 +30,23 @@ fn finite_weight(w: vec3<f32>) -> bool {
     return all(abs(w) < vec3<f32>(T_INF));
 }
 
+// Rays this invocation had to give up (a full stack: impossible by construction, reported so
+// that the host fails the render rather than write an image with rays missing).
+var<private> lost: u32;
+
 //#if FRESNEL
 var<private> stack: array<Pending, STACK_SIZE>;
 var<private> sp: u32;
 
 fn push(p: Pending) {
-    if sp < STACK_SIZE && finite_weight(p.weight) {
+    if !finite_weight(p.weight) {
+        return;
+    }
+    if sp < STACK_SIZE {
         stack[sp] = p;
         sp += 1u;
+    } else {
+        lost += 1u;
     }
 }
 
@@ -56,72 +77,242 @@ fn pending() -> bool {
 }
 //#endif
 
-fn trace(o0: vec3<f32>, d0: vec3<f32>, rays: ptr<function, u32>) -> vec3<f32> {
-    var color = vec3<f32>(0.0);
-    push(Pending(o0, 0u, d0, vec3<f32>(1.0)));
+// The phases of a ray's evaluation, in the order one step runs them.
+const PHASE_NEXT: u32 = 0u;    // pop the next pending ray, or end the sample
+const PHASE_CAMERA: u32 = 1u;  // begin the next sample with its camera ray, or finish
+const PHASE_CLOSEST: u32 = 2u; // the current ray's closest-hit query
+const PHASE_LIGHTS: u32 = 3u;  // the hit's local light, a shadow query per light; then spawn
+const PHASE_DONE: u32 = 4u;
+
+var<private> phase: u32;
+// The sample in progress, its colour so far; the colours of the samples this dispatch ended.
+var<private> sample: u32;
+var<private> color: vec3<f32>;
+var<private> sum: vec3<f32>;
+var<private> done: u32;
+var<private> rays: u32;
+// The ray being traced and, once its closest hit is known, what shading it needs.
+var<private> ray: Pending;
+var<private> hit_p: vec3<f32>;
+var<private> hit_n: vec3<f32>;
+var<private> hit_front: bool;
+var<private> hit_mat: u32;
+var<private> hit_scale: f32;
+var<private> shadow_o: vec3<f32>;
+// The next light to shade, and whether its shadow query has begun.
+var<private> light: u32;
+var<private> light_open: bool;
+
+fn begin_ray(r: Pending) {
+    ray = r;
+    rays += 1u;
+    query_begin(r.origin, r.dir, T_INF);
+    phase = PHASE_CLOSEST;
+}
+
+// After the closest hit: the surface, the ambient term, and the lights to come.
+fn shade_begin() {
+    let p = ray.origin + q_best.t * ray.dir;
+    let surf = surface(q_best, p);
+    hit_front = dot(surf.normal, ray.dir) < 0.0;
+    hit_n = select(-surf.normal, surf.normal, hit_front);
+    hit_mat = surf.material;
+    hit_p = p;
+    let o = abs(ray.origin);
+    hit_scale = max(max(o.x, o.y), max(o.z, q_best.t));
+    let m = material_at(hit_mat);
+    color += ray.weight * m.color * m.ambient * params.ambient;
+    shadow_o = offset_origin(p, hit_n, hit_scale);
+    light = 0u;
+    light_open = false;
+    phase = PHASE_LIGHTS;
+}
+
+// Diffuse and specular from every light on the normal's side that no shadow-blocking object
+// hides (the rules of src/cpu/mod.rs), one light per iteration; false when the budget ran out.
+fn shade_lights(m: Material) -> bool {
+//#if LIGHTS
+    let v = -ray.dir;
     loop {
-        if !pending() {
+        if light >= params.n_lights {
             break;
         }
-        loops += 1u;
-        let ray = pop();
-        *rays += 1u;
-        let h = closest_hit(ray.origin, ray.dir);
-        if h.prim == PRIM_NONE {
-            color += ray.weight * params.background;
+        if !charge(LIGHT_WEIGHT) {
+            return false;
+        }
+        let l_i = light_at(light);
+        let to_light = l_i.position - shadow_o;
+        let dist = length(to_light);
+        let l = to_light / dist;
+        let n_dot_l = dot(hit_n, l);
+        if !light_open {
+            if !(dist > 0.0 && dist < T_INF) || n_dot_l <= 0.0 {
+                light += 1u;
+                continue;
+            }
+            rays += 1u;
+            query_begin(shadow_o, l, dist);
+            light_open = true;
+        }
+        if !shadow_query() {
+            return false;
+        }
+        light_open = false;
+        light += 1u;
+        if q_best.prim == PRIM_BLOCKED {
             continue;
         }
-        let p = ray.origin + h.t * ray.dir;
-        let surf = surface(h, p);
-        let front = dot(surf.normal, ray.dir) < 0.0;
-        let n = select(-surf.normal, surf.normal, front);
-        let m = material_at(surf.material);
-        let o = abs(ray.origin);
-        let scale = max(max(o.x, o.y), max(o.z, h.t));
-        color += ray.weight * local_light(m, p, n, ray.dir, scale, rays);
-//#if SECONDARY
-        // A secondary ray is spawned only from a hit at depth < max_depth.
-        if ray.depth >= params.max_depth || m.kind == KIND_DIFFUSE {
-            continue;
-        }
-        let w = ray.weight * m.tint;
-        var next = Pending(offset_origin(p, n, scale), ray.depth + 1u, reflect_dir(ray.dir, n), w);
-//#if REFRACTIVE
-        if m.kind == KIND_REFRACTIVE {
-            var n1 = 1.0;
-            var n2 = m.ior;
-            if !front {
-                n1 = m.ior;
-                n2 = 1.0;
-            }
-            let r = refract_dir(ray.dir, n, n1, n2);
-            if r.ok {
-                let through = Pending(offset_origin(p, -n, scale), ray.depth + 1u, r.dir, w);
-//#if FRESNEL
-                if m.fresnel != 0u {
-                    if r.fresnel < 1.0 {
-                        var t = through;
-                        t.weight = w * (1.0 - r.fresnel);
-                        push(t);
-                    }
-                    if r.fresnel <= 0.0 {
-                        continue;
-                    }
-                    next.weight = w * r.fresnel;
-                } else {
-                    next = through;
-                }
-//#else
-                next = through;
-//#endif
-            }
-            // Under total internal reflection `next` stays the reflected ray.
-        }
-//#endif
-        push(next);
-//#endif
+        let r = 2.0 * n_dot_l * hit_n - l;
+        color += ray.weight * (m.color * m.diffuse * n_dot_l * l_i.radiance
+            + m.specular * phong(dot(r, v), m.shininess) * l_i.radiance);
     }
-    return color;
+//#endif
+    return true;
+}
+
+// The secondary rays of the hit, pushed for later steps.
+fn spawn(m: Material) {
+//#if SECONDARY
+    // A secondary ray is spawned only from a hit at depth < max_depth.
+    if ray.depth >= params.max_depth || m.kind == KIND_DIFFUSE {
+        return;
+    }
+    let w = ray.weight * m.tint;
+    var next = Pending(offset_origin(hit_p, hit_n, hit_scale), ray.depth + 1u, reflect_dir(ray.dir, hit_n), w);
+//#if REFRACTIVE
+    if m.kind == KIND_REFRACTIVE {
+        var n1 = 1.0;
+        var n2 = m.ior;
+        if !hit_front {
+            n1 = m.ior;
+            n2 = 1.0;
+        }
+        let r = refract_dir(ray.dir, hit_n, n1, n2);
+        if r.ok {
+            let through = Pending(offset_origin(hit_p, -hit_n, hit_scale), ray.depth + 1u, r.dir, w);
+//#if FRESNEL
+            if m.fresnel != 0u {
+                if r.fresnel < 1.0 {
+                    var t = through;
+                    t.weight = w * (1.0 - r.fresnel);
+                    push(t);
+                }
+                if r.fresnel <= 0.0 {
+                    return;
+                }
+                next.weight = w * r.fresnel;
+            } else {
+                next = through;
+            }
+//#else
+            next = through;
+//#endif
+        }
+        // Under total internal reflection `next` stays the reflected ray.
+    }
+//#endif
+    push(next);
+//#endif
+}
+
+// The resume records of the tile's pixels: where a suspended invocation goes on.
+struct Resume {
+    ray: Pending,
+    color: vec3<f32>,
+    sample: u32,
+    hit_p: vec3<f32>,
+    phase: u32,
+    hit_n: vec3<f32>,
+    hit_mat: u32,
+    shadow_o: vec3<f32>,
+    light: u32,
+    q_o: vec3<f32>,
+    q_cursor: u32,
+    q_d: vec3<f32>,
+    q_node: u32,
+    q_t: f32,
+    q_prim: u32,
+    q_index: u32,
+    hit_scale: f32,
+    // bit 0: hit_front, bit 1: light_open
+    flags: u32,
+    sp: u32,
+    bsp: u32,
+    _pad0: u32,
+    stack: array<Pending, STACK_SIZE>,
+    bvh: array<u32, BVH_STACK>,
+}
+
+fn save(i: u32) {
+    resume[i].ray = ray;
+    resume[i].color = color;
+    resume[i].sample = sample;
+    resume[i].hit_p = hit_p;
+    resume[i].phase = phase;
+    resume[i].hit_n = hit_n;
+    resume[i].hit_mat = hit_mat;
+    resume[i].shadow_o = shadow_o;
+    resume[i].light = light;
+    resume[i].q_o = q_o;
+    resume[i].q_cursor = q_cursor;
+    resume[i].q_d = q_d;
+    resume[i].q_node = q_node;
+    resume[i].q_t = q_best.t;
+    resume[i].q_prim = q_best.prim;
+    resume[i].q_index = q_best.index;
+    resume[i].hit_scale = hit_scale;
+    resume[i].flags = select(0u, 1u, hit_front) | select(0u, 2u, light_open);
+//#if FRESNEL
+    resume[i].sp = sp;
+    for (var k = 0u; k < sp; k++) {
+        resume[i].stack[k] = stack[k];
+    }
+//#else
+    resume[i].sp = select(0u, 1u, full);
+    resume[i].stack[0] = slot;
+//#endif
+//#if BVH
+    resume[i].bsp = bsp;
+    for (var k = 0u; k < bsp; k++) {
+        resume[i].bvh[k] = bstack[k];
+    }
+//#endif
+}
+
+fn load(i: u32) {
+    ray = resume[i].ray;
+    color = resume[i].color;
+    sample = resume[i].sample;
+    hit_p = resume[i].hit_p;
+    phase = resume[i].phase;
+    hit_n = resume[i].hit_n;
+    hit_mat = resume[i].hit_mat;
+    shadow_o = resume[i].shadow_o;
+    light = resume[i].light;
+    q_o = resume[i].q_o;
+    q_cursor = resume[i].q_cursor;
+    q_d = resume[i].q_d;
+    q_node = resume[i].q_node;
+    q_best = Hit(resume[i].q_t, resume[i].q_prim, resume[i].q_index);
+    hit_scale = resume[i].hit_scale;
+    let flags = resume[i].flags;
+    hit_front = (flags & 1u) != 0u;
+    light_open = (flags & 2u) != 0u;
+//#if FRESNEL
+    sp = min(resume[i].sp, STACK_SIZE);
+    for (var k = 0u; k < sp; k++) {
+        stack[k] = resume[i].stack[k];
+    }
+//#else
+    full = resume[i].sp != 0u;
+    slot = resume[i].stack[0];
+//#endif
+//#if BVH
+    bsp = min(resume[i].bsp, BVH_STACK);
+    for (var k = 0u; k < bsp; k++) {
+        bstack[k] = resume[i].bvh[k];
+    }
+//#endif
 }
 
 @compute @workgroup_size(WG_X, WG_Y, 1)
@@ -132,21 +323,75 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let x = params.tile_x + gid.x;
     let y = params.tile_y + gid.y;
     let pixel = y * params.width + x;
+    let idx = gid.y * params.tile_w + gid.x;
     let w = f32(params.width);
     let h = f32(params.height);
-    var rays = 0u;
-    var sum = vec3<f32>(0.0);
-    loops = 0u;
     let end = params.sample_start + params.sample_count;
-    for (var s = params.sample_start; s < end; s++) {
-        loops += 1u;
-        let off = sample_offset(pixel, s, params.samples);
-        let px = (2.0 * (f32(x) + off.x) / w - 1.0) * params.tan_half_fov * params.aspect;
-        let py = (1.0 - 2.0 * (f32(y) + off.y) / h) * params.tan_half_fov;
-        let d = normalize(px * params.right + py * params.up + params.forward);
-        // The camera sits at the origin (params.eye = 0): the host moved the scene, in f64,
-        // to put it there.
-        sum += trace(params.eye, d, &rays);
+    if params.resume != 0u {
+        // A pixel that finished in an earlier dispatch of this tile adds nothing more.
+        if output[idx].suspended == 0u {
+            output[idx] = PixelOut(vec3<f32>(0.0), 0u, 0u, 0u, 0u, 0u);
+            return;
+        }
+        load(idx);
+    } else {
+        sample = params.sample_start;
+        phase = PHASE_CAMERA;
     }
-    output[gid.y * params.tile_w + gid.x] = PixelOut(sum, rays, loops, 0u, 0u, 0u);
+    let grid = cmj_grid(params.samples);
+    // What computing one sample position costs the budget (its two cycle walks).
+    let sample_cost = 1u + permute_bound(grid.x) + permute_bound(grid.y);
+    loop {
+        if suspended || phase == PHASE_DONE {
+            break;
+        }
+        if !charge(STEP_WEIGHT) {
+            break;
+        }
+        if phase == PHASE_NEXT {
+            if pending() {
+                begin_ray(pop());
+            } else {
+                sum += color;
+                done += 1u;
+                sample += 1u;
+                phase = PHASE_CAMERA;
+            }
+        }
+        if phase == PHASE_CAMERA {
+            if sample >= end {
+                phase = PHASE_DONE;
+            } else if charge(sample_cost) {
+                let off = sample_offset(pixel, sample, params.samples, grid);
+                let px = (2.0 * (f32(x) + off.x) / w - 1.0) * params.tan_half_fov * params.aspect;
+                let py = (1.0 - 2.0 * (f32(y) + off.y) / h) * params.tan_half_fov;
+                let d = normalize(px * params.right + py * params.up + params.forward);
+                color = vec3<f32>(0.0);
+                // The camera sits at the origin (params.eye = 0): the host moved the scene,
+                // in f64, to put it there.
+                begin_ray(Pending(params.eye, 0u, d, vec3<f32>(1.0)));
+            }
+        }
+        if phase == PHASE_CLOSEST {
+            if closest_query() {
+                if q_best.prim == PRIM_NONE {
+                    color += ray.weight * params.background;
+                    phase = PHASE_NEXT;
+                } else {
+                    shade_begin();
+                }
+            }
+        }
+        if phase == PHASE_LIGHTS {
+            let m = material_at(hit_mat);
+            if shade_lights(m) {
+                spawn(m);
+                phase = PHASE_NEXT;
+            }
+        }
+    }
+    if suspended {
+        save(idx);
+    }
+    output[idx] = PixelOut(sum, rays, charged, select(0u, 1u, suspended), lost, done);
 }

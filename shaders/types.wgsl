@@ -29,27 +29,43 @@ struct Params {
     sample_count: u32,
     // Nodes of the BVH; 0 when spheres and triangles are tested in flat loops.
     n_nodes: u32,
-    _pad4: u32,
+    // What one invocation may spend on loop iterations (see charge).
+    budget: u32,
     // Where camera rays start: the origin, unless the scene is packed in world coordinates
     // (a measurement of what camera-relative packing buys).
     eye: vec3<f32>,
-    _pad5: u32,
+    // 1: the tile's pixels go on from their resume records (those still suspended).
+    resume: u32,
 }
 
-// What one dispatch leaves for a pixel: the sum of its samples' colours (the host adds the
-// dispatches up and divides by the sample count), the rays traced, and the loop iterations
-// the invocation ran (see LOOP_BUDGET in src/gpu/mod.rs: llvmpipe stops loops after 65535).
+// What one dispatch leaves for a pixel: the sum of the colours of the samples it finished
+// (the host adds the dispatches up and divides by the sample count), the rays it traced, the
+// budget it spent (see charge), whether it stopped early with its state saved, the rays it had
+// to give up (0 by construction), and how many samples it finished.
 struct PixelOut {
     sum: vec3<f32>,
     rays: u32,
     loops: u32,
-    _pad0: u32,
-    _pad1: u32,
-    _pad2: u32,
+    suspended: u32,
+    lost: u32,
+    done: u32,
 }
 
-// Loop iterations of this invocation, counted in every loop.
-var<private> loops: u32;
+// The loop budget (src/gpu/budget.rs): what this invocation has spent of params.budget, and
+// whether it stopped because the next loop iteration would have cost more than was left.
+var<private> charged: u32;
+var<private> suspended: bool;
+
+// Pays `w` from the budget, or marks the invocation suspended and returns false. Every loop
+// iteration first pays 1 + the number of loops inside its body (through calls).
+fn charge(w: u32) -> bool {
+    if suspended || w > params.budget - charged {
+        suspended = true;
+        return false;
+    }
+    charged += w;
+    return true;
+}
 
 struct Sphere {
     center: vec3<f32>,
@@ -117,6 +133,8 @@ const PRIM_NONE: u32 = 0u;
 const PRIM_SPHERE: u32 = 1u;
 const PRIM_PLANE: u32 = 2u;
 const PRIM_TRIANGLE: u32 = 3u;
+// What a shadow query finds when a shadow-blocking primitive lies before its end.
+const PRIM_BLOCKED: u32 = 4u;
 
 // The largest finite f32: "no upper bound" for a ray's t (WGSL has no infinity literal).
 const T_INF: f32 = 3.40282347e38;

@@ -16,7 +16,8 @@ use crate::scene::{Object, Shape};
 pub const MIN_PRIMITIVES: usize = 64;
 
 const BINS: usize = 16;
-const MAX_LEAF: usize = 8;
+/// The most primitives in a leaf (the GPU prepays a leaf's tests from its loop budget).
+pub const MAX_LEAF: usize = 8;
 
 /// An axis-aligned box.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -48,14 +48,17 @@ pub struct Params {
     /// Nodes of the BVH (0: none; spheres and triangles are then tested in flat loops, whose
     /// counts are zeroed while a BVH holds them).
     pub n_nodes: u32,
-    pub _pad4: u32,
+    /// What one invocation may spend on loop iterations in this dispatch (src/gpu/budget.rs).
+    pub budget: u32,
     /// Where camera rays start: zero, unless the scene is packed in world coordinates.
     pub eye: [f32; 3],
-    pub _pad5: u32,
+    /// 1: the tile's suspended pixels go on from their resume records.
+    pub resume: u32,
 }
 
-/// What one dispatch leaves for one pixel: the sum of the colours of the samples it traced,
-/// the rays it traced and the loop iterations it ran.
+/// What one dispatch leaves for one pixel: the sum of the colours of the samples it finished,
+/// the rays it traced, the loop budget it spent, whether it suspended (its state saved for the
+/// next dispatch), the rays it had to give up (0 by construction) and the samples it finished.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 #[allow(missing_docs)]
@@ -63,9 +66,9 @@ pub struct PixelOut {
     pub sum: [f32; 3],
     pub rays: u32,
     pub loops: u32,
-    pub _pad0: u32,
-    pub _pad1: u32,
-    pub _pad2: u32,
+    pub suspended: u32,
+    pub lost: u32,
+    pub done: u32,
 }
 
 /// A sphere (camera-relative centre).

@@ -16,7 +16,19 @@ pub fn pcg_hash(v: u32) -> u32 {
 }
 
 /// Kensler's hash-based permutation of `0..l`: element `i` under permutation `p`.
-fn permute(mut i: u32, l: u32, p: u32) -> u32 {
+fn permute(i: u32, l: u32, p: u32) -> u32 {
+    walk(i, l, p).0
+}
+
+/// The iterations of [`permute`]'s cycle walk (the GPU's loop budget charges a bound on it).
+#[cfg(test)]
+pub(crate) fn permute_walk(i: u32, l: u32, p: u32) -> u32 {
+    walk(i, l, p).1
+}
+
+/// [`permute`]'s result and the iterations of its walk.
+fn walk(mut i: u32, l: u32, p: u32) -> (u32, u32) {
+    let mut steps = 0;
     let mut w = l - 1;
     w |= w >> 1;
     w |= w >> 2;
@@ -25,6 +37,7 @@ fn permute(mut i: u32, l: u32, p: u32) -> u32 {
     w |= w >> 16;
     // Cycle-walking: hash within the next power of two until the result falls below l.
     loop {
+        steps += 1;
         i ^= p;
         i = i.wrapping_mul(0xe170_893d);
         i ^= p >> 16;
@@ -47,7 +60,7 @@ fn permute(mut i: u32, l: u32, p: u32) -> u32 {
             break;
         }
     }
-    (i.wrapping_add(p)) % l
+    ((i.wrapping_add(p)) % l, steps)
 }
 
 /// Kensler's hash to [0, 1). The top 24 bits become the mantissa exactly, so the conversion to

@@ -99,9 +99,9 @@ fn shared_structs_have_the_same_layout_on_both_sides() {
                 sample_start,
                 sample_count,
                 n_nodes,
-                _pad4,
+                budget,
                 eye,
-                _pad5,
+                resume,
             }),
         ),
         (
@@ -176,14 +176,36 @@ fn shared_structs_have_the_same_layout_on_both_sides() {
                 sum,
                 rays,
                 loops,
-                _pad0,
-                _pad1,
-                _pad2
+                suspended,
+                lost,
+                done
             }),
         ),
     ];
     for (name, rust) in cases {
         assert_eq!(wgsl_layout(&module, name), rust, "struct {name}");
+    }
+}
+
+#[test]
+fn resume_records_have_the_size_the_host_allocates() {
+    // The host never reads a record, but sizes the buffer of a tile's records.
+    for stack_size in [1, 6, 65] {
+        for bvh in [None, Some(24)] {
+            let key = ShaderKey {
+                stack_size,
+                fresnel: stack_size > 1,
+                bvh,
+                ..full_key()
+            };
+            let module = parse(&shader::trace_source(&key, None));
+            let (size, _) = wgsl_layout(&module, "Resume");
+            assert_eq!(
+                size as u64,
+                whitted::gpu::budget::resume_record_bytes(&key),
+                "{key:?}"
+            );
+        }
     }
 }
 

@@ -6,7 +6,9 @@
 
 mod common;
 
-use common::{assert_parity, parity_verdict, render_both, report, scene, with_gpu};
+use common::{
+    assert_parity, assert_rays_agree, parity_verdict, render_both, report, scene, with_gpu,
+};
 use whitted::{Scene, Shape};
 
 fn cornell(size: u32) -> Scene {
@@ -118,7 +120,7 @@ fn negative_control_a_sphere_moved_by_five_percent_of_its_radius_fails() {
             "the parity check passed an image with a moved sphere"
         );
         // And the unmoved scene passes the same check on the same renderer.
-        let (_, _, same) = render_both(gpu, &reference);
+        let (_, _, same, _) = render_both(gpu, &reference);
         assert!(parity_verdict(&same).is_ok());
     });
 }
@@ -158,8 +160,7 @@ fn sample_positions_match_the_cpu_bit_for_bit() {
 #[test]
 fn tiles_and_sample_chunks_cover_the_image_exactly_once() {
     with_gpu("tiles", |gpu| {
-        // Many samples make small tiles and, on llvmpipe, several dispatches per tile; the last
-        // tile of this image is a partial one.
+        // Many samples make small tiles; the last tile of this image is a partial one.
         use whitted::gpu::ShaderChoice;
         let mut s = cornell(400);
         s.render.height = 23;
@@ -167,10 +168,6 @@ fn tiles_and_sample_chunks_cover_the_image_exactly_once() {
         s.render.max_depth = 1;
         let plan = gpu.plan(&s, ShaderChoice::Specialised).unwrap();
         assert!(plan.tile_h < 23 && 23 % plan.tile_h != 0, "{plan:?}");
-        assert!(
-            plan.loop_cap.is_none() || plan.samples_per_dispatch < 300,
-            "{plan:?}"
-        );
         let (expected, cpu_stats) = whitted::cpu::render(&s).unwrap();
         let (actual, gpu_stats) = gpu
             .render_with(&s, ShaderChoice::Specialised, &|_, _| {})
@@ -187,7 +184,7 @@ fn tiles_and_sample_chunks_cover_the_image_exactly_once() {
     });
 }
 
-/// llvmpipe silently ends shader loops after 65535 iterations per invocation; before the
+/// llvmpipe silently ends shader loops after 65535 iterations per SIMD vector; before the
 /// renderer split samples across dispatches, this image came out 30-60% too dark.
 #[test]
 fn llvmpipe_loop_cap_does_not_darken_many_sample_renders() {
@@ -195,14 +192,14 @@ fn llvmpipe_loop_cap_does_not_darken_many_sample_renders() {
         let mut s = cornell(16);
         s.render.samples = 2048;
         s.render.max_depth = 1;
-        let (expected, _) = whitted::cpu::render(&s).unwrap();
-        let (actual, _) = gpu.render(&s).unwrap();
+        let (expected, cpu_stats) = whitted::cpu::render(&s).unwrap();
+        let (actual, gpu_stats) = gpu.render(&s).unwrap();
         let d = whitted::image::difference(&expected, &actual).unwrap();
         report("loop_cap_2048spp", &d);
         assert!(d.max_abs < 1e-3, "{d:?}");
+        assert_rays_agree("loop_cap_2048spp", cpu_stats.rays, gpu_stats.rays);
 
-        // A fresnel ray tree deeper than the plan's guess: dispatches near the cap are re-run
-        // with fewer samples, and the image still matches.
+        // A fresnel ray tree deep enough that pixels suspend and resume.
         let mut deep = scene("parity/fresnel.toml");
         deep.render.width = 24;
         deep.render.height = 24;
@@ -212,14 +209,16 @@ fn llvmpipe_loop_cap_does_not_darken_many_sample_renders() {
     });
 }
 
+/// A sample far heavier than the loop cap (5000 planes, which stay out of the BVH, and 8
+/// lights: about 45,000 loop iterations per camera ray) renders, suspended and resumed as
+/// often as it takes; it used to be refused.
 #[test]
-fn a_sample_too_heavy_for_the_loop_cap_is_refused_not_darkened() {
+fn a_sample_heavier_than_the_loop_cap_renders() {
     with_gpu("heavy_sample", |gpu| {
         let mut s = Scene::new();
         s.render.width = 8;
         s.render.height = 8;
         let m = s.add_material(whitted::Material::new("m", whitted::MaterialKind::Diffuse));
-        // Planes stay outside the BVH: 5000 of them are 5000 loop iterations per ray.
         for i in 0..5000 {
             s.add_object(
                 Shape::Plane {
@@ -232,17 +231,8 @@ fn a_sample_too_heavy_for_the_loop_cap_is_refused_not_darkened() {
         for i in 0..8 {
             s.add_light(whitted::Light::new(glam::DVec3::new(i as f64, 2.0, 2.0)));
         }
-        match (gpu.loop_cap(), gpu.render(&s)) {
-            (Some(_), Err(whitted::Error::Limits(msg))) => {
-                eprintln!("refused as expected: {msg}");
-                assert!(msg.contains("loop"), "{msg}");
-            }
-            (Some(_), other) => panic!("expected a Limits error, got {:?}", other.map(|r| r.1)),
-            (None, result) => {
-                let (img, _) = result.expect("adapters without a loop cap render it");
-                assert_eq!(img.non_finite_count(), 0);
-            }
-        }
+        let d = assert_parity(gpu, "heavy_sample", &s);
+        assert_eq!(d.over_1_255, 0, "{d:?}");
     });
 }
 

@@ -73,14 +73,16 @@ pub fn code(p: &Packed) -> String {
     }
     let _ = writeln!(w, "    return best;\n}}\n");
 
+    // No early return: drivers lower each `return` inside an `if` into one more level of
+    // nesting for the rest of the function, and llvmpipe ignores nesting past 80 levels.
     let _ = writeln!(
         w,
-        "fn occluded(o: vec3<f32>, d: vec3<f32>, t_max: f32) -> bool {{"
+        "fn occluded(o: vec3<f32>, d: vec3<f32>, t_max: f32) -> bool {{\n    var blocked = false;"
     );
     for sp in p.spheres.iter().filter(|x| blocks(x.material)) {
         let _ = writeln!(
             w,
-            "    if hit_sphere({}, {}, o, d, t_max) > 0.0 {{ return true; }}",
+            "    if !blocked {{ blocked = hit_sphere({}, {}, o, d, t_max) > 0.0; }}",
             v3(sp.center),
             f(sp.radius)
         );
@@ -88,7 +90,7 @@ pub fn code(p: &Packed) -> String {
     for pl in p.planes.iter().filter(|x| blocks(x.material)) {
         let _ = writeln!(
             w,
-            "    if hit_plane({}, {}, o, d, t_max) > 0.0 {{ return true; }}",
+            "    if !blocked {{ blocked = hit_plane({}, {}, o, d, t_max) > 0.0; }}",
             v3(pl.point),
             v3(pl.normal)
         );
@@ -100,89 +102,127 @@ pub fn code(p: &Packed) -> String {
     for tr in blocking {
         let _ = writeln!(
             w,
-            "    if hit_triangle({}, {}, {}, o, sh, t_max) > 0.0 {{ return true; }}",
+            "    if !blocked {{ blocked = hit_triangle({}, {}, {}, o, sh, t_max) > 0.0; }}",
             v3(tr.v0),
             v3(tr.v1),
             v3(tr.v2)
         );
     }
-    let _ = writeln!(w, "    return false;\n}}\n");
+    let _ = writeln!(w, "    return blocked;\n}}\n");
 
+    // Which primitive, material or light an index names is chosen by a balanced tree of
+    // `if`s, log2(n) deep: a `switch` becomes a chain of nested `if`s in the driver (llvmpipe
+    // ignored everything past 80 levels: lights past the 80th, materials past the 79th).
     let _ = writeln!(w, "fn surface(h: Hit, p: vec3<f32>) -> Surface {{");
-    let _ = writeln!(w, "    switch h.prim {{");
-    // One `case` of the outer switch per primitive kind present, one inner case per primitive.
-    let kind_case = |w: &mut String, prim: &str, returns: Vec<String>| {
+    let kind = |w: &mut String, prim: &str, returns: &[String]| {
         if returns.is_empty() {
             return;
         }
-        let _ = writeln!(w, "        case {prim}: {{\n            switch h.index {{");
-        for (i, r) in returns.iter().enumerate() {
-            let _ = writeln!(w, "                case {i}u: {{ return {r}; }}");
-        }
-        let _ = writeln!(
-            w,
-            "                default: {{}}\n            }}\n        }}"
-        );
+        let _ = writeln!(w, "    if h.prim == {prim} {{");
+        if_tree(w, "h.index", returns, 2);
+        let _ = writeln!(w, "    }}");
     };
-    let spheres = p.spheres.iter().map(|sp| {
-        format!(
-            "Surface((p - {}) / {}, {}u)",
-            v3(sp.center),
-            f(sp.radius),
-            sp.material
-        )
-    });
-    kind_case(w, "PRIM_SPHERE", spheres.collect());
-    let planes = p
+    let spheres: Vec<String> = p
+        .spheres
+        .iter()
+        .map(|sp| {
+            format!(
+                "return Surface((p - {}) / {}, {}u);",
+                v3(sp.center),
+                f(sp.radius),
+                sp.material
+            )
+        })
+        .collect();
+    kind(w, "PRIM_SPHERE", &spheres);
+    let planes: Vec<String> = p
         .planes
         .iter()
-        .map(|pl| format!("Surface({}, {}u)", v3(pl.normal), pl.material));
-    kind_case(w, "PRIM_PLANE", planes.collect());
-    let triangles = p.triangles.iter().map(|tr| {
-        format!(
-            "Surface(decode_normal({}u), {}u)",
-            tr.normal_oct, tr.material
-        )
-    });
-    kind_case(w, "PRIM_TRIANGLE", triangles.collect());
-    let _ = writeln!(w, "        default: {{}}\n    }}");
+        .map(|pl| format!("return Surface({}, {}u);", v3(pl.normal), pl.material))
+        .collect();
+    kind(w, "PRIM_PLANE", &planes);
+    let triangles: Vec<String> = p
+        .triangles
+        .iter()
+        .map(|tr| {
+            format!(
+                "return Surface(decode_normal({}u), {}u);",
+                tr.normal_oct, tr.material
+            )
+        })
+        .collect();
+    kind(w, "PRIM_TRIANGLE", &triangles);
     let _ = writeln!(w, "    return Surface(vec3<f32>(0.0, 0.0, 1.0), 0u);\n}}\n");
 
-    let _ = writeln!(w, "fn material_at(i: u32) -> Material {{\n    switch i {{");
-    for (i, m) in p.materials.iter().enumerate() {
-        let _ = writeln!(
-            w,
-            "        case {i}u: {{ return Material({}, {}u, {}, {}, {}, {}, {}, {}, {}u, {}u, 0u, 0u); }}",
-            v3(m.color),
-            m.kind,
-            v3(m.tint),
-            f(m.ior),
-            f(m.ambient),
-            f(m.diffuse),
-            f(m.specular),
-            f(m.shininess),
-            m.shadow,
-            m.fresnel
-        );
-    }
+    let materials: Vec<String> = p
+        .materials
+        .iter()
+        .map(|m| {
+            format!(
+                "return Material({}, {}u, {}, {}, {}, {}, {}, {}, {}u, {}u, 0u, 0u);",
+                v3(m.color),
+                m.kind,
+                v3(m.tint),
+                f(m.ior),
+                f(m.ambient),
+                f(m.diffuse),
+                f(m.specular),
+                f(m.shininess),
+                m.shadow,
+                m.fresnel
+            )
+        })
+        .collect();
+    let _ = writeln!(w, "fn material_at(i: u32) -> Material {{");
+    if_tree(w, "i", &materials, 1);
     let _ = writeln!(
         w,
-        "        default: {{ return Material(vec3<f32>(0.0), 0u, vec3<f32>(0.0), 1.0, 0.0, 0.0, 0.0, 0.0, 0u, 0u, 0u, 0u); }}\n    }}\n}}\n"
+        "    return Material(vec3<f32>(0.0), 0u, vec3<f32>(0.0), 1.0, 0.0, 0.0, 0.0, 0.0, 0u, 0u, 0u, 0u);\n}}\n"
     );
     if !p.lights.is_empty() {
-        let _ = writeln!(w, "fn light_at(i: u32) -> Light {{\n    switch i {{");
-        for (i, l) in p.lights.iter().enumerate() {
-            let _ = writeln!(
-                w,
-                "        case {i}u: {{ return Light({}, 0u, {}, 0u); }}",
-                v3(l.position),
-                v3(l.radiance)
-            );
-        }
+        let lights: Vec<String> = p
+            .lights
+            .iter()
+            .map(|l| {
+                format!(
+                    "return Light({}, 0u, {}, 0u);",
+                    v3(l.position),
+                    v3(l.radiance)
+                )
+            })
+            .collect();
+        let _ = writeln!(w, "fn light_at(i: u32) -> Light {{");
+        if_tree(w, "i", &lights, 1);
         let _ = writeln!(
             w,
-            "        default: {{ return Light(vec3<f32>(0.0), 0u, vec3<f32>(0.0), 0u); }}\n    }}\n}}"
+            "    return Light(vec3<f32>(0.0), 0u, vec3<f32>(0.0), 0u);\n}}"
         );
     }
     s
+}
+
+/// Writes the statement `leaves[i]` for the value of `index`, chosen by a balanced tree of
+/// `if`s over 0..leaves.len(); an index past the end runs none of them.
+fn if_tree(w: &mut String, index: &str, leaves: &[String], indent: usize) {
+    fn node(w: &mut String, index: &str, leaves: &[String], lo: usize, hi: usize, depth: usize) {
+        let pad = "    ".repeat(depth);
+        if hi - lo == 1 {
+            let _ = writeln!(w, "{pad}{}", leaves[lo]);
+            return;
+        }
+        let mid = lo + (hi - lo) / 2;
+        let _ = writeln!(w, "{pad}if {index} < {mid}u {{");
+        node(w, index, leaves, lo, mid, depth + 1);
+        let _ = writeln!(w, "{pad}}} else {{");
+        node(w, index, leaves, mid, hi, depth + 1);
+        let _ = writeln!(w, "{pad}}}");
+    }
+    if leaves.is_empty() {
+        return;
+    }
+    let pad = "    ".repeat(indent);
+    // The last leaf answers only its own index, so that an index past the end runs none.
+    let _ = writeln!(w, "{pad}if {index} < {}u {{", leaves.len());
+    node(w, index, leaves, 0, leaves.len(), indent + 1);
+    let _ = writeln!(w, "{pad}}}");
 }

@@ -2,6 +2,7 @@
 //! cache keyed by the shader specialisation, tiled dispatch and readback.
 
 pub mod bake;
+pub mod budget;
 pub mod shader;
 
 use std::collections::HashMap;
@@ -23,23 +24,28 @@ pub const WORK_PER_DISPATCH: u64 = 1 << 25;
 /// See [`GpuRenderer::loop_cap`].
 pub const LLVMPIPE_LOOP_CAP: u32 = 65535;
 
-/// How a render is cut into dispatches: tiles of pixels, and samples per pixel per dispatch.
+/// How a render is cut into dispatches: tiles of pixels, each dispatched until every pixel has
+/// traced all its samples, and the loop budget of one invocation per dispatch.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Plan {
     /// Tile width in pixels.
     pub tile_w: u32,
     /// Tile height in pixels.
     pub tile_h: u32,
-    /// Samples of each pixel traced by one dispatch (the first guess; a dispatch that comes
-    /// near the loop cap is re-run with fewer).
-    pub samples_per_dispatch: u32,
+    /// What one invocation may spend on loop iterations in one dispatch ([`budget`]); one that
+    /// needs more saves its state and goes on in the tile's next dispatch.
+    pub budget: u32,
     /// The adapter's loop cap, if it has one ([`GpuRenderer::loop_cap`]).
     pub loop_cap: Option<u32>,
+    /// Invocations that share the loop cap (one SIMD vector), where there is a cap.
+    pub lanes: u32,
+    /// Bytes of one pixel's resume record.
+    pub record_bytes: u64,
 }
 
 /// A generous guess of the loop iterations one sample costs (every ray tests every object,
-/// every light casts a shadow ray that tests every object), used to plan dispatches on
-/// adapters with a loop cap. Dispatches that get too close to the cap are re-run anyway.
+/// every light casts a shadow ray that tests every object), used to size tiles so that one
+/// dispatch takes about [`WORK_PER_DISPATCH`].
 fn loops_per_sample(p: &Packed, key: &ShaderKey) -> u64 {
     // Baked shaders test their objects in straight-line code, without a loop; a BVH visits
     // about two nodes per level and a few leaves.
@@ -58,9 +64,12 @@ fn loops_per_sample(p: &Packed, key: &ShaderKey) -> u64 {
         (true, false) => depth + 1,
         (true, true) => 2 * (depth + 1),
     };
-    // The sample loop itself and the sample-position hash's few loops.
     8 + rays * per_ray
 }
+
+/// The most bytes of resume records one dispatch binds: tiles of heavy scenes (deep fresnel
+/// stacks, deep BVHs) shrink to keep to it.
+pub const MAX_RECORD_BYTES: u64 = 64 << 20;
 
 /// Workgroup size of the trace entry point (composed into trace.wgsl as WG_X, WG_Y).
 pub const WORKGROUP: [u32; 2] = [8, 8];
@@ -88,6 +97,8 @@ pub struct GpuRenderer {
     errors: Arc<Mutex<Vec<String>>>,
     /// Set when the device is lost (driver reset, out of memory).
     lost: Arc<Mutex<Option<String>>>,
+    /// A loop budget chosen by [`GpuRenderer::with_loop_budget`] instead of the plan's.
+    budget_override: Option<u32>,
 }
 
 impl GpuRenderer {
@@ -135,7 +146,17 @@ impl GpuRenderer {
             samples_pipeline: Mutex::new(None),
             errors,
             lost,
+            budget_override: None,
         })
+    }
+
+    /// This renderer with every invocation's loop budget per dispatch set to `budget` (raised
+    /// to the least that lets every state make progress) instead of what the adapter's loop
+    /// cap allows: a small one makes every pixel suspend and resume many times, which must not
+    /// change the image (tests/loop_budget.rs).
+    pub fn with_loop_budget(mut self, budget: u32) -> GpuRenderer {
+        self.budget_override = Some(budget);
+        self
     }
 
     /// The adapter's name, backend and driver.
@@ -289,27 +310,25 @@ impl GpuRenderer {
     }
 
     fn plan_packed(&self, p: &Packed, key: &ShaderKey) -> Plan {
-        let samples = p.params.samples;
         let loop_cap = self.loop_cap();
-        let per_sample = loops_per_sample(p, key);
-        let samples_per_dispatch = match loop_cap {
-            Some(cap) => {
-                let budget = (cap / 4) as u64;
-                (budget / per_sample).clamp(1, samples as u64) as u32
-            }
-            None => samples,
+        let lanes = budget::llvmpipe_lanes(&self.info.name);
+        let lane_budget = match loop_cap {
+            Some(cap) => budget::lane_budget(key, cap, lanes),
+            None => budget::UNCAPPED_BUDGET,
         };
-        let (mut tile_w, mut tile_h) = tile_size(
-            p.params.width,
-            p.params.height,
-            samples_per_dispatch as u64 * per_sample,
-        );
-        // The tile's output buffer must fit the device's largest storage binding.
+        let per_pixel = p.params.samples as u64 * loops_per_sample(p, key);
+        let (mut tile_w, mut tile_h) = tile_size(p.params.width, p.params.height, per_pixel);
+        // The tile's output and resume records must fit the device's largest storage binding,
+        // and the records MAX_RECORD_BYTES.
+        let record_bytes = budget::resume_record_bytes(key);
         let limits = self.device.limits();
-        let max_pixels = (limits
+        let binding = limits
             .max_storage_buffer_binding_size
-            .min(limits.max_buffer_size)
-            / std::mem::size_of::<layout::PixelOut>() as u64)
+            .min(limits.max_buffer_size);
+        let out_bytes = std::mem::size_of::<layout::PixelOut>() as u64;
+        let max_pixels = (binding / out_bytes)
+            .min(binding / record_bytes)
+            .min(MAX_RECORD_BYTES / record_bytes)
             .max(1);
         while tile_w as u64 * tile_h as u64 > max_pixels {
             if tile_h > 1 {
@@ -321,18 +340,20 @@ impl GpuRenderer {
         Plan {
             tile_w,
             tile_h,
-            samples_per_dispatch,
+            budget: lane_budget,
             loop_cap,
+            lanes,
+            record_bytes,
         }
     }
 
     /// The number of loop iterations after which this adapter's driver silently ends a shader
     /// invocation's loops, if it has such a cap.
     ///
-    /// llvmpipe, the CPU driver behind Mesa's lavapipe, stops every loop of an invocation once
-    /// all its loops together have run 65535 iterations (LP_MAX_TGSI_LOOP_ITERATIONS, one
-    /// counter shared by every loop of a shader): the image simply comes out darker. Measured
-    /// here: a 16x16 Cornell box lost 42% of its rays at 2048 samples in one dispatch.
+    /// llvmpipe, the CPU driver behind Mesa's lavapipe, stops every loop of a SIMD vector of
+    /// invocations once all its loops together have run 65535 iterations
+    /// (LP_MAX_TGSI_LOOP_ITERATIONS, one counter for every loop of a shader): the image simply
+    /// comes out darker. The loop budget ([`budget`]) keeps every vector under half of it.
     pub fn loop_cap(&self) -> Option<u32> {
         let i = &self.info;
         (i.driver.to_lowercase().contains("llvmpipe") || i.name.to_lowercase().contains("llvmpipe"))
@@ -348,10 +369,25 @@ impl GpuRenderer {
     ) -> Result<(Image, u64)> {
         let (width, height) = (p.params.width, p.params.height);
         let samples = p.params.samples;
-        let plan = self.plan_packed(p, key);
+        let mut plan = self.plan_packed(p, key);
+        // Fault injection, read once per render (README, "Bad input"): `device-lost` loses the
+        // device after the first dispatch; `unbounded-loops` lifts the loop budget, which brings
+        // back what it prevents (the negative control of the tests that rely on it).
+        let fault = std::env::var("WHITTED_FAULT").unwrap_or_default();
+        let lose_device = fault == "device-lost";
+        if fault == "unbounded-loops" {
+            plan.budget = u32::MAX;
+        }
+        if let Some(b) = self.budget_override {
+            plan.budget = b;
+        }
+        // Enough for any state to get one step further, so that every dispatch of a tile
+        // makes progress.
+        plan.budget = plan.budget.max(budget::min_budget(key, samples));
         let (tile_w, tile_h) = (plan.tile_w, plan.tile_h);
+        let tile_pixels = tile_w as u64 * tile_h as u64;
         let out_size = std::mem::size_of::<layout::PixelOut>() as u64;
-        let tile_bytes = tile_w as u64 * tile_h as u64 * out_size;
+        let tile_bytes = tile_pixels * out_size;
 
         // A binding may not be empty: a scene without materials still gets one (never read).
         let materials = if p.materials.is_empty() {
@@ -406,6 +442,13 @@ impl GpuRenderer {
                     mapped_at_creation: false,
                 });
                 let output = Output::new(&self.device, "output", tile_bytes);
+                // Written only by invocations that suspend, read only by those resumed.
+                let records = self.device.create_buffer(&wgpu::BufferDescriptor {
+                    label: Some("resume records"),
+                    size: tile_pixels * plan.record_bytes,
+                    usage: wgpu::BufferUsages::STORAGE,
+                    mapped_at_creation: false,
+                });
                 let mut entries = vec![wgpu::BindGroupEntry {
                     binding: 0,
                     resource: params.as_entire_binding(),
@@ -420,6 +463,10 @@ impl GpuRenderer {
                     binding: 6,
                     resource: output.buffer.as_entire_binding(),
                 });
+                entries.push(wgpu::BindGroupEntry {
+                    binding: 9,
+                    resource: records.as_entire_binding(),
+                });
                 let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
                     label: Some("trace"),
                     layout: &pipeline.get_bind_group_layout(0),
@@ -428,6 +475,7 @@ impl GpuRenderer {
                 Slot {
                     params,
                     output,
+                    _records: records,
                     bind_group,
                 }
             })
@@ -439,40 +487,31 @@ impl GpuRenderer {
         let mut rays = 0u64;
         let total = width as u64 * height as u64 * samples as u64;
         let mut done = 0u64;
-        let mut chunk = plan.samples_per_dispatch;
         let tiles: Vec<(u32, u32)> = (0..height)
             .step_by(tile_h as usize)
             .flat_map(|y0| (0..width).step_by(tile_w as usize).map(move |x0| (x0, y0)))
             .collect();
-        // Fresh work comes from the tiles in order, `chunk` samples at a time; work that came
-        // too close to the loop cap comes back, halved, through `retry`.
-        let (mut tile, mut start) = (0usize, 0u32);
-        let mut retry: std::collections::VecDeque<Work> = Default::default();
+        let mut next_tile = 0usize;
+        // A tile whose pixels are not all done goes on in its slot, whose output and resume
+        // records it needs: `resume[slot]` holds it until then.
+        let mut resume: Vec<Option<Work>> = vec![None; in_flight_max];
         let mut in_flight: std::collections::VecDeque<(Work, usize, wgpu::SubmissionIndex)> =
             Default::default();
         let mut free: Vec<usize> = (0..in_flight_max).rev().collect();
-        // Fault injection for the test of a device lost mid-render (README, "Bad input"): the
-        // device goes after the first dispatch.
-        let lose_device = std::env::var("WHITTED_FAULT").as_deref() == Ok("device-lost");
         loop {
             while let Some(&slot) = free.last() {
-                let work = if let Some(w) = retry.pop_front() {
+                let work = if let Some(w) = resume[slot].take() {
                     w
-                } else if tile < tiles.len() {
-                    let (x0, y0) = tiles[tile];
-                    let w = Work {
+                } else if next_tile < tiles.len() {
+                    let (x0, y0) = tiles[next_tile];
+                    next_tile += 1;
+                    Work {
                         x0,
                         y0,
                         w: tile_w.min(width - x0),
                         h: tile_h.min(height - y0),
-                        start,
-                        count: chunk.min(samples - start),
-                    };
-                    start += w.count;
-                    if start >= samples {
-                        (tile, start) = (tile + 1, 0);
+                        resume: false,
                     }
-                    w
                 } else {
                     break;
                 };
@@ -482,8 +521,10 @@ impl GpuRenderer {
                     tile_y: work.y0,
                     tile_w: work.w,
                     tile_h: work.h,
-                    sample_start: work.start,
-                    sample_count: work.count,
+                    sample_start: 0,
+                    sample_count: samples,
+                    budget: plan.budget,
+                    resume: work.resume as u32,
                     ..p.params
                 };
                 let s = &slots[slot];
@@ -498,37 +539,10 @@ impl GpuRenderer {
             };
             let out: Vec<layout::PixelOut> =
                 self.collect(&slots[slot].output.staging, work.bytes(), index)?;
-            free.push(slot);
             if lose_device {
                 self.device.destroy();
             }
-            let most = out.iter().map(|o| o.loops).max().unwrap_or(0);
-            if let Some(cap) = plan.loop_cap
-                && most >= cap / 2
-            {
-                // Close enough to the driver's cap that some loop may have been cut short:
-                // trace fewer samples per dispatch, and this work again in two halves.
-                if work.count == 1 {
-                    return Err(Error::Limits(format!(
-                        "one sample of this scene needs about {most} shader loop iterations; \
-                         {} ends shader loops after {cap}, which would darken the image: \
-                         use fewer objects, lights or max_depth, or another adapter",
-                        self.info.name
-                    )));
-                }
-                let half = work.count / 2;
-                chunk = chunk.min(half);
-                retry.push_front(Work {
-                    start: work.start + half,
-                    count: work.count - half,
-                    ..work
-                });
-                retry.push_front(Work {
-                    count: half,
-                    ..work
-                });
-                continue;
-            }
+            let mut suspended = false;
             for row in 0..work.h {
                 for col in 0..work.w {
                     let o = &out[(row * work.w + col) as usize];
@@ -538,10 +552,44 @@ impl GpuRenderer {
                         *acc += v as f64;
                     }
                     rays += o.rays as u64;
+                    done += o.done as u64;
+                    if o.lost > 0 {
+                        return Err(Error::Gpu(format!(
+                            "the GPU gave up {} rays of pixel ({}, {}) (a full ray or BVH stack); \
+                             no image was written",
+                            o.lost,
+                            work.x0 + col,
+                            work.y0 + row
+                        )));
+                    }
+                    if o.suspended != 0 {
+                        // Each dispatch of a suspended pixel must get somewhere, or the tile
+                        // would be dispatched for ever.
+                        if o.loops == 0 {
+                            return Err(Error::Gpu(format!(
+                                "pixel ({}, {}) made no progress within a loop budget of {}",
+                                work.x0 + col,
+                                work.y0 + row,
+                                plan.budget
+                            )));
+                        }
+                        suspended = true;
+                    }
                 }
             }
-            done += work.w as u64 * work.h as u64 * work.count as u64;
-            progress(done, total);
+            if suspended {
+                resume[slot] = Some(Work {
+                    resume: true,
+                    ..work
+                });
+            }
+            free.push(slot);
+            progress(done.min(total), total);
+        }
+        if done != total {
+            return Err(Error::Gpu(format!(
+                "the GPU finished {done} of {total} camera samples; no image was written"
+            )));
         }
         let n = samples as f64;
         let image = Image {
@@ -672,15 +720,15 @@ impl GpuRenderer {
     }
 }
 
-/// One dispatch's share of a render: a tile and a range of its samples.
+/// One dispatch's share of a render: a tile, first dispatched or resumed.
 #[derive(Clone, Copy, Debug)]
 struct Work {
     x0: u32,
     y0: u32,
     w: u32,
     h: u32,
-    start: u32,
-    count: u32,
+    /// The tile's pixels go on from their resume records.
+    resume: bool,
 }
 
 impl Work {
@@ -693,6 +741,8 @@ impl Work {
 struct Slot {
     params: wgpu::Buffer,
     output: Output,
+    /// Held for the bind group.
+    _records: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
 }
 

@@ -201,9 +201,11 @@ pub fn trace_source(key: &ShaderKey, scene: Option<&Packed>) -> String {
         super::WORKGROUP[0],
         super::WORKGROUP[1]
     ));
-    if let Some(depth) = key.bvh {
-        src.push_str(&format!("const BVH_STACK: u32 = {depth}u;\n"));
-    }
+    let (step, light) = super::budget::weights(key);
+    src.push_str(&format!(
+        "const BVH_STACK: u32 = {}u;\nconst STEP_WEIGHT: u32 = {step}u;\nconst LIGHT_WEIGHT: u32 = {light}u;\n",
+        super::budget::bvh_stack(key)
+    ));
     if let Some(bits) = key.fixed_offset {
         src.push_str(&format!(
             "const FIXED_OFFSET_DISTANCE: f32 = {:e};\n",

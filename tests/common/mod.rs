@@ -14,6 +14,27 @@ use whitted::{GpuRenderer, Image, Scene};
 /// total-internal-reflection boundary.
 pub const MIN_SHARE_WITHIN_1_255: f64 = 0.999;
 
+/// The largest relative difference between the CPU's and the GPU's ray counts: f32 and f64
+/// put a few shadow rays and secondary rays on different sides of an edge (the most measured
+/// on a legitimate render is 0.024%, a fresnel glass mesh at 256x256); a ray lost to a loop
+/// cap showed as 0.08% and more.
+pub const MAX_RAY_DIFF: f64 = 0.0005;
+
+/// Asserts that the two backends traced the same rays, up to [`MAX_RAY_DIFF`].
+pub fn assert_rays_agree(name: &str, cpu: u64, gpu: u64) {
+    let diff = cpu.abs_diff(gpu) as f64 / cpu.max(1) as f64;
+    eprintln!(
+        "{name}: rays cpu {cpu} gpu {gpu} ({:+.4}%)",
+        100.0 * (gpu as f64 - cpu as f64) / cpu.max(1) as f64
+    );
+    assert!(
+        diff <= MAX_RAY_DIFF,
+        "{name}: the GPU traced {gpu} rays, the CPU {cpu}: {:.4}% apart (at most {:.3}%)",
+        100.0 * diff,
+        100.0 * MAX_RAY_DIFF
+    );
+}
+
 /// The GPU renderer shared by the tests of one binary; `None` only when WHITTED_SKIP_GPU=1
 /// asks to skip (the caller then prints "skipped"). Without an adapter the test fails.
 pub fn gpu() -> Option<&'static GpuRenderer> {
@@ -80,18 +101,21 @@ pub fn write_failure_images(name: &str, expected: &Image, actual: &Image) -> Vec
     paths
 }
 
-/// Renders `scene` on both backends and compares the GPU image with the reference.
-pub fn render_both(gpu: &GpuRenderer, scene: &Scene) -> (Image, Image, Difference) {
-    let (expected, _) = whitted::cpu::render(scene).expect("CPU render");
-    let (actual, _) = gpu.render(scene).expect("GPU render");
+/// Renders `scene` on both backends and compares the GPU image with the reference; also the
+/// rays each traced (CPU, GPU).
+pub fn render_both(gpu: &GpuRenderer, scene: &Scene) -> (Image, Image, Difference, (u64, u64)) {
+    let (expected, cpu) = whitted::cpu::render(scene).expect("CPU render");
+    let (actual, g) = gpu.render(scene).expect("GPU render");
     let d = difference(&expected, &actual).expect("same size");
-    (expected, actual, d)
+    (expected, actual, d, (cpu.rays, g.rays))
 }
 
-/// Asserts GPU-vs-CPU parity on `scene`, printing the figures; on failure writes the images.
+/// Asserts GPU-vs-CPU parity on `scene`, images and ray counts, printing the figures; on
+/// failure writes the images.
 pub fn assert_parity(gpu: &GpuRenderer, name: &str, scene: &Scene) -> Difference {
-    let (expected, actual, d) = render_both(gpu, scene);
+    let (expected, actual, d, (cpu_rays, gpu_rays)) = render_both(gpu, scene);
     report(name, &d);
+    assert_rays_agree(name, cpu_rays, gpu_rays);
     if let Err(why) = parity_verdict(&d) {
         let paths = write_failure_images(name, &expected, &actual);
         panic!("{name}: GPU differs from the CPU reference: {why}; images: {paths:?}");
