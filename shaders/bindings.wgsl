@@ -33,5 +33,7 @@ fn light_at(i: u32) -> Light {
 //#endif
 // One entry per pixel of the tile.
 @group(0) @binding(6) var<storage, read_write> output: array<PixelOut>;
+//#if RESUMABLE
 // One resume record per pixel of the tile (struct Resume in trace.wgsl).
 @group(0) @binding(9) var<storage, read_write> resume: array<Resume>;
+//#endif

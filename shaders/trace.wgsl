@@ -91,6 +91,14 @@ var<private> color: vec3<f32>;
 var<private> sum: vec3<f32>;
 var<private> done: u32;
 var<private> rays: u32;
+// Of `rays`, those of the samples this dispatch ended.
+var<private> rays_done: u32;
+
+// params.resume: how this dispatch begins each pixel of the tile.
+const RESUME_NONE: u32 = 0u;   // at the first sample
+const RESUME_RECORD: u32 = 1u; // the suspended ones from their resume records
+const RESUME_RESTART: u32 = 2u; // the suspended ones at their sample in progress (the dispatch
+                                // before had no records)
 // The ray being traced and, once its closest hit is known, what shading it needs.
 var<private> ray: Pending;
 var<private> hit_p: vec3<f32>;
@@ -215,6 +223,7 @@ fn spawn(m: Material) {
 //#endif
 }
 
+//#if RESUMABLE
 // The resume records of the tile's pixels: where a suspended invocation goes on.
 struct Resume {
     ray: Pending,
@@ -314,6 +323,7 @@ fn load(i: u32) {
     }
 //#endif
 }
+//#endif
 
 @compute @workgroup_size(WG_X, WG_Y, 1)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -327,17 +337,26 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let w = f32(params.width);
     let h = f32(params.height);
     let end = params.sample_start + params.sample_count;
-    if params.resume != 0u {
+    sample = params.sample_start;
+    phase = PHASE_CAMERA;
+//#if RESUMABLE
+    // This variant runs a tile's later dispatches only; its first one is the variant without
+    // records (smaller, and nothing to load or save when no pixel suspends).
+    if params.resume != RESUME_NONE {
         // A pixel that finished in an earlier dispatch of this tile adds nothing more.
-        if output[idx].suspended == 0u {
+        let before = output[idx];
+        if before.suspended == 0u {
             output[idx] = PixelOut(vec3<f32>(0.0), 0u, 0u, 0u, 0u, 0u);
             return;
         }
-        load(idx);
-    } else {
-        sample = params.sample_start;
-        phase = PHASE_CAMERA;
+        if params.resume == RESUME_RECORD {
+            load(idx);
+        } else {
+            // The first dispatch had no records: its sample in progress begins again.
+            sample += before.done;
+        }
     }
+//#endif
     let grid = cmj_grid(params.samples);
     // What computing one sample position costs the budget (its two cycle walks).
     let sample_cost = 1u + permute_bound(grid.x) + permute_bound(grid.y);
@@ -354,6 +373,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             } else {
                 sum += color;
                 done += 1u;
+                rays_done = rays;
                 sample += 1u;
                 phase = PHASE_CAMERA;
             }
@@ -391,7 +411,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
     }
     if suspended {
+//#if RESUMABLE
         save(idx);
+//#else
+        // Without records the sample in progress is traced again, from its start, by the next
+        // dispatch: only its predecessors' rays count here.
+        rays = rays_done;
+//#endif
     }
     output[idx] = PixelOut(sum, rays, charged, select(0u, 1u, suspended), lost, done);
 }

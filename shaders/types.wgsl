@@ -34,7 +34,7 @@ struct Params {
     // Where camera rays start: the origin, unless the scene is packed in world coordinates
     // (a measurement of what camera-relative packing buys).
     eye: vec3<f32>,
-    // 1: the tile's pixels go on from their resume records (those still suspended).
+    // How the dispatch begins each pixel: RESUME_NONE, RESUME_RECORD or RESUME_RESTART.
     resume: u32,
 }
 

@@ -52,7 +52,9 @@ pub struct Params {
     pub budget: u32,
     /// Where camera rays start: zero, unless the scene is packed in world coordinates.
     pub eye: [f32; 3],
-    /// 1: the tile's suspended pixels go on from their resume records.
+    /// How the dispatch begins each pixel: 0 at the first sample; 1 the suspended ones from
+    /// their resume records; 2 the suspended ones at their sample in progress (the dispatch
+    /// before had no records).
     pub resume: u32,
 }
 

@@ -61,6 +61,7 @@ fn full_key() -> ShaderKey {
         fixed_offset: None,
         baked: None,
         bvh: None,
+        resumable: false,
     }
 }
 
@@ -196,6 +197,7 @@ fn resume_records_have_the_size_the_host_allocates() {
                 stack_size,
                 fresnel: stack_size > 1,
                 bvh,
+                resumable: true,
                 ..full_key()
             };
             let module = parse(&shader::trace_source(&key, None));
@@ -274,6 +276,7 @@ fn keys_follow_the_scene() {
             fixed_offset: None,
             baked: None,
             bvh: None,
+            resumable: false,
         }
     );
     cornell.render.max_depth = 0;

@@ -209,13 +209,14 @@ impl GpuRenderer {
         let setup_start = Instant::now();
         let pipeline = self.trace_pipeline(&key, &packed)?;
         let setup = setup_start.elapsed();
-        let (image, rays) = self.dispatch_tiles(&pipeline, &packed, &key, progress)?;
+        let (image, rays, resumable_setup) =
+            self.dispatch_tiles(&pipeline, &packed, &key, progress)?;
         Ok((
             image,
             RenderStats {
                 rays,
                 elapsed: start.elapsed(),
-                setup,
+                setup: setup + resumable_setup,
                 build,
             },
         ))
@@ -366,10 +367,13 @@ impl GpuRenderer {
         p: &Packed,
         key: &ShaderKey,
         progress: &(dyn Fn(u64, u64) + Sync),
-    ) -> Result<(Image, u64)> {
+    ) -> Result<(Image, u64, Duration)> {
         let (width, height) = (p.params.width, p.params.height);
         let samples = p.params.samples;
         let mut plan = self.plan_packed(p, key);
+        // The variant that resumes suspended pixels, compiled when a pixel first suspends.
+        let mut resumable: Option<wgpu::ComputePipeline> = None;
+        let mut resumable_setup = Duration::ZERO;
         // Fault injection, read once per render (README, "Bad input"): `device-lost` loses the
         // device after the first dispatch; `unbounded-loops` lifts the loop budget, which brings
         // back what it prevents (the negative control of the tests that rely on it).
@@ -433,7 +437,8 @@ impl GpuRenderer {
         } else {
             2
         };
-        let slots: Vec<Slot> = (0..in_flight_max)
+        let entries: Vec<(u32, &wgpu::Buffer)> = buffers.iter().map(|(b, buf)| (*b, buf)).collect();
+        let mut slots: Vec<Slot> = (0..in_flight_max)
             .map(|_| {
                 let params = self.device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("params"),
@@ -442,41 +447,15 @@ impl GpuRenderer {
                     mapped_at_creation: false,
                 });
                 let output = Output::new(&self.device, "output", tile_bytes);
-                // Written only by invocations that suspend, read only by those resumed.
-                let records = self.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("resume records"),
-                    size: tile_pixels * plan.record_bytes,
-                    usage: wgpu::BufferUsages::STORAGE,
-                    mapped_at_creation: false,
-                });
-                let mut entries = vec![wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: params.as_entire_binding(),
-                }];
-                for (binding, buf) in &buffers {
-                    entries.push(wgpu::BindGroupEntry {
-                        binding: *binding,
-                        resource: buf.as_entire_binding(),
-                    });
-                }
-                entries.push(wgpu::BindGroupEntry {
-                    binding: 6,
-                    resource: output.buffer.as_entire_binding(),
-                });
-                entries.push(wgpu::BindGroupEntry {
-                    binding: 9,
-                    resource: records.as_entire_binding(),
-                });
-                let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("trace"),
-                    layout: &pipeline.get_bind_group_layout(0),
-                    entries: &entries,
-                });
+                // A tile's first dispatch has no resume records: their buffer is made only for
+                // a tile that has pixels to resume, since wgpu clears a buffer before its first
+                // use (63 MB for a 512x512 tile).
+                let first = self.trace_bind_group(pipeline, &params, &entries, &output, None);
                 Slot {
                     params,
                     output,
-                    _records: records,
-                    bind_group,
+                    first,
+                    records: None,
                 }
             })
             .collect();
@@ -510,11 +489,35 @@ impl GpuRenderer {
                         y0,
                         w: tile_w.min(width - x0),
                         h: tile_h.min(height - y0),
-                        resume: false,
+                        resume: RESUME_NONE,
                     }
                 } else {
                     break;
                 };
+                if work.resume != RESUME_NONE && slots[slot].records.is_none() {
+                    if resumable.is_none() {
+                        let t = Instant::now();
+                        let k = ShaderKey {
+                            resumable: true,
+                            ..*key
+                        };
+                        resumable = Some(self.trace_pipeline(&k, p)?);
+                        resumable_setup += t.elapsed();
+                    }
+                    let Some(second) = &resumable else {
+                        return Err(Error::Gpu("no resumable pipeline".into()));
+                    };
+                    let buffer = self.records_buffer(tile_pixels * plan.record_bytes);
+                    let s = &slots[slot];
+                    let group = self.trace_bind_group(
+                        second,
+                        &s.params,
+                        &entries,
+                        &s.output,
+                        Some(&buffer),
+                    );
+                    slots[slot].records = Some((buffer, group));
+                }
                 free.pop();
                 let params = Params {
                     tile_x: work.x0,
@@ -524,14 +527,19 @@ impl GpuRenderer {
                     sample_start: 0,
                     sample_count: samples,
                     budget: plan.budget,
-                    resume: work.resume as u32,
+                    resume: work.resume,
                     ..p.params
                 };
                 let s = &slots[slot];
                 self.queue
                     .write_buffer(&s.params, 0, bytemuck::bytes_of(&params));
                 let groups = [work.w.div_ceil(WORKGROUP[0]), work.h.div_ceil(WORKGROUP[1])];
-                let index = self.submit(pipeline, &s.bind_group, groups, &s.output, work.bytes());
+                let index = match (&s.records, &resumable) {
+                    (Some((_, group)), Some(second)) if work.resume != RESUME_NONE => {
+                        self.submit(second, group, groups, &s.output, work.bytes())
+                    }
+                    _ => self.submit(pipeline, &s.first, groups, &s.output, work.bytes()),
+                };
                 in_flight.push_back((work, slot, index));
             }
             let Some((work, slot, index)) = in_flight.pop_front() else {
@@ -563,9 +571,9 @@ impl GpuRenderer {
                         )));
                     }
                     if o.suspended != 0 {
-                        // Each dispatch of a suspended pixel must get somewhere, or the tile
-                        // would be dispatched for ever.
-                        if o.loops == 0 {
+                        // Each dispatch with records of a suspended pixel must get somewhere,
+                        // or the tile would be dispatched for ever.
+                        if o.loops == 0 && work.resume != RESUME_NONE {
                             return Err(Error::Gpu(format!(
                                 "pixel ({}, {}) made no progress within a loop budget of {}",
                                 work.x0 + col,
@@ -579,7 +587,11 @@ impl GpuRenderer {
             }
             if suspended {
                 resume[slot] = Some(Work {
-                    resume: true,
+                    resume: if work.resume == RESUME_NONE {
+                        RESUME_RESTART
+                    } else {
+                        RESUME_RECORD
+                    },
                     ..work
                 });
             }
@@ -597,7 +609,54 @@ impl GpuRenderer {
             height,
             pixels: sums.iter().map(|s| s.map(|v| (v / n) as f32)).collect(),
         };
-        Ok((image, rays))
+        Ok((image, rays, resumable_setup))
+    }
+
+    /// A buffer of resume records, written and read only by the shader.
+    fn records_buffer(&self, size: u64) -> wgpu::Buffer {
+        self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("resume records"),
+            size,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        })
+    }
+
+    /// The trace shader's bindings: the parameters, the scene's buffers, the output and the
+    /// resume records.
+    fn trace_bind_group(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        params: &wgpu::Buffer,
+        scene: &[(u32, &wgpu::Buffer)],
+        output: &Output,
+        records: Option<&wgpu::Buffer>,
+    ) -> wgpu::BindGroup {
+        let mut entries = vec![wgpu::BindGroupEntry {
+            binding: 0,
+            resource: params.as_entire_binding(),
+        }];
+        for (binding, buf) in scene {
+            entries.push(wgpu::BindGroupEntry {
+                binding: *binding,
+                resource: buf.as_entire_binding(),
+            });
+        }
+        entries.push(wgpu::BindGroupEntry {
+            binding: 6,
+            resource: output.buffer.as_entire_binding(),
+        });
+        if let Some(records) = records {
+            entries.push(wgpu::BindGroupEntry {
+                binding: 9,
+                resource: records.as_entire_binding(),
+            });
+        }
+        self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("trace"),
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &entries,
+        })
     }
 
     /// Submits one dispatch of `groups` workgroups and the copy of the first `len` bytes of
@@ -727,9 +786,16 @@ struct Work {
     y0: u32,
     w: u32,
     h: u32,
-    /// The tile's pixels go on from their resume records.
-    resume: bool,
+    /// How the dispatch begins each pixel (`Params::resume`).
+    resume: u32,
 }
+
+/// `Params::resume`: every pixel at its first sample.
+const RESUME_NONE: u32 = 0;
+/// The suspended pixels from their resume records.
+const RESUME_RECORD: u32 = 1;
+/// The suspended pixels at their sample in progress (the dispatch before had no records).
+const RESUME_RESTART: u32 = 2;
 
 impl Work {
     fn bytes(&self) -> u64 {
@@ -741,9 +807,10 @@ impl Work {
 struct Slot {
     params: wgpu::Buffer,
     output: Output,
-    /// Held for the bind group.
-    _records: wgpu::Buffer,
-    bind_group: wgpu::BindGroup,
+    /// The bindings of a tile's first dispatch (the variant without resume records).
+    first: wgpu::BindGroup,
+    /// The tile's resume records and the resumable variant's bindings, made when first needed.
+    records: Option<(wgpu::Buffer, wgpu::BindGroup)>,
 }
 
 /// A storage buffer a shader writes and the mappable buffer it is copied to for reading.

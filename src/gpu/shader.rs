@@ -43,6 +43,9 @@ pub struct ShaderKey {
     pub baked: Option<u64>,
     /// Spheres and triangles are found through a BVH; the value is its traversal stack size.
     pub bvh: Option<u32>,
+    /// The variant for a tile's later dispatches: pixels that ran out of loop budget go on
+    /// from resume records, and save them again (a tile's first dispatch has none).
+    pub resumable: bool,
 }
 
 /// Which shader variant renders a scene.
@@ -98,6 +101,7 @@ impl ShaderKey {
             },
             baked: None,
             bvh: (!p.nodes.is_empty()).then_some(p.bvh_depth.max(1)),
+            resumable: false,
         }
     }
 
@@ -129,8 +133,9 @@ impl ShaderKey {
         }
     }
 
-    fn flags(&self) -> [(&'static str, bool); 11] {
+    fn flags(&self) -> [(&'static str, bool); 12] {
         [
+            ("RESUMABLE", self.resumable),
             ("BVH", self.bvh.is_some() && self.baked.is_none()),
             ("BAKED", self.baked.is_some()),
             ("NAIVE_SPHERE", self.naive_sphere),
@@ -173,6 +178,7 @@ impl ShaderKey {
                     fixed_offset: None,
                     baked: None,
                     bvh: None,
+                    resumable: false,
                 });
             }
         }
@@ -186,6 +192,15 @@ impl ShaderKey {
         keys.push(full);
         full.spheres = false;
         keys.push(full);
+        // Every key again as the resumable variant.
+        let resumable: Vec<ShaderKey> = keys
+            .iter()
+            .map(|k| ShaderKey {
+                resumable: true,
+                ..*k
+            })
+            .collect();
+        keys.extend(resumable);
         keys
     }
 }
