@@ -30,8 +30,9 @@ fn finite_weight(w: vec3<f32>) -> bool {
     return all(abs(w) < vec3<f32>(T_INF));
 }
 
-// Rays this invocation had to give up (a full stack: impossible by construction, reported so
-// that the host fails the render rather than write an image with rays missing).
+// Rays this invocation had to give up (a full stack, or loops cut short by the driver:
+// impossible by construction, reported so that the host fails the render rather than write
+// an image with rays missing).
 var<private> lost: u32;
 
 //#if FRESNEL
@@ -85,7 +86,8 @@ const PHASE_LIGHTS: u32 = 3u;  // the hit's local light, a shadow query per ligh
 const PHASE_DONE: u32 = 4u;
 
 var<private> phase: u32;
-// The sample in progress, its colour so far; the colours of the samples this dispatch ended.
+// The sample in progress, its colour so far; the sum of the colours of the pixel's samples
+// ended so far (carried from dispatch to dispatch, reported when the last sample ends).
 var<private> sample: u32;
 var<private> color: vec3<f32>;
 var<private> sum: vec3<f32>;
@@ -248,12 +250,15 @@ struct Resume {
     sp: u32,
     bsp: u32,
     _pad0: u32,
+    sum: vec3<f32>,
+    _pad1: u32,
     stack: array<Pending, STACK_SIZE>,
     bvh: array<u32, BVH_STACK>,
 }
 
 fn save(i: u32) {
     resume[i].ray = ray;
+    resume[i].sum = sum;
     resume[i].color = color;
     resume[i].sample = sample;
     resume[i].hit_p = hit_p;
@@ -290,6 +295,7 @@ fn save(i: u32) {
 
 fn load(i: u32) {
     ray = resume[i].ray;
+    sum = resume[i].sum;
     color = resume[i].color;
     sample = resume[i].sample;
     hit_p = resume[i].hit_p;
@@ -352,8 +358,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         if params.resume == RESUME_RECORD {
             load(idx);
         } else {
-            // The first dispatch had no records: its sample in progress begins again.
+            // The first dispatch had no records: its sample in progress begins again, after
+            // the samples it finished (their sum carried on, so that a pixel's samples are
+            // added up in the same order however often it is suspended).
             sample += before.done;
+            sum = before.sum;
         }
     }
 //#endif
@@ -409,6 +418,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                 phase = PHASE_NEXT;
             }
         }
+    }
+    // Neither finished nor suspended: a driver cut the loop short (llvmpipe's loop limiter,
+    // which the budget exists to stay clear of). Reported, so that no image is written.
+    if !suspended && phase != PHASE_DONE {
+        lost += 1u;
     }
     if suspended {
 //#if RESUMABLE

@@ -38,10 +38,11 @@ struct Params {
     resume: u32,
 }
 
-// What one dispatch leaves for a pixel: the sum of the colours of the samples it finished
-// (the host adds the dispatches up and divides by the sample count), the rays it traced, the
-// budget it spent (see charge), whether it stopped early with its state saved, the rays it had
-// to give up (0 by construction), and how many samples it finished.
+// What one dispatch leaves for a pixel: the sum of the colours of the samples the pixel
+// finished so far (the host takes it from the dispatch that finishes the pixel, and divides by
+// the sample count), the rays it traced and the samples it finished in this dispatch, the
+// budget it spent (see charge), whether it stopped early with its state saved, and the rays it
+// had to give up (0 by construction).
 struct PixelOut {
     sum: vec3<f32>,
     rays: u32,

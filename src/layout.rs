@@ -58,9 +58,10 @@ pub struct Params {
     pub resume: u32,
 }
 
-/// What one dispatch leaves for one pixel: the sum of the colours of the samples it finished,
-/// the rays it traced, the loop budget it spent, whether it suspended (its state saved for the
-/// next dispatch), the rays it had to give up (0 by construction) and the samples it finished.
+/// What one dispatch leaves for one pixel: the sum of the colours of the samples the pixel
+/// finished so far (final in the dispatch that finishes it), the rays it traced, the loop
+/// budget it spent, whether it suspended (its state saved for the next dispatch), the rays it
+/// had to give up (0 by construction) and the samples it finished in this dispatch.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 #[allow(missing_docs)]

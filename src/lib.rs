@@ -99,6 +99,9 @@ pub struct RenderStats {
     /// Of `elapsed`, the time spent preparing the scene: building its BVH, and on the GPU
     /// packing it into buffers.
     pub build: std::time::Duration,
+    /// GPU dispatches the render took (0 on the CPU): a tile takes one more for each time one
+    /// of its pixels ran out of loop budget and had to be resumed.
+    pub dispatches: u64,
 }
 
 impl RenderStats {

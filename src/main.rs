@@ -109,6 +109,11 @@ struct CompareArgs {
     /// Fail if the share of pixels (0..1) with a channel over 0.1 exceeds this.
     #[arg(long, value_name = "SHARE")]
     max_over_0_1: Option<f64>,
+    /// Fail if the two backends' ray counts differ by more than this share of the CPU's. Both
+    /// trace the same ray trees; f32 and f64 put a few rays on different sides of an edge
+    /// (at most 0.024% measured), while rays lost on the GPU showed as 0.08% and more.
+    #[arg(long, value_name = "SHARE", default_value_t = 0.0005)]
+    max_ray_diff: f64,
 }
 
 #[derive(Args)]
@@ -398,6 +403,8 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
         cpu::render_with_progress(&scene, &|done, total| bar.set(done, total))?;
     drop(bar);
     let rep = whitted::image::error_report(&cpu_image, &gpu_image)?;
+    let ray_diff =
+        (gpu_stats.rays as f64 - cpu_stats.rays as f64) / (cpu_stats.rays as f64).max(1.0);
     let d = &rep.difference;
     let r = &scene.render;
     let share = |n: usize| 100.0 * n as f64 / d.pixels.max(1) as f64;
@@ -436,6 +443,15 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
         (
             "NaN/Inf pixels (cpu / gpu)",
             format!("{} / {}", d.non_finite_a, d.non_finite_b),
+        ),
+        (
+            "rays (cpu / gpu)",
+            format!(
+                "{} / {} ({:+.4}%)",
+                cpu_stats.rays,
+                gpu_stats.rays,
+                100.0 * ray_diff
+            ),
         ),
         (
             "time cpu",
@@ -500,6 +516,22 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
                 if is_min { "below" } else { "above" }
             );
         }
+    }
+    // A ray count off by more than f32 against f64 explains means rays went missing (or
+    // appeared): the image may still look close, so this fails even without thresholds.
+    if ray_diff
+        .abs()
+        .partial_cmp(&args.max_ray_diff)
+        .is_none_or(|o| o.is_gt())
+    {
+        failed = true;
+        eprintln!(
+            "threshold exceeded: rays differ by {:+.4}% (gpu {} against cpu {}), more than {}%",
+            100.0 * ray_diff,
+            gpu_stats.rays,
+            cpu_stats.rays,
+            100.0 * args.max_ray_diff
+        );
     }
     // NaN or Inf on either side fails any threshold check.
     if (d.non_finite_a > 0 || d.non_finite_b > 0) && checks.iter().any(|c| c.2.is_some()) {

@@ -143,7 +143,10 @@ fn check_charges(key: &ShaderKey, src: &str) -> Result<(), String> {
     for l in &loops {
         match l.weight {
             Some(w) if w < 1 + l.nested => {
-                return Err(format!("a loop pays {w} but holds {} loops: {l:?}", l.nested));
+                return Err(format!(
+                    "a loop pays {w} but holds {} loops: {l:?}",
+                    l.nested
+                ));
             }
             Some(w) => {
                 if l.top_level {
@@ -153,7 +156,9 @@ fn check_charges(key: &ShaderKey, src: &str) -> Result<(), String> {
                     }
                 }
                 if l.function == "shade_lights" && (w != light || 1 + l.nested != light) {
-                    return Err(format!("the light loop pays {w}, LIGHT_WEIGHT {light}: {l:?}"));
+                    return Err(format!(
+                        "the light loop pays {w}, LIGHT_WEIGHT {light}: {l:?}"
+                    ));
                 }
             }
             None if l.top_level && SLACK.contains(&l.function.as_str()) => {}

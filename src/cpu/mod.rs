@@ -79,6 +79,7 @@ pub fn render_with_progress(
         elapsed: start.elapsed(),
         setup: std::time::Duration::ZERO,
         build,
+        dispatches: 0,
     };
     Ok((image, stats))
 }

@@ -108,11 +108,11 @@ pub fn min_budget(key: &ShaderKey, samples: u32) -> u32 {
     step + sample.max(light + leaf)
 }
 
-/// Bytes of one resume record (struct Resume of trace.wgsl): a ray, eight 16-byte groups of
+/// Bytes of one resume record (struct Resume of trace.wgsl): a ray, nine 16-byte groups of
 /// state, the pending-ray stack and the BVH stack, rounded to the struct's 16-byte alignment.
 pub fn resume_record_bytes(key: &ShaderKey) -> u64 {
     let pending = 48;
-    let bytes = pending + 8 * 16 + pending * key.stack_size as u64 + 4 * bvh_stack(key) as u64;
+    let bytes = pending + 9 * 16 + pending * key.stack_size as u64 + 4 * bvh_stack(key) as u64;
     bytes.div_ceil(16) * 16
 }
 

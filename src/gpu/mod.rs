@@ -41,6 +41,36 @@ pub struct Plan {
     pub lanes: u32,
     /// Bytes of one pixel's resume record.
     pub record_bytes: u64,
+    /// The fault WHITTED_FAULT asks to inject, read once per render.
+    pub fault: Option<Fault>,
+}
+
+/// Faults injected for tests through the WHITTED_FAULT environment variable (README, "Bad
+/// input").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fault {
+    /// `device-lost`: the device is destroyed after the first dispatch.
+    DeviceLost,
+    /// `unbounded-loops`: no loop budget, which brings back what it prevents (rays lost under
+    /// llvmpipe's loop cap), and the self-check that then fails the render;
+    /// `unbounded-loops-unchecked`: the same without the self-check, which writes the image
+    /// with rays missing as releases before the budget did. The negative controls of the tests
+    /// that rely on the budget and on the check.
+    UnboundedLoops {
+        /// The self-check stays on.
+        checked: bool,
+    },
+}
+
+impl Fault {
+    fn from_env() -> Option<Fault> {
+        match std::env::var("WHITTED_FAULT").ok()?.as_str() {
+            "device-lost" => Some(Fault::DeviceLost),
+            "unbounded-loops" => Some(Fault::UnboundedLoops { checked: true }),
+            "unbounded-loops-unchecked" => Some(Fault::UnboundedLoops { checked: false }),
+            _ => None,
+        }
+    }
 }
 
 /// A generous guess of the loop iterations one sample costs (every ray tests every object,
@@ -209,15 +239,15 @@ impl GpuRenderer {
         let setup_start = Instant::now();
         let pipeline = self.trace_pipeline(&key, &packed)?;
         let setup = setup_start.elapsed();
-        let (image, rays, resumable_setup) =
-            self.dispatch_tiles(&pipeline, &packed, &key, progress)?;
+        let run = self.dispatch_tiles(&pipeline, &packed, &key, progress)?;
         Ok((
-            image,
+            run.image,
             RenderStats {
-                rays,
+                rays: run.rays,
                 elapsed: start.elapsed(),
-                setup: setup + resumable_setup,
+                setup: setup + run.setup,
                 build,
+                dispatches: run.dispatches,
             },
         ))
     }
@@ -313,10 +343,16 @@ impl GpuRenderer {
     fn plan_packed(&self, p: &Packed, key: &ShaderKey) -> Plan {
         let loop_cap = self.loop_cap();
         let lanes = budget::llvmpipe_lanes(&self.info.name);
-        let lane_budget = match loop_cap {
-            Some(cap) => budget::lane_budget(key, cap, lanes),
-            None => budget::UNCAPPED_BUDGET,
-        };
+        let fault = Fault::from_env();
+        let lane_budget = match (fault, self.budget_override, loop_cap) {
+            (Some(Fault::UnboundedLoops { .. }), _, _) => u32::MAX,
+            (_, Some(b), _) => b,
+            (_, None, Some(cap)) => budget::lane_budget(key, cap, lanes),
+            (_, None, None) => budget::UNCAPPED_BUDGET,
+        }
+        // Enough for any state to get one step further, so that every dispatch of a tile
+        // makes progress.
+        .max(budget::min_budget(key, p.params.samples));
         let per_pixel = p.params.samples as u64 * loops_per_sample(p, key);
         let (mut tile_w, mut tile_h) = tile_size(p.params.width, p.params.height, per_pixel);
         // The tile's output and resume records must fit the device's largest storage binding,
@@ -345,6 +381,7 @@ impl GpuRenderer {
             loop_cap,
             lanes,
             record_bytes,
+            fault,
         }
     }
 
@@ -367,27 +404,15 @@ impl GpuRenderer {
         p: &Packed,
         key: &ShaderKey,
         progress: &(dyn Fn(u64, u64) + Sync),
-    ) -> Result<(Image, u64, Duration)> {
+    ) -> Result<Run> {
         let (width, height) = (p.params.width, p.params.height);
         let samples = p.params.samples;
-        let mut plan = self.plan_packed(p, key);
+        let plan = self.plan_packed(p, key);
         // The variant that resumes suspended pixels, compiled when a pixel first suspends.
         let mut resumable: Option<wgpu::ComputePipeline> = None;
         let mut resumable_setup = Duration::ZERO;
-        // Fault injection, read once per render (README, "Bad input"): `device-lost` loses the
-        // device after the first dispatch; `unbounded-loops` lifts the loop budget, which brings
-        // back what it prevents (the negative control of the tests that rely on it).
-        let fault = std::env::var("WHITTED_FAULT").unwrap_or_default();
-        let lose_device = fault == "device-lost";
-        if fault == "unbounded-loops" {
-            plan.budget = u32::MAX;
-        }
-        if let Some(b) = self.budget_override {
-            plan.budget = b;
-        }
-        // Enough for any state to get one step further, so that every dispatch of a tile
-        // makes progress.
-        plan.budget = plan.budget.max(budget::min_budget(key, samples));
+        let lose_device = plan.fault == Some(Fault::DeviceLost);
+        let checked = plan.fault != Some(Fault::UnboundedLoops { checked: false });
         let (tile_w, tile_h) = (plan.tile_w, plan.tile_h);
         let tile_pixels = tile_w as u64 * tile_h as u64;
         let out_size = std::mem::size_of::<layout::PixelOut>() as u64;
@@ -471,6 +496,7 @@ impl GpuRenderer {
             .flat_map(|y0| (0..width).step_by(tile_w as usize).map(move |x0| (x0, y0)))
             .collect();
         let mut next_tile = 0usize;
+        let mut dispatches = 0u64;
         // A tile whose pixels are not all done goes on in its slot, whose output and resume
         // records it needs: `resume[slot]` holds it until then.
         let mut resume: Vec<Option<Work>> = vec![None; in_flight_max];
@@ -534,6 +560,7 @@ impl GpuRenderer {
                 self.queue
                     .write_buffer(&s.params, 0, bytemuck::bytes_of(&params));
                 let groups = [work.w.div_ceil(WORKGROUP[0]), work.h.div_ceil(WORKGROUP[1])];
+                dispatches += 1;
                 let index = match (&s.records, &resumable) {
                     (Some((_, group)), Some(second)) if work.resume != RESUME_NONE => {
                         self.submit(second, group, groups, &s.output, work.bytes())
@@ -554,18 +581,21 @@ impl GpuRenderer {
             for row in 0..work.h {
                 for col in 0..work.w {
                     let o = &out[(row * work.w + col) as usize];
-                    let s = &mut sums
-                        [((work.y0 + row) as usize) * width as usize + (work.x0 + col) as usize];
-                    for (acc, v) in s.iter_mut().zip(o.sum) {
-                        *acc += v as f64;
+                    if o.suspended == 0 {
+                        // The pixel is finished: its sum is final (a suspended pixel carries
+                        // its sum on, to be added to in the same order as without suspending).
+                        let s = &mut sums[((work.y0 + row) as usize) * width as usize
+                            + (work.x0 + col) as usize];
+                        for (acc, v) in s.iter_mut().zip(o.sum) {
+                            *acc += v as f64;
+                        }
                     }
                     rays += o.rays as u64;
                     done += o.done as u64;
-                    if o.lost > 0 {
+                    if o.lost > 0 && checked {
                         return Err(Error::Gpu(format!(
-                            "the GPU gave up {} rays of pixel ({}, {}) (a full ray or BVH stack); \
-                             no image was written",
-                            o.lost,
+                            "the GPU gave up rays of pixel ({}, {}) (a full ray or BVH stack, or \
+                             its loops cut short by the driver); no image was written",
                             work.x0 + col,
                             work.y0 + row
                         )));
@@ -598,7 +628,7 @@ impl GpuRenderer {
             free.push(slot);
             progress(done.min(total), total);
         }
-        if done != total {
+        if done != total && checked {
             return Err(Error::Gpu(format!(
                 "the GPU finished {done} of {total} camera samples; no image was written"
             )));
@@ -609,7 +639,12 @@ impl GpuRenderer {
             height,
             pixels: sums.iter().map(|s| s.map(|v| (v / n) as f32)).collect(),
         };
-        Ok((image, rays, resumable_setup))
+        Ok(Run {
+            image,
+            rays,
+            setup: resumable_setup,
+            dispatches,
+        })
     }
 
     /// A buffer of resume records, written and read only by the shader.
@@ -777,6 +812,15 @@ impl GpuRenderer {
             .map(|w| (f32::from_bits(w[0]), f32::from_bits(w[1])))
             .collect())
     }
+}
+
+/// What the dispatches of a render produced.
+struct Run {
+    image: Image,
+    rays: u64,
+    /// Time spent compiling the resumable variant.
+    setup: Duration,
+    dispatches: u64,
 }
 
 /// One dispatch's share of a render: a tile, first dispatched or resumed.
