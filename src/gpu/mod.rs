@@ -99,7 +99,7 @@ fn loops_per_sample(p: &Packed, key: &ShaderKey) -> u64 {
 
 /// The most bytes of resume records one dispatch binds: tiles of heavy scenes (deep fresnel
 /// stacks, deep BVHs) shrink to keep to it.
-pub const MAX_RECORD_BYTES: u64 = 64 << 20;
+pub const MAX_RECORD_BYTES: u64 = 256 << 20;
 
 /// Workgroup size of the trace entry point (composed into trace.wgsl as WG_X, WG_Y).
 pub const WORKGROUP: [u32; 2] = [8, 8];
