@@ -24,10 +24,12 @@ struct Pending {
     weight: vec3<f32>,
 }
 
-// Whether a weight is still finite: tints up to 1e6 multiplied along a deep path can overflow
-// f32, and an infinite weight times a zero colour would be NaN; such a ray is dropped.
-fn finite_weight(w: vec3<f32>) -> bool {
-    return all(abs(w) < vec3<f32>(T_INF));
+// Whether a secondary ray is traced: its weight is still finite (tints up to 1e6 multiplied
+// along a deep path can overflow f32, and an infinite weight times a zero colour would be NaN;
+// such a ray is dropped), and not below min_weight (the same rule as src/cpu/mod.rs).
+fn traced(w: vec3<f32>) -> bool {
+    let heavy = params.min_weight == 0.0 || max(w.x, max(w.y, w.z)) >= params.min_weight;
+    return all(abs(w) < vec3<f32>(T_INF)) && heavy;
 }
 
 // Rays this invocation had to give up (a full stack, or loops cut short by the driver:
@@ -40,7 +42,7 @@ var<private> stack: array<Pending, STACK_SIZE>;
 var<private> sp: u32;
 
 fn push(p: Pending) {
-    if !finite_weight(p.weight) {
+    if !traced(p.weight) {
         return;
     }
     if sp < STACK_SIZE {
@@ -65,7 +67,7 @@ var<private> full: bool;
 
 fn push(p: Pending) {
     slot = p;
-    full = finite_weight(p.weight);
+    full = traced(p.weight);
 }
 
 fn pop() -> Pending {

@@ -9,7 +9,8 @@ struct Params {
     forward: vec3<f32>,
     _pad0: u32,
     background: vec3<f32>,
-    _pad1: u32,
+    // A secondary ray whose weight is below this is not traced ([render] min_weight).
+    min_weight: f32,
     ambient: vec3<f32>,
     _pad2: u32,
     width: u32,

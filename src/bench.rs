@@ -45,7 +45,7 @@ pub struct Row {
     pub scene: String,
     /// "gpu" or "cpu".
     pub backend: &'static str,
-    /// Which trade it belongs to: samples, depth, numerics, precision, shader.
+    /// Which trade it belongs to: samples, depth, min_weight, numerics, precision, shader.
     pub family: &'static str,
     /// The configuration within the family.
     pub config: String,
@@ -199,6 +199,29 @@ pub fn run(
                 row("gpu", "depth", format!("depth {d}"), &g, &deepest)?,
                 &mut rows,
             );
+        }
+
+        // Adaptive tree depth against the full tree (min_weight 0), at the scene's own depth
+        // and at least 8, where trees are worth cutting.
+        let mut full = base.clone();
+        full.render.max_depth = full.render.max_depth.max(8);
+        let (uncut, _) = cpu::render(&full)?;
+        for (label, w) in [
+            ("0", 0.0),
+            ("1/1024", 1.0 / 1024.0),
+            ("1/255", 1.0 / 255.0),
+            ("1/64", 1.0 / 64.0),
+        ] {
+            let mut s = full.clone();
+            s.render.min_weight = w;
+            let config = format!("min_weight {label}");
+            let g = timed(options.runs, gpu_render(&s, ShaderChoice::Auto))?;
+            push(
+                row("gpu", "min_weight", config.clone(), &g, &uncut)?,
+                &mut rows,
+            );
+            let c = timed(options.runs, cpu_render(&s))?;
+            push(row("cpu", "min_weight", config, &c, &uncut)?, &mut rows);
         }
 
         // f32 on the GPU against the f64 reference at the same settings.

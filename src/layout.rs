@@ -26,7 +26,8 @@ pub struct Params {
     pub forward: [f32; 3],
     pub _pad0: u32,
     pub background: [f32; 3],
-    pub _pad1: u32,
+    /// A secondary ray whose weight is below this is not traced (`[render] min_weight`).
+    pub min_weight: f32,
     pub ambient: [f32; 3],
     pub _pad2: u32,
     pub width: u32,
@@ -252,6 +253,7 @@ pub fn pack(scene: &Scene) -> Result<Packed> {
             aspect: (r.width as f64 / r.height as f64) as f32,
             forward: f3(basis.forward),
             background: f3(r.background),
+            min_weight: r.min_weight as f32,
             ambient: f3(r.ambient),
             width: r.width,
             height: r.height,

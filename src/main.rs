@@ -41,7 +41,8 @@ enum Command {
     /// --runs renders; compile time apart) and measured against a converged f64 CPU reference.
     ///
     /// Families: samples per pixel 1, 4, 16, 64 (against 1024), max_depth 1, 2, 3, 5, 8
-    /// (against 64), GPU f32 against CPU f64, the generic / specialised / baked shader
+    /// (against 64), min_weight 0, 1/1024, 1/255, 1/64 at depth 8 or more (against
+    /// min_weight 0), GPU f32 against CPU f64, the generic / specialised / baked shader
     /// variants, and on the Cornell box (and the box moved by 1e5) robust numerics against the
     /// naive sphere formula, fixed epsilons and world-space f32 coordinates. Prints a table
     /// and writes it as CSV, and an error-against-time plot as PNG.
@@ -178,6 +179,10 @@ struct Overrides {
     /// Secondary (mirror / refraction) rays allowed along one camera path.
     #[arg(long, value_parser = clap::value_parser!(u32).range(0..=limits::MAX_DEPTH as i64))]
     max_depth: Option<u32>,
+    /// Adaptive tree depth: a secondary ray whose weight (the product of the tints and Fresnel
+    /// factors along its path, largest RGB component) is below this is not traced; 0 = off.
+    #[arg(long, value_name = "W", value_parser = parse_min_weight)]
+    min_weight: Option<f64>,
     /// Ray-sphere solver, for measurements: the stable default or the textbook formula.
     #[arg(long, value_enum, default_value_t = SphereArg::Stable)]
     sphere_formula: SphereArg,
@@ -193,6 +198,16 @@ enum SphereArg {
     Stable,
     /// (-b +- sqrt(b^2 - 4ac)) / 2a.
     Naive,
+}
+
+fn parse_min_weight(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(w) if w.is_finite() && (0.0..=limits::MAX_RADIOMETRIC).contains(&w) => Ok(w),
+        _ => Err(format!(
+            "expected a weight from 0 to {:e}, got `{s}`",
+            limits::MAX_RADIOMETRIC
+        )),
+    }
 }
 
 fn parse_offset(s: &str) -> Result<RayOffset, String> {
@@ -334,6 +349,7 @@ fn load(spec: &str, overrides: &Overrides) -> Result<Scene> {
     r.height = overrides.height.unwrap_or(r.height);
     r.samples = overrides.samples.unwrap_or(r.samples);
     r.max_depth = overrides.max_depth.unwrap_or(r.max_depth);
+    r.min_weight = overrides.min_weight.unwrap_or(r.min_weight);
     r.numerics = Numerics {
         sphere: match overrides.sphere_formula {
             SphereArg::Stable => SphereFormula::Stable,

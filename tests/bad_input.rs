@@ -252,6 +252,21 @@ fn ior_zero_or_negative() {
 }
 
 #[test]
+fn min_weight_negative() {
+    let c = Case::new("min_weight");
+    c.refuses(
+        "[render]\nmin_weight = -0.01\n[camera]\n",
+        Some((2, 14)),
+        &["min_weight must be >= 0, got -0.01"],
+    );
+    c.refuses(
+        "[render]\nmin_weight = nan\n[camera]\n",
+        Some((2, 14)),
+        &["min_weight must be a finite number"],
+    );
+}
+
+#[test]
 fn nan_and_infinite_numbers() {
     let c = Case::new("nan");
     c.refuses(&sphere("radius = nan"), Some((7, 10)), &["finite"]);

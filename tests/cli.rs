@@ -307,14 +307,15 @@ fn bench_writes_the_table_the_csv_and_the_plot() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    for family in ["samples", "depth", "precision", "shader", "numerics"] {
+    for family in ["samples", "depth", "min_weight", "precision", "shader", "numerics"] {
         assert!(out.contains(family), "{family} missing from:\n{out}");
     }
     let table = std::fs::read_to_string(&csv).unwrap();
     let lines: Vec<&str> = table.lines().collect();
     assert!(lines[0].starts_with("scene,backend,family,config,ms,compile_ms"));
-    // 8 sample rows, 5 depth, 1 precision, 3 shader, 12 numerics.
-    assert_eq!(lines.len() - 1, 29, "{table}");
+    // 8 sample rows, 5 depth, 8 min_weight, 1 precision, 3 shader, 12 numerics.
+    assert_eq!(lines.len() - 1, 37, "{table}");
+    assert!(table.contains("cornell,cpu,min_weight,min_weight 1/255,"));
     assert!(table.contains("cornell,gpu,numerics,world f32 +1e5,"));
     let plot = whitted::Image::open(&png).unwrap();
     assert_eq!(plot.width, 1000);

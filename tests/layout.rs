@@ -82,7 +82,7 @@ fn shared_structs_have_the_same_layout_on_both_sides() {
                 forward,
                 _pad0,
                 background,
-                _pad1,
+                min_weight,
                 ambient,
                 _pad2,
                 width,

@@ -266,3 +266,38 @@ fn every_shader_variant_matches_the_reference() {
         }
     });
 }
+
+/// `[render] min_weight` (adaptive tree depth) cuts the same rays on both backends, and above
+/// every weight a path can have, the image is the max_depth-0 image.
+#[test]
+fn min_weight_cuts_the_same_rays_on_both_backends() {
+    with_gpu("min_weight", |gpu| {
+        let mut s = scene("parity/fresnel.toml");
+        let (_, all) = whitted::cpu::render(&s).unwrap();
+        s.render.min_weight = 1.0 / 255.0;
+        let (expected, cpu) = whitted::cpu::render(&s).unwrap();
+        let (actual, g) = gpu.render(&s).unwrap();
+        let d = whitted::image::difference(&expected, &actual).unwrap();
+        report("min_weight_1_255", &d);
+        assert!(parity_verdict(&d).is_ok(), "{d:?}");
+        assert_rays_agree("min_weight_1_255", cpu.rays, g.rays);
+        // It cut rays (a third of them here), and not all secondary rays.
+        assert!(cpu.rays * 10 < all.rays * 9, "{} of {}", cpu.rays, all.rays);
+        // Above every weight (tints are at most 1): no secondary ray, as at depth 0.
+        s.render.min_weight = 1.5;
+        let mut flat = s.clone();
+        flat.render.min_weight = 0.0;
+        flat.render.max_depth = 0;
+        for (name, a, b) in [
+            (
+                "cpu",
+                whitted::cpu::render(&s).unwrap(),
+                whitted::cpu::render(&flat).unwrap(),
+            ),
+            ("gpu", gpu.render(&s).unwrap(), gpu.render(&flat).unwrap()),
+        ] {
+            assert_eq!(a.1.rays, b.1.rays, "{name}");
+            assert!(a.0.pixels == b.0.pixels, "{name}: not the depth-0 image");
+        }
+    });
+}

@@ -41,7 +41,10 @@ fn the_format_example_parses_with_its_defaults() {
     assert_eq!(scene.light_count(), 1);
     assert_eq!(scene.render.width, 512);
     assert_eq!(scene.render.max_depth, 5);
+    assert_eq!(scene.render.min_weight, 0.0);
     assert_eq!(scene.camera.fov, 40.0);
+    let cut = Scene::from_toml_str("[render]\nmin_weight = 0.004\n[camera]\n", "s.toml").unwrap();
+    assert_eq!(cut.render.min_weight, 0.004);
     let white = &scene.materials[scene.material_id("white").unwrap().0];
     assert_eq!(white.kind, MaterialKind::Diffuse);
     assert!(!white.shadow);
@@ -244,6 +247,11 @@ fn out_of_range_settings() {
         ("samples = 5000", "samples must be in 1..=4096"),
         ("max_depth = 65", "max_depth must be in 0..=64"),
         ("max_depth = -1", "max_depth must be a non-negative integer"),
+        ("min_weight = -1", "min_weight must be >= 0"),
+        (
+            "min_weight = 1e7",
+            "min_weight must be a finite number of magnitude",
+        ),
         (
             "width = 99999999999",
             "width must be a non-negative integer",

@@ -218,6 +218,13 @@ impl<'a> Tracer<'a> {
 
     /// The colour a ray brings back; `depth` is the number of secondary rays before it.
     pub fn trace(&self, ray: &Ray, depth: u32, rays: &mut u64) -> DVec3 {
+        self.trace_weighted(ray, depth, DVec3::ONE, rays)
+    }
+
+    /// [`Tracer::trace`] for a ray whose colour will be multiplied by `weight` (the product of
+    /// the tints and Fresnel factors along its path): a secondary ray whose weight falls below
+    /// `min_weight` is not traced.
+    pub fn trace_weighted(&self, ray: &Ray, depth: u32, weight: DVec3, rays: &mut u64) -> DVec3 {
         *rays += 1;
         let Some(hit) = self.closest_hit(ray) else {
             return self.scene.render.background;
@@ -230,16 +237,23 @@ impl<'a> Tracer<'a> {
         if depth >= self.scene.render.max_depth {
             return local;
         }
-        let reflected = |rays: &mut u64| {
+        // The weight of a secondary ray: this ray's, times the tint, times the Fresnel factor.
+        let w = weight * m.tint;
+        let min = self.scene.render.min_weight;
+        let traced = |w: DVec3| min == 0.0 || w.max_element() >= min;
+        let reflected = |rays: &mut u64, w: DVec3| {
+            if !traced(w) {
+                return DVec3::ZERO;
+            }
             let r = Ray {
                 origin: intersect::spawn_origin(hit.point, hit.normal, hit.scale, self.offset),
                 direction: reflect(ray.direction, hit.normal),
             };
-            self.trace(&r, depth + 1, rays)
+            self.trace_weighted(&r, depth + 1, w, rays)
         };
         match m.kind {
             MaterialKind::Diffuse => local,
-            MaterialKind::Mirror => local + m.tint * reflected(rays),
+            MaterialKind::Mirror => local + m.tint * reflected(rays, w),
             MaterialKind::Refractive { ior, fresnel } => {
                 // The normal faces the incoming medium: entering, n1 = 1 and n2 = ior.
                 let (n1, n2) = if hit.front_face {
@@ -250,9 +264,12 @@ impl<'a> Tracer<'a> {
                 let refracted = refract(ray.direction, hit.normal, n1, n2);
                 let Some((dir_t, f)) = refracted else {
                     // Total internal reflection: the reflected ray is traced instead (F = 1).
-                    return local + m.tint * reflected(rays);
+                    return local + m.tint * reflected(rays, w);
                 };
-                let transmitted = |rays: &mut u64| {
+                let transmitted = |rays: &mut u64, w: DVec3| {
+                    if !traced(w) {
+                        return DVec3::ZERO;
+                    }
                     let r = Ray {
                         origin: intersect::spawn_origin(
                             hit.point,
@@ -262,19 +279,19 @@ impl<'a> Tracer<'a> {
                         ),
                         direction: dir_t,
                     };
-                    self.trace(&r, depth + 1, rays)
+                    self.trace_weighted(&r, depth + 1, w, rays)
                 };
                 if fresnel {
                     let mut c = DVec3::ZERO;
                     if f > 0.0 {
-                        c += f * reflected(rays);
+                        c += f * reflected(rays, w * f);
                     }
                     if f < 1.0 {
-                        c += (1.0 - f) * transmitted(rays);
+                        c += (1.0 - f) * transmitted(rays, w * (1.0 - f));
                     }
                     local + m.tint * c
                 } else {
-                    local + m.tint * transmitted(rays)
+                    local + m.tint * transmitted(rays, w)
                 }
             }
         }

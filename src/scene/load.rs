@@ -37,6 +37,7 @@ struct RawRender {
     max_depth: S<i64>,
     background: S<V3>,
     ambient: S<V3>,
+    min_weight: S<f64>,
 }
 
 #[derive(Deserialize)]
@@ -185,6 +186,7 @@ pub(super) fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result
             max_depth: int(&mut sp, "max_depth", r.max_depth, d.max_depth)?,
             background: sp.take("background", r.background).map_or(d.background, v3),
             ambient: sp.take("ambient", r.ambient).map_or(d.ambient, v3),
+            min_weight: sp.take("min_weight", r.min_weight).unwrap_or(d.min_weight),
             numerics: d.numerics,
         };
         scene

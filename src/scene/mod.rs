@@ -29,6 +29,10 @@ pub struct RenderSettings {
     pub background: DVec3,
     /// Ambient light intensity Ia (linear RGB).
     pub ambient: DVec3,
+    /// Adaptive tree depth (Hall and Greenberg 1983): a secondary ray whose weight - the
+    /// product of the tints and Fresnel factors along its path, the largest of its RGB
+    /// components - is below this is not traced (it contributes black). 0 traces every ray.
+    pub min_weight: f64,
     /// How both renderers guard against rounding error. Not part of the scene file: the
     /// robust default is what the format means; the naive variants exist to measure what the
     /// care buys (`whitted compare` and `whitted bench` take them as flags).
@@ -95,6 +99,7 @@ impl Default for RenderSettings {
             max_depth: 5,
             background: DVec3::ZERO,
             ambient: DVec3::ONE,
+            min_weight: 0.0,
             numerics: Numerics::default(),
         }
     }
@@ -584,6 +589,13 @@ impl RenderSettings {
         check_range("max_depth", self.max_depth, 0, MAX_DEPTH)?;
         check_vec("background", self.background, Kind::Radiometric)?;
         check_vec("ambient", self.ambient, Kind::Radiometric)?;
+        check_finite("min_weight", self.min_weight, Kind::Radiometric)?;
+        if self.min_weight < 0.0 {
+            return Err(FieldError::new(
+                "min_weight",
+                format!("min_weight must be >= 0, got {}", self.min_weight),
+            ));
+        }
         if let RayOffset::Fixed(e) = self.numerics.offset
             && !(e.is_finite() && e >= 0.0)
         {
