@@ -41,7 +41,9 @@ struct Params {
 
 // What one dispatch leaves for a pixel: the sum of the colours of the samples the pixel
 // finished so far (the host takes it from the dispatch that finishes the pixel, and divides by
-// the sample count), the rays it traced and the samples it finished in this dispatch, the
+// the sample count), the rays it traced in this dispatch (in a first dispatch that suspended,
+// only those of the samples it finished: the next one traces the sample in progress again),
+// the samples it finished in this dispatch, the
 // budget it spent (see charge), whether it stopped early with its state saved, and the rays it
 // had to give up (0 by construction).
 struct PixelOut {

@@ -111,9 +111,10 @@ struct CompareArgs {
     #[arg(long, value_name = "SHARE")]
     max_over_0_1: Option<f64>,
     /// Fail if the two backends' ray counts differ by more than this share of the CPU's. Both
-    /// trace the same ray trees; f32 and f64 put a few rays on different sides of an edge
-    /// (at most 0.024% measured), while rays lost on the GPU showed as 0.08% and more.
-    #[arg(long, value_name = "SHARE", default_value_t = 0.0005)]
+    /// trace the same ray trees; f32 and f64 put a few rays on different sides of an edge (at
+    /// most 0.055% measured, a cloud of 74 glass spheres at depth 8). Rays lost to a driver's
+    /// loop limit are caught by the GPU's own check, which fails the render.
+    #[arg(long, value_name = "SHARE", default_value_t = 0.001)]
     max_ray_diff: f64,
 }
 

@@ -307,7 +307,14 @@ fn bench_writes_the_table_the_csv_and_the_plot() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    for family in ["samples", "depth", "min_weight", "precision", "shader", "numerics"] {
+    for family in [
+        "samples",
+        "depth",
+        "min_weight",
+        "precision",
+        "shader",
+        "numerics",
+    ] {
         assert!(out.contains(family), "{family} missing from:\n{out}");
     }
     let table = std::fs::read_to_string(&csv).unwrap();

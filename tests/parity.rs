@@ -206,7 +206,26 @@ fn llvmpipe_loop_cap_does_not_darken_many_sample_renders() {
         deep.render.samples = 64;
         deep.render.max_depth = 12;
         assert_parity(gpu, "fresnel_depth_12", &deep);
+        assert_resumed(gpu, "fresnel_depth_12", &deep);
     });
+}
+
+/// Asserts that on an adapter with a loop cap, rendering `s` took more dispatches than it has
+/// tiles: some pixels ran out of budget, suspended and were resumed.
+fn assert_resumed(gpu: &whitted::GpuRenderer, name: &str, s: &Scene) {
+    if gpu.loop_cap().is_none() {
+        return;
+    }
+    let plan = gpu.plan(s, Default::default()).unwrap();
+    let tiles =
+        s.render.width.div_ceil(plan.tile_w) as u64 * s.render.height.div_ceil(plan.tile_h) as u64;
+    let (_, stats) = gpu.render(s).unwrap();
+    eprintln!("{name}: {tiles} tiles, {} dispatches", stats.dispatches);
+    assert!(
+        stats.dispatches > tiles,
+        "{name}: {} dispatches for {tiles} tiles",
+        stats.dispatches
+    );
 }
 
 /// A sample far heavier than the loop cap (5000 planes, which stay out of the BVH, and 8
@@ -233,6 +252,7 @@ fn a_sample_heavier_than_the_loop_cap_renders() {
         }
         let d = assert_parity(gpu, "heavy_sample", &s);
         assert_eq!(d.over_1_255, 0, "{d:?}");
+        assert_resumed(gpu, "heavy_sample", &s);
     });
 }
 

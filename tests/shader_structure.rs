@@ -21,11 +21,27 @@ struct LoopInfo {
     nested: u32,
     /// Not inside any other loop of the entry point.
     top_level: bool,
+    /// The loop it is in (an index into the walk's loops).
+    parent: Option<usize>,
+    /// Its top-level charge has a part only known at run time (`2u + n.count`).
+    dynamic: bool,
+}
+
+/// A call of `charge` whose weight is only known at run time (a prepaid static bound).
+#[derive(Debug)]
+struct Prepaid {
+    /// The function it is in.
+    function: String,
+    /// The loop it is in.
+    in_loop: Option<usize>,
 }
 
 struct Walker<'a> {
     module: &'a Module,
     loops: Vec<LoopInfo>,
+    prepaid: Vec<Prepaid>,
+    /// The loop being walked.
+    current: Option<usize>,
 }
 
 impl Walker<'_> {
@@ -80,10 +96,35 @@ impl Walker<'_> {
         })
     }
 
+    /// Whether an expression of `f` has a part that is not a constant.
+    fn is_dynamic(&self, f: &Function, e: Handle<Expression>) -> bool {
+        match &f.expressions[e] {
+            Expression::Literal(_) | Expression::Constant(_) => false,
+            Expression::Binary { left, right, .. } => {
+                self.is_dynamic(f, *left) || self.is_dynamic(f, *right)
+            }
+            _ => true,
+        }
+    }
+
     /// Walks `block` of `func`, recording its loops; returns the loops it holds (through calls).
     fn block(&mut self, func: Option<Handle<Function>>, block: &Block, in_loop: bool) -> u32 {
         let mut count = 0;
         for s in block.iter() {
+            if let Statement::Call {
+                function,
+                arguments,
+                ..
+            } = s
+                && self.module.functions[*function].name.as_deref() == Some("charge")
+                && let Some(a) = arguments.first()
+                && self.is_dynamic(self.function(func), *a)
+            {
+                self.prepaid.push(Prepaid {
+                    function: self.name(func),
+                    in_loop: self.current,
+                });
+            }
             count += match s {
                 Statement::Block(b) => self.block(func, b, in_loop),
                 Statement::If { accept, reject, .. } => {
@@ -97,13 +138,29 @@ impl Walker<'_> {
                     body, continuing, ..
                 } => {
                     let at = self.loops.len();
+                    let dynamic = body.iter().any(|s| match s {
+                        Statement::Call {
+                            function,
+                            arguments,
+                            ..
+                        } if self.module.functions[*function].name.as_deref() == Some("charge") => {
+                            arguments
+                                .first()
+                                .is_some_and(|a| self.is_dynamic(self.function(func), *a))
+                        }
+                        _ => false,
+                    });
                     self.loops.push(LoopInfo {
                         function: self.name(func),
                         weight: self.weight(func, body),
                         nested: 0,
                         top_level: !in_loop,
+                        parent: self.current,
+                        dynamic,
                     });
+                    let outer = self.current.replace(at);
                     let nested = self.block(func, body, true) + self.block(func, continuing, true);
+                    self.current = outer;
                     self.loops[at].nested = nested;
                     1 + nested
                 }
@@ -118,15 +175,17 @@ impl Walker<'_> {
     }
 }
 
-fn loops_of(src: &str) -> Vec<LoopInfo> {
+fn loops_of(src: &str) -> (Vec<LoopInfo>, Vec<Prepaid>) {
     let module = parse(src);
     let mut w = Walker {
         module: &module,
         loops: Vec::new(),
+        prepaid: Vec::new(),
+        current: None,
     };
     let body = module.entry_points[0].function.body.clone();
     w.block(None, &body, false);
-    w.loops
+    (w.loops, w.prepaid)
 }
 
 /// Loops whose trip count is paid for in advance by a static bound (and that hold no loop):
@@ -137,7 +196,7 @@ const SLACK: [&str; 3] = ["cmj_grid", "save", "load"];
 
 /// Checks the budget rule for a composed source; the first broken loop, if any.
 fn check_charges(key: &ShaderKey, src: &str) -> Result<(), String> {
-    let loops = loops_of(src);
+    let (loops, prepaid) = loops_of(src);
     let (step, light) = budget::weights(key);
     let mut step_loops = 0;
     for l in &loops {
@@ -162,7 +221,20 @@ fn check_charges(key: &ShaderKey, src: &str) -> Result<(), String> {
                 }
             }
             None if l.top_level && SLACK.contains(&l.function.as_str()) => {}
-            None if PREPAID.contains(&l.function.as_str()) && l.nested == 0 => {}
+            None if PREPAID.contains(&l.function.as_str()) && l.nested == 0 => {
+                // Paid in advance, by a charge with a run-time part: the node's (2u + n.count)
+                // in the loop around a leaf, the sample cost in the step loop around a walk.
+                let parent = l.parent.map(|p| &loops[p]);
+                let paid = match l.function.as_str() {
+                    "bvh_query" => parent.is_some_and(|p| p.dynamic),
+                    _ => prepaid
+                        .iter()
+                        .any(|c| c.function == "main" && c.in_loop == l.parent),
+                };
+                if !paid {
+                    return Err(format!("a prepaid loop is not paid for: {l:?}"));
+                }
+            }
             None => return Err(format!("a loop pays nothing: {l:?}")),
         }
     }
@@ -216,6 +288,23 @@ fn the_charge_check_finds_an_underpaid_loop() {
     assert_ne!(under, src);
     let e = check_charges(&key, &under).unwrap_err();
     assert!(e.contains("pays 1"), "{e}");
+}
+
+#[test]
+fn the_charge_check_finds_prepaid_loops_not_paid_for() {
+    // Negative controls: a BVH node that no longer pays for its leaf's references, and a
+    // sample position computed without paying for its cycle walks.
+    let key = fullest_key();
+    let src = shader::trace_source(&key, None);
+    for (from, to) in [
+        ("charge(2u + n.count)", "charge(2u)"),
+        ("charge(sample_cost)", "!suspended"),
+    ] {
+        let unpaid = src.replace(from, to);
+        assert_ne!(unpaid, src, "{from}");
+        let e = check_charges(&key, &unpaid).unwrap_err();
+        assert!(e.contains("not paid for"), "{from}: {e}");
+    }
 }
 
 #[test]

@@ -21,8 +21,9 @@
 //! - The + 1 of a loop L nested in a loop P happens once per iteration of P, and is paid by a
 //!   lane running that iteration of P (its weight counts L); if no lane runs it, that pass of P
 //!   is itself the + 1 of P, paid further out, which counted L too (at any depth).
-//! - What is left are the loops of the entry point outside every paid loop: their passes are
-//!   bounded by the stack sizes ([`slack`]).
+//! - What is left are the loops of the entry point outside every paid loop, and the last,
+//!   masked pass of the step loop itself with one pass of each loop inside it: their counts
+//!   are bounded by the stack sizes and STEP_WEIGHT ([`slack`]).
 //!
 //! So a per-lane budget of (cap / 2 - slack) / lanes keeps a vector at half the cap. The counts
 //! are those of the loop statements of the WGSL source, which tests/shader_structure.rs reads
@@ -62,11 +63,12 @@ pub fn bvh_stack(key: &ShaderKey) -> u32 {
 }
 
 /// Vector counts from loops no lane pays for: the two loops of the sample grid (at most three
-/// passes each), the step loop's last pass, and the loops that load and save the pending-ray
-/// and BVH stacks (each at most its size + 1).
+/// passes each), the step loop's last pass (when the last lanes leave, the vector still runs
+/// its body masked, and with it one pass of every loop inside: STEP_WEIGHT), and the loops
+/// that load and save the pending-ray and BVH stacks (each at most its size + 1).
 pub fn slack(key: &ShaderKey) -> u32 {
     let stacks = (key.stack_size + 1) + (bvh_stack(key) + 1);
-    2 * 3 + 1 + 2 * stacks
+    2 * 3 + weights(key).0 + 2 * stacks
 }
 
 /// The budget of one invocation on an adapter whose loop limiter ends a vector of `lanes`
@@ -144,7 +146,7 @@ mod tests {
     }
 
     #[test]
-    fn a_vector_of_budgets_stays_under_half_the_cap() {
+    fn the_budget_leaves_room_for_real_work() {
         let key = ShaderKey::all(&[1, 65]).into_iter().last().expect("keys");
         for lanes in [1, 4, 8, 16] {
             let b = lane_budget(&key, 65535, lanes);

@@ -346,7 +346,9 @@ impl GpuRenderer {
         let fault = Fault::from_env();
         let lane_budget = match (fault, self.budget_override, loop_cap) {
             (Some(Fault::UnboundedLoops { .. }), _, _) => u32::MAX,
-            (_, Some(b), _) => b,
+            // A chosen budget, never above what the adapter's cap allows.
+            (_, Some(b), Some(cap)) => b.min(budget::lane_budget(key, cap, lanes)),
+            (_, Some(b), None) => b,
             (_, None, Some(cap)) => budget::lane_budget(key, cap, lanes),
             (_, None, None) => budget::UNCAPPED_BUDGET,
         }

@@ -14,10 +14,11 @@ use whitted::{GpuRenderer, Image, Scene};
 /// total-internal-reflection boundary.
 pub const MIN_SHARE_WITHIN_1_255: f64 = 0.999;
 
-/// The largest relative difference between the CPU's and the GPU's ray counts: f32 and f64
-/// put a few shadow rays and secondary rays on different sides of an edge (the most measured
-/// on a legitimate render is 0.024%, a fresnel glass mesh at 256x256); a ray lost to a loop
-/// cap showed as 0.08% and more.
+/// The largest relative difference between the CPU's and the GPU's ray counts on the parity
+/// scenes: f32 and f64 put a few shadow rays and secondary rays on different sides of an edge
+/// (the most measured on these scenes is 0.0195%, the mirror chain; generated glass clouds go
+/// to 0.055%, tests/gpu_properties.rs). Rays lost to llvmpipe's loop cap showed as -0.069% (a
+/// glass mesh at 256x256) to -50%.
 pub const MAX_RAY_DIFF: f64 = 0.0005;
 
 /// Asserts that the two backends traced the same rays, up to [`MAX_RAY_DIFF`].
