@@ -75,6 +75,7 @@ struct Timed {
     first_ms: f64,
     median_ms: f64,
     rays: u64,
+    loops: u64,
 }
 
 /// Times renders: the warm-up and the median, each without the scene's preparation (BVH build
@@ -100,6 +101,7 @@ fn timed(runs: usize, mut render: impl FnMut() -> Result<(Image, RenderStats)>) 
         first_ms,
         median_ms,
         rays: stats.rays,
+        loops: stats.loops,
     })
 }
 
@@ -364,9 +366,11 @@ pub fn plot(rows: &[Row]) -> Image {
     out
 }
 
-/// One size of the scaling run.
+/// One mesh scene of the scaling or meshes run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ScaleRow {
+    /// The mesh and its material.
+    pub name: String,
     /// Triangles in the mesh.
     pub triangles: usize,
     /// Time to build the BVH, in milliseconds.
@@ -381,6 +385,10 @@ pub struct ScaleRow {
     pub rays: u64,
     /// GPU memory the scene takes (triangles, BVH nodes and references), per triangle.
     pub gpu_bytes_per_triangle: f64,
+    /// The GPU's loop budget spent per ray ([`RenderStats::loops`]): traversal work per ray.
+    pub loops_per_ray: f64,
+    /// Share of pixels where the GPU image is more than 1/255 off the CPU's.
+    pub over_1_255: f64,
 }
 
 /// A torus of about `triangles` triangles on a floor, lit, seen at `width` x `height`.
@@ -421,32 +429,121 @@ pub fn scaling(
     let mut rows = Vec::new();
     for &n in counts {
         let s = mesh_scene(n, options.width, options.height);
-        let t = Instant::now();
-        let bvh = crate::bvh::Bvh::build(&s.objects);
-        let build_ms = t.elapsed().as_secs_f64() * 1e3;
-        drop(bvh);
-        let t = Instant::now();
-        let packed = crate::layout::pack(&s)?;
-        let pack_ms = t.elapsed().as_secs_f64() * 1e3;
-        let tris = packed.triangles.len();
-        let bytes = std::mem::size_of_val(packed.triangles.as_slice())
-            + std::mem::size_of_val(packed.nodes.as_slice())
-            + std::mem::size_of_val(packed.refs.as_slice());
-        let g = timed(options.runs, || {
-            gpu.render_with(&s, ShaderChoice::Auto, &|_, _| {})
-        })?;
-        let c = timed(options.runs.min(3), || cpu::render(&s))?;
-        let row = ScaleRow {
-            triangles: tris,
-            build_ms,
-            pack_ms,
-            gpu_ms: g.median_ms,
-            cpu_ms: c.median_ms,
-            rays: g.rays,
-            gpu_bytes_per_triangle: bytes as f64 / tris.max(1) as f64,
-        };
+        let row = measure_mesh(gpu, "torus", &s, options)?;
         log(&row);
         rows.push(row);
+    }
+    Ok(rows)
+}
+
+/// Times one mesh scene on both backends: BVH build and packing, GPU and CPU render, memory
+/// and traversal work per ray, and the difference of the two images.
+fn measure_mesh(gpu: &GpuRenderer, name: &str, s: &Scene, options: &Options) -> Result<ScaleRow> {
+    let t = Instant::now();
+    let bvh = crate::bvh::Bvh::build(&s.objects);
+    let build_ms = t.elapsed().as_secs_f64() * 1e3;
+    drop(bvh);
+    let t = Instant::now();
+    let packed = crate::layout::pack(s)?;
+    let pack_ms = t.elapsed().as_secs_f64() * 1e3;
+    let tris = packed.triangles.len();
+    let bytes = std::mem::size_of_val(packed.triangles.as_slice())
+        + std::mem::size_of_val(packed.nodes.as_slice())
+        + std::mem::size_of_val(packed.refs.as_slice());
+    let g = timed(options.runs, || {
+        gpu.render_with(s, ShaderChoice::Auto, &|_, _| {})
+    })?;
+    let c = timed(options.runs.min(3), || cpu::render(s))?;
+    let d = crate::image::difference(&c.image, &g.image)?;
+    Ok(ScaleRow {
+        name: name.to_string(),
+        triangles: tris,
+        build_ms,
+        pack_ms,
+        gpu_ms: g.median_ms,
+        cpu_ms: c.median_ms,
+        rays: g.rays,
+        gpu_bytes_per_triangle: bytes as f64 / tris.max(1) as f64,
+        loops_per_ray: g.loops as f64 / g.rays.max(1) as f64,
+        over_1_255: 1.0 - d.share_within_1_255(),
+    })
+}
+
+/// The meshes of `whitted bench --meshes`: shapes with the statistics of real models, at about
+/// 1e4 and 1e5 triangles - a bumpy scan-like sphere, a torus knot, slivers, a dense cluster.
+pub fn bench_meshes() -> Vec<(&'static str, crate::mesh::Triangles)> {
+    use crate::mesh::*;
+    vec![
+        ("bumpy sphere", bumpy_sphere(5)),
+        ("bumpy sphere", bumpy_sphere(6)),
+        ("torus knot", torus_knot(250, 20)),
+        ("torus knot", torus_knot(1250, 40)),
+        ("slivers", slivers(10_000)),
+        ("cluster", cluster(10_000)),
+    ]
+}
+
+/// A mesh (scaled into a ball of radius 0.55 on the floor) in the Cornell box without its
+/// spheres, of `kind` "diffuse", "mirror" or "glass".
+pub fn box_with_mesh(
+    mesh: &crate::mesh::Triangles,
+    kind: &str,
+    width: u32,
+    height: u32,
+) -> Result<Scene> {
+    use crate::{Material, MaterialKind};
+    let mut s = Scene::builtin("cornell")?;
+    s.objects
+        .retain(|o| !matches!(o.shape, Shape::Sphere { .. }));
+    s.render.width = width;
+    s.render.height = height;
+    let (lo, hi) = mesh.iter().flatten().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    let scale = 1.1 / (hi - lo).max_element().max(1e-9);
+    let centre = (lo + hi) * 0.5;
+    let at = DVec3::new(0.0, -1.0 + 0.55 + 0.01, 0.0);
+    let mut m = match kind {
+        "mirror" => Material::new("mesh", MaterialKind::Mirror),
+        "glass" => Material::new(
+            "mesh",
+            MaterialKind::Refractive {
+                ior: 1.5,
+                fresnel: false,
+            },
+        ),
+        _ => Material::new("mesh", MaterialKind::Diffuse),
+    };
+    if kind != "diffuse" {
+        (m.ambient, m.diffuse, m.specular, m.shininess) = (0.0, 0.0, 0.5, 50.0);
+    }
+    let id = s.add_material(m);
+    for t in mesh {
+        s.add_object(
+            Shape::Triangle {
+                vertices: t.map(|p| (p - centre) * scale + at),
+            },
+            id,
+        );
+    }
+    Ok(s)
+}
+
+/// The meshes run: every mesh of [`bench_meshes`] in the box, diffuse, mirror and glass.
+pub fn meshes(
+    gpu: &GpuRenderer,
+    options: &Options,
+    log: &mut dyn FnMut(&ScaleRow),
+) -> Result<Vec<ScaleRow>> {
+    let mut rows = Vec::new();
+    for (name, mesh) in bench_meshes() {
+        for kind in ["diffuse", "mirror", "glass"] {
+            let s = box_with_mesh(&mesh, kind, options.width, options.height)?;
+            let row = measure_mesh(gpu, &format!("{name} {kind}"), &s, options)?;
+            log(&row);
+            rows.push(row);
+        }
     }
     Ok(rows)
 }

@@ -102,6 +102,11 @@ pub struct RenderStats {
     /// GPU dispatches the render took (0 on the CPU): a tile takes one more for each time one
     /// of its pixels ran out of loop budget and had to be resumed.
     pub dispatches: u64,
+    /// The loop budget the GPU's invocations spent, summed (0 on the CPU): a node visit of
+    /// the BVH counts 2 plus the primitives of its leaf, a flat primitive test, a light and a
+    /// step of the ray tree 1 each and more ([`crate::gpu::budget`]); divided by `rays`, the
+    /// traversal work per ray.
+    pub loops: u64,
 }
 
 impl RenderStats {

@@ -75,8 +75,14 @@ struct BenchArgs {
     /// Instead of the families: the scaling run, a mesh of about 1e3, 1e4, 1e5 and 1e6
     /// triangles (at --width x --height, e.g. 512 x 512) with BVH build time, GPU and CPU
     /// render time and GPU memory per triangle, written to --csv.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "meshes")]
     scaling: bool,
+    /// Instead of the families: meshes with the statistics of real models (a bumpy sphere and
+    /// a torus knot at about 1e4 and 1e5 triangles, 1e4 slivers, a dense cluster of 1e4) in
+    /// the Cornell box, diffuse, mirror and glass: BVH build, GPU memory and loop budget per
+    /// ray, GPU and CPU render time and their image difference, written to --csv.
+    #[arg(long)]
+    meshes: bool,
 }
 
 #[derive(Args)]
@@ -588,7 +594,7 @@ fn bench(args: BenchArgs) -> Result<()> {
     let t = Instant::now();
     let gpu = GpuRenderer::new()?;
     let device_ms = t.elapsed().as_secs_f64() * 1e3;
-    if args.scaling {
+    if args.scaling || args.meshes {
         let options = whitted::bench::Options {
             width: args.width,
             height: args.height,
@@ -596,45 +602,69 @@ fn bench(args: BenchArgs) -> Result<()> {
             reference_samples: 1,
         };
         println!(
-            "scaling on gpu [{}]: {}x{}, 1 sample, median of {} runs",
+            "{} on gpu [{}]: {}x{}, 1 sample, median of {} runs",
+            if args.meshes { "meshes" } else { "scaling" },
             gpu.adapter_summary(),
             args.width,
             args.height,
             args.runs
         );
         println!(
-            "{:>10} {:>10} {:>10} {:>10} {:>10} {:>10} {:>12}",
-            "triangles", "build ms", "pack ms", "gpu ms", "cpu ms", "gpu Mray/s", "gpu B/tri"
+            "{:<22} {:>9} {:>8} {:>8} {:>9} {:>9} {:>7} {:>10} {:>9} {:>10} {:>7}",
+            "mesh",
+            "triangles",
+            "build ms",
+            "pack ms",
+            "gpu ms",
+            "cpu ms",
+            "gpu/cpu",
+            "gpu Mray/s",
+            "B/tri",
+            "loops/ray",
+            ">1/255"
         );
-        let rows = whitted::bench::scaling(
-            &gpu,
-            &[1_000, 10_000, 100_000, 1_000_000],
-            &options,
-            &mut |r| {
-                println!(
-                    "{:>10} {:>10.1} {:>10.1} {:>10.1} {:>10.1} {:>10.2} {:>12.1}",
-                    r.triangles,
-                    r.build_ms,
-                    r.pack_ms,
-                    r.gpu_ms,
-                    r.cpu_ms,
-                    r.rays as f64 / (r.gpu_ms * 1e-3) / 1e6,
-                    r.gpu_bytes_per_triangle
-                )
-            },
-        )?;
-        let mut csv =
-            String::from("triangles,build_ms,pack_ms,gpu_ms,cpu_ms,rays,gpu_bytes_per_triangle\n");
+        let mut print = |r: &whitted::bench::ScaleRow| {
+            println!(
+                "{:<22} {:>9} {:>8.1} {:>8.1} {:>9.1} {:>9.1} {:>7.2} {:>10.2} {:>9.1} {:>10.1} {:>6.2}%",
+                r.name,
+                r.triangles,
+                r.build_ms,
+                r.pack_ms,
+                r.gpu_ms,
+                r.cpu_ms,
+                r.cpu_ms / r.gpu_ms.max(1e-9),
+                r.rays as f64 / (r.gpu_ms * 1e-3) / 1e6,
+                r.gpu_bytes_per_triangle,
+                r.loops_per_ray,
+                100.0 * r.over_1_255
+            )
+        };
+        let rows = if args.meshes {
+            whitted::bench::meshes(&gpu, &options, &mut print)?
+        } else {
+            whitted::bench::scaling(
+                &gpu,
+                &[1_000, 10_000, 100_000, 1_000_000],
+                &options,
+                &mut print,
+            )?
+        };
+        let mut csv = String::from(
+            "mesh,triangles,build_ms,pack_ms,gpu_ms,cpu_ms,rays,gpu_bytes_per_triangle,loops_per_ray,share_over_1_255\n",
+        );
         for r in &rows {
             csv.push_str(&format!(
-                "{},{:.2},{:.2},{:.2},{:.2},{},{:.2}\n",
+                "{},{},{:.2},{:.2},{:.2},{:.2},{},{:.2},{:.2},{:.6}\n",
+                r.name,
                 r.triangles,
                 r.build_ms,
                 r.pack_ms,
                 r.gpu_ms,
                 r.cpu_ms,
                 r.rays,
-                r.gpu_bytes_per_triangle
+                r.gpu_bytes_per_triangle,
+                r.loops_per_ray,
+                r.over_1_255
             ));
         }
         whitted::image::write_atomically(&args.csv, csv.as_bytes())?;

@@ -152,6 +152,104 @@ pub fn torus_with(n: usize) -> Triangles {
     torus(1.0, 0.35, side * 2, side.div_ceil(2).max(3))
 }
 
+/// An icosphere of `20 * 4^subdivisions` triangles with its vertices moved along their radius
+/// by a smooth bumpy field (up to 17%): a closed, lumpy body like a scan, wound outwards.
+pub fn bumpy_sphere(subdivisions: u32) -> Triangles {
+    let bump = |p: DVec3| {
+        let r = 1.0
+            + 0.12 * (5.0 * p.x).sin() * (4.0 * p.y + 1.0).sin() * (6.0 * p.z).sin()
+            + 0.05 * (13.0 * p.x + 7.0 * p.y).sin();
+        p * r
+    };
+    icosphere(subdivisions)
+        .into_iter()
+        .map(|t| t.map(bump))
+        .collect()
+}
+
+/// A (2, 3) torus knot: a tube of radius 0.12 around the curve, `nu` segments along it and `nv`
+/// around, `2 * nu * nv` triangles, closed (vertices computed once per grid point).
+pub fn torus_knot(nu: u32, nv: u32) -> Triangles {
+    let (nu, nv) = (nu.max(8), nv.max(3));
+    let curve = |t: f64| {
+        let (p, q) = (2.0, 3.0);
+        let r = 0.6 + 0.25 * (q * t).cos();
+        DVec3::new(r * (p * t).cos(), 0.25 * (q * t).sin(), r * (p * t).sin())
+    };
+    let tau = std::f64::consts::TAU;
+    let grid: Vec<Vec<DVec3>> = (0..nu)
+        .map(|i| {
+            let t = i as f64 / nu as f64 * tau;
+            let c = curve(t);
+            // A frame from the tangent and the direction to the next-but-one point.
+            let tangent = (curve(t + 1e-4) - curve(t - 1e-4)).normalize();
+            let n = tangent.cross(DVec3::Y).normalize();
+            let b = tangent.cross(n);
+            (0..nv)
+                .map(|j| {
+                    let a = j as f64 / nv as f64 * tau;
+                    c + 0.12 * (a.cos() * n + a.sin() * b)
+                })
+                .collect()
+        })
+        .collect();
+    let at = |i: u32, j: u32| grid[(i % nu) as usize][(j % nv) as usize];
+    let mut tris = Triangles::with_capacity((2 * nu * nv) as usize);
+    for i in 0..nu {
+        for j in 0..nv {
+            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+            tris.push([a, b, c]);
+            tris.push([a, c, d]);
+        }
+    }
+    // Wind outwards: the tube's orientation depends on the frame, so flip every triangle if the
+    // signed volume of the closed surface comes out negative.
+    if signed_volume(&tris) < 0.0 {
+        for t in &mut tris {
+            t.swap(1, 2);
+        }
+    }
+    tris
+}
+
+/// The volume a closed mesh encloses, positive when it is wound outwards.
+pub fn signed_volume(tris: &Triangles) -> f64 {
+    tris.iter().map(|[a, b, c]| a.dot(b.cross(*c))).sum::<f64>() / 6.0
+}
+
+/// A cylinder (radius 0.5, height 1.2, open ends) of `n` triangles in one ring of `n / 2`
+/// segments: every triangle 1.2 long and about 2 pi 0.5 / (n / 2) wide, the slivers of a badly
+/// meshed lathe model, whose boxes are long and mostly empty.
+pub fn slivers(n: usize) -> Triangles {
+    let segments = (n / 2).max(3);
+    let at = |i: usize, y: f64| {
+        let a = (i % segments) as f64 / segments as f64 * std::f64::consts::TAU;
+        DVec3::new(0.5 * a.cos(), y, 0.5 * a.sin())
+    };
+    (0..segments)
+        .flat_map(|i| {
+            let (a, b, c, d) = (at(i, -0.6), at(i + 1, -0.6), at(i + 1, 0.6), at(i, 0.6));
+            [[a, c, b], [a, d, c]]
+        })
+        .collect()
+}
+
+/// `n` small triangles packed in a ball of radius 0.25: a dense cluster beside empty space.
+pub fn cluster(n: usize) -> Triangles {
+    (0..n)
+        .map(|i| {
+            let h = |k: u32| crate::sample::pcg_hash(i as u32 * 4 + k) as f64 / u32::MAX as f64;
+            let c = DVec3::new(h(0) - 0.5, h(1) - 0.5, h(2) - 0.5) * 0.5;
+            let s = 0.02 + 0.02 * h(3);
+            [
+                c,
+                c + DVec3::new(s, 0.0, 0.0),
+                c + DVec3::new(0.0, s, s * 0.5),
+            ]
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -186,6 +284,16 @@ mod tests {
         let t = torus(1.0, 0.3, 24, 12);
         assert_eq!(t.len(), 2 * 24 * 12);
         assert_closed(&t);
+        let b = bumpy_sphere(2);
+        assert_eq!(b.len(), 320);
+        assert_closed(&b);
+        let k = torus_knot(60, 8);
+        assert_eq!(k.len(), 2 * 60 * 8);
+        assert_closed(&k);
+        assert!(signed_volume(&k) > 0.0 && signed_volume(&b) > 0.0);
+        assert!((signed_volume(&icosphere(4)) - 4.0 / 3.0 * std::f64::consts::PI).abs() < 0.05);
+        assert_eq!(slivers(100).len(), 100);
+        assert_eq!(cluster(100).len(), 100);
         assert!((torus_with(10_000).len() as f64 / 10_000.0 - 1.0).abs() < 0.1);
     }
 

@@ -328,3 +328,46 @@ fn bench_writes_the_table_the_csv_and_the_plot() {
     assert_eq!(plot.width, 1000);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn bench_meshes_writes_a_row_per_mesh_and_material() {
+    if std::env::var("WHITTED_SKIP_GPU").as_deref() == Ok("1") {
+        eprintln!("bench_meshes: skipped (WHITTED_SKIP_GPU=1)");
+        return;
+    }
+    let dir = temp_dir("bench-meshes");
+    let csv = dir.join("m.csv");
+    let o = whitted(&[
+        "bench",
+        "--meshes",
+        "--width",
+        "9",
+        "--height",
+        "8",
+        "--runs",
+        "1",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("loops/ray"), "{out}");
+    let table = std::fs::read_to_string(&csv).unwrap();
+    let lines: Vec<&str> = table.lines().collect();
+    assert!(lines[0].starts_with("mesh,triangles,build_ms"), "{table}");
+    // Six meshes, three materials each.
+    assert_eq!(lines.len() - 1, 18, "{table}");
+    for kind in ["diffuse", "mirror", "glass"] {
+        assert!(
+            table.contains(&format!("torus knot {kind},100010,")),
+            "{table}"
+        );
+    }
+    // Every row traced rays and measured traversal work.
+    for l in &lines[1..] {
+        let f: Vec<&str> = l.split(',').collect();
+        assert!(f[6].parse::<u64>().unwrap() > 0, "{l}");
+        assert!(f[8].parse::<f64>().unwrap() > 1.0, "{l}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

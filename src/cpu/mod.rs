@@ -80,6 +80,7 @@ pub fn render_with_progress(
         setup: std::time::Duration::ZERO,
         build,
         dispatches: 0,
+        loops: 0,
     };
     Ok((image, stats))
 }

@@ -248,6 +248,7 @@ impl GpuRenderer {
                 setup: setup + run.setup,
                 build,
                 dispatches: run.dispatches,
+                loops: run.loops,
             },
         ))
     }
@@ -499,6 +500,7 @@ impl GpuRenderer {
             .collect();
         let mut next_tile = 0usize;
         let mut dispatches = 0u64;
+        let mut loops = 0u64;
         // A tile whose pixels are not all done goes on in its slot, whose output and resume
         // records it needs: `resume[slot]` holds it until then.
         let mut resume: Vec<Option<Work>> = vec![None; in_flight_max];
@@ -594,6 +596,7 @@ impl GpuRenderer {
                     }
                     rays += o.rays as u64;
                     done += o.done as u64;
+                    loops += o.loops as u64;
                     if o.lost > 0 && checked {
                         return Err(Error::Gpu(format!(
                             "the GPU gave up rays of pixel ({}, {}) (a full ray or BVH stack, or \
@@ -646,6 +649,7 @@ impl GpuRenderer {
             rays,
             setup: resumable_setup,
             dispatches,
+            loops,
         })
     }
 
@@ -823,6 +827,7 @@ struct Run {
     /// Time spent compiling the resumable variant.
     setup: Duration,
     dispatches: u64,
+    loops: u64,
 }
 
 /// One dispatch's share of a render: a tile, first dispatched or resumed.
