@@ -83,6 +83,11 @@ struct BenchArgs {
     /// ray, GPU and CPU render time and their image difference, written to --csv.
     #[arg(long)]
     meshes: bool,
+    /// With --meshes: also write each scene into a folder of this one (an OBJ file per
+    /// material and scene.json), for another renderer to render the same scenes
+    /// (tests/peers/mitsuba_whitted.py).
+    #[arg(long, value_name = "DIR", requires = "meshes")]
+    export: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -617,7 +622,7 @@ fn bench(args: BenchArgs) -> Result<()> {
             "pack ms",
             "gpu ms",
             "cpu ms",
-            "gpu/cpu",
+            "speedup",
             "gpu Mray/s",
             "B/tri",
             "loops/ray",
@@ -640,7 +645,7 @@ fn bench(args: BenchArgs) -> Result<()> {
             )
         };
         let rows = if args.meshes {
-            whitted::bench::meshes(&gpu, &options, &mut print)?
+            whitted::bench::meshes(&gpu, &options, args.export.as_deref(), &mut print)?
         } else {
             whitted::bench::scaling(
                 &gpu,
