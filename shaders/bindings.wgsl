@@ -28,7 +28,10 @@ fn light_at(i: u32) -> Light {
 //#endif
 //#if BVH
 @group(0) @binding(7) var<storage, read> bvh_nodes: array<BvhNode>;
+//#if SPHERES
+// With spheres in the tree a leaf names its primitives here; triangles alone need no list.
 @group(0) @binding(8) var<storage, read> bvh_refs: array<u32>;
+//#endif
 //#endif
 //#endif
 // One entry per pixel of the tile.

@@ -279,7 +279,13 @@ fn bvh_query(any_hit: bool) -> bool {
         var descend = false;
         if n.count > 0u {
             for (var i = n.first; i < n.first + n.count; i++) {
+//#if SPHERES
                 let r = bvh_refs[i];
+//#else
+                // Triangles alone are stored in the order the leaves name them (src/layout.rs):
+                // the reference is the index, and no load is needed.
+                let r = i;
+//#endif
                 let t = hit_ref(r, q_o, q_d, sh, q_best.t);
                 if t > 0.0 {
                     if any_hit {
@@ -303,12 +309,13 @@ fn bvh_query(any_hit: bool) -> bool {
             let b = bvh_nodes[n.first + 1u];
             let ta = box_hit(a.min, a.max, q_o, q_d, inv, q_best.t);
             let tb = box_hit(b.min, b.max, q_o, q_d, inv, q_best.t);
+            let first = n.first;
             if ta >= 0.0 && tb >= 0.0 {
-                var near = n.first;
-                var far = n.first + 1u;
+                var near = first;
+                var far = first + 1u;
                 if tb < ta {
-                    near = n.first + 1u;
-                    far = n.first;
+                    near = first + 1u;
+                    far = first;
                 }
                 if bsp < BVH_STACK {
                     bstack[bsp] = far;
@@ -320,10 +327,10 @@ fn bvh_query(any_hit: bool) -> bool {
                 q_node = near;
                 descend = true;
             } else if ta >= 0.0 {
-                q_node = n.first;
+                q_node = first;
                 descend = true;
             } else if tb >= 0.0 {
-                q_node = n.first + 1u;
+                q_node = first + 1u;
                 descend = true;
             }
         }

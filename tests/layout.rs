@@ -293,6 +293,15 @@ fn keys_follow_the_scene() {
 }
 
 #[test]
+fn a_tree_of_triangles_alone_names_them_in_storage_order() {
+    // The shader reads no reference list for such a tree: leaf slot i is triangle i.
+    let s = whitted::bench::mesh_scene(2_000, 8, 8);
+    let p = layout::pack(&s).unwrap();
+    assert!(p.spheres.is_empty() && !p.nodes.is_empty());
+    assert!(p.refs.iter().enumerate().all(|(i, &r)| r == i as u32));
+}
+
+#[test]
 fn packing_is_camera_relative_in_f64() {
     let s = whitted::Scene::builtin("cornell").unwrap();
     let near = layout::pack(&s).unwrap();

@@ -454,7 +454,9 @@ impl GpuRenderer {
             }
             if key.bvh.is_some() {
                 buffers.push((7, self.storage("BVH nodes", &or_one(&p.nodes))?));
-                buffers.push((8, self.storage("BVH references", &or_one(&p.refs))?));
+                if key.spheres {
+                    buffers.push((8, self.storage("BVH references", &or_one(&p.refs))?));
+                }
             }
         }
         // Dispatches in flight: on a GPU two, so that one runs while the previous one's results
