@@ -391,6 +391,29 @@ pub struct ScaleRow {
     pub over_1_255: f64,
 }
 
+/// The rows of the scaling or meshes run as CSV, one line per scene under a header.
+pub fn scale_csv(rows: &[ScaleRow]) -> String {
+    let mut csv = String::from(
+        "mesh,triangles,build_ms,pack_ms,gpu_ms,cpu_ms,rays,gpu_bytes_per_triangle,loops_per_ray,share_over_1_255\n",
+    );
+    for r in rows {
+        csv.push_str(&format!(
+            "{},{},{:.2},{:.2},{:.2},{:.2},{},{:.2},{:.2},{:.6}\n",
+            r.name,
+            r.triangles,
+            r.build_ms,
+            r.pack_ms,
+            r.gpu_ms,
+            r.cpu_ms,
+            r.rays,
+            r.gpu_bytes_per_triangle,
+            r.loops_per_ray,
+            r.over_1_255
+        ));
+    }
+    csv
+}
+
 /// A torus of about `triangles` triangles on a floor, lit, seen at `width` x `height`.
 pub fn mesh_scene(triangles: usize, width: u32, height: u32) -> Scene {
     use crate::{Light, Material, MaterialKind};

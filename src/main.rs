@@ -654,24 +654,7 @@ fn bench(args: BenchArgs) -> Result<()> {
                 &mut print,
             )?
         };
-        let mut csv = String::from(
-            "mesh,triangles,build_ms,pack_ms,gpu_ms,cpu_ms,rays,gpu_bytes_per_triangle,loops_per_ray,share_over_1_255\n",
-        );
-        for r in &rows {
-            csv.push_str(&format!(
-                "{},{},{:.2},{:.2},{:.2},{:.2},{},{:.2},{:.2},{:.6}\n",
-                r.name,
-                r.triangles,
-                r.build_ms,
-                r.pack_ms,
-                r.gpu_ms,
-                r.cpu_ms,
-                r.rays,
-                r.gpu_bytes_per_triangle,
-                r.loops_per_ray,
-                r.over_1_255
-            ));
-        }
+        let csv = whitted::bench::scale_csv(&rows);
         whitted::image::write_atomically(&args.csv, csv.as_bytes())?;
         println!("wrote {}", args.csv.display());
         return Ok(());

@@ -133,8 +133,15 @@ pub fn torus(major: f64, minor: f64, nu: u32, nv: u32) -> Triangles {
     let grid: Vec<Vec<DVec3>> = (0..nu)
         .map(|i| (0..nv).map(|j| point(i, j)).collect())
         .collect();
-    let at = |i: u32, j: u32| grid[(i % nu) as usize][(j % nv) as usize];
-    let mut tris = Triangles::with_capacity((2 * nu * nv) as usize);
+    closed_grid(&grid)
+}
+
+/// The triangles of a grid of points closed in both directions (a torus-like surface), two per
+/// cell; every vertex is one grid point, so neighbouring cells share their edges exactly.
+fn closed_grid(grid: &[Vec<DVec3>]) -> Triangles {
+    let (nu, nv) = (grid.len(), grid.first().map_or(0, Vec::len));
+    let at = |i: usize, j: usize| grid[i % nu][j % nv];
+    let mut tris = Triangles::with_capacity(2 * nu * nv);
     for i in 0..nu {
         for j in 0..nv {
             let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
@@ -193,15 +200,7 @@ pub fn torus_knot(nu: u32, nv: u32) -> Triangles {
                 .collect()
         })
         .collect();
-    let at = |i: u32, j: u32| grid[(i % nu) as usize][(j % nv) as usize];
-    let mut tris = Triangles::with_capacity((2 * nu * nv) as usize);
-    for i in 0..nu {
-        for j in 0..nv {
-            let (a, b, c, d) = (at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
-            tris.push([a, b, c]);
-            tris.push([a, c, d]);
-        }
-    }
+    let mut tris = closed_grid(&grid);
     // Wind outwards: the tube's orientation depends on the frame, so flip every triangle if the
     // signed volume of the closed surface comes out negative.
     if signed_volume(&tris) < 0.0 {
