@@ -470,9 +470,15 @@ fn measure_mesh(gpu: &GpuRenderer, name: &str, s: &Scene, options: &Options) -> 
     let packed = crate::layout::pack(s)?;
     let pack_ms = t.elapsed().as_secs_f64() * 1e3;
     let tris = packed.triangles.len();
+    // A tree of triangles alone binds no reference list (the leaf slot is the triangle).
+    let refs = if packed.spheres.is_empty() {
+        0
+    } else {
+        std::mem::size_of_val(packed.refs.as_slice())
+    };
     let bytes = std::mem::size_of_val(packed.triangles.as_slice())
         + std::mem::size_of_val(packed.nodes.as_slice())
-        + std::mem::size_of_val(packed.refs.as_slice());
+        + refs;
     let g = timed(options.runs, || {
         gpu.render_with(s, ShaderChoice::Auto, &|_, _| {})
     })?;
