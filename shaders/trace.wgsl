@@ -81,7 +81,7 @@ fn pending() -> bool {
 //#endif
 
 // The phases of a ray's evaluation, in the order one step runs them.
-const PHASE_NEXT: u32 = 0u;    // pop the next pending ray, or end the sample
+const PHASE_NEXT: u32 = 0u;    // pop the next pending ray
 const PHASE_CAMERA: u32 = 1u;  // begin the next sample with its camera ray, or finish
 const PHASE_CLOSEST: u32 = 2u; // the current ray's closest-hit query
 const PHASE_LIGHTS: u32 = 3u;  // the hit's local light, a shadow query per light; then spawn
@@ -114,6 +114,20 @@ var<private> shadow_o: vec3<f32>;
 // The next light to shade, and whether its shadow query has begun.
 var<private> light: u32;
 var<private> light_open: bool;
+
+// After a ray: the next pending one, or, when the tree is done, the end of the sample (in the
+// same step, so that no step is spent on the transition alone).
+fn ray_done() {
+    if pending() {
+        phase = PHASE_NEXT;
+        return;
+    }
+    sum += color;
+    done += 1u;
+    rays_done = rays;
+    sample += 1u;
+    phase = select(PHASE_CAMERA, PHASE_DONE, sample >= params.sample_start + params.sample_count);
+}
 
 fn begin_ray(r: Pending) {
     ray = r;
@@ -379,15 +393,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             break;
         }
         if phase == PHASE_NEXT {
-            if pending() {
-                begin_ray(pop());
-            } else {
-                sum += color;
-                done += 1u;
-                rays_done = rays;
-                sample += 1u;
-                phase = PHASE_CAMERA;
-            }
+            begin_ray(pop());
         }
         if phase == PHASE_CAMERA {
             if sample >= end {
@@ -407,7 +413,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             if closest_query() {
                 if q_best.prim == PRIM_NONE {
                     color += ray.weight * params.background;
-                    phase = PHASE_NEXT;
+                    ray_done();
                 } else {
                     shade_begin();
                 }
@@ -417,7 +423,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             let m = material_at(hit_mat);
             if shade_lights(m) {
                 spawn(m);
-                phase = PHASE_NEXT;
+                ray_done();
             }
         }
     }
