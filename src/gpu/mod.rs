@@ -275,12 +275,13 @@ impl GpuRenderer {
 
     fn compile(&self, label: &str, source: String) -> Result<wgpu::ComputePipeline> {
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = self
-            .device
-            .create_shader_module(wgpu::ShaderModuleDescriptor {
+        let module = trusted_module(
+            &self.device,
+            wgpu::ShaderModuleDescriptor {
                 label: Some(label),
                 source: wgpu::ShaderSource::Wgsl(source.into()),
-            });
+            },
+        );
         let pipeline = self
             .device
             .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -887,6 +888,24 @@ impl Output {
             staging: make(wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST),
         }
     }
+}
+
+/// A shader module of ours, compiled without the loop counter that wgpu otherwise adds to every
+/// loop (`force_loop_bounding`; measured: 2-7% of the GPU time on the mesh bench, 5 ms of the
+/// Cornell box's shader compilation), every other check kept (bounds checks off measured no
+/// faster).
+#[allow(unsafe_code)]
+fn trusted_module(
+    device: &wgpu::Device,
+    desc: wgpu::ShaderModuleDescriptor<'_>,
+) -> wgpu::ShaderModule {
+    let mut checks = wgpu::ShaderRuntimeChecks::checked();
+    checks.force_loop_bounding = false;
+    // SAFETY: wgpu requires that no loop of the shader runs for ever. Every loop of the trace
+    // shader pays from a finite budget before each iteration (src/gpu/budget.rs; checked in
+    // naga's IR by tests/shader_structure.rs) or has a static bound (the sample position's
+    // cycle walks, its grid, the stack copies); the samples shader has only those walks.
+    unsafe { device.create_shader_module_trusted(desc, checks) }
 }
 
 /// The tile a dispatch covers when each pixel costs `work` loop iterations: whole rows where
