@@ -28,7 +28,8 @@ struct Pending {
 // along a deep path can overflow f32, and an infinite weight times a zero colour would be NaN;
 // such a ray is dropped), and not below min_weight (the same rule as src/cpu/mod.rs).
 fn traced(w: vec3<f32>) -> bool {
-    let heavy = params.min_weight == 0.0 || max(w.x, max(w.y, w.z)) >= params.min_weight;
+    let a = abs(w);
+    let heavy = params.min_weight == 0.0 || max(a.x, max(a.y, a.z)) >= params.min_weight;
     return all(abs(w) < vec3<f32>(T_INF)) && heavy;
 }
 

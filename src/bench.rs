@@ -204,16 +204,27 @@ pub fn run(
         }
 
         // Adaptive tree depth against the full tree (min_weight 0), at the scene's own depth
-        // and at least 8, where trees are worth cutting.
+        // and at least 8, where trees are worth cutting; only on scenes where some weight
+        // falls below 1 (fresnel glass, or a tint under 1), since elsewhere it cuts nothing.
         let mut full = base.clone();
         full.render.max_depth = full.render.max_depth.max(8);
+        let cuttable = full.materials.iter().any(|m| match m.kind {
+            crate::MaterialKind::Diffuse => false,
+            crate::MaterialKind::Refractive { fresnel: true, .. } => true,
+            _ => m.tint.abs().max_element() < 1.0,
+        });
         let (uncut, _) = cpu::render(&full)?;
-        for (label, w) in [
-            ("0", 0.0),
-            ("1/1024", 1.0 / 1024.0),
-            ("1/255", 1.0 / 255.0),
-            ("1/64", 1.0 / 64.0),
-        ] {
+        let weights: &[(&str, f64)] = if cuttable {
+            &[
+                ("0", 0.0),
+                ("1/1024", 1.0 / 1024.0),
+                ("1/255", 1.0 / 255.0),
+                ("1/64", 1.0 / 64.0),
+            ]
+        } else {
+            &[]
+        };
+        for &(label, w) in weights {
             let mut s = full.clone();
             s.render.min_weight = w;
             let config = format!("min_weight {label}");
@@ -498,8 +509,9 @@ fn measure_mesh(gpu: &GpuRenderer, name: &str, s: &Scene, options: &Options) -> 
     })
 }
 
-/// The meshes of `whitted bench --meshes`: shapes with the statistics of real models, at about
-/// 1e4 and 1e5 triangles - a bumpy scan-like sphere, a torus knot, slivers, a dense cluster.
+/// The meshes of `whitted bench --meshes`: shapes with the statistics of real models - a bumpy
+/// scan-like sphere of 2e4 and 8e4 triangles, a torus knot of 1e4 and 1e5, 1e4 slivers, a dense
+/// cluster of 1e4.
 pub fn bench_meshes() -> Vec<(&'static str, crate::mesh::Triangles)> {
     use crate::mesh::*;
     vec![
@@ -512,8 +524,8 @@ pub fn bench_meshes() -> Vec<(&'static str, crate::mesh::Triangles)> {
     ]
 }
 
-/// A mesh (scaled into a ball of radius 0.55 on the floor) in the Cornell box without its
-/// spheres, of `kind` "diffuse", "mirror" or "glass".
+/// A mesh (scaled so that its bounding box's longest side is 1.1, resting on the floor) in the
+/// Cornell box without its spheres, of `kind` "diffuse", "mirror" or "glass".
 pub fn box_with_mesh(
     mesh: &crate::mesh::Triangles,
     kind: &str,
@@ -616,13 +628,13 @@ pub fn export(s: &Scene, dir: &std::path::Path) -> Result<()> {
             continue;
         }
         crate::image::write_atomically(&dir.join(format!("m{i}.obj")), objs[i].as_bytes())?;
-        let (kind, ior) = match m.kind {
-            crate::MaterialKind::Diffuse => ("diffuse", 1.0),
-            crate::MaterialKind::Mirror => ("mirror", 1.0),
-            crate::MaterialKind::Refractive { ior, .. } => ("refractive", ior),
+        let (kind, ior, fresnel) = match m.kind {
+            crate::MaterialKind::Diffuse => ("diffuse", 1.0, false),
+            crate::MaterialKind::Mirror => ("mirror", 1.0, false),
+            crate::MaterialKind::Refractive { ior, fresnel } => ("refractive", ior, fresnel),
         };
         materials.push(format!(
-            "{{\"file\": \"m{i}.obj\", \"kind\": \"{kind}\", \"color\": {}, \"ambient\": {}, \"diffuse\": {}, \"specular\": {}, \"shininess\": {}, \"tint\": {}, \"ior\": {ior}, \"shadow\": {}}}",
+            "{{\"file\": \"m{i}.obj\", \"kind\": \"{kind}\", \"color\": {}, \"ambient\": {}, \"diffuse\": {}, \"specular\": {}, \"shininess\": {}, \"tint\": {}, \"ior\": {ior}, \"fresnel\": {fresnel}, \"shadow\": {}}}",
             v(m.color),
             m.ambient,
             m.diffuse,
@@ -645,11 +657,12 @@ pub fn export(s: &Scene, dir: &std::path::Path) -> Result<()> {
         .collect();
     let (c, r) = (&s.camera, &s.render);
     let json = format!(
-        "{{\"width\": {}, \"height\": {}, \"samples\": {}, \"max_depth\": {}, \"ambient\": {}, \"background\": {},\n \"camera\": {{\"position\": {}, \"look_at\": {}, \"up\": {}, \"fov\": {}}},\n \"lights\": [{}],\n \"materials\": [\n  {}\n ]}}\n",
+        "{{\"width\": {}, \"height\": {}, \"samples\": {}, \"max_depth\": {}, \"min_weight\": {}, \"ambient\": {}, \"background\": {},\n \"camera\": {{\"position\": {}, \"look_at\": {}, \"up\": {}, \"fov\": {}}},\n \"lights\": [{}],\n \"materials\": [\n  {}\n ]}}\n",
         r.width,
         r.height,
         r.samples,
         r.max_depth,
+        r.min_weight,
         v(r.ambient),
         v(r.background),
         v(c.position),

@@ -77,8 +77,8 @@ struct BenchArgs {
     /// render time and GPU memory per triangle, written to --csv.
     #[arg(long, conflicts_with = "meshes")]
     scaling: bool,
-    /// Instead of the families: meshes with the statistics of real models (a bumpy sphere and
-    /// a torus knot at about 1e4 and 1e5 triangles, 1e4 slivers, a dense cluster of 1e4) in
+    /// Instead of the families: meshes with the statistics of real models (a bumpy sphere of 2e4
+    /// and 8e4 triangles, a torus knot of 1e4 and 1e5, 1e4 slivers, a dense cluster of 1e4) in
     /// the Cornell box, diffuse, mirror and glass: BVH build, GPU memory and loop budget per
     /// ray, GPU and CPU render time and their image difference, written to --csv.
     #[arg(long)]
@@ -192,7 +192,7 @@ struct Overrides {
     #[arg(long, value_parser = clap::value_parser!(u32).range(0..=limits::MAX_DEPTH as i64))]
     max_depth: Option<u32>,
     /// Adaptive tree depth: a secondary ray whose weight (the product of the tints and Fresnel
-    /// factors along its path, largest RGB component) is below this is not traced; 0 = off.
+    /// factors along its path, largest RGB magnitude) is below this is not traced; 0 = off.
     #[arg(long, value_name = "W", value_parser = parse_min_weight)]
     min_weight: Option<f64>,
     /// Ray-sphere solver, for measurements: the stable default or the textbook formula.
@@ -214,9 +214,16 @@ enum SphereArg {
 
 fn parse_min_weight(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
-        Ok(w) if w.is_finite() && (0.0..=limits::MAX_RADIOMETRIC).contains(&w) => Ok(w),
+        Ok(w)
+            if w == 0.0
+                || (w.is_finite()
+                    && (f32::MIN_POSITIVE as f64..=limits::MAX_RADIOMETRIC).contains(&w)) =>
+        {
+            Ok(w)
+        }
         _ => Err(format!(
-            "expected a weight from 0 to {:e}, got `{s}`",
+            "expected 0 (off) or a weight from {:e} to {:e}, got `{s}`",
+            f32::MIN_POSITIVE,
             limits::MAX_RADIOMETRIC
         )),
     }

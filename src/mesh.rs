@@ -188,7 +188,7 @@ pub fn torus_knot(nu: u32, nv: u32) -> Triangles {
         .map(|i| {
             let t = i as f64 / nu as f64 * tau;
             let c = curve(t);
-            // A frame from the tangent and the direction to the next-but-one point.
+            // A frame around the tangent: its cross product with +Y, and the third axis.
             let tangent = (curve(t + 1e-4) - curve(t - 1e-4)).normalize();
             let n = tangent.cross(DVec3::Y).normalize();
             let b = tangent.cross(n);
@@ -233,7 +233,7 @@ pub fn slivers(n: usize) -> Triangles {
         .collect()
 }
 
-/// `n` small triangles packed in a ball of radius 0.25: a dense cluster beside empty space.
+/// `n` small triangles packed in a cube of half-width 0.25: a dense cluster beside empty space.
 pub fn cluster(n: usize) -> Triangles {
     (0..n)
         .map(|i| {
@@ -289,7 +289,8 @@ mod tests {
         let k = torus_knot(60, 8);
         assert_eq!(k.len(), 2 * 60 * 8);
         assert_closed(&k);
-        assert!(signed_volume(&k) > 0.0 && signed_volume(&b) > 0.0);
+        // (The knot is flipped until its volume is positive; the bumpy sphere is not.)
+        assert!(signed_volume(&b) > 0.0);
         assert!((signed_volume(&icosphere(4)) - 4.0 / 3.0 * std::f64::consts::PI).abs() < 0.05);
         assert_eq!(slivers(100).len(), 100);
         assert_eq!(cluster(100).len(), 100);

@@ -214,6 +214,8 @@ fn sizes_samples_and_depth_out_of_range_as_flags() {
         ("--samples", "0"),
         ("--samples", "5000"),
         ("--max-depth", "65"),
+        ("--min-weight", "-0.5"),
+        ("--min-weight", "1e-300"),
     ] {
         let arg = format!("{flag}={value}");
         let o = c.run(&["render", &arg, "-o", c.out.to_str().unwrap()], &[]);
@@ -263,6 +265,11 @@ fn min_weight_negative() {
         "[render]\nmin_weight = nan\n[camera]\n",
         Some((2, 14)),
         &["min_weight must be a finite number"],
+    );
+    c.refuses(
+        "[render]\nmin_weight = 1e-300\n[camera]\n",
+        Some((2, 14)),
+        &["min_weight must be 0 (off) or at least 1.1754944e-38, got 1e-300"],
     );
 }
 

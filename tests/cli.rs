@@ -307,25 +307,52 @@ fn bench_writes_the_table_the_csv_and_the_plot() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    for family in [
-        "samples",
-        "depth",
-        "min_weight",
-        "precision",
-        "shader",
-        "numerics",
-    ] {
+    for family in ["samples", "depth", "precision", "shader", "numerics"] {
         assert!(out.contains(family), "{family} missing from:\n{out}");
     }
     let table = std::fs::read_to_string(&csv).unwrap();
     let lines: Vec<&str> = table.lines().collect();
     assert!(lines[0].starts_with("scene,backend,family,config,ms,compile_ms"));
-    // 8 sample rows, 5 depth, 8 min_weight, 1 precision, 3 shader, 12 numerics.
-    assert_eq!(lines.len() - 1, 37, "{table}");
-    assert!(table.contains("cornell,cpu,min_weight,min_weight 1/255,"));
+    // 8 sample rows, 5 depth, 1 precision, 3 shader, 12 numerics; no min_weight rows (every
+    // weight in the box is 1: the family would cut nothing).
+    assert_eq!(lines.len() - 1, 29, "{table}");
     assert!(table.contains("cornell,gpu,numerics,world f32 +1e5,"));
     let plot = whitted::Image::open(&png).unwrap();
     assert_eq!(plot.width, 1000);
+    // On fresnel glass the min_weight family cuts rays, the more the higher the weight.
+    let fresnel = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/scenes/parity/fresnel.toml"
+    );
+    let o = whitted(&[
+        "bench",
+        fresnel,
+        "--width",
+        "24",
+        "--height",
+        "17",
+        "--runs",
+        "1",
+        "--reference-samples",
+        "4",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--plot",
+        png.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = std::fs::read_to_string(&csv).unwrap();
+    let rays = |config: &str| -> u64 {
+        let line = table
+            .lines()
+            .find(|l| l.contains(&format!(",cpu,min_weight,min_weight {config},")))
+            .unwrap_or_else(|| panic!("no min_weight {config} row in {table}"));
+        line.split(',').nth(6).unwrap().parse().unwrap()
+    };
+    assert!(
+        rays("0") > rays("1/1024") && rays("1/1024") >= rays("1/64"),
+        "{table}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -303,6 +303,25 @@ fn min_weight_cuts_the_same_rays_on_both_backends() {
         assert_rays_agree("min_weight_1_255", cpu.rays, g.rays);
         // It cut rays (a third of them here), and not all secondary rays.
         assert!(cpu.rays * 10 < all.rays * 9, "{} of {}", cpu.rays, all.rays);
+        let mut flat = s.clone();
+        flat.render.max_depth = 0;
+        assert!(cpu.rays > whitted::cpu::render(&flat).unwrap().1.rays);
+
+        // Mirrors with a tint of 0.5 (the single-slot stack of shaders without fresnel): at
+        // 0.1 the fourth reflection (weight 0.0625) is cut, the third (0.125) traced.
+        let mut m = scene("parity/mirror_chain.toml");
+        for mat in &mut m.materials {
+            mat.tint = glam::DVec3::splat(0.5);
+        }
+        let (_, uncut) = whitted::cpu::render(&m).unwrap();
+        m.render.min_weight = 0.1;
+        let (expected, cpu_m) = whitted::cpu::render(&m).unwrap();
+        let (actual, g_m) = gpu.render(&m).unwrap();
+        let d = whitted::image::difference(&expected, &actual).unwrap();
+        report("min_weight_mirrors", &d);
+        assert!(parity_verdict(&d).is_ok(), "{d:?}");
+        assert_rays_agree("min_weight_mirrors", cpu_m.rays, g_m.rays);
+        assert!(cpu_m.rays < uncut.rays, "{} of {}", cpu_m.rays, uncut.rays);
         // Above every weight (tints are at most 1): no secondary ray, as at depth 0.
         s.render.min_weight = 1.5;
         let mut flat = s.clone();

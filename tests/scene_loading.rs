@@ -249,6 +249,10 @@ fn out_of_range_settings() {
         ("max_depth = -1", "max_depth must be a non-negative integer"),
         ("min_weight = -1", "min_weight must be >= 0"),
         (
+            "min_weight = 1e-300",
+            "min_weight must be 0 (off) or at least",
+        ),
+        (
             "min_weight = 1e7",
             "min_weight must be a finite number of magnitude",
         ),

@@ -241,7 +241,7 @@ impl<'a> Tracer<'a> {
         // The weight of a secondary ray: this ray's, times the tint, times the Fresnel factor.
         let w = weight * m.tint;
         let min = self.scene.render.min_weight;
-        let traced = |w: DVec3| min == 0.0 || w.max_element() >= min;
+        let traced = |w: DVec3| min == 0.0 || w.abs().max_element() >= min;
         let reflected = |rays: &mut u64, w: DVec3| {
             if !traced(w) {
                 return DVec3::ZERO;

@@ -770,6 +770,18 @@ impl GpuRenderer {
     /// The sample positions the GPU computes for `samples` samples in each of `pixels`
     /// (row-major pixel indices), in order: for checking them against [`crate::sample`].
     pub fn sample_offsets(&self, pixels: &[u32], samples: u32) -> Result<Vec<(f32, f32)>> {
+        // The shader's cycle walks end only for the sample counts of the format (its loops
+        // are compiled without wgpu's loop counter, see trusted_module).
+        let max = crate::scene::limits::MAX_SAMPLES;
+        if !(1..=max).contains(&samples) {
+            return Err(Error::Invalid(format!(
+                "samples must be in 1..={max}, got {samples}"
+            )));
+        }
+        let n = u32::try_from(pixels.len())
+            .ok()
+            .and_then(|p| p.checked_mul(samples))
+            .ok_or_else(|| Error::Invalid("too many sample positions asked for".into()))?;
         let pipeline = {
             let mut slot = self
                 .samples_pipeline
@@ -781,7 +793,6 @@ impl GpuRenderer {
             slot.clone()
                 .ok_or_else(|| Error::Gpu("no pipeline".into()))?
         };
-        let n = pixels.len() as u32 * samples;
         if n == 0 {
             return Ok(Vec::new());
         }
@@ -903,8 +914,9 @@ fn trusted_module(
     checks.force_loop_bounding = false;
     // SAFETY: wgpu requires that no loop of the shader runs for ever. Every loop of the trace
     // shader pays from a finite budget before each iteration (src/gpu/budget.rs; checked in
-    // naga's IR by tests/shader_structure.rs) or has a static bound (the sample position's
-    // cycle walks, its grid, the stack copies); the samples shader has only those walks.
+    // naga's IR by tests/shader_structure.rs) or is bounded: the stack copies by the stack
+    // sizes, the sample grid's and cycle walks' loops for sample counts of 1..=4096 (the
+    // scene's, validated by pack; sample_offsets checks its own) and indices below them.
     unsafe { device.create_shader_module_trusted(desc, checks) }
 }
 

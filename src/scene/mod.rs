@@ -30,8 +30,9 @@ pub struct RenderSettings {
     /// Ambient light intensity Ia (linear RGB).
     pub ambient: DVec3,
     /// Adaptive tree depth (Hall and Greenberg 1983): a secondary ray whose weight - the
-    /// product of the tints and Fresnel factors along its path, the largest of its RGB
-    /// components - is below this is not traced (it contributes black). 0 traces every ray.
+    /// product of the tints and Fresnel factors along its path, the largest magnitude of its
+    /// RGB components - is below this is not traced (it contributes black). 0 traces every
+    /// ray; otherwise at least f32's smallest normal number, 1.2e-38.
     pub min_weight: f64,
     /// How both renderers guard against rounding error. Not part of the scene file: the
     /// robust default is what the format means; the naive variants exist to measure what the
@@ -594,6 +595,17 @@ impl RenderSettings {
             return Err(FieldError::new(
                 "min_weight",
                 format!("min_weight must be >= 0, got {}", self.min_weight),
+            ));
+        }
+        // The GPU compares in f32: a smaller weight would round to 0 there, which means off.
+        if self.min_weight > 0.0 && self.min_weight < f32::MIN_POSITIVE as f64 {
+            return Err(FieldError::new(
+                "min_weight",
+                format!(
+                    "min_weight must be 0 (off) or at least {:e}, got {:e}",
+                    f32::MIN_POSITIVE,
+                    self.min_weight
+                ),
             ));
         }
         if let RayOffset::Fixed(e) = self.numerics.offset

@@ -29,6 +29,9 @@ KINDS = {"diffuse": 0, "mirror": 1, "refractive": 2}
 
 def load(folder):
     desc = json.load(open(os.path.join(folder, "scene.json")))
+    # What this integrator does not model: fresnel = true (two rays per hit) and min_weight.
+    if any(m.get("fresnel") for m in desc["materials"]) or desc.get("min_weight", 0) > 0:
+        sys.exit(f"{folder}: fresnel materials and min_weight are not supported here")
     shapes = {}
     for i, m in enumerate(desc["materials"]):
         # The material's index rides in the red reflectance of a diffuse BSDF, the shading
