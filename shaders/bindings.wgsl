@@ -27,7 +27,7 @@ fn light_at(i: u32) -> Light {
 @group(0) @binding(5) var<storage, read> triangles: array<Triangle>;
 //#endif
 //#if BVH
-@group(0) @binding(7) var<storage, read> bvh_nodes: array<BvhNode>;
+@group(0) @binding(7) var<storage, read> bvh_wide: array<WideNode>;
 //#if SPHERES
 // With spheres in the tree a leaf names its primitives here; triangles alone need no list.
 @group(0) @binding(8) var<storage, read> bvh_refs: array<u32>;

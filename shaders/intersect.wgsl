@@ -199,39 +199,50 @@ fn shadow_query() -> bool {
 }
 //#else
 //#if BVH
-// The BVH of src/bvh.rs, traversed exactly as the CPU reference does: children tested against
-// the current closest distance, the nearer entered first, the farther one stacked; leaves'
-// references tested in order. BVH_STACK (its depth) is composed in by the host.
+// The BVH of src/bvh.rs collapsed into a 4-wide tree (src/layout.rs collapse), with the boxes
+// the CPU reference tests (rounded outwards to f32): children tested against the current
+// closest distance, the nearest entered first, the others stacked; leaves' references tested
+// in order. BVH_STACK (three entries per level of the wide tree) is composed in by the host.
+// (Measured against the binary tree, side by side: x0.94 of the GPU time on bench --meshes.)
 
 // 1 + 2 gamma(3) in f32: pbrt's bound on the rounding error of the slab test, rounded up.
 const BOX_WIDEN: f32 = 1.0000004;
 
-// One slab of the box test; false when the ray, parallel to the slab, lies outside it.
-fn slab(lo: f32, hi: f32, o: f32, d: f32, inv: f32, near: ptr<function, f32>, far: ptr<function, f32>) -> bool {
-    if d == 0.0 || abs(inv) > T_INF {
-        return o >= lo && o <= hi;
+// The slabs of one axis for four boxes at once: narrows near and far, or, for a ray parallel
+// to the axis (`flat`), keeps the boxes whose slab holds the origin.
+fn slabs(lo: vec4<f32>, hi: vec4<f32>, o: f32, inv: f32, flat: bool, near: ptr<function, vec4<f32>>, far: ptr<function, vec4<f32>>, inside: ptr<function, vec4<bool>>) {
+    if flat {
+        *inside = *inside & (vec4<f32>(o) >= lo) & (vec4<f32>(o) <= hi);
+        return;
     }
-    let a = (lo - o) * inv;
-    let b = (hi - o) * inv;
+    let a = (lo - vec4<f32>(o)) * inv;
+    let b = (hi - vec4<f32>(o)) * inv;
     *near = max(*near, min(a, b));
     *far = min(*far, max(a, b) * BOX_WIDEN);
-    return true;
 }
 
-// Entry distance of the ray into the box within (0, t_max), or -1.
-fn box_hit(lo: vec3<f32>, hi: vec3<f32>, o: vec3<f32>, d: vec3<f32>, inv: vec3<f32>, t_max: f32) -> f32 {
-    var near = 0.0;
-    var far = t_max;
-    if !slab(lo.x, hi.x, o.x, d.x, inv.x, &near, &far) {
-        return -1.0;
+// Entry distances of the ray into a wide node's four boxes within (0, t_max), or -1.
+fn wide_hit(w: WideNode, o: vec3<f32>, inv: vec3<f32>, flat: vec3<bool>, t_max: f32) -> vec4<f32> {
+    var near = vec4<f32>(0.0);
+    var far = vec4<f32>(t_max);
+    // An unused slot's empty box is never entered.
+    var inside = (w.lo_x <= w.hi_x) & (w.lo_y <= w.hi_y) & (w.lo_z <= w.hi_z);
+    slabs(w.lo_x, w.hi_x, o.x, inv.x, flat.x, &near, &far, &inside);
+    slabs(w.lo_y, w.hi_y, o.y, inv.y, flat.y, &near, &far, &inside);
+    slabs(w.lo_z, w.hi_z, o.z, inv.z, flat.z, &near, &far, &inside);
+    return select(vec4<f32>(-1.0), near, inside & (near <= far));
+}
+
+// One compare-exchange of the sort of a node's children by entry distance.
+fn order(ka: ptr<function, f32>, va: ptr<function, u32>, kb: ptr<function, f32>, vb: ptr<function, u32>) {
+    if *kb < *ka {
+        let k = *ka;
+        let v = *va;
+        *ka = *kb;
+        *va = *vb;
+        *kb = k;
+        *vb = v;
     }
-    if !slab(lo.y, hi.y, o.y, d.y, inv.y, &near, &far) {
-        return -1.0;
-    }
-    if !slab(lo.z, hi.z, o.z, d.z, inv.z, &near, &far) {
-        return -1.0;
-    }
-    return select(-1.0, near, near <= far);
 }
 
 // Tests one reference: returns its distance (or -1).
@@ -263,22 +274,29 @@ fn ref_material(r: u32) -> u32 {
 //#endif
 }
 
-// Advances the query through the tree from q_node; true when it is answered.
+// Advances the query through the wide tree from q_node (a node, or a leaf's code); true when
+// it is answered. Children are entered nearest first, the others stacked.
 fn bvh_query(any_hit: bool) -> bool {
     if params.n_nodes == 0u {
         return true;
     }
     let inv = 1.0 / q_d;
     let sh = make_shear(q_d);
+    let flat = (q_d == vec3<f32>(0.0)) | (abs(inv) > vec3<f32>(T_INF));
+    // What sorts a missed child last.
+    let miss = bitcast<f32>(0x7f800000u);
     loop {
-        let n = bvh_nodes[q_node];
-        // The node's iteration, the leaf loop's pass, and the leaf's references.
-        if !charge(2u + n.count) {
+        let e = q_node;
+        let leaf = (e & WIDE_LEAF) != 0u;
+        let count = select(0u, ((e >> 28u) & 7u) + 1u, leaf);
+        // The node's iteration, the leaf loop's pass, and a leaf's references.
+        if !charge(2u + count) {
             return false;
         }
         var descend = false;
-        if n.count > 0u {
-            for (var i = n.first; i < n.first + n.count; i++) {
+        if leaf {
+            let first = e & 0x0fffffffu;
+            for (var i = first; i < first + count; i++) {
 //#if SPHERES
                 let r = bvh_refs[i];
 //#else
@@ -305,33 +323,34 @@ fn bvh_query(any_hit: bool) -> bool {
                 }
             }
         } else {
-            let a = bvh_nodes[n.first];
-            let b = bvh_nodes[n.first + 1u];
-            let ta = box_hit(a.min, a.max, q_o, q_d, inv, q_best.t);
-            let tb = box_hit(b.min, b.max, q_o, q_d, inv, q_best.t);
-            let first = n.first;
-            if ta >= 0.0 && tb >= 0.0 {
-                var near = first;
-                var far = first + 1u;
-                if tb < ta {
-                    near = first + 1u;
-                    far = first;
+            let w = bvh_wide[e];
+            let t = wide_hit(w, q_o, inv, flat, q_best.t);
+            var k0 = select(miss, t.x, t.x >= 0.0);
+            var k1 = select(miss, t.y, t.y >= 0.0);
+            var k2 = select(miss, t.z, t.z >= 0.0);
+            var k3 = select(miss, t.w, t.w >= 0.0);
+            var v0 = w.child.x;
+            var v1 = w.child.y;
+            var v2 = w.child.z;
+            var v3 = w.child.w;
+            order(&k0, &v0, &k1, &v1);
+            order(&k2, &v2, &k3, &v3);
+            order(&k0, &v0, &k2, &v2);
+            order(&k1, &v1, &k3, &v3);
+            order(&k1, &v1, &k2, &v2);
+            if k0 < miss {
+                q_node = v0;
+                descend = true;
+                // The farther hits, farthest first, so that the nearer comes off first.
+                if k3 < miss {
+                    push_node(v3);
                 }
-                if bsp < BVH_STACK {
-                    bstack[bsp] = far;
-                    bsp += 1u;
-                } else {
-                    // The stack holds the tree's depth: unreachable, and reported if not.
-                    lost += 1u;
+                if k2 < miss {
+                    push_node(v2);
                 }
-                q_node = near;
-                descend = true;
-            } else if ta >= 0.0 {
-                q_node = first;
-                descend = true;
-            } else if tb >= 0.0 {
-                q_node = first + 1u;
-                descend = true;
+                if k1 < miss {
+                    push_node(v1);
+                }
             }
         }
         if !descend {
@@ -344,6 +363,16 @@ fn bvh_query(any_hit: bool) -> bool {
     }
     // Not reached (the loop only returns); naga wants a value at the end.
     return true;
+}
+
+fn push_node(e: u32) {
+    if bsp < BVH_STACK {
+        bstack[bsp] = e;
+        bsp += 1u;
+    } else {
+        // The stack holds three entries per level of the tree: unreachable, reported if not.
+        lost += 1u;
+    }
 }
 //#endif
 

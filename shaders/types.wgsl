@@ -119,6 +119,21 @@ struct BvhNode {
     count: u32,
 }
 
+// A node of the 4-wide tree (src/layout.rs collapse): four children's boxes as structure of
+// arrays, and each child: a node index, or WIDE_LEAF | (count - 1) << 28 | first reference.
+// An unused slot's box is empty (lo > hi).
+struct WideNode {
+    lo_x: vec4<f32>,
+    lo_y: vec4<f32>,
+    lo_z: vec4<f32>,
+    hi_x: vec4<f32>,
+    hi_y: vec4<f32>,
+    hi_z: vec4<f32>,
+    child: vec4<u32>,
+}
+
+const WIDE_LEAF: u32 = 0x80000000u;
+
 // The top bit of a BVH reference marks a sphere.
 const REF_SPHERE: u32 = 0x80000000u;
 

@@ -488,7 +488,7 @@ fn measure_mesh(gpu: &GpuRenderer, name: &str, s: &Scene, options: &Options) -> 
         std::mem::size_of_val(packed.refs.as_slice())
     };
     let bytes = std::mem::size_of_val(packed.triangles.as_slice())
-        + std::mem::size_of_val(packed.nodes.as_slice())
+        + std::mem::size_of_val(packed.wide.as_slice())
         + refs;
     let g = timed(options.runs, || {
         gpu.render_with(s, ShaderChoice::Auto, &|_, _| {})

@@ -187,6 +187,94 @@ pub struct BvhNode {
     pub count: u32,
 }
 
+/// A node of the 4-wide tree the GPU traverses, collapsed from the binary BVH: the boxes of up
+/// to four children side by side (structure of arrays), and what each child is: a node index,
+/// or [`WIDE_LEAF`] | (count - 1) << 28 | the first reference of a leaf. An unused slot has an
+/// empty box (lo > hi), which no ray enters.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+#[allow(missing_docs)]
+pub struct WideNode {
+    pub lo_x: [f32; 4],
+    pub lo_y: [f32; 4],
+    pub lo_z: [f32; 4],
+    pub hi_x: [f32; 4],
+    pub hi_y: [f32; 4],
+    pub hi_z: [f32; 4],
+    pub child: [u32; 4],
+}
+
+/// The top bit of a [`WideNode`] child: a leaf.
+pub const WIDE_LEAF: u32 = 1 << 31;
+
+/// Collapses the binary tree (root 0, children of an inner node at `first` and `first + 1`)
+/// into 4-wide nodes: each takes its binary node's children and opens the largest inner one
+/// among them until it has four. Returns the nodes and the depth of the wide tree.
+pub fn collapse(nodes: &[BvhNode]) -> (Vec<WideNode>, u32) {
+    fn area(n: &BvhNode) -> f32 {
+        let d = [
+            n.max[0] - n.min[0],
+            n.max[1] - n.min[1],
+            n.max[2] - n.min[2],
+        ];
+        d[0] * d[1] + d[1] * d[2] + d[2] * d[0]
+    }
+    fn build(nodes: &[BvhNode], at: usize, out: &mut Vec<WideNode>) -> (u32, u32) {
+        let index = out.len();
+        out.push(WideNode {
+            lo_x: [f32::INFINITY; 4],
+            lo_y: [f32::INFINITY; 4],
+            lo_z: [f32::INFINITY; 4],
+            hi_x: [f32::NEG_INFINITY; 4],
+            hi_y: [f32::NEG_INFINITY; 4],
+            hi_z: [f32::NEG_INFINITY; 4],
+            child: [0; 4],
+        });
+        let n = &nodes[at];
+        let mut slots: Vec<usize> = if n.count > 0 {
+            vec![at]
+        } else {
+            vec![n.first as usize, n.first as usize + 1]
+        };
+        while slots.len() < 4 {
+            let Some((k, _)) = slots
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| nodes[**s].count == 0)
+                .max_by(|a, b| area(&nodes[*a.1]).total_cmp(&area(&nodes[*b.1])))
+            else {
+                break;
+            };
+            let s = slots.remove(k);
+            let f = nodes[s].first as usize;
+            slots.insert(k, f + 1);
+            slots.insert(k, f);
+        }
+        let mut depth = 1;
+        for (k, &s) in slots.iter().enumerate() {
+            let c = &nodes[s];
+            let w = &mut out[index];
+            (w.lo_x[k], w.lo_y[k], w.lo_z[k]) = (c.min[0], c.min[1], c.min[2]);
+            (w.hi_x[k], w.hi_y[k], w.hi_z[k]) = (c.max[0], c.max[1], c.max[2]);
+            let child = if c.count > 0 {
+                WIDE_LEAF | (c.count - 1) << 28 | c.first
+            } else {
+                let (i, d) = build(nodes, s, out);
+                depth = depth.max(1 + d);
+                i
+            };
+            out[index].child[k] = child;
+        }
+        (index as u32, depth)
+    }
+    if nodes.is_empty() {
+        return (Vec::new(), 0);
+    }
+    let mut out = Vec::new();
+    let (_, depth) = build(nodes, 0, &mut out);
+    (out, depth)
+}
+
 /// The top bit of a BVH reference: set for a sphere, clear for a triangle; the other bits
 /// index `spheres` or `triangles`.
 pub const REF_SPHERE: u32 = 1 << 31;
@@ -219,12 +307,17 @@ pub struct Packed {
     /// The numerical methods the shader is composed with.
     pub numerics: Numerics,
     /// The BVH over spheres and triangles, for scenes of more than
-    /// [`crate::bvh::MIN_PRIMITIVES`] of them (empty otherwise).
+    /// [`crate::bvh::MIN_PRIMITIVES`] of them (empty otherwise), with f32 boxes rounded
+    /// outwards; the GPU gets it collapsed into `wide`.
     pub nodes: Vec<BvhNode>,
     /// Leaf entries of the BVH: [`REF_SPHERE`] | sphere index, or a triangle index.
     pub refs: Vec<u32>,
     /// Depth of the BVH (its traversal stack needs one entry less).
     pub bvh_depth: u32,
+    /// The 4-wide tree the GPU traverses ([`collapse`] of `nodes`), and its depth.
+    pub wide: Vec<WideNode>,
+    /// Depth of `wide`.
+    pub wide_depth: u32,
 }
 
 fn f3(v: DVec3) -> [f32; 3] {
@@ -400,7 +493,8 @@ pub fn pack(scene: &Scene) -> Result<Packed> {
             .collect();
         (p.spheres, p.triangles) = (spheres, triangles);
         p.bvh_depth = bvh.depth() as u32;
-        p.params.n_nodes = p.nodes.len() as u32;
+        (p.wide, p.wide_depth) = collapse(&p.nodes);
+        p.params.n_nodes = p.wide.len() as u32;
         // The flat loops skip what the tree holds.
         p.params.n_spheres = 0;
         p.params.n_triangles = 0;

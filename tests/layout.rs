@@ -163,6 +163,18 @@ fn shared_structs_have_the_same_layout_on_both_sides() {
             }),
         ),
         (
+            "WideNode",
+            rust_layout!(layout::WideNode {
+                lo_x,
+                lo_y,
+                lo_z,
+                hi_x,
+                hi_y,
+                hi_z,
+                child
+            }),
+        ),
+        (
             "BvhNode",
             rust_layout!(layout::BvhNode {
                 min,

@@ -297,7 +297,7 @@ fn the_charge_check_finds_prepaid_loops_not_paid_for() {
     let key = fullest_key();
     let src = shader::trace_source(&key, None);
     for (from, to) in [
-        ("charge(2u + n.count)", "charge(2u)"),
+        ("charge(2u + count)", "charge(2u)"),
         ("charge(sample_cost)", "!suspended"),
     ] {
         let unpaid = src.replace(from, to);

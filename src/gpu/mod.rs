@@ -82,7 +82,7 @@ fn loops_per_sample(p: &Packed, key: &ShaderKey) -> u64 {
     let objects = if key.baked.is_some() {
         0
     } else if key.bvh.is_some() {
-        p.planes.len() as u64 + 4 * p.bvh_depth as u64 + 16
+        p.planes.len() as u64 + 4 * p.wide_depth as u64 + 16
     } else {
         (p.spheres.len() + p.planes.len() + p.triangles.len()) as u64
     };
@@ -454,7 +454,7 @@ impl GpuRenderer {
                 buffers.push((5, self.storage("triangles", &or_one(&p.triangles))?));
             }
             if key.bvh.is_some() {
-                buffers.push((7, self.storage("BVH nodes", &or_one(&p.nodes))?));
+                buffers.push((7, self.storage("BVH nodes", &or_one(&p.wide))?));
                 if key.spheres {
                     buffers.push((8, self.storage("BVH references", &or_one(&p.refs))?));
                 }

@@ -100,7 +100,8 @@ impl ShaderKey {
                 RayOffset::Fixed(e) => Some((e as f32).to_bits()),
             },
             baked: None,
-            bvh: (!p.nodes.is_empty()).then_some(p.bvh_depth.max(1)),
+            // The wide tree's traversal stacks up to three children per level.
+            bvh: (!p.wide.is_empty()).then_some(3 * p.wide_depth.max(1) + 1),
             resumable: false,
         }
     }
