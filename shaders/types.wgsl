@@ -28,7 +28,7 @@ struct Params {
     // This dispatch traces samples sample_start .. sample_start + sample_count of each pixel.
     sample_start: u32,
     sample_count: u32,
-    // Nodes of the BVH; 0 when spheres and triangles are tested in flat loops.
+    // Nodes of the 4-wide BVH; 0 when spheres and triangles are tested in flat loops.
     n_nodes: u32,
     // What one invocation may spend on loop iterations (see charge).
     budget: u32,

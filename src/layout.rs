@@ -46,7 +46,7 @@ pub struct Params {
     /// This dispatch traces samples `sample_start .. sample_start + sample_count`.
     pub sample_start: u32,
     pub sample_count: u32,
-    /// Nodes of the BVH (0: none; spheres and triangles are then tested in flat loops, whose
+    /// Nodes of the 4-wide BVH (0: none; spheres and triangles are then tested in flat loops, whose
     /// counts are zeroed while a BVH holds them).
     pub n_nodes: u32,
     /// What one invocation may spend on loop iterations in this dispatch (src/gpu/budget.rs).
