@@ -185,16 +185,20 @@ fn generate(seed: u64) -> (Counts, Scene) {
     (c, s)
 }
 
-/// The bounds, measured on these 16 cases on lavapipe (llvmpipe LLVM 15.0.6, 256 bits, Mesa
-/// 22.3.6): at most 1 of the 192 pixels over 1/255, none over 0.1; ray counts one ray apart at
-/// most, except in the cloud of 74 fresnel glass spheres at depth 8 (seed 13), where f32 misses
-/// 0.055% of the rays f64 finds (240 of 433,338; every variant, baked, flat and BVH, traces the
-/// same 433,098, and so did the code before the loop budget on its baked path). The old
-/// failures were far outside: there rays -50% and 86% of the pixels off; past 80 lights or
-/// materials up to 86% of the pixels off.
+/// The bounds, measured on lavapipe (llvmpipe LLVM 15.0.6, 256 bits, Mesa 22.3.6) on these 16
+/// cases and once on seeds 16-63 as well: at most 1 of the 192 pixels over 1/255 and 1 over
+/// 0.1. Ray counts differ where f32 and f64 send one deep ray of a tree to different sides of
+/// a silhouette: it hits or misses, and a hit brings its shadow rays, one per light (seed 22:
+/// 169 rays of 47,745 apart, 0 pixels over 1/255, with 84 lights; seed 63: 55 rays, 33 lights);
+/// and in the cloud of 74 fresnel glass spheres (seed 13) f32 misses 0.055% of the rays f64
+/// finds. Every variant (baked, flat and BVH) traces the same count, and so did the previous
+/// renderer's storage-buffer variant. So the bound is 0.1% or three such flips, whichever is
+/// more. The old failures were far outside: rays -50% and 86% of the pixels off on the glass
+/// cloud; past 80 lights or materials up to 86% of the pixels off.
 const MAX_OVER_1_255: usize = 2;
+const MAX_OVER_0_1: usize = 1;
 const MAX_RAY_DIFF: f64 = 0.001;
-const MAX_RAY_DIFF_ABS: u64 = 2;
+const FLIPS: u64 = 3;
 
 #[test]
 fn generated_scenes_past_every_limit_match_the_reference_on_every_variant() {
@@ -232,9 +236,10 @@ fn generated_scenes_past_every_limit_match_the_reference_on_every_variant() {
                     100.0 * ray_diff
                 );
                 let rays_apart = cpu.rays.abs_diff(g.rays);
+                let flips = FLIPS * (1 + c.lights);
                 if d.over_1_255 > MAX_OVER_1_255
-                    || d.over_0_1 > 0
-                    || (ray_diff.abs() > MAX_RAY_DIFF && rays_apart > MAX_RAY_DIFF_ABS)
+                    || d.over_0_1 > MAX_OVER_0_1
+                    || (ray_diff.abs() > MAX_RAY_DIFF && rays_apart > flips)
                     || d.non_finite_b > d.non_finite_a
                 {
                     let paths = write_failure_images(&name, &expected, &actual);
