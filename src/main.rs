@@ -123,8 +123,9 @@ struct CompareArgs {
     max_over_0_1: Option<f64>,
     /// Fail if the two backends' ray counts differ by more than this share of the CPU's. Both
     /// trace the same ray trees; f32 and f64 put a few rays on different sides of an edge (at
-    /// most 0.055% measured, a cloud of 74 glass spheres at depth 8). Rays lost to a driver's
-    /// loop limit are caught by the GPU's own check, which fails the render.
+    /// most 0.055% measured, a cloud of 74 glass spheres at depth 8; with many lights one such
+    /// ray brings a shadow ray per light: raise this there). Rays lost to a driver's loop limit
+    /// are caught by the GPU's own check, which fails the render.
     #[arg(long, value_name = "SHARE", default_value_t = 0.001)]
     max_ray_diff: f64,
 }
