@@ -289,23 +289,28 @@ fn bench_writes_the_table_the_csv_and_the_plot() {
     }
     let dir = temp_dir("bench");
     let (csv, png) = (dir.join("b.csv"), dir.join("b.png"));
-    let o = whitted(&[
-        "bench",
-        "cornell",
-        "--width",
-        "24",
-        "--height",
-        "17",
-        "--runs",
-        "1",
-        "--reference-samples",
-        "16",
-        "--csv",
-        csv.to_str().unwrap(),
-        "--plot",
-        png.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    // A small bench of `scene`, writing the table to csv and the plot to png.
+    let bench = |scene: &str, reference_samples: &str| {
+        let o = whitted(&[
+            "bench",
+            scene,
+            "--width",
+            "24",
+            "--height",
+            "17",
+            "--runs",
+            "1",
+            "--reference-samples",
+            reference_samples,
+            "--csv",
+            csv.to_str().unwrap(),
+            "--plot",
+            png.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        o
+    };
+    let o = bench("cornell", "16");
     let out = String::from_utf8_lossy(&o.stdout);
     for family in ["samples", "depth", "precision", "shader", "numerics"] {
         assert!(out.contains(family), "{family} missing from:\n{out}");
@@ -324,23 +329,7 @@ fn bench_writes_the_table_the_csv_and_the_plot() {
         env!("CARGO_MANIFEST_DIR"),
         "/tests/scenes/parity/fresnel.toml"
     );
-    let o = whitted(&[
-        "bench",
-        fresnel,
-        "--width",
-        "24",
-        "--height",
-        "17",
-        "--runs",
-        "1",
-        "--reference-samples",
-        "4",
-        "--csv",
-        csv.to_str().unwrap(),
-        "--plot",
-        png.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    bench(fresnel, "4");
     let table = std::fs::read_to_string(&csv).unwrap();
     let rays = |config: &str| -> u64 {
         let line = table

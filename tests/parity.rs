@@ -295,12 +295,8 @@ fn min_weight_cuts_the_same_rays_on_both_backends() {
         let mut s = scene("parity/fresnel.toml");
         let (_, all) = whitted::cpu::render(&s).unwrap();
         s.render.min_weight = 1.0 / 255.0;
-        let (expected, cpu) = whitted::cpu::render(&s).unwrap();
-        let (actual, g) = gpu.render(&s).unwrap();
-        let d = whitted::image::difference(&expected, &actual).unwrap();
-        report("min_weight_1_255", &d);
-        assert!(parity_verdict(&d).is_ok(), "{d:?}");
-        assert_rays_agree("min_weight_1_255", cpu.rays, g.rays);
+        assert_parity(gpu, "min_weight_1_255", &s);
+        let (_, cpu) = whitted::cpu::render(&s).unwrap();
         // It cut rays (a third of them here), and not all secondary rays.
         assert!(cpu.rays * 10 < all.rays * 9, "{} of {}", cpu.rays, all.rays);
         let mut flat = s.clone();
@@ -315,12 +311,8 @@ fn min_weight_cuts_the_same_rays_on_both_backends() {
         }
         let (_, uncut) = whitted::cpu::render(&m).unwrap();
         m.render.min_weight = 0.1;
-        let (expected, cpu_m) = whitted::cpu::render(&m).unwrap();
-        let (actual, g_m) = gpu.render(&m).unwrap();
-        let d = whitted::image::difference(&expected, &actual).unwrap();
-        report("min_weight_mirrors", &d);
-        assert!(parity_verdict(&d).is_ok(), "{d:?}");
-        assert_rays_agree("min_weight_mirrors", cpu_m.rays, g_m.rays);
+        assert_parity(gpu, "min_weight_mirrors", &m);
+        let (_, cpu_m) = whitted::cpu::render(&m).unwrap();
         assert!(cpu_m.rays < uncut.rays, "{} of {}", cpu_m.rays, uncut.rays);
         // Above every weight (tints are at most 1): no secondary ray, as at depth 0.
         s.render.min_weight = 1.5;
