@@ -188,10 +188,12 @@ fn query_begin(o: vec3<f32>, d: vec3<f32>, t_max: f32) {
 // this scene's primitives written in as constants (src/gpu/bake.rs): no loop, no storage load.
 fn closest_query() -> bool {
     q_best = closest_hit(q_o, q_d);
+    prims += BAKED_TESTS;
     return true;
 }
 
 fn shadow_query() -> bool {
+    prims += BAKED_SHADOW_TESTS;
     if occluded(q_o, q_d, q_best.t) {
         q_best.prim = PRIM_BLOCKED;
     }
@@ -293,6 +295,8 @@ fn bvh_query(any_hit: bool) -> bool {
         if !charge(2u + count) {
             return false;
         }
+        nodes += select(1u, 0u, leaf);
+        prims += count;
         var descend = false;
         if leaf {
             let first = e & 0x0fffffffu;
@@ -383,6 +387,7 @@ fn query(any_hit: bool) -> bool {
         if !charge(1u) {
             return false;
         }
+        prims += 1u;
         let s = spheres[q_cursor];
         if any_hit {
             if materials[s.material].shadow != 0u && hit_sphere(s.center, s.radius, q_o, q_d, q_best.t) > 0.0 {
@@ -403,6 +408,7 @@ fn query(any_hit: bool) -> bool {
         if !charge(1u) {
             return false;
         }
+        prims += 1u;
         let i = q_cursor - params.n_spheres;
         let p = planes[i];
         if any_hit {
@@ -426,6 +432,7 @@ fn query(any_hit: bool) -> bool {
         if !charge(1u) {
             return false;
         }
+        prims += 1u;
         let i = q_cursor - before;
         let tri = triangles[i];
         if any_hit {

@@ -369,7 +369,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         // A pixel that finished in an earlier dispatch of this tile adds nothing more.
         let before = output[idx];
         if before.suspended == 0u {
-            output[idx] = PixelOut(vec3<f32>(0.0), 0u, 0u, 0u, 0u, 0u);
+            output[idx] = PixelOut(vec3<f32>(0.0), 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u);
             return;
         }
         if params.resume == RESUME_RECORD {
@@ -442,5 +442,5 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         rays = rays_done;
 //#endif
     }
-    output[idx] = PixelOut(sum, rays, charged, select(0u, 1u, suspended), lost, done);
+    output[idx] = PixelOut(sum, rays, charged, select(0u, 1u, suspended), lost, done, nodes, prims, 0u, 0u);
 }

@@ -53,7 +53,16 @@ struct PixelOut {
     suspended: u32,
     lost: u32,
     done: u32,
+    // BVH nodes visited and primitives tested in this dispatch (work done, so a sample begun
+    // again after a first dispatch without records counts twice).
+    nodes: u32,
+    prims: u32,
+    _pad0: u32,
+    _pad1: u32,
 }
+
+var<private> nodes: u32;
+var<private> prims: u32;
 
 // The loop budget (src/gpu/budget.rs): what this invocation has spent of params.budget, and
 // whether it stopped because the next loop iteration would have cost more than was left.

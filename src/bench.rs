@@ -76,6 +76,8 @@ struct Timed {
     median_ms: f64,
     rays: u64,
     loops: u64,
+    nodes: u64,
+    prims: u64,
 }
 
 /// Times renders: the warm-up and the median, each without the scene's preparation (BVH build
@@ -102,6 +104,8 @@ fn timed(runs: usize, mut render: impl FnMut() -> Result<(Image, RenderStats)>) 
         median_ms,
         rays: stats.rays,
         loops: stats.loops,
+        nodes: stats.nodes,
+        prims: stats.prims,
     })
 }
 
@@ -396,8 +400,12 @@ pub struct ScaleRow {
     pub rays: u64,
     /// GPU memory the scene takes (triangles, BVH nodes and references), per triangle.
     pub gpu_bytes_per_triangle: f64,
-    /// The GPU's loop budget spent per ray ([`RenderStats::loops`]): traversal work per ray.
+    /// The GPU's loop budget spent per ray ([`RenderStats::loops`]).
     pub loops_per_ray: f64,
+    /// BVH nodes the GPU visited per ray.
+    pub nodes_per_ray: f64,
+    /// Primitives the GPU tested per ray.
+    pub prims_per_ray: f64,
     /// Share of pixels where the GPU image is more than 1/255 off the CPU's.
     pub over_1_255: f64,
 }
@@ -405,11 +413,11 @@ pub struct ScaleRow {
 /// The rows of the scaling or meshes run as CSV, one line per scene under a header.
 pub fn scale_csv(rows: &[ScaleRow]) -> String {
     let mut csv = String::from(
-        "mesh,triangles,build_ms,pack_ms,gpu_ms,cpu_ms,rays,gpu_bytes_per_triangle,loops_per_ray,share_over_1_255\n",
+        "mesh,triangles,build_ms,pack_ms,gpu_ms,cpu_ms,rays,gpu_bytes_per_triangle,loops_per_ray,share_over_1_255,nodes_per_ray,prims_per_ray\n",
     );
     for r in rows {
         csv.push_str(&format!(
-            "{},{},{:.2},{:.2},{:.2},{:.2},{},{:.2},{:.2},{:.6}\n",
+            "{},{},{:.2},{:.2},{:.2},{:.2},{},{:.2},{:.2},{:.6},{:.2},{:.2}\n",
             r.name,
             r.triangles,
             r.build_ms,
@@ -419,7 +427,9 @@ pub fn scale_csv(rows: &[ScaleRow]) -> String {
             r.rays,
             r.gpu_bytes_per_triangle,
             r.loops_per_ray,
-            r.over_1_255
+            r.over_1_255,
+            r.nodes_per_ray,
+            r.prims_per_ray
         ));
     }
     csv
@@ -505,6 +515,8 @@ fn measure_mesh(gpu: &GpuRenderer, name: &str, s: &Scene, options: &Options) -> 
         rays: g.rays,
         gpu_bytes_per_triangle: bytes as f64 / tris.max(1) as f64,
         loops_per_ray: g.loops as f64 / g.rays.max(1) as f64,
+        nodes_per_ray: g.nodes as f64 / g.rays.max(1) as f64,
+        prims_per_ray: g.prims as f64 / g.rays.max(1) as f64,
         over_1_255: 1.0 - d.share_within_1_255(),
     })
 }

@@ -73,6 +73,11 @@ pub struct PixelOut {
     pub suspended: u32,
     pub lost: u32,
     pub done: u32,
+    /// BVH nodes visited and primitives tested in this dispatch.
+    pub nodes: u32,
+    pub prims: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
 }
 
 /// A sphere (camera-relative centre).

@@ -107,6 +107,11 @@ pub struct RenderStats {
     /// step of the ray tree 1 each and more ([`crate::gpu::budget`]); divided by `rays`, the
     /// traversal work per ray.
     pub loops: u64,
+    /// BVH nodes the GPU visited (0 on the CPU; the 4-wide tree's nodes).
+    pub nodes: u64,
+    /// Primitives the GPU tested for an intersection, in BVH leaves, flat loops and baked code
+    /// (0 on the CPU).
+    pub prims: u64,
 }
 
 impl RenderStats {

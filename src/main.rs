@@ -623,7 +623,7 @@ fn bench(args: BenchArgs) -> Result<()> {
             args.runs
         );
         println!(
-            "{:<22} {:>9} {:>8} {:>8} {:>9} {:>9} {:>7} {:>10} {:>9} {:>10} {:>7}",
+            "{:<22} {:>9} {:>8} {:>8} {:>9} {:>9} {:>7} {:>10} {:>9} {:>10} {:>9} {:>9} {:>7}",
             "mesh",
             "triangles",
             "build ms",
@@ -634,11 +634,13 @@ fn bench(args: BenchArgs) -> Result<()> {
             "gpu Mray/s",
             "B/tri",
             "loops/ray",
+            "nodes/ray",
+            "prims/ray",
             ">1/255"
         );
         let mut print = |r: &whitted::bench::ScaleRow| {
             println!(
-                "{:<22} {:>9} {:>8.1} {:>8.1} {:>9.1} {:>9.1} {:>7.2} {:>10.2} {:>9.1} {:>10.1} {:>6.2}%",
+                "{:<22} {:>9} {:>8.1} {:>8.1} {:>9.1} {:>9.1} {:>7.2} {:>10.2} {:>9.1} {:>10.1} {:>9.1} {:>9.1} {:>6.2}%",
                 r.name,
                 r.triangles,
                 r.build_ms,
@@ -649,6 +651,8 @@ fn bench(args: BenchArgs) -> Result<()> {
                 r.rays as f64 / (r.gpu_ms * 1e-3) / 1e6,
                 r.gpu_bytes_per_triangle,
                 r.loops_per_ray,
+                r.nodes_per_ray,
+                r.prims_per_ray,
                 100.0 * r.over_1_255
             )
         };

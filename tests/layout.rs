@@ -191,7 +191,11 @@ fn shared_structs_have_the_same_layout_on_both_sides() {
                 loops,
                 suspended,
                 lost,
-                done
+                done,
+                nodes,
+                prims,
+                _pad0,
+                _pad1
             }),
         ),
     ];

@@ -313,7 +313,7 @@ fn the_charge_check_finds_a_loop_that_pays_nothing() {
     let key = fullest_key();
     let src = shader::trace_source(&key, None);
     let free = src.replace(
-        "        if !charge(1u) {\n            return false;\n        }\n        let s = spheres[q_cursor];",
+        "        if !charge(1u) {\n            return false;\n        }\n        prims += 1u;\n        let s = spheres[q_cursor];",
         "        let s = spheres[q_cursor];",
     );
     assert_ne!(free, src);

@@ -81,6 +81,8 @@ pub fn render_with_progress(
         build,
         dispatches: 0,
         loops: 0,
+        nodes: 0,
+        prims: 0,
     };
     Ok((image, stats))
 }

@@ -39,6 +39,15 @@ pub fn code(p: &Packed) -> String {
     };
     let mut s = String::new();
     let w = &mut s;
+    // What one query tests, for the work counters of bench.
+    let blocking = p.spheres.iter().filter(|x| blocks(x.material)).count()
+        + p.planes.iter().filter(|x| blocks(x.material)).count()
+        + p.triangles.iter().filter(|x| blocks(x.material)).count();
+    let _ = writeln!(
+        w,
+        "const BAKED_TESTS: u32 = {}u;\nconst BAKED_SHADOW_TESTS: u32 = {blocking}u;",
+        p.spheres.len() + p.planes.len() + p.triangles.len()
+    );
     // The `let _ =` results of write! to a String cannot fail.
     let _ = writeln!(w, "fn closest_hit(o: vec3<f32>, d: vec3<f32>) -> Hit {{");
     let _ = writeln!(w, "    var best = Hit(T_INF, PRIM_NONE, 0u);");

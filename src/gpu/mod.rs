@@ -249,6 +249,8 @@ impl GpuRenderer {
                 build,
                 dispatches: run.dispatches,
                 loops: run.loops,
+                nodes: run.nodes,
+                prims: run.prims,
             },
         ))
     }
@@ -504,6 +506,7 @@ impl GpuRenderer {
         let mut next_tile = 0usize;
         let mut dispatches = 0u64;
         let mut loops = 0u64;
+        let (mut nodes, mut prims) = (0u64, 0u64);
         // A tile whose pixels are not all done goes on in its slot, whose output and resume
         // records it needs: `resume[slot]` holds it until then.
         let mut resume: Vec<Option<Work>> = vec![None; in_flight_max];
@@ -600,6 +603,8 @@ impl GpuRenderer {
                     rays += o.rays as u64;
                     done += o.done as u64;
                     loops += o.loops as u64;
+                    nodes += o.nodes as u64;
+                    prims += o.prims as u64;
                     if o.lost > 0 && checked {
                         return Err(Error::Gpu(format!(
                             "the GPU gave up rays of pixel ({}, {}) (a full ray or BVH stack, or \
@@ -653,6 +658,8 @@ impl GpuRenderer {
             setup: resumable_setup,
             dispatches,
             loops,
+            nodes,
+            prims,
         })
     }
 
@@ -842,6 +849,8 @@ struct Run {
     setup: Duration,
     dispatches: u64,
     loops: u64,
+    nodes: u64,
+    prims: u64,
 }
 
 /// One dispatch's share of a render: a tile, first dispatched or resumed.
