@@ -121,13 +121,6 @@ struct Material {
     _pad1: u32,
 }
 
-struct BvhNode {
-    min: vec3<f32>,
-    first: u32,
-    max: vec3<f32>,
-    count: u32,
-}
-
 // A node of the 4-wide tree (src/layout.rs collapse): four children's boxes as structure of
 // arrays, and each child: a node index, or WIDE_LEAF | (count - 1) << 28 | first reference.
 // An unused slot's box is empty (lo > hi).

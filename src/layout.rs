@@ -179,7 +179,8 @@ pub struct Light {
     pub _pad1: u32,
 }
 
-/// A node of the flattened BVH (see [`crate::bvh`]): bounds rounded outwards to f32,
+/// A node of the flattened binary BVH (see [`crate::bvh`]; the host's, collapsed into
+/// [`WideNode`]s for the GPU): bounds rounded outwards to f32,
 /// camera-relative; `count == 0` for an interior node whose children are `first` and
 /// `first + 1`, else a leaf of `count` entries of `refs` from `first`.
 #[repr(C)]
@@ -498,6 +499,14 @@ pub fn pack(scene: &Scene) -> Result<Packed> {
             .collect();
         (p.spheres, p.triangles) = (spheres, triangles);
         p.bvh_depth = bvh.depth() as u32;
+        // A wide leaf holds its first reference in 28 bits (WIDE_LEAF and the count above).
+        if p.refs.len() >= 1 << 28 {
+            return Err(Error::Limits(format!(
+                "the scene has {} spheres and triangles; the GPU's BVH holds at most {}",
+                p.refs.len(),
+                (1u32 << 28) - 1
+            )));
+        }
         (p.wide, p.wide_depth) = collapse(&p.nodes);
         p.params.n_nodes = p.wide.len() as u32;
         // The flat loops skip what the tree holds.

@@ -175,15 +175,6 @@ fn shared_structs_have_the_same_layout_on_both_sides() {
             }),
         ),
         (
-            "BvhNode",
-            rust_layout!(layout::BvhNode {
-                min,
-                first,
-                max,
-                count
-            }),
-        ),
-        (
             "PixelOut",
             rust_layout!(layout::PixelOut {
                 sum,
@@ -315,6 +306,47 @@ fn a_tree_of_triangles_alone_names_them_in_storage_order() {
     let p = layout::pack(&s).unwrap();
     assert!(p.spheres.is_empty() && !p.nodes.is_empty());
     assert!(p.refs.iter().enumerate().all(|(i, &r)| r == i as u32));
+}
+
+#[test]
+fn the_wide_tree_holds_every_leaf_of_the_binary_one_once() {
+    let s = whitted::bench::mesh_scene(5_000, 8, 8);
+    let p = layout::pack(&s).unwrap();
+    let mut binary: Vec<(u32, u32)> = p
+        .nodes
+        .iter()
+        .filter(|n| n.count > 0)
+        .map(|n| (n.first, n.count))
+        .collect();
+    let mut wide = Vec::new();
+    let mut depth = 0;
+    let mut stack = vec![(0u32, 1u32)];
+    while let Some((i, d)) = stack.pop() {
+        depth = depth.max(d);
+        let w = &p.wide[i as usize];
+        for k in 0..4 {
+            if w.lo_x[k] > w.hi_x[k] {
+                continue; // an unused slot
+            }
+            let c = w.child[k];
+            if c & layout::WIDE_LEAF != 0 {
+                wide.push((c & 0x0fff_ffff, ((c >> 28) & 7) + 1));
+            } else {
+                stack.push((c, d + 1));
+            }
+        }
+    }
+    binary.sort();
+    wide.sort();
+    assert_eq!(binary, wide);
+    assert_eq!(depth, p.wide_depth);
+    // Four children per node where the binary tree has them: about half the binary depth.
+    assert!(
+        p.wide_depth * 2 <= p.bvh_depth + 2,
+        "{} {}",
+        p.wide_depth,
+        p.bvh_depth
+    );
 }
 
 #[test]
