@@ -1,7 +1,6 @@
 //! A linear float RGB image, and writing it as PNG (clamped, no gamma) or EXR (linear f32),
 //! atomically: to a temporary file beside the target, then renamed over it.
 
-use std::io::Write;
 use std::path::Path;
 
 use crate::{Error, Result};
@@ -80,12 +79,19 @@ impl Image {
     /// ```
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         let path = path.as_ref();
+        Format::from_path(path)?;
+        self.save_to(crate::fsio::PendingFile::create(path)?)
+    }
+
+    /// Like [`Image::save`], into an output prepared before the work began.
+    pub fn save_to(&self, out: crate::fsio::PendingFile) -> Result<()> {
+        let path = out.path();
         let format = Format::from_path(path)?;
         let bytes = self.encode(format).map_err(|message| Error::Output {
             path: path.display().to_string(),
             message,
         })?;
-        write_atomically(path, &bytes)
+        out.commit(&bytes)
     }
 
     /// The bytes of the image in `format`.
@@ -117,7 +123,15 @@ impl Image {
             path: path.display().to_string(),
             message: e.to_string(),
         };
-        let img = image::open(path).map_err(err)?;
+        let bytes = crate::fsio::read_regular(path, crate::fsio::MAX_IMAGE_BYTES, "image")?;
+        let img = image::load_from_memory_with_format(
+            &bytes,
+            match format {
+                Format::Png => image::ImageFormat::Png,
+                Format::Exr => image::ImageFormat::OpenExr,
+            },
+        )
+        .map_err(err)?;
         let (width, height) = (img.width(), img.height());
         let pixels = match format {
             Format::Png => img
@@ -165,36 +179,7 @@ fn output_dir(path: &Path) -> Result<std::path::PathBuf> {
     Ok(dir)
 }
 
-/// Writes `bytes` to a temporary file next to `path` and renames it over `path`, so that a
-/// reader never sees a partial file and a failure leaves any existing file as it was.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let shown = path.display().to_string();
-    let dir = output_dir(path)?;
-    let name = path.file_name().ok_or_else(|| Error::Output {
-        path: shown.clone(),
-        message: "the output path names no file".into(),
-    })?;
-    let tmp = dir.join(format!(
-        ".{}.{}.tmp",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let io = |source| Error::Io {
-        path: shown.clone(),
-        source,
-    };
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(io(e));
-    }
-    Ok(())
-}
+pub use crate::fsio::write_atomically;
 
 #[cfg(test)]
 mod tests {

@@ -23,6 +23,7 @@ pub mod bench;
 pub mod bvh;
 pub mod cpu;
 pub mod font;
+pub mod fsio;
 pub mod gpu;
 pub mod image;
 pub mod layout;

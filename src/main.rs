@@ -248,8 +248,44 @@ enum Backend {
     Cpu,
 }
 
+/// Prints a line on standard output without panicking: when the reader has gone (a closed
+/// pipe: `whitted ... | head -1`) the process ends quietly, as command-line tools do, with
+/// every file it has written kept; another failure (a full device) ends it with one line on
+/// standard error and status 1.
+macro_rules! say {
+    ($($arg:tt)*) => {
+        say_line(format_args!($($arg)*))
+    };
+}
+
+/// Prints a line on standard error, ignoring failure (there is nowhere left to report it).
+macro_rules! tell {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
+fn say_line(line: std::fmt::Arguments<'_>) {
+    use std::io::Write as _;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = writeln!(out, "{line}").and_then(|()| out.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        tell!("error: writing to standard output: {e}");
+        std::process::exit(1);
+    }
+}
+
 fn main() -> ExitCode {
     quiet_headless_vulkan();
+    // Ctrl-C or SIGTERM: no temporary output file is left behind.
+    let _ = ctrlc::set_handler(|| {
+        whitted::fsio::remove_pending();
+        tell!("interrupted: no output was written");
+        std::process::exit(130);
+    });
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         // --help and --version print as usual.
@@ -261,7 +297,7 @@ fn main() -> ExitCode {
         Err(e) => {
             let text = e.to_string();
             let first = text.lines().next().unwrap_or("error: invalid arguments");
-            eprintln!("{first} (see whitted --help)");
+            tell!("{first} (see whitted --help)");
             return ExitCode::from(2);
         }
     };
@@ -287,7 +323,7 @@ fn main() -> ExitCode {
                 }
                 msg.push_str(&c);
             }
-            eprintln!("error: {}", msg.replace('\n', " "));
+            tell!("error: {}", msg.replace('\n', " "));
             ExitCode::FAILURE
         }
     }
@@ -380,14 +416,16 @@ fn load(spec: &str, overrides: &Overrides) -> Result<Scene> {
     };
     check_memory(&scene)?;
     for w in scene.warnings() {
-        eprintln!("warning: {spec}: {w}");
+        tell!("warning: {spec}: {w}");
     }
     Ok(scene)
 }
 
 fn render(args: RenderArgs) -> Result<()> {
-    // Refuse a bad output path before spending time on the render.
+    // Refuse a bad output path before spending time on the render: the output's temporary
+    // file is created now.
     whitted::image::check_output_path(&args.output)?;
+    let output = whitted::fsio::PendingFile::create(&args.output)?;
     let scene = load(&args.scene, &args.overrides)?;
     let r = &scene.render;
     let (image, stats, backend) = match args.backend {
@@ -408,8 +446,8 @@ fn render(args: RenderArgs) -> Result<()> {
             (image, stats, format!("gpu [{}]", gpu.adapter_summary()))
         }
     };
-    image.save(&args.output)?;
-    println!(
+    image.save_to(output)?;
+    say!(
         "{backend} {}x{} {} spp depth {}: {:.3} s{}, {} rays, {:.2} Mrays/s -> {}",
         r.width,
         r.height,
@@ -425,9 +463,13 @@ fn render(args: RenderArgs) -> Result<()> {
 }
 
 fn compare(args: CompareArgs) -> Result<ExitCode> {
-    if let Some(diff) = &args.diff {
-        whitted::image::check_output_path(diff)?;
-    }
+    let diff_out = match &args.diff {
+        Some(diff) => {
+            whitted::image::check_output_path(diff)?;
+            Some(whitted::fsio::PendingFile::create(diff)?)
+        }
+        None => None,
+    };
     let scene = load(&args.scene, &args.overrides)?;
     let gpu = GpuRenderer::new()?;
     let bar = Progress::new();
@@ -444,7 +486,7 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
     let d = &rep.difference;
     let r = &scene.render;
     let share = |n: usize| 100.0 * n as f64 / d.pixels.max(1) as f64;
-    println!(
+    say!(
         "compare {} {}x{} {} spp depth {}: gpu [{}] against the cpu reference (f64)",
         args.scene,
         r.width,
@@ -454,7 +496,7 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
         gpu.adapter_summary()
     );
     if !r.numerics.is_robust() {
-        println!("numerics: {:?}", r.numerics);
+        say!("numerics: {:?}", r.numerics);
     }
     let rows: Vec<(&str, String)> = vec![
         ("max abs error", format!("{:.6}", d.max_abs)),
@@ -510,12 +552,16 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
             ),
         ),
     ];
+    // The difference image is written before the table is printed, so that a reader of the
+    // table that stops early (`| head -1`) does not lose it.
+    if let Some(out) = diff_out {
+        whitted::image::comparison_sheet(&cpu_image, &gpu_image)?.save_to(out)?;
+    }
     for (k, v) in &rows {
-        println!("  {k:<28} {v}");
+        say!("  {k:<28} {v}");
     }
     if let Some(path) = &args.diff {
-        whitted::image::comparison_sheet(&cpu_image, &gpu_image)?.save(path)?;
-        println!(
+        say!(
             "  {:<28} {} (cpu | gpu | error heat map, log scale 1e-4 .. 1)",
             "difference image",
             path.display()
@@ -547,7 +593,7 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
         let bad = !ok;
         if bad {
             failed = true;
-            eprintln!(
+            tell!(
                 "threshold exceeded: {name} is {value:.6}, {} {limit}",
                 if is_min { "below" } else { "above" }
             );
@@ -561,7 +607,7 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
         .is_none_or(|o| o.is_gt())
     {
         failed = true;
-        eprintln!(
+        tell!(
             "threshold exceeded: rays differ by {:+.4}% (gpu {} against cpu {}), more than {}%",
             100.0 * ray_diff,
             gpu_stats.rays,
@@ -572,7 +618,7 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
     // NaN or Inf on either side fails any threshold check.
     if (d.non_finite_a > 0 || d.non_finite_b > 0) && checks.iter().any(|c| c.2.is_some()) {
         failed = true;
-        eprintln!("threshold exceeded: NaN/Inf pixels present");
+        tell!("threshold exceeded: NaN/Inf pixels present");
     }
     Ok(if failed {
         ExitCode::from(3)
@@ -582,13 +628,20 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
 }
 
 fn bench(args: BenchArgs) -> Result<()> {
-    whitted::image::check_output_path(&args.plot)?;
     if args.csv.extension().and_then(|e| e.to_str()) != Some("csv") {
         anyhow::bail!(
             "{}: the table file's name must end in .csv",
             args.csv.display()
         );
     }
+    // Both outputs are prepared before the bench runs and written only at its end.
+    let csv_out = whitted::fsio::PendingFile::create(&args.csv)?;
+    let plot_out = if args.scaling || args.meshes {
+        None
+    } else {
+        whitted::image::check_output_path(&args.plot)?;
+        Some(whitted::fsio::PendingFile::create(&args.plot)?)
+    };
     let names: Vec<String> = if args.scenes.is_empty() {
         ["cornell", "tir_dense", "grazing_plane"]
             .map(String::from)
@@ -614,7 +667,7 @@ fn bench(args: BenchArgs) -> Result<()> {
             runs: args.runs as usize,
             reference_samples: 1,
         };
-        println!(
+        say!(
             "{} on gpu [{}]: {}x{}, 1 sample, median of {} runs",
             if args.meshes { "meshes" } else { "scaling" },
             gpu.adapter_summary(),
@@ -622,7 +675,7 @@ fn bench(args: BenchArgs) -> Result<()> {
             args.height,
             args.runs
         );
-        println!(
+        say!(
             "{:<22} {:>9} {:>8} {:>8} {:>9} {:>9} {:>7} {:>10} {:>9} {:>10} {:>9} {:>9} {:>7}",
             "mesh",
             "triangles",
@@ -639,7 +692,7 @@ fn bench(args: BenchArgs) -> Result<()> {
             ">1/255"
         );
         let mut print = |r: &whitted::bench::ScaleRow| {
-            println!(
+            say!(
                 "{:<22} {:>9} {:>8.1} {:>8.1} {:>9.1} {:>9.1} {:>7.2} {:>10.2} {:>9.1} {:>10.1} {:>9.1} {:>9.1} {:>6.2}%",
                 r.name,
                 r.triangles,
@@ -667,8 +720,8 @@ fn bench(args: BenchArgs) -> Result<()> {
             )?
         };
         let csv = whitted::bench::scale_csv(&rows);
-        whitted::image::write_atomically(&args.csv, csv.as_bytes())?;
-        println!("wrote {}", args.csv.display());
+        csv_out.commit(csv.as_bytes())?;
+        say!("wrote {}", args.csv.display());
         return Ok(());
     }
     let options = whitted::bench::Options {
@@ -677,19 +730,28 @@ fn bench(args: BenchArgs) -> Result<()> {
         runs: args.runs as usize,
         reference_samples: args.reference_samples,
     };
-    println!(
+    say!(
         "bench on gpu [{}]: device created in {device_ms:.0} ms; {}x{}, median of {} runs after a warm-up",
         gpu.adapter_summary(),
         options.width,
         options.height,
         options.runs
     );
-    println!(
+    say!(
         "{:<14} {:<4} {:<9} {:<18} {:>9} {:>10} {:>9} {:>10} {:>9} {:>8}",
-        "scene", "", "family", "config", "ms", "compile ms", "Mrays/s", "RMSE", "FLIP", ">1/255"
+        "scene",
+        "",
+        "family",
+        "config",
+        "ms",
+        "compile ms",
+        "Mrays/s",
+        "RMSE",
+        "FLIP",
+        ">1/255"
     );
     let rows = whitted::bench::run(&gpu, &scenes, &options, &mut |r| {
-        println!(
+        say!(
             "{:<14} {:<4} {:<9} {:<18} {:>9.2} {:>10} {:>9.2} {:>10.2e} {:>9.2e} {:>7.3}%",
             r.scene,
             r.backend,
@@ -703,9 +765,16 @@ fn bench(args: BenchArgs) -> Result<()> {
             100.0 * r.over_1_255
         );
     })?;
-    whitted::image::write_atomically(&args.csv, whitted::bench::csv(&rows).as_bytes())?;
-    whitted::bench::plot(&rows).save(&args.plot)?;
-    println!("wrote {} and {}", args.csv.display(), args.plot.display());
+    // The plot is encoded first: if that fails, neither file is replaced.
+    let plot = whitted::bench::plot(&rows);
+    let plot_bytes = plot
+        .encode(whitted::image::Format::from_path(&args.plot)?)
+        .map_err(|m| anyhow::anyhow!("{}: {m}", args.plot.display()))?;
+    csv_out.commit(whitted::bench::csv(&rows).as_bytes())?;
+    plot_out
+        .ok_or_else(|| anyhow::anyhow!("{}: no plot output", args.plot.display()))?
+        .commit(&plot_bytes)?;
+    say!("wrote {} and {}", args.csv.display(), args.plot.display());
     Ok(())
 }
 

@@ -18,13 +18,18 @@ pub fn load_obj(path: &Path) -> Result<Triangles, String> {
         ignore_lines: true,
         ..Default::default()
     };
-    let (models, _materials) = tobj::load_obj(path, &options).map_err(|e| match e {
-        tobj::LoadError::OpenFileFailed => match std::fs::metadata(path) {
-            Err(io) => io.to_string(),
-            Ok(_) => "cannot be opened".to_string(),
-        },
-        other => format!("malformed OBJ: {other}"),
-    })?;
+    let bytes =
+        crate::fsio::read_regular(path, crate::fsio::MAX_MESH_BYTES, "mesh file").map_err(|e| {
+            match e {
+                crate::Error::Io { source, .. } => source.to_string(),
+                crate::Error::Output { message, .. } => message,
+                other => other.to_string(),
+            }
+        })?;
+    // Materials (mtllib) are not used, so their files are not opened at all.
+    let (models, _materials) =
+        tobj::load_obj_buf(&mut bytes.as_slice(), &options, |_| Ok(Default::default()))
+            .map_err(|e| format!("malformed OBJ: {e}"))?;
     let mut out = Triangles::new();
     for m in &models {
         let p = &m.mesh.positions;

@@ -547,10 +547,7 @@ impl Scene {
     /// Loads a scene file; mesh paths are relative to its folder.
     pub fn load(path: impl AsRef<std::path::Path>) -> Result<Scene> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.display().to_string(),
-            source,
-        })?;
+        let text = crate::fsio::read_text(path, crate::fsio::MAX_SCENE_BYTES, "scene file")?;
         load::parse(&text, &path.display().to_string(), path.parent())
     }
 

@@ -1,0 +1,427 @@
+//! Hostile and unlucky inputs beyond the bad-input table (README, "Hostile inputs"), run
+//! through the real binary on the CPU backend: planted temporary files, FIFOs and devices as
+//! inputs, interrupted renders, closed pipes and full devices. Each must give one clear line
+//! (or none where a tool gives none), in bounded time, with no file touched that should not be.
+
+use std::os::unix::fs::PermissionsExt;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("whitted-hostile-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn whitted() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_whitted"))
+}
+
+/// A small CPU render of the built-in box into `out`, with `extra` arguments.
+fn render(out: &Path, extra: &[&str]) -> Output {
+    whitted()
+        .args([
+            "render",
+            "--backend",
+            "cpu",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "-o",
+        ])
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The failure contract: status 1, one line on stderr holding every one of `words`, no panic.
+fn fails_with(o: &Output, words: &[&str]) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "status of {err:?}");
+    assert_eq!(err.lines().count(), 1, "one line: {err:?}");
+    assert!(!err.contains("panicked"), "{err}");
+    for w in words {
+        assert!(err.contains(w), "{w:?} in {err:?}");
+    }
+}
+
+fn temporaries(d: &Path) -> Vec<String> {
+    std::fs::read_dir(d)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect()
+}
+
+#[test]
+fn a_link_at_the_output_is_replaced_never_followed() {
+    let d = dir("link");
+    let target = d.join("precious.txt");
+    std::fs::write(&target, "keep me").unwrap();
+    let out = d.join("out.png");
+    std::os::unix::fs::symlink(&target, &out).unwrap();
+    let o = render(&out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep me");
+    assert!(
+        !std::fs::symlink_metadata(&out)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert!(temporaries(&d).is_empty());
+}
+
+#[test]
+fn planted_files_at_the_old_temporary_names_are_never_opened() {
+    // The temporary name used to be predictable (.out.png.PID.tmp): links and FIFOs planted
+    // there for the next few hundred process ids must be left alone, and the render must not
+    // hang on a FIFO.
+    let d = dir("planted");
+    let target = d.join("precious.txt");
+    std::fs::write(&target, "keep me").unwrap();
+    let me = std::process::id();
+    for pid in me..me + 200 {
+        let name = d.join(format!(".out.png.{pid}.tmp"));
+        if pid % 2 == 0 {
+            std::os::unix::fs::symlink(&target, &name).unwrap();
+        } else {
+            mkfifo(&name);
+        }
+    }
+    let start = Instant::now();
+    let o = render(&d.join("out.png"), &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(start.elapsed() < Duration::from_secs(30));
+    assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep me");
+    // The planted names are still there, untouched (not owned as regular files of ours).
+    assert_eq!(temporaries(&d).len(), 200);
+}
+
+fn mkfifo(path: &Path) {
+    let c = std::ffi::CString::new(path.to_str().unwrap()).unwrap();
+    // SAFETY: a valid C string.
+    #[allow(unsafe_code)]
+    let rc = unsafe { libc::mkfifo(c.as_ptr(), 0o600) };
+    assert_eq!(rc, 0, "mkfifo {path:?}");
+}
+
+#[test]
+fn a_stale_temporary_of_a_killed_run_is_removed_and_a_live_ones_kept() {
+    let d = dir("stale");
+    // No process has this id (above Linux's pid_max limit of 2^22).
+    let dead = d.join(".out.png.4194999.x1y2z3.tmp");
+    std::fs::write(&dead, vec![0u8; 4096]).unwrap();
+    // This test's own process is alive.
+    let live = d.join(format!(".out.png.{}.abcdef.tmp", std::process::id()));
+    std::fs::write(&live, b"in use").unwrap();
+    let o = render(&d.join("out.png"), &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!dead.exists(), "the killed run's temporary file is removed");
+    assert!(live.exists(), "a running process's temporary file is kept");
+}
+
+#[test]
+fn an_interrupted_render_leaves_no_temporary_file_and_the_old_output() {
+    let d = dir("interrupt");
+    let out = d.join("out.exr");
+    std::fs::write(&out, b"an earlier render").unwrap();
+    for signal in ["INT", "TERM"] {
+        let child = whitted()
+            .args([
+                "render",
+                "--backend",
+                "cpu",
+                "--width",
+                "4096",
+                "--height",
+                "4096",
+            ])
+            .args(["--samples", "64", "-o"])
+            .arg(&out)
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Wait until the temporary file exists (it is created before the render starts).
+        let start = Instant::now();
+        while temporaries(&d).is_empty() && start.elapsed() < Duration::from_secs(20) {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        assert_eq!(temporaries(&d).len(), 1, "the output is prepared first");
+        let kill = Command::new("kill")
+            .args([format!("-{signal}"), child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(kill.success());
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(o.status.code(), Some(130), "SIG{signal}: {}", stderr(&o));
+        assert!(stderr(&o).contains("interrupted"), "{}", stderr(&o));
+        assert!(
+            temporaries(&d).is_empty(),
+            "SIG{signal}: {:?}",
+            temporaries(&d)
+        );
+        assert_eq!(std::fs::read(&out).unwrap(), b"an earlier render");
+    }
+}
+
+#[test]
+fn a_replaced_output_keeps_its_permissions() {
+    let d = dir("mode");
+    let out = d.join("out.png");
+    std::fs::write(&out, b"old").unwrap();
+    std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o640)).unwrap();
+    let o = render(&out, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let meta = std::fs::metadata(&out).unwrap();
+    assert_eq!(meta.permissions().mode() & 0o777, 0o640);
+    assert_ne!(std::fs::read(&out).unwrap(), b"old");
+    // A new file gets the usual mode (0666 less the umask), not a temporary file's 0600.
+    let fresh = d.join("fresh.png");
+    let o = render(&fresh, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mode = std::fs::metadata(&fresh).unwrap().permissions().mode() & 0o777;
+    assert_ne!(mode, 0o600, "mode {mode:o}");
+}
+
+#[test]
+fn inputs_that_are_not_regular_files_are_refused_at_once() {
+    let d = dir("inputs");
+    let fifo = d.join("scene.toml");
+    mkfifo(&fifo);
+    let out = d.join("out.png");
+    for (scene, words) in [
+        (
+            "/dev/zero",
+            &["/dev/zero", "a device, not a regular file"][..],
+        ),
+        ("/dev/urandom", &["a device"][..]),
+        (fifo.to_str().unwrap(), &["a FIFO, not a regular file"][..]),
+        ("/tmp", &["/tmp", "a folder"][..]),
+    ] {
+        let start = Instant::now();
+        let o = whitted()
+            .args(["render", scene, "--backend", "cpu", "-o"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(start.elapsed() < Duration::from_secs(10), "{scene}");
+        fails_with(&o, words);
+        assert!(!out.exists());
+    }
+    // A mesh file that is a device, and an OBJ whose mtllib names a FIFO (materials from MTL
+    // files are not read, so the FIFO is never opened).
+    std::fs::write(
+        d.join("t.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nmtllib scene.toml\nf 1 2 3\n",
+    )
+    .unwrap();
+    let scene = |file: &str| {
+        let p = d.join("mesh.toml");
+        std::fs::write(
+            &p,
+            format!(
+                "[camera]\nposition = [0, 0, 3]\nlook_at = [0, 0, 0]\n[materials.w]\ntype = \"diffuse\"\n\
+                 [[objects]]\ntype = \"mesh\"\nfile = \"{file}\"\nmaterial = \"w\"\n\
+                 [[lights]]\nposition = [0, 0, 3]\n"
+            ),
+        )
+        .unwrap();
+        p
+    };
+    let o = whitted()
+        .args([
+            "render",
+            "--backend",
+            "cpu",
+            "--width",
+            "8",
+            "--height",
+            "8",
+            "-o",
+        ])
+        .arg(&out)
+        .arg(scene("/dev/zero"))
+        .output()
+        .unwrap();
+    fails_with(&o, &["mesh.toml:", "mesh file /dev/zero", "a device"]);
+    let start = Instant::now();
+    let o = whitted()
+        .args([
+            "render",
+            "--backend",
+            "cpu",
+            "--width",
+            "8",
+            "--height",
+            "8",
+            "-o",
+        ])
+        .arg(&out)
+        .arg(scene("t.obj"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(start.elapsed() < Duration::from_secs(10));
+}
+
+#[test]
+fn text_that_is_not_utf8_is_refused_with_its_position() {
+    let d = dir("utf8");
+    let latin1 = d.join("latin1.toml");
+    std::fs::write(&latin1, b"[camera]\n# caf\xe9\n").unwrap();
+    let o = whitted()
+        .args(["render", "--backend", "cpu"])
+        .arg(&latin1)
+        .output()
+        .unwrap();
+    fails_with(&o, &["latin1.toml:2:6:", "not UTF-8"]);
+    let utf16 = d.join("utf16.toml");
+    std::fs::write(&utf16, b"\xff\xfe[\x00c\x00").unwrap();
+    let o = whitted()
+        .args(["render", "--backend", "cpu"])
+        .arg(&utf16)
+        .output()
+        .unwrap();
+    fails_with(&o, &["utf16.toml:1:1:", "UTF-16"]);
+}
+
+#[test]
+fn outputs_that_cannot_be_written_are_refused_before_the_render() {
+    let d = dir("early");
+    let folder = d.join("out.png");
+    std::fs::create_dir(&folder).unwrap();
+    let long = d.join(format!("{}.png", "x".repeat(250)));
+    for (out, words) in [
+        (folder.clone(), &["out.png", "a folder"][..]),
+        (d.join("no/such/out.png"), &["does not exist"][..]),
+        (long, &["cannot create a file"][..]),
+    ] {
+        // A render that would take minutes: refused at once.
+        let start = Instant::now();
+        let o = whitted()
+            .args([
+                "render",
+                "--backend",
+                "cpu",
+                "--width",
+                "8192",
+                "--height",
+                "8192",
+            ])
+            .args(["--samples", "64", "-o"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(start.elapsed() < Duration::from_secs(10), "{out:?}");
+        fails_with(&o, words);
+    }
+    assert!(temporaries(&d).is_empty());
+    // bench checks its table before it runs (a whole bench takes half a minute).
+    let start = Instant::now();
+    let o = whitted()
+        .args(["bench", "--csv"])
+        .arg(d.join("no/such/x.csv"))
+        .output()
+        .unwrap();
+    assert!(start.elapsed() < Duration::from_secs(10));
+    fails_with(&o, &["x.csv", "does not exist"]);
+}
+
+#[test]
+fn a_closed_pipe_ends_quietly_and_a_full_device_in_one_line() {
+    let d = dir("pipe");
+    let out = d.join("out.png");
+    // stdout a pipe whose reader has gone.
+    let mut child = whitted()
+        .args([
+            "render",
+            "--backend",
+            "cpu",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "-o",
+        ])
+        .arg(&out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(stderr(&o), "");
+    assert!(out.exists(), "the image is written before the summary line");
+    // stdout on a full device.
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let o = whitted()
+        .args([
+            "render",
+            "--backend",
+            "cpu",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "-o",
+        ])
+        .arg(&out)
+        .stdout(full)
+        .output()
+        .unwrap();
+    fails_with(&o, &["writing to standard output", "No space left"]);
+    // stderr on a full device: a scene warning (no lights) does not abort the render.
+    let scene = d.join("dark.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\nposition = [0, 0, 3]\nlook_at = [0, 0, 0]\n[materials.w]\ntype = \"diffuse\"\n\
+         [[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"w\"\n",
+    )
+    .unwrap();
+    let o = render(&out, &[scene.to_str().unwrap()]);
+    assert!(
+        stderr(&o).contains("warning:"),
+        "the scene warns: {}",
+        stderr(&o)
+    );
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let o = whitted()
+        .args([
+            "render",
+            "--backend",
+            "cpu",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "-o",
+        ])
+        .arg(&out)
+        .arg(&scene)
+        .stderr(full)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+}
