@@ -33,6 +33,27 @@ pub mod sample;
 pub mod scene;
 
 pub use crate::gpu::GpuRenderer;
+
+/// `text` as it may be shown in a one-line message: control characters (ANSI escapes, line
+/// breaks) and the Unicode bidirectional controls written as `\u{..}` escapes, and text past
+/// `max` characters cut short with the count of what was left out.
+pub fn escape(text: &str, max: usize) -> String {
+    let mut out = String::new();
+    let total = text.chars().count();
+    for (shown, c) in text.chars().enumerate() {
+        if shown == max {
+            out.push_str(&format!("... ({} more characters)", total - max));
+            break;
+        }
+        let bidi = matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}' | '\u{200e}' | '\u{200f}' | '\u{061c}');
+        if c.is_control() || bidi {
+            out.push_str(&format!("\\u{{{:x}}}", c as u32));
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
 pub use crate::image::Image;
 pub use crate::scene::{
     Camera, Light, Material, MaterialId, MaterialKind, Numerics, Object, RayOffset, RenderSettings,

@@ -104,29 +104,29 @@ struct CompareArgs {
     #[command(flatten)]
     shader: ShaderArgs,
     /// Fail (exit 3) if the largest channel error exceeds this.
-    #[arg(long, value_name = "X")]
+    #[arg(long, value_name = "X", value_parser = parse_finite)]
     max_abs: Option<f64>,
     /// Fail if the RMSE exceeds this.
-    #[arg(long, value_name = "X")]
+    #[arg(long, value_name = "X", value_parser = parse_finite)]
     max_rmse: Option<f64>,
     /// Fail if the PSNR (dB) is below this.
-    #[arg(long, value_name = "DB")]
+    #[arg(long, value_name = "DB", value_parser = parse_finite)]
     min_psnr: Option<f64>,
     /// Fail if the mean FLIP error exceeds this.
-    #[arg(long, value_name = "X")]
+    #[arg(long, value_name = "X", value_parser = parse_finite)]
     max_flip: Option<f64>,
     /// Fail if the share of pixels (0..1) with a channel over 1/255 exceeds this.
-    #[arg(long, value_name = "SHARE")]
+    #[arg(long, value_name = "SHARE", value_parser = parse_finite)]
     max_over_1_255: Option<f64>,
     /// Fail if the share of pixels (0..1) with a channel over 0.1 exceeds this.
-    #[arg(long, value_name = "SHARE")]
+    #[arg(long, value_name = "SHARE", value_parser = parse_finite)]
     max_over_0_1: Option<f64>,
     /// Fail if the two backends' ray counts differ by more than this share of the CPU's. Both
     /// trace the same ray trees; f32 and f64 put a few rays on different sides of an edge (at
     /// most 0.055% measured, a cloud of 74 glass spheres at depth 8; with many lights one such
     /// ray brings a shadow ray per light: raise this there). Rays lost to a driver's loop limit
     /// are caught by the GPU's own check, which fails the render.
-    #[arg(long, value_name = "SHARE", default_value_t = 0.001)]
+    #[arg(long, value_name = "SHARE", default_value_t = 0.001, value_parser = parse_finite)]
     max_ray_diff: f64,
 }
 
@@ -230,13 +230,26 @@ fn parse_min_weight(s: &str) -> Result<f64, String> {
     }
 }
 
+/// A threshold of `compare`: a finite number (NaN never passes a comparison, and an infinite
+/// bound is no bound).
+fn parse_finite(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        _ => Err(format!("expected a finite number, got `{s}`")),
+    }
+}
+
 fn parse_offset(s: &str) -> Result<RayOffset, String> {
     if s == "scaled" {
         return Ok(RayOffset::Scaled);
     }
     match s.parse::<f64>() {
-        Ok(e) if e.is_finite() && e >= 0.0 => Ok(RayOffset::Fixed(e)),
-        _ => Err(format!("expected `scaled` or a distance >= 0, got `{s}`")),
+        // The shader takes the distance as an f32 constant.
+        Ok(e) if e.is_finite() && e >= 0.0 && e <= f32::MAX as f64 => Ok(RayOffset::Fixed(e)),
+        _ => Err(format!(
+            "expected `scaled` or a distance from 0 to {:e}, got `{s}`",
+            f32::MAX
+        )),
     }
 }
 
@@ -323,7 +336,9 @@ fn main() -> ExitCode {
                 }
                 msg.push_str(&c);
             }
-            tell!("error: {}", msg.replace('\n', " "));
+            // Escaped: names from a scene may hold terminal escapes; one line of at most
+            // 2,000 characters.
+            tell!("error: {}", whitted::escape(&msg.replace('\n', " "), 2000));
             ExitCode::FAILURE
         }
     }
@@ -350,7 +365,13 @@ fn quiet_headless_vulkan() {
 /// suffix) if set, else what the kernel reports as available (MemAvailable); None where
 /// neither is known.
 fn memory_available() -> Result<Option<u64>> {
-    if let Ok(v) = std::env::var("WHITTED_MAX_MEMORY") {
+    if let Some(raw) = std::env::var_os("WHITTED_MAX_MEMORY") {
+        let Some(v) = raw.to_str() else {
+            anyhow::bail!(
+                "WHITTED_MAX_MEMORY={}: not UTF-8; expected bytes, or a number with K, M or G",
+                whitted::escape(&raw.to_string_lossy(), 40)
+            );
+        };
         let t = v.trim();
         let (digits, unit) = match t.char_indices().last() {
             Some((i, c)) if c.is_ascii_alphabetic() => (&t[..i], c.to_ascii_uppercase()),
@@ -416,7 +437,11 @@ fn load(spec: &str, overrides: &Overrides) -> Result<Scene> {
     };
     check_memory(&scene)?;
     for w in scene.warnings() {
-        tell!("warning: {spec}: {w}");
+        tell!(
+            "warning: {}: {}",
+            whitted::escape(spec, 200),
+            whitted::escape(&w, 500)
+        );
     }
     Ok(scene)
 }

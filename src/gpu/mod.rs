@@ -63,12 +63,21 @@ pub enum Fault {
 }
 
 impl Fault {
-    fn from_env() -> Option<Fault> {
-        match std::env::var("WHITTED_FAULT").ok()?.as_str() {
-            "device-lost" => Some(Fault::DeviceLost),
-            "unbounded-loops" => Some(Fault::UnboundedLoops { checked: true }),
-            "unbounded-loops-unchecked" => Some(Fault::UnboundedLoops { checked: false }),
-            _ => None,
+    /// The fault WHITTED_FAULT names (none when it is unset or empty); any other value is an
+    /// error, so that a misspelt fault is not a test that silently injects nothing.
+    pub fn from_env() -> Result<Option<Fault>> {
+        let Some(v) = std::env::var_os("WHITTED_FAULT") else {
+            return Ok(None);
+        };
+        match v.to_str() {
+            Some("") => Ok(None),
+            Some("device-lost") => Ok(Some(Fault::DeviceLost)),
+            Some("unbounded-loops") => Ok(Some(Fault::UnboundedLoops { checked: true })),
+            Some("unbounded-loops-unchecked") => Ok(Some(Fault::UnboundedLoops { checked: false })),
+            _ => Err(Error::Invalid(format!(
+                "WHITTED_FAULT={}: expected device-lost, unbounded-loops or unbounded-loops-unchecked",
+                crate::escape(&v.to_string_lossy(), 60)
+            ))),
         }
     }
 }
@@ -341,13 +350,13 @@ impl GpuRenderer {
     /// How renders of `scene` are cut into dispatches on this adapter.
     pub fn plan(&self, scene: &Scene, choice: ShaderChoice) -> Result<Plan> {
         let packed = layout::pack(scene)?;
-        Ok(self.plan_packed(&packed, &ShaderKey::choose(&packed, choice)))
+        self.plan_packed(&packed, &ShaderKey::choose(&packed, choice))
     }
 
-    fn plan_packed(&self, p: &Packed, key: &ShaderKey) -> Plan {
+    fn plan_packed(&self, p: &Packed, key: &ShaderKey) -> Result<Plan> {
         let loop_cap = self.loop_cap();
         let lanes = budget::llvmpipe_lanes(&self.info.name);
-        let fault = Fault::from_env();
+        let fault = Fault::from_env()?;
         let lane_budget = match (fault, self.budget_override, loop_cap) {
             (Some(Fault::UnboundedLoops { .. }), _, _) => u32::MAX,
             // A chosen budget, never above what the adapter's cap allows.
@@ -380,7 +389,7 @@ impl GpuRenderer {
                 tile_w = tile_w.div_ceil(2);
             }
         }
-        Plan {
+        Ok(Plan {
             tile_w,
             tile_h,
             budget: lane_budget,
@@ -388,7 +397,7 @@ impl GpuRenderer {
             lanes,
             record_bytes,
             fault,
-        }
+        })
     }
 
     /// The number of loop iterations after which this adapter's driver silently ends a shader
@@ -413,7 +422,7 @@ impl GpuRenderer {
     ) -> Result<Run> {
         let (width, height) = (p.params.width, p.params.height);
         let samples = p.params.samples;
-        let plan = self.plan_packed(p, key);
+        let plan = self.plan_packed(p, key)?;
         // The variant that resumes suspended pixels, compiled when a pixel first suspends.
         let mut resumable: Option<wgpu::ComputePipeline> = None;
         let mut resumable_setup = Duration::ZERO;
@@ -968,5 +977,16 @@ async fn pick_adapter(instance: &wgpu::Instance) -> Result<wgpu::Adapter> {
             ..Default::default()
         })
         .await
-        .map_err(|e| Error::NoAdapter(format!("no GPU adapter found ({e}); {HOW}")))
+        .map_err(|e| {
+            // A backend chosen by WGPU_BACKEND that this machine lacks is the likelier cause.
+            let chosen = std::env::var("WGPU_BACKEND")
+                .map(|b| {
+                    format!(
+                        " with WGPU_BACKEND={} (unset it, or name vulkan)",
+                        crate::escape(&b, 40)
+                    )
+                })
+                .unwrap_or_default();
+            Error::NoAdapter(format!("no GPU adapter found{chosen} ({e}); {HOW}"))
+        })
 }

@@ -13,7 +13,22 @@ use super::{Camera, Light, Material, MaterialKind, Object, RenderSettings, Scene
 use crate::{Error, Result};
 
 type S<T> = Option<Spanned<T>>;
-type V3 = [f64; 3];
+type V3 = Exact<f64, 3>;
+
+/// An array of exactly N elements: serde's fixed-size arrays would take the first N of a longer
+/// TOML array and drop the rest without a word (`position = [0, 0, 5, 1]`, an RGBA colour).
+#[derive(Clone, Copy, Debug)]
+struct Exact<T, const N: usize>([T; N]);
+
+impl<'de, T: Deserialize<'de>, const N: usize> Deserialize<'de> for Exact<T, N> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = Vec::<T>::deserialize(d)?;
+        let len = v.len();
+        v.try_into().map(Exact).map_err(|_| {
+            serde::de::Error::invalid_length(len, &format!("exactly {N} elements").as_str())
+        })
+    }
+}
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -75,7 +90,7 @@ struct RawObject {
     radius: S<f64>,
     point: S<V3>,
     normal: S<V3>,
-    vertices: S<[V3; 3]>,
+    vertices: S<Exact<V3, 3>>,
     corner: S<V3>,
     u: S<V3>,
     v: S<V3>,
@@ -152,7 +167,7 @@ impl Spans {
 }
 
 fn v3(a: V3) -> DVec3 {
-    DVec3::from_array(a)
+    DVec3::from_array(a.0)
 }
 
 pub(super) fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result<Scene> {
@@ -347,11 +362,21 @@ fn object(
         }
     }
     let Some(material) = scene.material_id(&material_name) else {
-        let known: Vec<&str> = scene.materials.iter().map(|m| m.name.as_str()).collect();
+        // At most 20 names, each shown escaped and cut short: a scene may define 100k.
+        let mut known: Vec<String> = scene
+            .materials
+            .iter()
+            .take(20)
+            .map(|m| crate::escape(&m.name, 40))
+            .collect();
+        if scene.materials.len() > 20 {
+            known.push(format!("and {} more", scene.materials.len() - 20));
+        }
         return Err(src.error(
             material_span,
             format!(
-                "material `{material_name}` is not defined (defined: {})",
+                "material `{}` is not defined (defined: {})",
+                crate::escape(&material_name, 40),
                 if known.is_empty() {
                     "none".to_string()
                 } else {
@@ -377,7 +402,7 @@ fn object(
                 .take("vertices", o.vertices)
                 .ok_or_else(|| need("vertices"))?;
             vec![Shape::Triangle {
-                vertices: v.map(v3),
+                vertices: v.0.map(v3),
             }]
         }
         "quad" => {
@@ -397,7 +422,7 @@ fn object(
             let file_span = o.file.as_ref().map(|f| f.span());
             let file = sp.take("file", o.file).ok_or_else(|| need("file"))?;
             let scale = sp.take("scale", o.scale).unwrap_or(1.0);
-            let translate = v3(sp.take("translate", o.translate).unwrap_or([0.0; 3]));
+            let translate = v3(sp.take("translate", o.translate).unwrap_or(Exact([0.0; 3])));
             if !(scale.is_finite() && scale != 0.0) {
                 return Err(src.error(
                     sp.of("scale"),
