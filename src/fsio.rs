@@ -257,7 +257,13 @@ fn remove_stale(dir: &Path, prefix: &str) {
         else {
             continue;
         };
-        let Some(pid) = rest.split('.').next().and_then(|p| p.parse::<u32>().ok()) else {
+        // PID.RANDOM exactly (the random part has no dots): `.a.png.5.PID.RANDOM.tmp` is
+        // the temporary file of another output, `a.png.5`.
+        let mut parts = rest.split('.');
+        let (Some(pid), Some(_), None) = (parts.next(), parts.next(), parts.next()) else {
+            continue;
+        };
+        let Ok(pid) = pid.parse::<u32>() else {
             continue;
         };
         // Without /proc nothing can be known to have ended.

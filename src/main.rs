@@ -262,9 +262,9 @@ enum Backend {
 }
 
 /// Prints a line on standard output without panicking: when the reader has gone (a closed
-/// pipe: `whitted ... | head -1`) the process ends quietly, as command-line tools do, with
-/// every file it has written kept; another failure (a full device) ends it with one line on
-/// standard error and status 1.
+/// pipe: `whitted ... | head -1`) nothing more is printed and the work goes on quietly, so
+/// that its files are written and its exit status (compare's thresholds) is still the real
+/// one; another failure (a full device) ends it with one line on standard error and status 1.
 macro_rules! say {
     ($($arg:tt)*) => {
         say_line(format_args!($($arg)*))
@@ -279,12 +279,19 @@ macro_rules! tell {
     }};
 }
 
+static STDOUT_GONE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 fn say_line(line: std::fmt::Arguments<'_>) {
     use std::io::Write as _;
+    use std::sync::atomic::Ordering;
+    if STDOUT_GONE.load(Ordering::Relaxed) {
+        return;
+    }
     let mut out = std::io::stdout().lock();
     if let Err(e) = writeln!(out, "{line}").and_then(|()| out.flush()) {
         if e.kind() == std::io::ErrorKind::BrokenPipe {
-            std::process::exit(0);
+            STDOUT_GONE.store(true, Ordering::Relaxed);
+            return;
         }
         tell!("error: writing to standard output: {e}");
         std::process::exit(1);

@@ -124,10 +124,14 @@ fn a_stale_temporary_of_a_killed_run_is_removed_and_a_live_ones_kept() {
     // This test's own process is alive.
     let live = d.join(format!(".out.png.{}.abcdef.tmp", std::process::id()));
     std::fs::write(&live, b"in use").unwrap();
+    // The temporary file of another output (`out.png.5`), whose name starts the same way.
+    let other = d.join(".out.png.5.4194999.abcdef.tmp");
+    std::fs::write(&other, b"another output's").unwrap();
     let o = render(&d.join("out.png"), &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!dead.exists(), "the killed run's temporary file is removed");
     assert!(live.exists(), "a running process's temporary file is kept");
+    assert!(other.exists(), "another output's temporary file is kept");
 }
 
 #[test]
@@ -338,7 +342,7 @@ fn outputs_that_cannot_be_written_are_refused_before_the_render() {
 }
 
 #[test]
-fn a_closed_pipe_ends_quietly_and_a_full_device_in_one_line() {
+fn a_closed_pipe_is_quiet_and_a_full_device_one_line() {
     let d = dir("pipe");
     let out = d.join("out.png");
     // stdout a pipe whose reader has gone.
