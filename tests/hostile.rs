@@ -161,11 +161,15 @@ fn an_interrupted_render_leaves_no_temporary_file_and_the_old_output() {
             std::thread::sleep(Duration::from_millis(20));
         }
         assert_eq!(temporaries(&d).len(), 1, "the output is prepared first");
-        let kill = Command::new("kill")
-            .args([format!("-{signal}"), child.id().to_string()])
-            .status()
-            .unwrap();
-        assert!(kill.success());
+        let signo = if signal == "INT" {
+            libc::SIGINT
+        } else {
+            libc::SIGTERM
+        };
+        // SAFETY: signals a child of this process that has not been waited for.
+        #[allow(unsafe_code)]
+        let rc = unsafe { libc::kill(child.id() as libc::pid_t, signo) };
+        assert_eq!(rc, 0);
         let o = child.wait_with_output().unwrap();
         assert_eq!(o.status.code(), Some(130), "SIG{signal}: {}", stderr(&o));
         assert!(stderr(&o).contains("interrupted"), "{}", stderr(&o));
