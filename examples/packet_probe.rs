@@ -47,7 +47,9 @@ fn order(ka: ptr<function, f32>, va: ptr<function, u32>, kb: ptr<function, f32>,
 }
 "#;
 
-const LANE: &str = r#"
+/// The traversal, per lane; its variants replace KEY (how a child's entry distance is
+/// combined across lanes), TRI_HIT, and the //SHEAR and //DEAD lines ([`variant`]).
+const TRAVERSAL: &str = r#"
 @compute @workgroup_size(8, 8)
 fn main(@builtin(global_invocation_id) g: vec3<u32>, @builtin(num_workgroups) nw: vec3<u32>) {
     let w_px = nw.x * 8u;
@@ -56,6 +58,7 @@ fn main(@builtin(global_invocation_id) g: vec3<u32>, @builtin(num_workgroups) nw
     let d = rays[i].xyz;
     var best = select(0.0, 1e30, rays[i].w > 0.0);
     let inv = 1.0 / d;
+    //SHEAR
     var stack: array<u32, 64>;
     var sp = 0u;
     var node = 0u;
@@ -64,18 +67,19 @@ fn main(@builtin(global_invocation_id) g: vec3<u32>, @builtin(num_workgroups) nw
     loop {
         visits += 1u;
         var descend = false;
+        //DEAD
         if (node & LEAF) != 0u {
             let count = ((node >> 28u) & 7u) + 1u;
             let first = node & 0x0fffffffu;
             for (var k = first; k < first + count; k++) {
-                let t = tri_hit(tris[k], o, d, best);
+                let t = TRI_HIT;
                 if t > 0.0 { best = t; }
             }
         } else {
             let w = nodes[node];
             let t = wide_hit(w, o, inv, best);
-            var k0 = select(miss, t.x, t.x >= 0.0); var k1 = select(miss, t.y, t.y >= 0.0);
-            var k2 = select(miss, t.z, t.z >= 0.0); var k3 = select(miss, t.w, t.w >= 0.0);
+            var k0 = KEY(select(miss, t.x, t.x >= 0.0)); var k1 = KEY(select(miss, t.y, t.y >= 0.0));
+            var k2 = KEY(select(miss, t.z, t.z >= 0.0)); var k3 = KEY(select(miss, t.w, t.w >= 0.0));
             var v0 = w.child.x; var v1 = w.child.y; var v2 = w.child.z; var v3 = w.child.w;
             order(&k0, &v0, &k1, &v1); order(&k2, &v2, &k3, &v3); order(&k0, &v0, &k2, &v2);
             order(&k1, &v1, &k3, &v3); order(&k1, &v1, &k2, &v2);
@@ -96,220 +100,40 @@ fn main(@builtin(global_invocation_id) g: vec3<u32>, @builtin(num_workgroups) nw
 }
 "#;
 
-const DEAD: &str = r#"
-@compute @workgroup_size(8, 8)
-fn main(@builtin(global_invocation_id) g: vec3<u32>, @builtin(num_workgroups) nw: vec3<u32>) {
-    let w_px = nw.x * 8u;
-    let i = g.y * w_px + g.x;
-    let o = vec3<f32>(0.0);
-    let d = rays[i].xyz;
-    var best = select(0.0, 1e30, rays[i].w > 0.0);
-    let inv = 1.0 / d;
-    var stack: array<u32, 64>;
-    var sp = 0u;
-    var node = 0u;
-    var visits = 0u;
-    let miss = bitcast<f32>(0x7f800000u);
-    loop {
-        visits += 1u;
-        var descend = false;
-        if best < -1.0 {
+/// A branch that no lane takes, in the node loop: what a dead block costs on the driver.
+const DEAD: &str = r#"if best < -1.0 {
             var acc = vec4<f32>(best);
             for (var j = 0u; j < 64u; j++) {
                 acc = sin(acc * 1.1 + vec4<f32>(f32(j))) * cos(acc);
             }
             best = acc.x;
-        }
-        if (node & LEAF) != 0u {
-            let count = ((node >> 28u) & 7u) + 1u;
-            let first = node & 0x0fffffffu;
-            for (var k = first; k < first + count; k++) {
-                let t = tri_hit(tris[k], o, d, best);
-                if t > 0.0 { best = t; }
-            }
-        } else {
-            let w = nodes[node];
-            let t = wide_hit(w, o, inv, best);
-            var k0 = select(miss, t.x, t.x >= 0.0); var k1 = select(miss, t.y, t.y >= 0.0);
-            var k2 = select(miss, t.z, t.z >= 0.0); var k3 = select(miss, t.w, t.w >= 0.0);
-            var v0 = w.child.x; var v1 = w.child.y; var v2 = w.child.z; var v3 = w.child.w;
-            order(&k0, &v0, &k1, &v1); order(&k2, &v2, &k3, &v3); order(&k0, &v0, &k2, &v2);
-            order(&k1, &v1, &k3, &v3); order(&k1, &v1, &k2, &v2);
-            if k0 < miss {
-                node = v0; descend = true;
-                if k3 < miss { stack[sp] = v3; sp += 1u; }
-                if k2 < miss { stack[sp] = v2; sp += 1u; }
-                if k1 < miss { stack[sp] = v1; sp += 1u; }
-            }
-        }
-        if !descend {
-            if sp == 0u { break; }
-            sp -= 1u;
-            node = stack[sp];
-        }
-    }
-    outp[i] = vec2<f32>(best, f32(visits));
-}
-"#;
+        }"#;
 
-const WT: &str = r#"
-struct Shear {
-    kx: u32,
-    ky: u32,
-    kz: u32,
-    s: vec3<f32>,
+/// The traversal kernel: `packet` makes the subgroup follow one node order (a child entered
+/// if any lane enters it, ordered by the nearest lane's entry); `dead` adds [`DEAD`];
+/// `watertight` tests triangles with the renderer's own test (shaders/intersect.wgsl).
+fn variant(packet: bool, dead: bool, watertight: bool) -> Result<String, &'static str> {
+    let mut k = TRAVERSAL
+        .replace("KEY", if packet { "subgroupMin" } else { "" })
+        .replace("//DEAD", if dead { DEAD } else { "" });
+    if watertight {
+        let src = include_str!("../shaders/intersect.wgsl");
+        let (start, end) = (src.find("struct Shear {"), src.find("// Wachter & Binder"));
+        let shear = match (start, end) {
+            (Some(a), Some(b)) if a < b => &src[a..b],
+            _ => return Err("shaders/intersect.wgsl no longer holds Shear and hit_triangle"),
+        };
+        k = format!("{shear}{k}")
+            .replace("//SHEAR", "let sh = make_shear(d);")
+            .replace(
+                "TRI_HIT",
+                "hit_triangle(tris[k].v0, tris[k].v1, tris[k].v2, o, sh, best)",
+            );
+    } else {
+        k = k.replace("TRI_HIT", "tri_hit(tris[k], o, d, best)");
+    }
+    Ok(k)
 }
-
-fn make_shear(d: vec3<f32>) -> Shear {
-    // Ties go to the lower axis, as glam's max_position does on the CPU.
-    let a = abs(d);
-    var kz = 0u;
-    var largest = a.x;
-    if a.y > largest {
-        largest = a.y;
-        kz = 1u;
-    }
-    if a.z > largest {
-        kz = 2u;
-    }
-    var kx = (kz + 1u) % 3u;
-    var ky = (kx + 1u) % 3u;
-    if d[kz] < 0.0 {
-        let tmp = kx;
-        kx = ky;
-        ky = tmp;
-    }
-    return Shear(kx, ky, kz, vec3<f32>(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]));
-}
-
-fn hit_triangle(v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, o: vec3<f32>, sh: Shear, t_max: f32) -> f32 {
-    let a = v0 - o;
-    let b = v1 - o;
-    let c = v2 - o;
-    let ax = a[sh.kx] - sh.s.x * a[sh.kz];
-    let ay = a[sh.ky] - sh.s.y * a[sh.kz];
-    let bx = b[sh.kx] - sh.s.x * b[sh.kz];
-    let by = b[sh.ky] - sh.s.y * b[sh.kz];
-    let cx = c[sh.kx] - sh.s.x * c[sh.kz];
-    let cy = c[sh.ky] - sh.s.y * c[sh.kz];
-    let u = cx * by - cy * bx;
-    let v = ax * cy - ay * cx;
-    let w = bx * ay - by * ax;
-    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
-        return -1.0;
-    }
-    let det = u + v + w;
-    if det == 0.0 {
-        return -1.0;
-    }
-    let t_scaled = u * (sh.s.z * a[sh.kz]) + v * (sh.s.z * b[sh.kz]) + w * (sh.s.z * c[sh.kz]);
-    let t = t_scaled / det;
-    if t > 0.0 && t < t_max {
-        return t;
-    }
-    return -1.0;
-}
-
-
-@compute @workgroup_size(8, 8)
-fn main(@builtin(global_invocation_id) g: vec3<u32>, @builtin(num_workgroups) nw: vec3<u32>) {
-    let w_px = nw.x * 8u;
-    let i = g.y * w_px + g.x;
-    let o = vec3<f32>(0.0);
-    let d = rays[i].xyz;
-    var best = select(0.0, 1e30, rays[i].w > 0.0);
-    let inv = 1.0 / d;
-    let sh = make_shear(d);
-    var stack: array<u32, 64>;
-    var sp = 0u;
-    var node = 0u;
-    var visits = 0u;
-    let miss = bitcast<f32>(0x7f800000u);
-    loop {
-        visits += 1u;
-        var descend = false;
-        if (node & LEAF) != 0u {
-            let count = ((node >> 28u) & 7u) + 1u;
-            let first = node & 0x0fffffffu;
-            for (var k = first; k < first + count; k++) {
-                let t = hit_triangle(tris[k].v0, tris[k].v1, tris[k].v2, o, sh, best);
-                if t > 0.0 { best = t; }
-            }
-        } else {
-            let w = nodes[node];
-            let t = wide_hit(w, o, inv, best);
-            var k0 = select(miss, t.x, t.x >= 0.0); var k1 = select(miss, t.y, t.y >= 0.0);
-            var k2 = select(miss, t.z, t.z >= 0.0); var k3 = select(miss, t.w, t.w >= 0.0);
-            var v0 = w.child.x; var v1 = w.child.y; var v2 = w.child.z; var v3 = w.child.w;
-            order(&k0, &v0, &k1, &v1); order(&k2, &v2, &k3, &v3); order(&k0, &v0, &k2, &v2);
-            order(&k1, &v1, &k3, &v3); order(&k1, &v1, &k2, &v2);
-            if k0 < miss {
-                node = v0; descend = true;
-                if k3 < miss { stack[sp] = v3; sp += 1u; }
-                if k2 < miss { stack[sp] = v2; sp += 1u; }
-                if k1 < miss { stack[sp] = v1; sp += 1u; }
-            }
-        }
-        if !descend {
-            if sp == 0u { break; }
-            sp -= 1u;
-            node = stack[sp];
-        }
-    }
-    outp[i] = vec2<f32>(best, f32(visits));
-}
-"#;
-
-const PACKET: &str = r#"
-@compute @workgroup_size(8, 8)
-fn main(@builtin(global_invocation_id) g: vec3<u32>, @builtin(num_workgroups) nw: vec3<u32>) {
-    let w_px = nw.x * 8u;
-    let i = g.y * w_px + g.x;
-    let o = vec3<f32>(0.0);
-    let d = rays[i].xyz;
-    var best = select(0.0, 1e30, rays[i].w > 0.0);
-    let inv = 1.0 / d;
-    // Uniform across the subgroup: the stack, the node, the loop.
-    var stack: array<u32, 64>;
-    var sp = 0u;
-    var node = 0u;
-    var visits = 0u;
-    let miss = bitcast<f32>(0x7f800000u);
-    loop {
-        visits += 1u;
-        var descend = false;
-        if (node & LEAF) != 0u {
-            let count = ((node >> 28u) & 7u) + 1u;
-            let first = node & 0x0fffffffu;
-            for (var k = first; k < first + count; k++) {
-                let t = tri_hit(tris[k], o, d, best);
-                if t > 0.0 { best = t; }
-            }
-        } else {
-            let w = nodes[node];
-            let t = wide_hit(w, o, inv, best);
-            // A child is entered if any lane enters it, ordered by the nearest lane's entry.
-            var k0 = subgroupMin(select(miss, t.x, t.x >= 0.0)); var k1 = subgroupMin(select(miss, t.y, t.y >= 0.0));
-            var k2 = subgroupMin(select(miss, t.z, t.z >= 0.0)); var k3 = subgroupMin(select(miss, t.w, t.w >= 0.0));
-            var v0 = w.child.x; var v1 = w.child.y; var v2 = w.child.z; var v3 = w.child.w;
-            order(&k0, &v0, &k1, &v1); order(&k2, &v2, &k3, &v3); order(&k0, &v0, &k2, &v2);
-            order(&k1, &v1, &k3, &v3); order(&k1, &v1, &k2, &v2);
-            if k0 < miss {
-                node = v0; descend = true;
-                if k3 < miss { stack[sp] = v3; sp += 1u; }
-                if k2 < miss { stack[sp] = v2; sp += 1u; }
-                if k1 < miss { stack[sp] = v1; sp += 1u; }
-            }
-        }
-        if !descend {
-            if sp == 0u { break; }
-            sp -= 1u;
-            node = stack[sp];
-        }
-    }
-    outp[i] = vec2<f32>(best, f32(visits));
-}
-"#;
 
 const NULL: &str = r#"
 @compute @workgroup_size(8, 8)
@@ -396,11 +220,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     let mut results = Vec::new();
     for (label, body) in [
-        ("lane", LANE),
-        ("packet", PACKET),
-        ("null", NULL),
-        ("dead", DEAD),
-        ("wt", WT),
+        ("lane", variant(false, false, false)?),
+        ("packet", variant(true, false, false)?),
+        ("null", NULL.to_string()),
+        ("dead", variant(false, true, false)?),
+        ("wt", variant(false, false, true)?),
     ] {
         let src = format!("{COMMON}{body}");
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
