@@ -19,23 +19,22 @@ fn whitted() -> Command {
     Command::new(env!("CARGO_BIN_EXE_whitted"))
 }
 
+/// A CPU render of `size` x `size` pixels into `out` (of the built-in box unless a scene is
+/// added).
+fn cpu_render(out: &Path, size: u32) -> Command {
+    let mut c = whitted();
+    c.args(["render", "--backend", "cpu", "-o"]).arg(out).args([
+        "--width",
+        &size.to_string(),
+        "--height",
+        &size.to_string(),
+    ]);
+    c
+}
+
 /// A small CPU render of the built-in box into `out`, with `extra` arguments.
 fn render(out: &Path, extra: &[&str]) -> Output {
-    whitted()
-        .args([
-            "render",
-            "--backend",
-            "cpu",
-            "--width",
-            "16",
-            "--height",
-            "16",
-            "-o",
-        ])
-        .arg(out)
-        .args(extra)
-        .output()
-        .unwrap()
+    cpu_render(out, 16).args(extra).output().unwrap()
 }
 
 fn stderr(o: &Output) -> String {
@@ -140,18 +139,8 @@ fn an_interrupted_render_leaves_no_temporary_file_and_the_old_output() {
     let out = d.join("out.exr");
     std::fs::write(&out, b"an earlier render").unwrap();
     for signal in ["INT", "TERM"] {
-        let child = whitted()
-            .args([
-                "render",
-                "--backend",
-                "cpu",
-                "--width",
-                "4096",
-                "--height",
-                "4096",
-            ])
-            .args(["--samples", "64", "-o"])
-            .arg(&out)
+        let child = cpu_render(&out, 4096)
+            .args(["--samples", "64"])
             .stderr(Stdio::piped())
             .spawn()
             .unwrap();
@@ -246,38 +235,13 @@ fn inputs_that_are_not_regular_files_are_refused_at_once() {
         .unwrap();
         p
     };
-    let o = whitted()
-        .args([
-            "render",
-            "--backend",
-            "cpu",
-            "--width",
-            "8",
-            "--height",
-            "8",
-            "-o",
-        ])
-        .arg(&out)
+    let o = cpu_render(&out, 8)
         .arg(scene("/dev/zero"))
         .output()
         .unwrap();
     fails_with(&o, &["mesh.toml:", "mesh file /dev/zero", "a device"]);
     let start = Instant::now();
-    let o = whitted()
-        .args([
-            "render",
-            "--backend",
-            "cpu",
-            "--width",
-            "8",
-            "--height",
-            "8",
-            "-o",
-        ])
-        .arg(&out)
-        .arg(scene("t.obj"))
-        .output()
-        .unwrap();
+    let o = cpu_render(&out, 8).arg(scene("t.obj")).output().unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(start.elapsed() < Duration::from_secs(10));
 }
@@ -316,18 +280,8 @@ fn outputs_that_cannot_be_written_are_refused_before_the_render() {
     ] {
         // A render that would take minutes: refused at once.
         let start = Instant::now();
-        let o = whitted()
-            .args([
-                "render",
-                "--backend",
-                "cpu",
-                "--width",
-                "8192",
-                "--height",
-                "8192",
-            ])
-            .args(["--samples", "64", "-o"])
-            .arg(&out)
+        let o = cpu_render(&out, 8192)
+            .args(["--samples", "64"])
             .output()
             .unwrap();
         assert!(start.elapsed() < Duration::from_secs(10), "{out:?}");
@@ -350,18 +304,7 @@ fn a_closed_pipe_is_quiet_and_a_full_device_one_line() {
     let d = dir("pipe");
     let out = d.join("out.png");
     // stdout a pipe whose reader has gone.
-    let mut child = whitted()
-        .args([
-            "render",
-            "--backend",
-            "cpu",
-            "--width",
-            "16",
-            "--height",
-            "16",
-            "-o",
-        ])
-        .arg(&out)
+    let mut child = cpu_render(&out, 16)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -376,21 +319,7 @@ fn a_closed_pipe_is_quiet_and_a_full_device_one_line() {
         .write(true)
         .open("/dev/full")
         .unwrap();
-    let o = whitted()
-        .args([
-            "render",
-            "--backend",
-            "cpu",
-            "--width",
-            "16",
-            "--height",
-            "16",
-            "-o",
-        ])
-        .arg(&out)
-        .stdout(full)
-        .output()
-        .unwrap();
+    let o = cpu_render(&out, 16).stdout(full).output().unwrap();
     fails_with(&o, &["writing to standard output", "No space left"]);
     // stderr on a full device: a scene warning (no lights) does not abort the render.
     let scene = d.join("dark.toml");
@@ -410,18 +339,7 @@ fn a_closed_pipe_is_quiet_and_a_full_device_one_line() {
         .write(true)
         .open("/dev/full")
         .unwrap();
-    let o = whitted()
-        .args([
-            "render",
-            "--backend",
-            "cpu",
-            "--width",
-            "16",
-            "--height",
-            "16",
-            "-o",
-        ])
-        .arg(&out)
+    let o = cpu_render(&out, 16)
         .arg(&scene)
         .stderr(full)
         .output()
