@@ -145,16 +145,7 @@ impl PendingFile {
         let name = path
             .file_name()
             .ok_or_else(|| refused(path, "the output path names no file".into()))?;
-        let dir = match path.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        if !dir.is_dir() {
-            return Err(refused(
-                path,
-                format!("the folder {} does not exist", dir.display()),
-            ));
-        }
+        let dir = output_dir(path)?;
         match std::fs::symlink_metadata(path) {
             Ok(meta) if meta.file_type().is_symlink() => {
                 // Renaming replaces the link itself, never what it points to.
@@ -280,6 +271,21 @@ fn remove_stale(dir: &Path, prefix: &str) {
             let _ = std::fs::remove_file(e.path());
         }
     }
+}
+
+/// The folder an output file goes into, which must exist.
+pub(crate) fn output_dir(path: &Path) -> Result<PathBuf> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if !dir.is_dir() {
+        return Err(refused(
+            path,
+            format!("the folder {} does not exist", dir.display()),
+        ));
+    }
+    Ok(dir)
 }
 
 /// Writes `bytes` to `path` whole or not at all ([`PendingFile`]).

@@ -161,22 +161,8 @@ impl Image {
 /// and an existing folder. Returns the format.
 pub fn check_output_path(path: &Path) -> Result<Format> {
     let format = Format::from_path(path)?;
-    output_dir(path)?;
+    crate::fsio::output_dir(path)?;
     Ok(format)
-}
-
-fn output_dir(path: &Path) -> Result<std::path::PathBuf> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => std::path::PathBuf::from("."),
-    };
-    if !dir.is_dir() {
-        return Err(Error::Output {
-            path: path.display().to_string(),
-            message: format!("the folder {} does not exist", dir.display()),
-        });
-    }
-    Ok(dir)
 }
 
 pub use crate::fsio::write_atomically;

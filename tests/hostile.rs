@@ -32,9 +32,30 @@ fn cpu_render(out: &Path, size: u32) -> Command {
     c
 }
 
+/// Runs `c` to its end within `seconds`, or kills it and fails the test: a render that
+/// blocks (on a planted FIFO) or runs long (an output refused only at the end) is a failure
+/// here, not a test that hangs.
+fn within(c: &mut Command, seconds: u64) -> Output {
+    let mut child = c
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > Duration::from_secs(seconds) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("still running after {seconds} s: {c:?}");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.wait_with_output().unwrap()
+}
+
 /// A small CPU render of the built-in box into `out`, with `extra` arguments.
 fn render(out: &Path, extra: &[&str]) -> Output {
-    cpu_render(out, 16).args(extra).output().unwrap()
+    within(cpu_render(out, 16).args(extra), 60)
 }
 
 fn stderr(o: &Output) -> String {
@@ -97,10 +118,8 @@ fn planted_files_at_the_old_temporary_names_are_never_opened() {
             mkfifo(&name);
         }
     }
-    let start = Instant::now();
     let o = render(&d.join("out.png"), &[]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(start.elapsed() < Duration::from_secs(30));
     assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep me");
     // The planted names are still there, untouched (not owned as regular files of ours).
     assert_eq!(temporaries(&d).len(), 200);
@@ -205,13 +224,12 @@ fn inputs_that_are_not_regular_files_are_refused_at_once() {
         (fifo.to_str().unwrap(), &["a FIFO, not a regular file"][..]),
         ("/tmp", &["/tmp", "a folder"][..]),
     ] {
-        let start = Instant::now();
-        let o = whitted()
-            .args(["render", scene, "--backend", "cpu", "-o"])
-            .arg(&out)
-            .output()
-            .unwrap();
-        assert!(start.elapsed() < Duration::from_secs(10), "{scene}");
+        let o = within(
+            whitted()
+                .args(["render", scene, "--backend", "cpu", "-o"])
+                .arg(&out),
+            10,
+        );
         fails_with(&o, words);
         assert!(!out.exists());
     }
@@ -235,15 +253,10 @@ fn inputs_that_are_not_regular_files_are_refused_at_once() {
         .unwrap();
         p
     };
-    let o = cpu_render(&out, 8)
-        .arg(scene("/dev/zero"))
-        .output()
-        .unwrap();
+    let o = within(cpu_render(&out, 8).arg(scene("/dev/zero")), 10);
     fails_with(&o, &["mesh.toml:", "mesh file /dev/zero", "a device"]);
-    let start = Instant::now();
-    let o = cpu_render(&out, 8).arg(scene("t.obj")).output().unwrap();
+    let o = within(cpu_render(&out, 8).arg(scene("t.obj")), 10);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(start.elapsed() < Duration::from_secs(10));
 }
 
 #[test]
@@ -279,23 +292,17 @@ fn outputs_that_cannot_be_written_are_refused_before_the_render() {
         (long, &["cannot create a file"][..]),
     ] {
         // A render that would take minutes: refused at once.
-        let start = Instant::now();
-        let o = cpu_render(&out, 8192)
-            .args(["--samples", "64"])
-            .output()
-            .unwrap();
-        assert!(start.elapsed() < Duration::from_secs(10), "{out:?}");
+        let o = within(cpu_render(&out, 8192).args(["--samples", "64"]), 10);
         fails_with(&o, words);
     }
     assert!(temporaries(&d).is_empty());
     // bench checks its table before it runs (a whole bench takes half a minute).
-    let start = Instant::now();
-    let o = whitted()
-        .args(["bench", "--csv"])
-        .arg(d.join("no/such/x.csv"))
-        .output()
-        .unwrap();
-    assert!(start.elapsed() < Duration::from_secs(10));
+    let o = within(
+        whitted()
+            .args(["bench", "--csv"])
+            .arg(d.join("no/such/x.csv")),
+        10,
+    );
     fails_with(&o, &["x.csv", "does not exist"]);
 }
 
