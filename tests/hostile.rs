@@ -260,6 +260,41 @@ fn inputs_that_are_not_regular_files_are_refused_at_once() {
 }
 
 #[test]
+fn inputs_past_their_size_caps_are_refused_unread() {
+    // Sparse files: one byte past each cap (src/fsio.rs), and the cap itself, which is read.
+    let d = dir("caps");
+    let big = |name: &str, len: u64| {
+        let p = d.join(name);
+        std::fs::File::create(&p).unwrap().set_len(len).unwrap();
+        p
+    };
+    let out = d.join("out.png");
+    let scene = big("big.toml", whitted::fsio::MAX_SCENE_BYTES + 1);
+    let o = within(cpu_render(&out, 8).arg(&scene), 20);
+    fails_with(&o, &["big.toml", "larger than the limit of 256 MiB"]);
+    // At the cap the file is read (and is no TOML: 256 MiB of zero bytes).
+    let at_cap = big("cap.toml", whitted::fsio::MAX_SCENE_BYTES);
+    let o = within(cpu_render(&out, 8).arg(&at_cap), 60);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(!err.contains("larger than the limit"), "{err}");
+    big("big.obj", whitted::fsio::MAX_MESH_BYTES + 1);
+    let mesh = d.join("mesh.toml");
+    std::fs::write(
+        &mesh,
+        "[camera]\nposition = [0, 0, 3]\nlook_at = [0, 0, 0]\n[materials.w]\ntype = \"diffuse\"\n\
+         [[objects]]\ntype = \"mesh\"\nfile = \"big.obj\"\nmaterial = \"w\"\n",
+    )
+    .unwrap();
+    let o = within(cpu_render(&out, 8).arg(&mesh), 20);
+    fails_with(
+        &o,
+        &["mesh file", "big.obj", "larger than the limit of 1024 MiB"],
+    );
+    assert!(!out.exists());
+}
+
+#[test]
 fn text_that_is_not_utf8_is_refused_with_its_position() {
     let d = dir("utf8");
     let latin1 = d.join("latin1.toml");
