@@ -198,7 +198,8 @@ impl PendingFile {
         };
         let result = (|| -> std::io::Result<()> {
             tmp.write_all(bytes)?;
-            if let Ok(old) = std::fs::metadata(&path)
+            // The file replaced, not what a link there points to (the link is replaced too).
+            if let Ok(old) = std::fs::symlink_metadata(&path)
                 && old.is_file()
             {
                 let f = tmp.as_file();

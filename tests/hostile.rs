@@ -87,6 +87,7 @@ fn a_link_at_the_output_is_replaced_never_followed() {
     let d = dir("link");
     let target = d.join("precious.txt");
     std::fs::write(&target, "keep me").unwrap();
+    std::fs::set_permissions(&target, std::fs::Permissions::from_mode(0o600)).unwrap();
     let out = d.join("out.png");
     std::os::unix::fs::symlink(&target, &out).unwrap();
     let o = render(&out, &[]);
@@ -98,6 +99,9 @@ fn a_link_at_the_output_is_replaced_never_followed() {
             .file_type()
             .is_symlink()
     );
+    // The new file takes nothing from the link's target: not its mode (0600 here).
+    let mode = std::fs::metadata(&out).unwrap().permissions().mode() & 0o777;
+    assert_ne!(mode, 0o600, "mode {mode:o}");
     assert!(temporaries(&d).is_empty());
 }
 
