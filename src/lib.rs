@@ -29,6 +29,7 @@ pub mod image;
 pub mod layout;
 pub mod mesh;
 pub mod plot;
+pub mod raytree;
 pub mod sample;
 pub mod scene;
 
@@ -118,8 +119,9 @@ pub struct RenderStats {
     /// Of `elapsed`, the time spent compiling shaders and creating pipelines (zero on the CPU
     /// and when the pipeline came from the cache).
     pub setup: std::time::Duration,
-    /// Of `elapsed`, the time spent preparing the scene: building its BVH, and on the GPU
-    /// packing it into buffers.
+    /// Of `elapsed`, the time spent preparing the scene: building its BVH, on the GPU packing
+    /// it into buffers, and where the bound of [`crate::raytree`] does not settle it, probing
+    /// the size of its ray tree.
     pub build: std::time::Duration,
     /// GPU dispatches the render took (0 on the CPU): a tile takes one more for each time one
     /// of its pixels ran out of loop budget and had to be resumed.

@@ -20,7 +20,18 @@ use whitted::{GpuRenderer, Numerics, RayOffset, Scene, SphereFormula, cpu};
 /// SCENE is a path to a .toml scene file (format: README.md) or the name of a built-in scene
 /// (`cornell`, the default: a matte Cornell box with a mirror sphere and a glass sphere).
 #[derive(Parser)]
-#[command(name = "whitted", version, about, long_about)]
+#[command(
+    name = "whitted",
+    version,
+    about,
+    long_about,
+    after_long_help = "Environment:\n  \
+    WHITTED_MAX_RAYS     the most rays a render may trace (a count such as 5e11; 0: no limit; \
+    default 1e11); a render estimated past it is refused at once\n  \
+    WHITTED_MAX_MEMORY   the memory a render may plan to use (bytes, or with K, M or G; default: \
+    what the kernel reports as available)\n  \
+    WGPU_BACKEND         which wgpu backend the GPU backend uses (vulkan, gl)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -443,6 +454,12 @@ fn load(spec: &str, overrides: &Overrides) -> Result<Scene> {
         camera_relative: true,
     };
     check_memory(&scene)?;
+    if whitted::scene::BUILTIN_NAMES.contains(&spec) && std::path::Path::new(spec).exists() {
+        tell!(
+            "warning: `{spec}` is the built-in scene, not the file or folder of that name here \
+             (write ./{spec} for that)"
+        );
+    }
     for w in scene.warnings() {
         tell!(
             "warning: {}: {}",

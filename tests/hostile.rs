@@ -504,6 +504,18 @@ fn odd_values_are_refused_in_one_clear_line() {
             1,
             vec!["WHITTED_MAX_MEMORY"],
         ),
+        (
+            vec!["render"],
+            vec![("WHITTED_MAX_RAYS", "lots")],
+            1,
+            vec!["WHITTED_MAX_RAYS=lots", "0 for no limit"],
+        ),
+        (
+            vec!["render"],
+            vec![("WHITTED_MAX_RAYS", "-1")],
+            1,
+            vec!["WHITTED_MAX_RAYS=-1"],
+        ),
     ];
     for (args, env, code, words) in cases {
         let mut c = whitted();
@@ -555,4 +567,33 @@ fn odd_values_are_refused_in_one_clear_line() {
         .output()
         .unwrap();
     fails_with(&o, &["WGPU_BACKEND=dx12"]);
+}
+
+#[test]
+fn a_file_named_like_a_built_in_scene_does_not_take_its_place() {
+    // A stray file `cornell` in the working directory used to be read instead of the built-in
+    // box (and fail to parse); a built-in name now always means the built-in, said in a
+    // warning, and ./cornell reads the file.
+    let d = dir("shadow");
+    std::fs::write(d.join("cornell"), "not a scene\n").unwrap();
+    std::fs::create_dir(d.join("tir_dense")).unwrap();
+    for name in ["cornell", "tir_dense"] {
+        let o = within(
+            cpu_render(&d.join("out.png"), 8).arg(name).current_dir(&d),
+            60,
+        );
+        let err = stderr(&o);
+        assert!(o.status.success(), "{name}: {err}");
+        assert!(
+            err.contains("is the built-in scene") && err.contains("./"),
+            "{err}"
+        );
+    }
+    let o = within(
+        cpu_render(&d.join("out.png"), 8)
+            .arg("./cornell")
+            .current_dir(&d),
+        60,
+    );
+    fails_with(&o, &["./cornell:1:"]);
 }

@@ -53,7 +53,12 @@ pub fn render_with_progress(
 ) -> Result<(Image, RenderStats)> {
     scene.validate()?;
     let start = Instant::now();
-    let tracer = Tracer::new(scene)?;
+    let mut tracer = Tracer::new(scene)?;
+    crate::raytree::check(scene, Some(&mut tracer))?;
+    let limit = crate::raytree::max_rays()?.unwrap_or(u64::MAX);
+    // A row that alone passes the limit stops there; between rows, the sum is checked.
+    tracer.set_ray_cap(limit.saturating_add(1));
+    let tracer = tracer;
     let build = start.elapsed();
     let (w, h) = (scene.render.width, scene.render.height);
     let mut image = Image::new(w, h);
@@ -63,17 +68,27 @@ pub fn render_with_progress(
         .pixels
         .par_chunks_mut(w as usize)
         .enumerate()
-        .for_each(|(y, row)| {
+        .try_for_each(|(y, row)| {
+            if rays.load(Ordering::Relaxed) > limit {
+                return Err(());
+            }
             let mut count = 0u64;
             for (x, px) in row.iter_mut().enumerate() {
                 let c = tracer.pixel(x as u32, y as u32, &mut count);
                 *px = [c.x as f32, c.y as f32, c.z as f32];
             }
-            rays.fetch_add(count, Ordering::Relaxed);
+            let total = rays
+                .fetch_add(count, Ordering::Relaxed)
+                .saturating_add(count);
+            if total > limit {
+                return Err(());
+            }
             let done = rows_done.fetch_add(1, Ordering::Relaxed) + 1;
             let per_row = w as u64 * scene.render.samples as u64;
             progress(done * per_row, h as u64 * per_row);
-        });
+            Ok(())
+        })
+        .map_err(|()| crate::raytree::over_limit(rays.load(Ordering::Relaxed), limit))?;
     let stats = RenderStats {
         rays: rays.into_inner(),
         elapsed: start.elapsed(),
@@ -97,6 +112,10 @@ pub struct Tracer<'a> {
     flat: Vec<usize>,
     sphere: SphereFormula,
     offset: RayOffset,
+    /// The scene's max_depth, or what the ray-tree probe sets ([`Tracer::set_max_depth`]).
+    max_depth: u32,
+    /// A ray counter at or past this stops the tree ([`Tracer::set_ray_cap`]).
+    ray_cap: u64,
 }
 
 impl<'a> Tracer<'a> {
@@ -126,7 +145,25 @@ impl<'a> Tracer<'a> {
             flat,
             sphere: n.sphere,
             offset: n.offset,
+            max_depth: scene.render.max_depth,
+            ray_cap: u64::MAX,
         })
+    }
+
+    /// The scene this tracer traces.
+    pub fn scene(&self) -> &'a Scene {
+        self.scene
+    }
+
+    /// Traces as if the scene's max_depth were `d` (the ray-tree probe of [`crate::raytree`]).
+    pub fn set_max_depth(&mut self, d: u32) {
+        self.max_depth = d;
+    }
+
+    /// Stops tracing (every further ray brings back black) once the ray counter passed to
+    /// [`Tracer::trace`] reaches `cap`: a backstop, for a render that is then thrown away.
+    pub fn set_ray_cap(&mut self, cap: u64) {
+        self.ray_cap = cap;
     }
 
     /// The camera ray through the point (x + sx, y + sy) of the image, as scene-format.md
@@ -228,6 +265,9 @@ impl<'a> Tracer<'a> {
     /// the tints and Fresnel factors along its path): a secondary ray whose weight falls below
     /// `min_weight` is not traced.
     pub fn trace_weighted(&self, ray: &Ray, depth: u32, weight: DVec3, rays: &mut u64) -> DVec3 {
+        if *rays >= self.ray_cap {
+            return DVec3::ZERO;
+        }
         *rays += 1;
         let Some(hit) = self.closest_hit(ray) else {
             return self.scene.render.background;
@@ -237,7 +277,7 @@ impl<'a> Tracer<'a> {
         let local = self.local(&hit, ray.direction, rays);
         // A secondary ray is spawned only from a hit at depth < max_depth; one that cannot be
         // spawned contributes black.
-        if depth >= self.scene.render.max_depth {
+        if depth >= self.max_depth {
             return local;
         }
         // The weight of a secondary ray: this ray's, times the tint, times the Fresnel factor.

@@ -243,6 +243,7 @@ impl GpuRenderer {
     ) -> Result<(Image, RenderStats)> {
         let start = Instant::now();
         let packed = layout::pack(scene)?;
+        crate::raytree::check(scene, None)?;
         let build = start.elapsed();
         let key = ShaderKey::choose(&packed, choice);
         let setup_start = Instant::now();
@@ -506,6 +507,7 @@ impl GpuRenderer {
         // Sums of each pixel's samples over all dispatches, in f64 like the reference.
         let mut sums = vec![[0.0f64; 3]; width as usize * height as usize];
         let mut rays = 0u64;
+        let ray_limit = crate::raytree::max_rays()?.unwrap_or(u64::MAX);
         let total = width as u64 * height as u64 * samples as u64;
         let mut done = 0u64;
         let tiles: Vec<(u32, u32)> = (0..height)
@@ -646,6 +648,10 @@ impl GpuRenderer {
                     },
                     ..work
                 });
+            }
+            // The backstop of the ray-tree estimate (raytree::check), between dispatches.
+            if rays > ray_limit {
+                return Err(crate::raytree::over_limit(rays, ray_limit));
             }
             free.push(slot);
             progress(done.min(total), total);

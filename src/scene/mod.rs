@@ -566,10 +566,15 @@ impl Scene {
         }
     }
 
-    /// Loads `spec` as a file if it names one (or ends in `.toml`), otherwise as a built-in.
+    /// Loads `spec` as a built-in scene if it is one of [`BUILTIN_NAMES`], otherwise as a file:
+    /// a built-in name always means the built-in, so that a file or folder of that name in the
+    /// working directory cannot take its place (write `./cornell` to load such a file).
     pub fn open(spec: &str) -> Result<Scene> {
+        if BUILTIN_NAMES.contains(&spec) {
+            return Scene::builtin(spec);
+        }
         let path = std::path::Path::new(spec);
-        if path.exists() || spec.ends_with(".toml") {
+        if path.exists() || spec.ends_with(".toml") || spec.contains(std::path::MAIN_SEPARATOR) {
             Scene::load(path)
         } else {
             Scene::builtin(spec)
