@@ -128,6 +128,17 @@ pub fn remove_pending() {
     }
 }
 
+/// [`remove_pending`] where waiting is not possible (out of memory, maybe in the thread that
+/// holds the list): skipped if the list is busy. Removing a path of fewer than 384 bytes
+/// allocates nothing (std builds its C string on the stack).
+pub(crate) fn remove_pending_now() {
+    if let Ok(list) = PENDING.try_lock() {
+        for p in list.iter() {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
 /// An output file being prepared: created (as a temporary file beside `path`) before the work
 /// starts, so that a path that cannot be written is reported before any time is spent, and put
 /// in place by [`PendingFile::commit`].

@@ -28,6 +28,7 @@ pub mod gpu;
 pub mod image;
 pub mod layout;
 pub mod mesh;
+pub mod oom;
 pub mod plot;
 pub mod raytree;
 pub mod sample;

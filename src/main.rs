@@ -12,6 +12,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use whitted::gpu::ShaderChoice;
+use whitted::scene::Work;
 use whitted::scene::limits;
 use whitted::{GpuRenderer, Numerics, RayOffset, Scene, SphereFormula, cpu};
 
@@ -309,6 +310,10 @@ fn say_line(line: std::fmt::Arguments<'_>) {
     }
 }
 
+/// A failed allocation is one line and exit status 1, not an abort ([`whitted::oom`]).
+#[global_allocator]
+static ALLOCATOR: whitted::oom::OneLine = whitted::oom::OneLine;
+
 fn main() -> ExitCode {
     quiet_headless_vulkan();
     // Ctrl-C or SIGTERM: no temporary output file is left behind.
@@ -419,25 +424,54 @@ fn memory_available() -> Result<Option<u64>> {
         .map(|kb| kb * 1024))
 }
 
+fn gib(b: u64) -> f64 {
+    b as f64 / (1u64 << 30) as f64
+}
+
 /// Refuses, before allocating anything, a render that would need more memory than there is.
-fn check_memory(scene: &Scene) -> Result<()> {
-    let need = scene.memory_estimate();
+fn check_memory(scene: &Scene, work: Work) -> Result<()> {
+    let need = scene.memory_estimate_for(work);
     if let Some(have) = memory_available()?
         && need > have
     {
-        let gb = |b: u64| b as f64 / (1u64 << 30) as f64;
         anyhow::bail!(
             "a {}x{} render of this scene needs about {:.1} GiB of memory, more than the {:.1} GiB available (set WHITTED_MAX_MEMORY to change the limit)",
             scene.render.width,
             scene.render.height,
-            gb(need),
-            gb(have)
+            gib(need),
+            gib(have)
         );
     }
     Ok(())
 }
 
-fn load(spec: &str, overrides: &Overrides) -> Result<Scene> {
+/// Refuses, before reading it, a scene file whose parsing would need more memory than there is
+/// (a file that is not there or not regular is left to the loader to report).
+fn check_parse_memory(spec: &str) -> Result<()> {
+    if whitted::scene::BUILTIN_NAMES.contains(&spec) {
+        return Ok(());
+    }
+    let Ok(meta) = std::fs::metadata(spec) else {
+        return Ok(());
+    };
+    let need = Scene::parse_memory_estimate(meta.len());
+    if meta.is_file()
+        && let Some(have) = memory_available()?
+        && need > have
+    {
+        anyhow::bail!(
+            "{}: reading this {:.0} MB scene file needs about {:.1} GiB of memory, more than the {:.1} GiB available (set WHITTED_MAX_MEMORY to change the limit; a large mesh is lighter as an OBJ file)",
+            whitted::escape(spec, 200),
+            meta.len() as f64 / 1e6,
+            gib(need),
+            gib(have)
+        );
+    }
+    Ok(())
+}
+
+fn load(spec: &str, overrides: &Overrides, work: Work) -> Result<Scene> {
+    check_parse_memory(spec)?;
     let mut scene = Scene::open(spec)?;
     let r = &mut scene.render;
     r.width = overrides.width.unwrap_or(r.width);
@@ -453,7 +487,7 @@ fn load(spec: &str, overrides: &Overrides) -> Result<Scene> {
         offset: overrides.ray_offset,
         camera_relative: true,
     };
-    check_memory(&scene)?;
+    check_memory(&scene, work)?;
     if whitted::scene::BUILTIN_NAMES.contains(&spec) && std::path::Path::new(spec).exists() {
         tell!(
             "warning: `{spec}` is the built-in scene, not the file or folder of that name here \
@@ -475,7 +509,15 @@ fn render(args: RenderArgs) -> Result<()> {
     // file is created now.
     whitted::image::check_output_path(&args.output)?;
     let output = whitted::fsio::PendingFile::create(&args.output)?;
-    let scene = load(&args.scene, &args.overrides)?;
+    let exr = args
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+    let work = match args.backend {
+        Backend::Cpu => Work::Cpu { exr },
+        Backend::Gpu => Work::Gpu,
+    };
+    let scene = load(&args.scene, &args.overrides, work)?;
     let r = &scene.render;
     let (image, stats, backend) = match args.backend {
         Backend::Cpu => {
@@ -519,7 +561,7 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
         }
         None => None,
     };
-    let scene = load(&args.scene, &args.overrides)?;
+    let scene = load(&args.scene, &args.overrides, Work::Compare)?;
     let gpu = GpuRenderer::new()?;
     let bar = Progress::new();
     let (gpu_image, gpu_stats) =
@@ -700,7 +742,12 @@ fn bench(args: BenchArgs) -> Result<()> {
     };
     let mut scenes = Vec::new();
     for n in &names {
-        let scene = Scene::open(n)?;
+        check_parse_memory(n)?;
+        let mut scene = Scene::open(n)?;
+        // Every render of the bench is at its own size.
+        scene.render.width = args.width;
+        scene.render.height = args.height;
+        check_memory(&scene, Work::Compare)?;
         let short = std::path::Path::new(n)
             .file_stem()
             .map_or(n.clone(), |s| s.to_string_lossy().into_owned());

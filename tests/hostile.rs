@@ -597,3 +597,154 @@ fn a_file_named_like_a_built_in_scene_does_not_take_its_place() {
     );
     fails_with(&o, &["./cornell:1:"]);
 }
+
+/// Runs `c` to its end and returns its output with its peak resident memory in bytes (from
+/// wait4, this child's alone: the tests of this file run side by side). The child is reaped
+/// by wait4, which clippy cannot see.
+#[allow(clippy::zombie_processes)]
+fn with_peak(c: &mut Command) -> (Output, u64) {
+    use std::io::Read;
+    use std::os::unix::process::ExitStatusExt;
+    let mut child = c
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut status = 0;
+    // SAFETY: wait4 on our own child, with valid pointers; the child's pipes hold at most a
+    // few lines, so it never blocks on them.
+    #[allow(unsafe_code)]
+    let usage = unsafe {
+        let mut usage: libc::rusage = std::mem::zeroed();
+        let pid = libc::wait4(child.id() as i32, &mut status, 0, &mut usage);
+        assert_eq!(pid, child.id() as i32);
+        usage
+    };
+    let (mut stdout, mut stderr) = (Vec::new(), Vec::new());
+    child
+        .stdout
+        .take()
+        .unwrap()
+        .read_to_end(&mut stdout)
+        .unwrap();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_end(&mut stderr)
+        .unwrap();
+    let output = Output {
+        status: std::process::ExitStatus::from_raw(status),
+        stdout,
+        stderr,
+    };
+    (output, usage.ru_maxrss as u64 * 1024)
+}
+
+/// A scene of `n` small spheres (about 90 bytes of text each).
+fn many_spheres(path: &Path, n: usize) {
+    let mut s = String::from(
+        "[camera]\nposition = [0, 0, 50]\nlook_at = [0, 0, 0]\n[materials.w]\ntype = \"diffuse\"\n\
+         [[lights]]\nposition = [0, 10, 10]\n",
+    );
+    for i in 0..n {
+        s.push_str(&format!(
+            "[[objects]]\ntype = \"sphere\"\ncenter = [{:.3}, {:.3}, {:.3}]\nradius = 0.1\nmaterial = \"w\"\n",
+            (i % 100) as f64 * 0.3 - 15.0,
+            (i / 100 % 100) as f64 * 0.3 - 15.0,
+            -((i / 10000) as f64) * 0.3
+        ));
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+#[test]
+fn a_scene_too_big_to_parse_is_refused_before_it_is_read() {
+    // 100k spheres, 9 MB of text: parsing takes about 340 MB. Under a limit of 300M it used
+    // to be parsed anyway (the estimate came after, at 200 B an object).
+    let d = dir("parse-memory");
+    let scene = d.join("many.toml");
+    many_spheres(&scene, 100_000);
+    let bytes = std::fs::metadata(&scene).unwrap().len();
+    let (o, peak) = with_peak(
+        cpu_render(&d.join("out.png"), 8)
+            .arg(&scene)
+            .env("WHITTED_MAX_MEMORY", "300M"),
+    );
+    fails_with(&o, &["many.toml", "reading this", "WHITTED_MAX_MEMORY"]);
+    assert!(peak < 64 << 20, "refused at a peak of {peak} bytes");
+    // With room, it renders, within the estimate of parsing it.
+    let (o, peak) = with_peak(
+        cpu_render(&d.join("out.png"), 8)
+            .arg(&scene)
+            .env("WHITTED_MAX_MEMORY", "4G"),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let estimate = whitted::Scene::parse_memory_estimate(bytes);
+    eprintln!("{bytes} bytes of scene: peak {peak}, estimate {estimate}");
+    assert!(peak <= estimate, "peak {peak} > estimate {estimate}");
+}
+
+#[test]
+fn the_memory_estimates_bound_the_peaks() {
+    use whitted::scene::Work;
+    let d = dir("image-memory");
+    let mut scene = whitted::Scene::builtin("cornell").unwrap();
+    scene.render.width = 1024;
+    scene.render.height = 1024;
+    let mut cases: Vec<(Vec<&str>, Work)> = vec![
+        (
+            vec!["render", "--backend", "cpu", "-o", "o.png"],
+            Work::Cpu { exr: false },
+        ),
+        (
+            vec!["render", "--backend", "cpu", "-o", "o.exr"],
+            Work::Cpu { exr: true },
+        ),
+    ];
+    if std::env::var("WHITTED_SKIP_GPU").as_deref() == Ok("1") {
+        eprintln!("the_memory_estimates_bound_the_peaks: GPU half skipped (WHITTED_SKIP_GPU=1)");
+    } else {
+        cases.push((vec!["render", "--backend", "gpu", "-o", "o.exr"], Work::Gpu));
+        cases.push((vec!["compare", "--diff", "d.png"], Work::Compare));
+    }
+    for (args, work) in cases {
+        let (o, peak) = with_peak(
+            whitted()
+                .args(&args)
+                .args(["--width", "1024", "--height", "1024"])
+                .current_dir(&d),
+        );
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        let estimate = scene.memory_estimate_for(work);
+        eprintln!("{args:?}: peak {peak}, estimate {estimate}");
+        assert!(
+            peak <= estimate,
+            "{args:?}: peak {peak} > estimate {estimate}"
+        );
+    }
+}
+
+#[test]
+fn a_failed_allocation_is_one_line() {
+    // Under ulimit -v, beyond what the estimates see, an allocation fails: one line and
+    // status 1 (it used to abort with Rust's message, status 134), no temporary file left.
+    let d = dir("oom");
+    let scene = d.join("many.toml");
+    many_spheres(&scene, 100_000);
+    let o = within(
+        Command::new("sh")
+            .arg("-c")
+            .arg("ulimit -v 400000 && exec \"$0\" render --backend cpu --width 8 --height 8 -o \"$1\" \"$2\"")
+            .arg(env!("CARGO_BIN_EXE_whitted"))
+            .arg(d.join("out.png"))
+            .arg(&scene)
+            .env("WHITTED_MAX_MEMORY", "10G"),
+        60,
+    );
+    fails_with(
+        &o,
+        &["out of memory", "bytes failed", "no output was written"],
+    );
+    assert_eq!(temporaries(&d), Vec::<String>::new());
+}

@@ -6,6 +6,21 @@ use glam::DVec3;
 
 use crate::{Error, Result};
 
+/// What a scene is loaded for, which sets how much memory it takes
+/// ([`Scene::memory_estimate_for`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Work {
+    /// A render on the CPU reference, into a PNG or (`exr`) an EXR.
+    Cpu {
+        /// Whether the output is an EXR file.
+        exr: bool,
+    },
+    /// A render on the GPU, into either format.
+    Gpu,
+    /// Both backends and their difference (`compare`, and `bench`).
+    Compare,
+}
+
 /// Names accepted by [`Scene::builtin`]: the laboratory's Cornell box, and two of the hard
 /// scenes of tests/scenes/hard that `whitted bench` measures by default.
 pub const BUILTIN_NAMES: &[&str] = &["cornell", "tir_dense", "grazing_plane"];
@@ -502,13 +517,34 @@ impl Scene {
         Ok(())
     }
 
-    /// A generous estimate of the memory a render of this scene needs on either backend, in
-    /// bytes: per pixel the linear image (12), the GPU's f64 sums (24), the PNG or EXR encoding
-    /// (up to 12) and a tile of GPU output (up to 32); per object its model and packed forms and
-    /// its BVH share (about 200); and a fixed 64 MiB for the rest.
-    pub fn memory_estimate(&self) -> u64 {
+    /// A generous estimate of the peak memory of `work` on this scene, in bytes: a fixed part,
+    /// and parts per pixel and per object, as measured at 1024x1024 and 4096x4096 and with a
+    /// mesh of 1e6 triangles (README, "Memory"), with about a quarter more for safety.
+    pub fn memory_estimate_for(&self, work: Work) -> u64 {
+        // Measured peaks: CPU 15.2 B/px (PNG), 34.4 (EXR), plus about 10 MB; GPU 36.6 B/px
+        // plus 157 MB (lavapipe and LLVM); compare 111 B/px at 4096x4096. Per object: CPU
+        // about 200 B, GPU and compare about 410.
+        const MIB: u64 = 1 << 20;
+        let (fixed, per_pixel, per_object) = match work {
+            Work::Cpu { exr: false } => (64 * MIB, 20, 256),
+            Work::Cpu { exr: true } => (64 * MIB, 44, 256),
+            Work::Gpu => (256 * MIB, 48, 512),
+            Work::Compare => (256 * MIB, 128, 512),
+        };
         let pixels = self.render.width as u64 * self.render.height as u64;
-        pixels * 80 + self.objects.len() as u64 * 200 + (64 << 20)
+        fixed + pixels * per_pixel + self.objects.len() as u64 * per_object
+    }
+
+    /// [`Scene::memory_estimate_for`] the dearest work, `compare`.
+    pub fn memory_estimate(&self) -> u64 {
+        self.memory_estimate_for(Work::Compare)
+    }
+
+    /// A generous estimate of the peak memory of parsing a scene file of `bytes` bytes: the
+    /// TOML document takes about 38 bytes for each byte of text (measured with 1e4 to 3e5
+    /// spheres: 3.3 KB per sphere of 90 bytes), so 44, and 16 MiB.
+    pub fn parse_memory_estimate(bytes: u64) -> u64 {
+        bytes.saturating_mul(44).saturating_add(16 << 20)
     }
 
     /// Things that are legal but probably not what the author meant (no objects, no lights).
