@@ -109,23 +109,10 @@ fn timed(runs: usize, mut render: impl FnMut() -> Result<(Image, RenderStats)>) 
     })
 }
 
-/// `scene` moved by `by` along every axis, camera and lights included.
+/// `scene` moved by `by` along every axis, camera and lights included
+/// ([`Scene::translated`]).
 pub fn translated(scene: &Scene, by: f64) -> Scene {
-    let d = DVec3::splat(by);
-    let mut s = scene.clone();
-    s.camera.position += d;
-    s.camera.look_at += d;
-    for o in &mut s.objects {
-        match &mut o.shape {
-            Shape::Sphere { center, .. } => *center += d,
-            Shape::Plane { point, .. } => *point += d,
-            Shape::Triangle { vertices } => vertices.iter_mut().for_each(|v| *v += d),
-        }
-    }
-    for l in &mut s.lights {
-        l.position += d;
-    }
-    s
+    scene.translated(DVec3::splat(by))
 }
 
 /// Measures every configuration of every scene, calling `log` with a line as each finishes.

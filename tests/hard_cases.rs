@@ -217,6 +217,27 @@ fn translated_by_1e5_renders_like_the_untranslated_box() {
 }
 
 #[test]
+fn far_from_the_origin_both_backends_render_the_box_as_if_moved_near_it() {
+    // Up to the format's limit of 1e15, the box moved far away (its numbers rounded to the
+    // f64 grid there: 0.125 at 1e15) must render like the same rounded box moved back near
+    // the origin, on both backends. The CPU reference used to trace in world coordinates and
+    // part from the GPU from 1e10 on: at 1e12 57% of pixels off, at 9.99e14 78%, with the
+    // walls unlit (shadow rays starting inside their own surface).
+    with_gpu("far", |gpu| {
+        let near = cornell_128x113();
+        for off in [1e9, 1e12, 9.99e14] {
+            let far = near.translated(DVec3::splat(off));
+            // Back by a different amount from the reference's own move to the camera, so
+            // that the expected image comes from a scene the reference traces unmoved.
+            let back = far.translated(near.camera.position - far.camera.position);
+            assert!(back.camera.position.abs().max_element() < cpu::CAMERA_RELATIVE_FROM);
+            let (expected, _) = cpu_image(&back);
+            assert_both_match(gpu, &format!("box at {off:e}"), &far, &expected);
+        }
+    });
+}
+
+#[test]
 fn scaled_by_1000_and_by_a_thousandth_render_like_the_unit_box() {
     with_gpu("scaled", |gpu| {
         let (expected, _) = cpu_image(&cornell_128x113());

@@ -32,6 +32,11 @@ pub struct Intersection {
     pub scale: f64,
 }
 
+/// A camera at least this far from the origin (in its largest coordinate) makes the
+/// reference trace the scene moved to the camera ([`render_with_progress`]); nearer, moving
+/// would change nothing worth a copy of the scene.
+pub const CAMERA_RELATIVE_FROM: f64 = 1024.0;
+
 /// Renders `scene` with the reference renderer.
 ///
 /// ```
@@ -53,6 +58,17 @@ pub fn render_with_progress(
 ) -> Result<(Image, RenderStats)> {
     scene.validate()?;
     let start = Instant::now();
+    // Far from the origin, the reference traces the scene moved to its camera, as the GPU's
+    // packing does: f64 keeps 2^-52 of a coordinate's magnitude, so at 1e12 a hit point is
+    // only known to 1e-4 and at 1e14 shadow rays start inside their own surface, while the
+    // scene around the camera is as precise as at the origin.
+    let moved;
+    let scene = if scene.camera.position.abs().max_element() >= CAMERA_RELATIVE_FROM {
+        moved = scene.translated(-scene.camera.position);
+        &moved
+    } else {
+        scene
+    };
     let mut tracer = Tracer::new(scene)?;
     crate::raytree::check(scene, Some(&mut tracer))?;
     let limit = crate::raytree::max_rays()?.unwrap_or(u64::MAX);

@@ -535,6 +535,25 @@ impl Scene {
         fixed + pixels * per_pixel + self.objects.len() as u64 * per_object
     }
 
+    /// This scene moved by `by`, camera, objects and lights (in f64; the move of two nearby
+    /// numbers is exact, so moving a scene to its camera costs it no precision).
+    pub fn translated(&self, by: DVec3) -> Scene {
+        let mut s = self.clone();
+        s.camera.position += by;
+        s.camera.look_at += by;
+        for o in &mut s.objects {
+            match &mut o.shape {
+                Shape::Sphere { center, .. } => *center += by,
+                Shape::Plane { point, .. } => *point += by,
+                Shape::Triangle { vertices } => vertices.iter_mut().for_each(|v| *v += by),
+            }
+        }
+        for l in &mut s.lights {
+            l.position += by;
+        }
+        s
+    }
+
     /// [`Scene::memory_estimate_for`] the dearest work, `compare`.
     pub fn memory_estimate(&self) -> u64 {
         self.memory_estimate_for(Work::Compare)
