@@ -27,6 +27,7 @@ pub mod fsio;
 pub mod gpu;
 pub mod image;
 pub mod layout;
+pub mod memory;
 pub mod mesh;
 pub mod oom;
 pub mod plot;

@@ -384,65 +384,16 @@ fn quiet_headless_vulkan() {
     }
 }
 
-/// The memory a render may plan to use: WHITTED_MAX_MEMORY (bytes, or with a K, M or G
-/// suffix) if set, else what the kernel reports as available (MemAvailable); None where
-/// neither is known.
-fn memory_available() -> Result<Option<u64>> {
-    if let Some(raw) = std::env::var_os("WHITTED_MAX_MEMORY") {
-        let Some(v) = raw.to_str() else {
-            anyhow::bail!(
-                "WHITTED_MAX_MEMORY={}: not UTF-8; expected bytes, or a number with K, M or G",
-                whitted::escape(&raw.to_string_lossy(), 40)
-            );
-        };
-        let t = v.trim();
-        let (digits, unit) = match t.char_indices().last() {
-            Some((i, c)) if c.is_ascii_alphabetic() => (&t[..i], c.to_ascii_uppercase()),
-            _ => (t, 'B'),
-        };
-        let scale: u64 = match unit {
-            'B' => 1,
-            'K' => 1 << 10,
-            'M' => 1 << 20,
-            'G' => 1 << 30,
-            _ => {
-                anyhow::bail!("WHITTED_MAX_MEMORY={v}: expected bytes, or a number with K, M or G")
-            }
-        };
-        let n: u64 = digits.trim().parse().map_err(|_| {
-            anyhow::anyhow!("WHITTED_MAX_MEMORY={v}: expected bytes, or a number with K, M or G")
-        })?;
-        return Ok(Some(n.saturating_mul(scale)));
-    }
-    let Ok(info) = std::fs::read_to_string("/proc/meminfo") else {
-        return Ok(None);
-    };
-    Ok(info
-        .lines()
-        .find_map(|l| l.strip_prefix("MemAvailable:"))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
-        .map(|kb| kb * 1024))
-}
-
-fn gib(b: u64) -> f64 {
-    b as f64 / (1u64 << 30) as f64
-}
-
 /// Refuses, before allocating anything, a render that would need more memory than there is.
 fn check_memory(scene: &Scene, work: Work) -> Result<()> {
-    let need = scene.memory_estimate_for(work);
-    if let Some(have) = memory_available()?
-        && need > have
-    {
-        anyhow::bail!(
-            "a {}x{} render of this scene needs about {:.1} GiB of memory, more than the {:.1} GiB available (set WHITTED_MAX_MEMORY to change the limit)",
-            scene.render.width,
-            scene.render.height,
-            gib(need),
-            gib(have)
-        );
-    }
-    Ok(())
+    let what = format!(
+        "a {}x{} render of this scene",
+        scene.render.width, scene.render.height
+    );
+    Ok(whitted::memory::check(
+        &what,
+        scene.memory_estimate_for(work),
+    )?)
 }
 
 /// Refuses, before reading it, a scene file whose parsing would need more memory than there is
@@ -454,20 +405,18 @@ fn check_parse_memory(spec: &str) -> Result<()> {
     let Ok(meta) = std::fs::metadata(spec) else {
         return Ok(());
     };
-    let need = Scene::parse_memory_estimate(meta.len());
-    if meta.is_file()
-        && let Some(have) = memory_available()?
-        && need > have
-    {
-        anyhow::bail!(
-            "{}: reading this {:.0} MB scene file needs about {:.1} GiB of memory, more than the {:.1} GiB available (set WHITTED_MAX_MEMORY to change the limit; a large mesh is lighter as an OBJ file)",
-            whitted::escape(spec, 200),
-            meta.len() as f64 / 1e6,
-            gib(need),
-            gib(have)
-        );
+    if !meta.is_file() {
+        return Ok(());
     }
-    Ok(())
+    let what = format!(
+        "{}: reading this {:.0} MB scene file (a large mesh is lighter as an OBJ file)",
+        whitted::escape(spec, 200),
+        meta.len() as f64 / 1e6
+    );
+    Ok(whitted::memory::check(
+        &what,
+        Scene::parse_memory_estimate(meta.len()),
+    )?)
 }
 
 fn load(spec: &str, overrides: &Overrides, work: Work) -> Result<Scene> {
@@ -539,7 +488,7 @@ fn render(args: RenderArgs) -> Result<()> {
     };
     image.save_to(output)?;
     say!(
-        "{backend} {}x{} {} spp depth {}: {:.3} s{}, {} rays, {:.2} Mrays/s -> {}",
+        "{backend} {}x{} {} spp depth {}: {:.3} s{}, {} rays, {:.2} Mrays/s{} -> {}",
         r.width,
         r.height,
         r.samples,
@@ -548,6 +497,7 @@ fn render(args: RenderArgs) -> Result<()> {
         time_parts(&stats, args.backend == Backend::Gpu),
         stats.rays,
         stats.mrays_per_s(),
+        whitted::memory::peak_note(),
         args.output.display()
     );
     Ok(())
@@ -589,7 +539,7 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
     if !r.numerics.is_robust() {
         say!("numerics: {:?}", r.numerics);
     }
-    let rows: Vec<(&str, String)> = vec![
+    let mut rows: Vec<(&str, String)> = vec![
         ("max abs error", format!("{:.6}", d.max_abs)),
         ("RMSE", format!("{:.6}", d.rmse)),
         ("PSNR", format!("{:.2} dB", rep.psnr)),
@@ -647,6 +597,9 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
     // table that stops early (`| head -1`) does not lose it.
     if let Some(out) = diff_out {
         whitted::image::comparison_sheet(&cpu_image, &gpu_image)?.save_to(out)?;
+    }
+    if let Some(peak) = whitted::memory::peak() {
+        rows.push(("peak memory", format!("{:.1} MB", peak as f64 / 1e6)));
     }
     for (k, v) in &rows {
         say!("  {k:<28} {v}");

@@ -18,6 +18,19 @@ pub fn load_obj(path: &Path) -> Result<Triangles, String> {
         ignore_lines: true,
         ..Default::default()
     };
+    // Refused before it is read if loading it would not fit.
+    if let Ok(meta) = std::fs::metadata(path)
+        && meta.is_file()
+    {
+        let need = meta
+            .len()
+            .saturating_mul(crate::memory::MESH_BYTES_PER_BYTE);
+        crate::memory::check(
+            &format!("loading this {:.0} MB mesh file", meta.len() as f64 / 1e6),
+            need,
+        )
+        .map_err(|e| e.to_string())?;
+    }
     let bytes =
         crate::fsio::read_regular(path, crate::fsio::MAX_MESH_BYTES, "mesh file").map_err(|e| {
             match e {

@@ -53,7 +53,7 @@ pub fn max_rays() -> Result<Option<u64>> {
     if !v.is_finite() || v < 0.0 {
         return Err(bad());
     }
-    Ok((v >= 1.0).then_some(v.min(u64::MAX as f64) as u64))
+    Ok((v > 0.0).then_some(v.clamp(1.0, u64::MAX as f64) as u64))
 }
 
 /// What the tree's bound depends on: the branching of its rays, the largest tint, the lights.
@@ -187,8 +187,12 @@ pub fn estimate(tracer: &mut Tracer) -> Estimate {
     };
     let growth = if probed == max_depth as usize {
         1.0
+    } else if probed < 2 {
+        // Too few depths to measure a growth (the first passes already spent the probe: many
+        // lights): the most a bounce can multiply by.
+        branching.max(1.0)
     } else {
-        let r = ratio(probed).max(if probed >= 2 { ratio(probed - 1) } else { 0.0 });
+        let r = ratio(probed).max(ratio(probed - 1));
         r.min(branching.max(1.0))
     };
     let mut per_sample: Vec<f64> = totals.iter().map(|t| t / paths).collect();
@@ -197,6 +201,12 @@ pub fn estimate(tracer: &mut Tracer) -> Estimate {
         step *= growth;
         let last = per_sample.last().copied().unwrap_or(0.0);
         per_sample.push(last + step);
+    }
+    // Never more than the bound that always holds (the growth carried on does not see
+    // min_weight cutting the tree deeper down).
+    let min_weight = scene.render.min_weight;
+    for (d, p) in per_sample.iter_mut().enumerate() {
+        *p = p.min(bound_per_sample(scene, d as u32, min_weight));
     }
     Estimate {
         per_sample,
@@ -208,7 +218,7 @@ pub fn estimate(tracer: &mut Tracer) -> Estimate {
 /// Refuses a render of `scene` whose ray tree would take more than [`max_rays`] rays. `tracer`
 /// is the CPU reference's tracer of `scene` if the caller has one (the probe needs one; it is
 /// built only when the bound does not settle it).
-pub fn check<'a>(scene: &'a Scene, tracer: Option<&mut Tracer<'a>>) -> Result<()> {
+pub fn check(scene: &Scene, tracer: Option<&mut Tracer>) -> Result<()> {
     let Some(limit) = max_rays()? else {
         return Ok(());
     };
@@ -218,14 +228,22 @@ pub fn check<'a>(scene: &'a Scene, tracer: Option<&mut Tracer<'a>>) -> Result<()
     if bound_per_sample(scene, r.max_depth, r.min_weight) * samples <= limit {
         return Ok(());
     }
-    let mut own;
-    let tracer = match tracer {
-        Some(t) => t,
+    match tracer {
+        Some(t) => judge(scene, t, limit),
         None => {
-            own = Tracer::new(scene)?;
-            &mut own
+            // The scene as the reference traces it (moved to a far camera): in world
+            // coordinates a far tree is not the one either backend traces.
+            let moved = crate::cpu::near_camera(scene);
+            let mut t = Tracer::new(&moved)?;
+            judge(scene, &mut t, limit)
         }
-    };
+    }
+}
+
+/// The probe's verdict on `scene` against `limit` rays.
+fn judge(scene: &Scene, tracer: &mut Tracer, limit: f64) -> Result<()> {
+    let samples = camera_samples(scene);
+    let r = &scene.render;
     let est = estimate(tracer);
     let total = est.total(scene);
     if total <= limit {

@@ -223,16 +223,29 @@ fn far_from_the_origin_both_backends_render_the_box_as_if_moved_near_it() {
     // the origin, on both backends. The CPU reference used to trace in world coordinates and
     // part from the GPU from 1e10 on: at 1e12 57% of pixels off, at 9.99e14 78%, with the
     // walls unlit (shadow rays starting inside their own surface).
-    with_gpu("far", |gpu| {
-        let near = cornell_128x113();
-        for off in [1e9, 1e12, 9.99e14] {
+    let near = cornell_128x113();
+    let cases: Vec<(String, Scene, Image)> = [1e9, 1e12, 9.99e14]
+        .into_iter()
+        .map(|off| {
             let far = near.translated(DVec3::splat(off));
             // Back by a different amount from the reference's own move to the camera, so
             // that the expected image comes from a scene the reference traces unmoved.
             let back = far.translated(near.camera.position - far.camera.position);
             assert!(back.camera.position.abs().max_element() < cpu::CAMERA_RELATIVE_FROM);
-            let (expected, _) = cpu_image(&back);
-            assert_both_match(gpu, &format!("box at {off:e}"), &far, &expected);
+            (format!("box at {off:e}"), far, cpu_image(&back).0)
+        })
+        .collect();
+    // The CPU half needs no GPU.
+    for (name, far, expected) in &cases {
+        let d = difference(expected, &cpu_image(far).0).unwrap();
+        report(&format!("{name} (cpu)"), &d);
+        if let Err(why) = parity_verdict(&d) {
+            panic!("{name} on the cpu: {why}");
+        }
+    }
+    with_gpu("far", |gpu| {
+        for (name, far, expected) in &cases {
+            assert_both_match(gpu, name, far, expected);
         }
     });
 }

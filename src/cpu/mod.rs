@@ -37,6 +37,18 @@ pub struct Intersection {
 /// would change nothing worth a copy of the scene.
 pub const CAMERA_RELATIVE_FROM: f64 = 1024.0;
 
+/// The scene the reference traces: `scene` itself, or far from the origin the scene moved to
+/// its camera, as the GPU's packing does. f64 keeps 2^-52 of a coordinate's magnitude, so at
+/// 1e12 a hit point is only known to 1e-4 and at 1e14 shadow rays start inside their own
+/// surface, while the scene around the camera is as precise as at the origin.
+pub fn near_camera(scene: &Scene) -> std::borrow::Cow<'_, Scene> {
+    if scene.camera.position.abs().max_element() >= CAMERA_RELATIVE_FROM {
+        std::borrow::Cow::Owned(scene.translated(-scene.camera.position))
+    } else {
+        std::borrow::Cow::Borrowed(scene)
+    }
+}
+
 /// Renders `scene` with the reference renderer.
 ///
 /// ```
@@ -58,17 +70,8 @@ pub fn render_with_progress(
 ) -> Result<(Image, RenderStats)> {
     scene.validate()?;
     let start = Instant::now();
-    // Far from the origin, the reference traces the scene moved to its camera, as the GPU's
-    // packing does: f64 keeps 2^-52 of a coordinate's magnitude, so at 1e12 a hit point is
-    // only known to 1e-4 and at 1e14 shadow rays start inside their own surface, while the
-    // scene around the camera is as precise as at the origin.
-    let moved;
-    let scene = if scene.camera.position.abs().max_element() >= CAMERA_RELATIVE_FROM {
-        moved = scene.translated(-scene.camera.position);
-        &moved
-    } else {
-        scene
-    };
+    let scene = near_camera(scene);
+    let scene: &Scene = &scene;
     let mut tracer = Tracer::new(scene)?;
     crate::raytree::check(scene, Some(&mut tracer))?;
     let limit = crate::raytree::max_rays()?.unwrap_or(u64::MAX);

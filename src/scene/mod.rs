@@ -523,13 +523,15 @@ impl Scene {
     pub fn memory_estimate_for(&self, work: Work) -> u64 {
         // Measured peaks: CPU 15.2 B/px (PNG), 34.4 (EXR), plus about 10 MB; GPU 36.6 B/px
         // plus 157 MB (lavapipe and LLVM); compare 111 B/px at 4096x4096. Per object: CPU
-        // about 200 B, GPU and compare about 410.
+        // about 200 B, and a copy of the objects (88 B each) where the reference moves the
+        // scene to a far camera; GPU and compare about 410, and the CPU tracer of the
+        // ray-tree probe where it runs.
         const MIB: u64 = 1 << 20;
         let (fixed, per_pixel, per_object) = match work {
-            Work::Cpu { exr: false } => (64 * MIB, 20, 256),
-            Work::Cpu { exr: true } => (64 * MIB, 44, 256),
-            Work::Gpu => (256 * MIB, 48, 512),
-            Work::Compare => (256 * MIB, 128, 512),
+            Work::Cpu { exr: false } => (64 * MIB, 20, 352),
+            Work::Cpu { exr: true } => (64 * MIB, 44, 352),
+            Work::Gpu => (256 * MIB, 48, 640),
+            Work::Compare => (256 * MIB, 128, 640),
         };
         let pixels = self.render.width as u64 * self.render.height as u64;
         fixed + pixels * per_pixel + self.objects.len() as u64 * per_object

@@ -1,0 +1,92 @@
+//! How much memory a command may plan to use, and the estimates it is checked against
+//! ([`crate::Scene::memory_estimate_for`], [`crate::Scene::parse_memory_estimate`],
+//! [`MESH_BYTES_PER_BYTE`]); what no estimate foresees ends in one line ([`crate::oom`]).
+
+use crate::{Error, Result};
+
+/// Peak memory of loading an OBJ file, per byte of the file: measured 5.5 (a 37.5 MB file of
+/// 1e6 triangles: 206 MB at the peak of a CPU render of it), so 8.
+pub const MESH_BYTES_PER_BYTE: u64 = 8;
+
+/// The memory a command may plan to use: WHITTED_MAX_MEMORY (bytes, or with a K, M or G
+/// suffix) if set, else what the kernel reports as available (MemAvailable); None where
+/// neither is known.
+pub fn available() -> Result<Option<u64>> {
+    if let Some(raw) = std::env::var_os("WHITTED_MAX_MEMORY") {
+        let Some(v) = raw.to_str() else {
+            return Err(Error::Invalid(format!(
+                "WHITTED_MAX_MEMORY={}: not UTF-8; expected bytes, or a number with K, M or G",
+                crate::escape(&raw.to_string_lossy(), 40)
+            )));
+        };
+        let bad = || {
+            Error::Invalid(format!(
+                "WHITTED_MAX_MEMORY={}: expected bytes, or a number with K, M or G",
+                crate::escape(v, 40)
+            ))
+        };
+        let t = v.trim();
+        let (digits, unit) = match t.char_indices().last() {
+            Some((i, c)) if c.is_ascii_alphabetic() => (&t[..i], c.to_ascii_uppercase()),
+            _ => (t, 'B'),
+        };
+        let scale: u64 = match unit {
+            'B' => 1,
+            'K' => 1 << 10,
+            'M' => 1 << 20,
+            'G' => 1 << 30,
+            _ => return Err(bad()),
+        };
+        let n: u64 = digits.trim().parse().map_err(|_| bad())?;
+        return Ok(Some(n.saturating_mul(scale)));
+    }
+    let Ok(info) = std::fs::read_to_string("/proc/meminfo") else {
+        return Ok(None);
+    };
+    Ok(info
+        .lines()
+        .find_map(|l| l.strip_prefix("MemAvailable:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+        .map(|kb| kb * 1024))
+}
+
+/// Bytes as GiB, for messages.
+pub fn gib(bytes: u64) -> f64 {
+    bytes as f64 / (1u64 << 30) as f64
+}
+
+/// `Err` with a line naming `what`, when `need` bytes are more than [`available`].
+pub fn check(what: &str, need: u64) -> Result<()> {
+    if let Some(have) = available()?
+        && need > have
+    {
+        return Err(Error::Limits(format!(
+            "{what} needs about {:.1} GiB of memory, more than the {:.1} GiB available (set WHITTED_MAX_MEMORY to change the limit)",
+            gib(need),
+            gib(have)
+        )));
+    }
+    Ok(())
+}
+
+/// This process's peak resident memory so far, in bytes (VmHWM of /proc/self/status), where
+/// the kernel tells it.
+pub fn peak() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let kb = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))?
+        .trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse::<u64>()
+        .ok()?;
+    Some(kb * 1024)
+}
+
+/// `, peak 23.4 MB` for a summary line, or nothing where the peak is not known.
+pub fn peak_note() -> String {
+    peak().map_or(String::new(), |b| {
+        format!(", peak {:.1} MB", b as f64 / 1e6)
+    })
+}
