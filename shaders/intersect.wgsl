@@ -485,3 +485,7 @@ fn surface(h: Hit, p: vec3<f32>) -> Surface {
     return Surface(vec3<f32>(0.0, 0.0, 1.0), 0u);
 }
 //#endif
+//#if BAKED
+// The scene's primitives and lights, written in by the host (src/gpu/bake.rs).
+//#insert baked
+//#endif

@@ -317,7 +317,13 @@ impl GpuRenderer {
         if let Some(p) = self.pipelines.lock().ok().and_then(|m| m.get(key).cloned()) {
             return Ok(p);
         }
-        let pipeline = self.compile("trace", shader::trace_source(key, Some(packed)))?;
+        let composed = shader::compose_trace(key, Some(packed)).map_err(Error::Gpu)?;
+        let pipeline = self
+            .compile("trace", composed.source.clone())
+            .map_err(|e| match shader::locate_error(&composed) {
+                Some(at) => Error::Gpu(format!("{e} (first error at {at})")),
+                None => e,
+            })?;
         if let Ok(mut m) = self.pipelines.lock() {
             m.insert(*key, pipeline.clone());
         }

@@ -207,86 +207,293 @@ impl ShaderKey {
 }
 
 /// The trace shader's source for `key`; a baked key needs the packed scene it was made for.
+/// Panics on a defect of the shader files' directives, which the unit tests rule out for
+/// every key ([`compose_trace`] returns it as an error).
 pub fn trace_source(key: &ShaderKey, scene: Option<&Packed>) -> String {
-    let mut src = format!(
+    compose_trace(key, scene)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .source
+}
+
+/// A composed shader: its source, and for each of its lines the file and line it came from,
+/// so that an error naga finds in it can be reported where it was written.
+#[derive(Clone, Debug, Default)]
+pub struct Composed {
+    /// The WGSL source.
+    pub source: String,
+    /// For line i + 1 of `source`: the shader file (or `composed` for the host's constants
+    /// and `baked` for the baked code) and its 1-based line there.
+    pub origins: Vec<(&'static str, u32)>,
+}
+
+impl Composed {
+    fn push_line(&mut self, line: &str, origin: (&'static str, u32)) {
+        self.source.push_str(line);
+        self.source.push('\n');
+        self.origins.push(origin);
+    }
+
+    fn push_text(&mut self, text: &str, file: &'static str) {
+        for (i, line) in text.lines().enumerate() {
+            self.push_line(line, (file, i as u32 + 1));
+        }
+    }
+
+    /// `file:line` of line `line` (1-based) of the composed source.
+    pub fn origin(&self, line: usize) -> Option<String> {
+        let (file, l) = self.origins.get(line.checked_sub(1)?)?;
+        Some(format!("{file}:{l}"))
+    }
+}
+
+/// [`trace_source`] with the origin of every line; an error names the shader file and line
+/// of a malformed directive.
+pub fn compose_trace(key: &ShaderKey, scene: Option<&Packed>) -> Result<Composed, String> {
+    let mut c = Composed::default();
+    let mut head = format!(
         "// Composed by whitted for {key:?}\nconst STACK_SIZE: u32 = {}u;\n",
         key.stack_size
     );
-    src.push_str(&format!(
+    head.push_str(&format!(
         "const WG_X: u32 = {}u;\nconst WG_Y: u32 = {}u;\n",
         super::WORKGROUP[0],
         super::WORKGROUP[1]
     ));
     let (step, light) = super::budget::weights(key);
-    src.push_str(&format!(
+    head.push_str(&format!(
         "const BVH_STACK: u32 = {}u;\nconst STEP_WEIGHT: u32 = {step}u;\nconst LIGHT_WEIGHT: u32 = {light}u;\n",
         super::budget::bvh_stack(key)
     ));
     if let Some(bits) = key.fixed_offset {
-        src.push_str(&format!(
+        head.push_str(&format!(
             "const FIXED_OFFSET_DISTANCE: f32 = {:e};\n",
             f32::from_bits(bits)
         ));
     }
-    for part in [TYPES, BINDINGS, RNG, INTERSECT, SHADE, TRACE] {
-        src.push_str(&preprocess(part, &key.flags()));
-        src.push('\n');
-        if part == INTERSECT
-            && key.baked.is_some()
-            && let Some(p) = scene
-        {
-            src.push_str(&super::bake::code(p));
-        }
+    c.push_text(&head, "composed");
+    let baked = match (key.baked, scene) {
+        (Some(_), Some(p)) => super::bake::code(p),
+        _ => String::new(),
+    };
+    for (file, part) in PARTS {
+        preprocess(&mut c, file, part, &key.flags(), &baked)?;
     }
-    src
+    Ok(c)
 }
+
+/// Where naga finds the first error in `c`, as `shaders/FILE.wgsl:LINE:COLUMN: message` of
+/// the file the line came from; None if naga finds none (the driver refused it).
+pub fn locate_error(c: &Composed) -> Option<String> {
+    let at = |loc: naga::SourceLocation, message: String| {
+        let origin = c.origin(loc.line_number as usize)?;
+        Some(format!("{origin}:{}: {message}", loc.line_position))
+    };
+    let module = match naga::front::wgsl::parse_str(&c.source) {
+        Ok(m) => m,
+        Err(e) => return at(e.location(&c.source)?, e.message().to_string()),
+    };
+    let mut validator = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    );
+    let e = validator.validate(&module).err()?;
+    let (span, _) = e.spans().next()?;
+    at(span.location(&c.source), e.as_inner().to_string())
+}
+
+/// The shader files of the trace shader, in order, with their paths for messages.
+const PARTS: [(&str, &str); 6] = [
+    ("shaders/types.wgsl", TYPES),
+    ("shaders/bindings.wgsl", BINDINGS),
+    ("shaders/rng.wgsl", RNG),
+    ("shaders/intersect.wgsl", INTERSECT),
+    ("shaders/shade.wgsl", SHADE),
+    ("shaders/trace.wgsl", TRACE),
+];
 
 /// The source of the sample-position entry point (rng.wgsl and its own bindings).
 pub fn samples_source() -> String {
     format!("{RNG}\n{SAMPLES}")
 }
 
-/// Keeps or drops the lines between `//#if NAME`, `//#else` and `//#endif` (nestable).
-/// The directives are trusted input (our own shader files); an unknown name counts as false.
-fn preprocess(src: &str, flags: &[(&str, bool)]) -> String {
-    let mut out = String::with_capacity(src.len());
-    // Each open block: (whether its condition holds, whether the enclosing text is kept).
-    let mut stack: Vec<(bool, bool)> = Vec::new();
+/// Appends `src` (the file `file`) to `out`, keeping or dropping the lines between `//#if
+/// NAME`, `//#else` and `//#endif` (nestable) by `flags`, and putting `baked` in place of a
+/// kept `//#insert baked` line. Strict: a name that is not a flag, an `//#else` or `//#endif`
+/// without its `//#if`, a second `//#else`, an `//#if` left open and any other `//#` line are
+/// errors naming the file and line.
+fn preprocess(
+    out: &mut Composed,
+    file: &'static str,
+    src: &str,
+    flags: &[(&str, bool)],
+    baked: &str,
+) -> Result<(), String> {
+    struct Block {
+        cond: bool,
+        outer: bool,
+        line: usize,
+        seen_else: bool,
+    }
+    let mut stack: Vec<Block> = Vec::new();
     let mut keep = true;
-    for line in src.lines() {
+    for (i, line) in src.lines().enumerate() {
+        let n = i + 1;
+        let at = |what: String| format!("{file}:{n}: {what}");
         let t = line.trim();
-        if let Some(name) = t.strip_prefix("//#if ") {
-            let cond = flags.iter().any(|(n, v)| *n == name.trim() && *v);
-            stack.push((cond, keep));
-            keep = keep && cond;
-        } else if t == "//#else" {
-            if let Some(&(cond, outer)) = stack.last() {
-                keep = outer && !cond;
+        let Some(directive) = t.strip_prefix("//#") else {
+            if keep {
+                out.push_line(line, (file, n as u32));
             }
-        } else if t == "//#endif" {
-            if let Some((_, outer)) = stack.pop() {
-                keep = outer;
+            continue;
+        };
+        let mut words = directive.split_whitespace();
+        match (words.next(), words.next(), words.next()) {
+            (Some("if"), Some(name), None) => {
+                let Some(&(_, cond)) = flags.iter().find(|(f, _)| *f == name) else {
+                    let known: Vec<&str> = flags.iter().map(|(f, _)| *f).collect();
+                    return Err(at(format!(
+                        "unknown flag `{name}` in `//#if` (known: {})",
+                        known.join(", ")
+                    )));
+                };
+                stack.push(Block {
+                    cond,
+                    outer: keep,
+                    line: n,
+                    seen_else: false,
+                });
+                keep = keep && cond;
             }
-        } else if keep {
-            out.push_str(line);
-            out.push('\n');
+            (Some("else"), None, None) => {
+                let Some(b) = stack.last_mut() else {
+                    return Err(at("`//#else` without an open `//#if`".into()));
+                };
+                if b.seen_else {
+                    return Err(at(format!(
+                        "a second `//#else` for the `//#if` of line {}",
+                        b.line
+                    )));
+                }
+                b.seen_else = true;
+                keep = b.outer && !b.cond;
+            }
+            (Some("endif"), None, None) => {
+                let Some(b) = stack.pop() else {
+                    return Err(at("`//#endif` without an open `//#if`".into()));
+                };
+                keep = b.outer;
+            }
+            (Some("insert"), Some("baked"), None) => {
+                if keep {
+                    for (j, l) in baked.lines().enumerate() {
+                        out.push_line(l, ("baked", j as u32 + 1));
+                    }
+                }
+            }
+            _ => return Err(at(format!("unknown directive `{t}`"))),
         }
     }
-    out
+    if let Some(b) = stack.last() {
+        return Err(format!("{file}:{}: `//#if` without its `//#endif`", b.line));
+    }
+    Ok(())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn run(src: &str, flags: &[(&str, bool)]) -> Result<String, String> {
+        let mut c = Composed::default();
+        preprocess(&mut c, "t.wgsl", src, flags, "BAKED CODE\n").map(|()| c.source)
+    }
+
     #[test]
     fn preprocess_keeps_the_taken_branches() {
         let src = "a\n//#if X\nb\n//#if Y\nc\n//#else\nd\n//#endif\n//#else\ne\n//#endif\nf\n";
-        assert_eq!(
-            preprocess(src, &[("X", true), ("Y", false)]),
-            "a\nb\nd\nf\n"
+        let ok = |x, y| run(src, &[("X", x), ("Y", y)]).unwrap();
+        assert_eq!(ok(true, false), "a\nb\nd\nf\n");
+        assert_eq!(ok(true, true), "a\nb\nc\nf\n");
+        assert_eq!(ok(false, true), "a\ne\nf\n");
+    }
+
+    #[test]
+    fn preprocess_refuses_what_it_does_not_know() {
+        let flags = [("X", true)];
+        let cases = [
+            ("//#if Y\n//#endif\n", "t.wgsl:1: unknown flag `Y`"),
+            ("a\n//#else\n", "t.wgsl:2: `//#else` without"),
+            ("//#endif\n", "t.wgsl:1: `//#endif` without"),
+            (
+                "//#if X\n//#else\n//#else\n//#endif\n",
+                "t.wgsl:3: a second `//#else`",
+            ),
+            ("//#if X\na\n", "t.wgsl:1: `//#if` without its `//#endif`"),
+            ("//#elif X\n", "t.wgsl:1: unknown directive"),
+            ("//#if X Y\n//#endif\n", "t.wgsl:1: unknown directive"),
+            ("//#insert other\n", "t.wgsl:1: unknown directive"),
+        ];
+        for (src, want) in cases {
+            let e = run(src, &flags).unwrap_err();
+            assert!(e.starts_with(want), "{src:?}: {e}");
+        }
+    }
+
+    #[test]
+    fn baked_code_goes_in_at_its_marker_only_when_kept() {
+        let src = "a\n//#if X\n//#insert baked\n//#endif\nb\n";
+        assert_eq!(run(src, &[("X", true)]).unwrap(), "a\nBAKED CODE\nb\n");
+        assert_eq!(run(src, &[("X", false)]).unwrap(), "a\nb\n");
+    }
+
+    #[test]
+    fn every_key_composes_and_every_line_knows_its_origin() {
+        for key in ShaderKey::all(&[1, 65]) {
+            let c = compose_trace(&key, None).unwrap();
+            assert_eq!(c.source.lines().count(), c.origins.len(), "{key:?}");
+        }
+        let key = ShaderKey::all(&[1]).remove(0);
+        let c = compose_trace(&key, None).unwrap();
+        let line = c
+            .source
+            .lines()
+            .position(|l| l.starts_with("fn closest_query"))
+            .expect("closest_query")
+            + 1;
+        let origin = c.origin(line).unwrap();
+        assert!(origin.starts_with("shaders/intersect.wgsl:"), "{origin}");
+        let (_, n) = origin.split_once(':').unwrap();
+        let n: usize = n.parse().unwrap();
+        assert!(
+            INTERSECT
+                .lines()
+                .nth(n - 1)
+                .unwrap()
+                .starts_with("fn closest_query")
         );
-        assert_eq!(preprocess(src, &[("X", true), ("Y", true)]), "a\nb\nc\nf\n");
-        assert_eq!(preprocess(src, &[("X", false), ("Y", true)]), "a\ne\nf\n");
+    }
+
+    #[test]
+    fn a_naga_error_is_reported_where_it_was_written() {
+        let key = ShaderKey::all(&[1]).remove(0);
+        let mut c = compose_trace(&key, None).unwrap();
+        // Break one line of trace.wgsl in the composed source: the report names that file
+        // and line, not the line of the joined string.
+        let line = c
+            .source
+            .lines()
+            .zip(&c.origins)
+            .position(|(l, (f, _))| {
+                *f == "shaders/trace.wgsl" && l.trim_end().ends_with(';') && !l.contains("//")
+            })
+            .expect("a statement of trace.wgsl")
+            + 1;
+        let (_, n) = c.origins[line - 1];
+        let mut lines: Vec<String> = c.source.lines().map(String::from).collect();
+        lines[line - 1].push_str(" @@@ not wgsl");
+        c.source = lines.join("\n") + "\n";
+        let e = locate_error(&c).expect("a located error");
+        assert!(e.starts_with(&format!("shaders/trace.wgsl:{n}:")), "{e}");
+        assert!(line != n as usize, "the composed and original lines differ");
     }
 }
