@@ -162,7 +162,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     tri_only
         .objects
         .retain(|o| matches!(o.shape, whitted::scene::Shape::Triangle { .. }));
-    let packed = whitted::layout::pack(&tri_only)?;
+    let packed = whitted::gpu::layout::pack(&tri_only)?;
     let cam = &scene.camera;
     let f = (cam.look_at - cam.position).normalize();
     let r = f.cross(cam.up).normalize();

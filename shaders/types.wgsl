@@ -1,4 +1,4 @@
-// Shared structs; each mirrors a #[repr(C)] struct of src/layout.rs with the same names and
+// Shared structs; each mirrors a #[repr(C)] struct of src/gpu/layout.rs with the same names and
 // explicit padding (tests/layout.rs compares naga's layout with the Rust one).
 
 struct Params {
@@ -100,7 +100,7 @@ struct Triangle {
     v0: vec3<f32>,
     material: u32,
     v1: vec3<f32>,
-    // The unit normal, computed in f64 on the host, octahedron-encoded (src/layout.rs).
+    // The unit normal, computed in f64 on the host, octahedron-encoded (src/gpu/layout.rs).
     normal_oct: u32,
     v2: vec3<f32>,
     _pad0: u32,
@@ -121,7 +121,7 @@ struct Material {
     _pad1: u32,
 }
 
-// A node of the 4-wide tree (src/layout.rs collapse): four children's boxes as structure of
+// A node of the 4-wide tree (src/gpu/layout.rs collapse): four children's boxes as structure of
 // arrays, and each child: a node index, or WIDE_LEAF | (count - 1) << 28 | first reference.
 // An unused slot's box is empty (lo > hi).
 struct WideNode {

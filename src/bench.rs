@@ -475,7 +475,7 @@ fn measure_mesh(gpu: &GpuRenderer, name: &str, s: &Scene, options: &Options) -> 
     let build_ms = t.elapsed().as_secs_f64() * 1e3;
     drop(bvh);
     let t = Instant::now();
-    let packed = crate::layout::pack(s)?;
+    let packed = crate::gpu::layout::pack(s)?;
     let pack_ms = t.elapsed().as_secs_f64() * 1e3;
     let tris = packed.triangles.len();
     // A tree of triangles alone binds no reference list (the leaf slot is the triangle).

@@ -15,6 +15,16 @@ use crate::scene::{Object, Shape};
 /// and are baked into the shader by default).
 pub const MIN_PRIMITIVES: usize = 64;
 
+/// The one rule both backends follow: whether `objects` get a BVH (more than
+/// [`MIN_PRIMITIVES`] finite ones: spheres and triangles; planes stay in a flat loop).
+pub fn wanted(objects: &[Object]) -> bool {
+    objects
+        .iter()
+        .filter(|o| !matches!(o.shape, Shape::Plane { .. }))
+        .count()
+        > MIN_PRIMITIVES
+}
+
 const BINS: usize = 16;
 /// The most primitives in a leaf (the GPU prepays a leaf's tests from its loop budget).
 pub const MAX_LEAF: usize = 8;

@@ -26,7 +26,6 @@ pub mod font;
 pub mod fsio;
 pub mod gpu;
 pub mod image;
-pub mod layout;
 pub mod memory;
 pub mod mesh;
 pub mod oom;

@@ -6,8 +6,8 @@ use std::mem::{offset_of, size_of};
 
 use naga::proc::Layouter;
 use naga::valid::{Capabilities, ValidationFlags, Validator};
+use whitted::gpu::layout;
 use whitted::gpu::{ShaderChoice, ShaderKey, shader};
-use whitted::layout;
 
 fn parse(src: &str) -> naga::Module {
     naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(src)))

@@ -261,7 +261,7 @@ fn every_loop_of_every_variant_pays_its_weight() {
     }
     // And the baked variant of a scene with lights (its queries have no loop).
     let scene = whitted::Scene::builtin("cornell").unwrap();
-    let p = whitted::layout::pack(&scene).unwrap();
+    let p = whitted::gpu::layout::pack(&scene).unwrap();
     let key = ShaderKey::choose(&p, ShaderChoice::Baked);
     check_charges(&key, &shader::trace_source(&key, Some(&p))).unwrap();
     let resumable = ShaderKey {
@@ -427,7 +427,7 @@ fn no_variant_nests_control_flow_near_llvmpipes_limit() {
         s.add_light(Light::new(DVec3::new(i as f64 * 0.01, 2.0, 0.0)));
     }
     s.render.max_depth = 12;
-    let p = whitted::layout::pack(&s).unwrap();
+    let p = whitted::gpu::layout::pack(&s).unwrap();
     for resumable in [false, true] {
         let key = ShaderKey {
             resumable,

@@ -145,13 +145,8 @@ impl<'a> Tracer<'a> {
             .basis()
             .map_err(|e| crate::Error::Invalid(format!("camera: {e}")))?;
         let n = scene.render.numerics;
-        let finite = scene
-            .objects
-            .iter()
-            .filter(|o| !matches!(o.shape, crate::Shape::Plane { .. }))
-            .count();
         let bvh =
-            (finite > crate::bvh::MIN_PRIMITIVES).then(|| crate::bvh::Bvh::build(&scene.objects));
+            crate::bvh::wanted(&scene.objects).then(|| crate::bvh::Bvh::build(&scene.objects));
         let flat = (0..scene.objects.len())
             .filter(|&i| {
                 bvh.is_none() || matches!(scene.objects[i].shape, crate::Shape::Plane { .. })

@@ -9,7 +9,7 @@
 use std::fmt::Write;
 use std::hash::{Hash, Hasher};
 
-use crate::layout::Packed;
+use crate::gpu::layout::Packed;
 
 fn f(v: f32) -> String {
     format!("bitcast<f32>({:#010x}u)", v.to_bits())

@@ -3,6 +3,7 @@
 
 pub mod bake;
 pub mod budget;
+pub mod layout;
 pub mod shader;
 
 use std::collections::HashMap;
@@ -11,8 +12,8 @@ use std::time::{Duration, Instant};
 
 use wgpu::util::DeviceExt;
 
-use crate::layout::{self, Packed, Params};
 use crate::{Error, Image, RenderStats, Result, Scene};
+use layout::{Packed, Params};
 pub use shader::{ShaderChoice, ShaderKey};
 
 /// The work one dispatch may do, in estimated shader loop iterations (pixels x samples x

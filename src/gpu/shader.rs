@@ -3,7 +3,7 @@
 //! ... `//#endif` lines), and the bounce stack sized by a constant. A scene pays only for what
 //! it contains, and pipelines are cached by the [`ShaderKey`].
 
-use crate::layout::{Packed, kind};
+use crate::gpu::layout::{Packed, kind};
 use crate::scene::{RayOffset, SphereFormula};
 
 const TYPES: &str = include_str!("../../shaders/types.wgsl");

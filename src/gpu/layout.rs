@@ -397,12 +397,7 @@ pub fn pack(scene: &Scene) -> Result<Packed> {
             ..Light::default()
         })
         .collect();
-    let finite = scene
-        .objects
-        .iter()
-        .filter(|o| !matches!(o.shape, Shape::Plane { .. }))
-        .count();
-    let use_bvh = finite > crate::bvh::MIN_PRIMITIVES;
+    let use_bvh = crate::bvh::wanted(&scene.objects);
     // What each object became: its BVH reference code (spheres and triangles).
     let mut code: Vec<Option<u32>> = Vec::with_capacity(scene.objects.len());
     for o in &scene.objects {
