@@ -4,9 +4,30 @@
 //! The pieces, in the order data flows through them:
 //!
 //! - [`Scene`]: the neutral model (objects, lights, materials, camera, render settings), loaded
-//!   from the TOML format of `scene-format.md` or built in code.
-//! - [`cpu::render`]: the reference renderer, a recursive `trace` in f64 on all cores.
+//!   from the TOML scene format (README.md, "Scene format") or built in code.
+//! - [`GpuRenderer`]: the product. It packs the scene into storage buffers ([`gpu::layout`]),
+//!   composes a compute shader that holds only what the scene uses ([`gpu::shader`], from the
+//!   files of `shaders/`), and evaluates every pixel's ray tree iteratively with an explicit
+//!   bounce stack, in f32, in tiles of dispatches that no driver loop limit can cut short
+//!   ([`gpu::budget`]).
+//! - [`cpu::render`]: the reference renderer, a recursive `trace` in f64 on all cores, which
+//!   the GPU's images are measured against ([`image::difference`]).
+//! - [`raytree`] and [`memory`]: what a render may cost, checked before it starts.
 //! - [`Image`]: a linear float RGB image, written as PNG (clamped, no gamma) or EXR (linear f32).
+//!
+//! ```no_run
+//! // On the GPU (needs an adapter: lavapipe will do), against the reference.
+//! use whitted::{GpuRenderer, Scene, cpu, image};
+//!
+//! let mut scene = Scene::builtin("cornell").unwrap();
+//! scene.render.width = 64;
+//! scene.render.height = 64;
+//! let (gpu_image, _) = GpuRenderer::new()?.render(&scene)?;
+//! let (cpu_image, _) = cpu::render(&scene)?;
+//! let d = image::difference(&cpu_image, &gpu_image)?;
+//! println!("max abs error {}", d.max_abs);
+//! # Ok::<(), whitted::Error>(())
+//! ```
 //!
 //! ```
 //! use whitted::{Scene, cpu};
@@ -19,17 +40,21 @@
 //! assert!(stats.rays >= 32 * 32);
 //! ```
 
+/// The vector type of the library's API ([`glam::DVec3`]), re-exported so that a user need
+/// not add glam and match its version.
+pub use glam;
+
 pub mod bench;
 pub mod bvh;
 pub mod cpu;
-pub mod font;
+mod font;
 pub mod fsio;
 pub mod gpu;
 pub mod image;
 pub mod memory;
 pub mod mesh;
 pub mod oom;
-pub mod plot;
+mod plot;
 pub mod raytree;
 pub mod sample;
 pub mod scene;

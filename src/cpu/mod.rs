@@ -180,8 +180,8 @@ impl<'a> Tracer<'a> {
         self.ray_cap = cap;
     }
 
-    /// The camera ray through the point (x + sx, y + sy) of the image, as scene-format.md
-    /// defines it.
+    /// The camera ray through the point (x + sx, y + sy) of the image, as the scene format
+    /// (README, "Camera rays and sampling") defines it.
     pub fn camera_ray(&self, x: u32, y: u32, sx: f64, sy: f64) -> Ray {
         let r = &self.scene.render;
         let (w, h) = (r.width as f64, r.height as f64);

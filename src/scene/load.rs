@@ -1,4 +1,4 @@
-//! TOML scene loading: parse with spans, apply the defaults of scene-format.md, validate, and
+//! TOML scene loading: parse with spans, apply the defaults of the scene format (README, "Scene format"), validate, and
 //! report every error with the file, line and column of the offending text.
 
 use std::collections::BTreeMap;
@@ -262,7 +262,7 @@ fn material(src: &Source, name: &str, m: Spanned<RawMaterial>) -> Result<Materia
     let m = m.into_inner();
     let kind_span = m.kind.as_ref().map_or(sp.table.clone(), |k| k.span());
     let kind_name = sp.take("type", m.kind).unwrap_or_else(|| "diffuse".into());
-    // `tint`, `ior` and `fresnel` are accepted on every type (scene-format.md's own example
+    // `tint`, `ior` and `fresnel` are accepted on every type (the format's own example
     // writes them on a diffuse material) and used only where the type needs them.
     let ior = sp.take("ior", m.ior).unwrap_or(1.5);
     let fresnel = sp.take("fresnel", m.fresnel).unwrap_or(false);

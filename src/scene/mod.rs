@@ -161,7 +161,7 @@ impl Default for Camera {
     }
 }
 
-/// The orthonormal frame of a camera: forward, right and true up, as scene-format.md defines.
+/// The orthonormal frame of a camera: forward, right and true up, as the README ("Scene format") defines.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CameraBasis {
     /// normalize(look_at - position).
@@ -259,7 +259,7 @@ pub struct Material {
 }
 
 impl Material {
-    /// A material of the given kind with the defaults of scene-format.md (`shadow` is true for
+    /// A material of the given kind with the defaults of the scene format (README, "Scene format") (`shadow` is true for
     /// diffuse and mirror, false for refractive).
     pub fn new(name: &str, kind: MaterialKind) -> Material {
         Material {
