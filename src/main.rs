@@ -193,16 +193,16 @@ impl ShaderArgs {
 #[derive(Args)]
 struct Overrides {
     /// Image width in pixels.
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_DIMENSION as i64))]
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_DIMENSION as i64))]
     width: Option<u32>,
     /// Image height in pixels.
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_DIMENSION as i64))]
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_DIMENSION as i64))]
     height: Option<u32>,
     /// Rays per pixel (1 = through the pixel centre; more = stratified, the same on both backends).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_SAMPLES as i64))]
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_SAMPLES as i64))]
     samples: Option<u32>,
     /// Secondary (mirror / refraction) rays allowed along one camera path.
-    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=limits::MAX_DEPTH as i64))]
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(0..=limits::MAX_DEPTH as i64))]
     max_depth: Option<u32>,
     /// Adaptive tree depth: a secondary ray whose weight (the product of the tints and Fresnel
     /// factors along its path, largest RGB magnitude) is below this is not traced; 0 = off.
@@ -329,11 +329,11 @@ fn main() -> ExitCode {
             let _ = e.print();
             return ExitCode::SUCCESS;
         }
-        // A usage error: its first line only (the contract is one line on stderr).
+        // A usage error in one line (the contract is one line on stderr): its first line,
+        // with clap's tip and list of possible values where it gives them, and the help of
+        // the subcommand it is about.
         Err(e) => {
-            let text = e.to_string();
-            let first = text.lines().next().unwrap_or("error: invalid arguments");
-            tell!("{first} (see whitted --help)");
+            tell!("{}", usage_line(&e.to_string()));
             return ExitCode::from(2);
         }
     };
@@ -365,6 +365,29 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// clap's usage error `text` (several lines) as one line: the error, its `tip:` and
+/// `[possible values: ...]` lines, and where to look (`whitted render --help`).
+fn usage_line(text: &str) -> String {
+    let mut parts: Vec<&str> = Vec::new();
+    for line in text.lines().map(str::trim) {
+        let first = parts.is_empty() && !line.is_empty();
+        if first || line.starts_with("tip:") || line.starts_with("[possible values:") {
+            parts.push(line);
+        }
+    }
+    if parts.is_empty() {
+        parts.push("error: invalid arguments");
+    }
+    let sub = std::env::args()
+        .nth(1)
+        .filter(|a| ["render", "compare", "bench"].contains(&a.as_str()));
+    let help = match sub {
+        Some(s) => format!("whitted {s} --help"),
+        None => "whitted --help".to_string(),
+    };
+    format!("{} (see {help})", parts.join("; "))
 }
 
 /// Mesa's implicit Vulkan layer `device_select` probes for a Wayland display while adapters are

@@ -137,6 +137,40 @@ fn flags_out_of_range_are_refused() {
 }
 
 #[test]
+fn usage_errors_are_one_line_with_the_tip_and_the_subcommand_help() {
+    for (args, words) in [
+        (
+            vec!["render", "--widht", "5"],
+            vec![
+                "'--widht'",
+                "tip: a similar argument exists: '--width'",
+                "whitted render --help",
+            ],
+        ),
+        (
+            vec!["render", "--width", "-5"],
+            vec!["invalid value '-5' for '--width", "not in 1..=16384"],
+        ),
+        (
+            vec!["compare", "--backend", "x"],
+            vec!["'--backend'", "whitted compare --help"],
+        ),
+        (
+            vec!["render", "--backend", "gpx"],
+            vec!["[possible values: gpu, cpu]", "'gpu'"],
+        ),
+        (vec!["rendr"], vec!["'render'", "(see whitted --help)"]),
+    ] {
+        let o = whitted(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = assert_one_line_error(&o);
+        for w in words {
+            assert!(err.contains(w), "{args:?}: {w:?} in {err}");
+        }
+    }
+}
+
+#[test]
 fn help_explains_the_commands() {
     let o = whitted(&["render", "--help"]);
     assert!(o.status.success());
