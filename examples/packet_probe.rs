@@ -163,17 +163,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .objects
         .retain(|o| matches!(o.shape, whitted::scene::Shape::Triangle { .. }));
     let packed = whitted::gpu::layout::pack(&tri_only)?;
-    let cam = &scene.camera;
-    let f = (cam.look_at - cam.position).normalize();
-    let r = f.cross(cam.up).normalize();
-    let u = r.cross(f);
-    let h = (cam.fov.to_radians() * 0.5).tan();
+    let basis = scene
+        .camera
+        .basis()
+        .map_err(|e| whitted::Error::Invalid(e.to_string()))?;
     let mut rays = Vec::new();
     for y in 0..size {
         for x in 0..size {
-            let px = ((x as f64 + 0.5) / size as f64 * 2.0 - 1.0) * h;
-            let py = (1.0 - (y as f64 + 0.5) / size as f64 * 2.0) * h;
-            let d = (f + r * px + u * py).normalize();
+            let d = basis.direction(x as f64 + 0.5, y as f64 + 0.5, size, size);
             rays.push([d.x as f32, d.y as f32, d.z as f32, 1.0]);
         }
     }

@@ -114,10 +114,7 @@ mod analytic {
         let mut out = Vec::new();
         for y in 0..h {
             for x in 0..w {
-                let px = (2.0 * (x as f64 + 0.5) / w as f64 - 1.0) * basis.tan_half_fov * w as f64
-                    / h as f64;
-                let py = (1.0 - 2.0 * (y as f64 + 0.5) / h as f64) * basis.tan_half_fov;
-                let d = (px * basis.right + py * basis.up + basis.forward).normalize();
+                let d = basis.direction(x as f64 + 0.5, y as f64 + 0.5, w, h);
                 let o = s.camera.position;
                 let (hit, margin) = first_hit(s, o, d, f64::INFINITY);
                 let mut ambiguous = margin < 1e-3;
@@ -294,9 +291,7 @@ fn far_sphere_expected_coverage(s: &Scene) -> usize {
     let mut n = 0;
     for y in 0..h {
         for x in 0..w {
-            let px = (2.0 * (x as f64 + 0.5) / w as f64 - 1.0) * basis.tan_half_fov;
-            let py = (1.0 - 2.0 * (y as f64 + 0.5) / h as f64) * basis.tan_half_fov;
-            let d = (px * basis.right + py * basis.up + basis.forward).normalize();
+            let d = basis.direction(x as f64 + 0.5, y as f64 + 0.5, w, h);
             n += (d.dot(basis.forward) > cos_alpha) as usize;
         }
     }

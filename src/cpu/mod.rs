@@ -184,13 +184,11 @@ impl<'a> Tracer<'a> {
     /// (README, "Camera rays and sampling") defines it.
     pub fn camera_ray(&self, x: u32, y: u32, sx: f64, sy: f64) -> Ray {
         let r = &self.scene.render;
-        let (w, h) = (r.width as f64, r.height as f64);
-        let b = &self.basis;
-        let px = (2.0 * (x as f64 + sx) / w - 1.0) * b.tan_half_fov * w / h;
-        let py = (1.0 - 2.0 * (y as f64 + sy) / h) * b.tan_half_fov;
         Ray {
             origin: self.scene.camera.position,
-            direction: (px * b.right + py * b.up + b.forward).normalize(),
+            direction: self
+                .basis
+                .direction(x as f64 + sx, y as f64 + sy, r.width, r.height),
         }
     }
 

@@ -174,6 +174,19 @@ pub struct CameraBasis {
     pub tan_half_fov: f64,
 }
 
+impl CameraBasis {
+    /// The unit direction of the camera ray through the point (px, py) of a `width` x
+    /// `height` image, in pixels from its top-left corner (a pixel's centre is x + 0.5), as the
+    /// scene format defines it (README, "Camera rays and sampling"). The one formula of the
+    /// reference and of the tests; the shader has its own in f32.
+    pub fn direction(&self, px: f64, py: f64, width: u32, height: u32) -> DVec3 {
+        let (w, h) = (width as f64, height as f64);
+        let sx = (2.0 * px / w - 1.0) * self.tan_half_fov * w / h;
+        let sy = (1.0 - 2.0 * py / h) * self.tan_half_fov;
+        (sx * self.right + sy * self.up + self.forward).normalize()
+    }
+}
+
 impl Camera {
     /// The camera's frame, or why it has none (position equal to look_at, up parallel to the
     /// view direction or zero, fov out of range, non-finite numbers).
