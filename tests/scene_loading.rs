@@ -395,3 +395,24 @@ fn the_builtin_cornell_box_is_as_specified() {
         }
     }
 }
+
+#[test]
+fn a_key_left_in_the_wrong_table_says_which_table_it_belongs_in() {
+    // The `[camera]` header deleted: its keys fall into [render], where they are unknown.
+    let text = "[render]\nwidth = 8\nlook_at = [0, 0, 0]\n";
+    let e = whitted::Scene::from_toml_str(text, "s.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("s.toml:3:"), "{e}");
+    assert!(e.contains("`look_at` belongs in [camera]"), "{e}");
+    assert!(e.contains("table header missing"), "{e}");
+    // A key of two tables names both; a key of none gets no hint.
+    let e = whitted::Scene::from_toml_str("[render]\nposition = [0, 0, 1]\n", "s.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("[camera] or [[lights]]"), "{e}");
+    let e = whitted::Scene::from_toml_str("[render]\nwidht = 8\n", "s.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(!e.contains("belongs in"), "{e}");
+}

@@ -166,6 +166,66 @@ impl Spans {
     }
 }
 
+/// The keys of each table, for the hint on a key found in the wrong one.
+const TABLE_KEYS: [(&str, &[&str]); 5] = [
+    ("[camera]", &["position", "look_at", "up", "fov"]),
+    (
+        "[render]",
+        &[
+            "width",
+            "height",
+            "samples",
+            "max_depth",
+            "background",
+            "ambient",
+            "min_weight",
+        ],
+    ),
+    (
+        "[[objects]]",
+        &[
+            "center", "radius", "point", "normal", "vertices", "corner", "u", "v", "file",
+        ],
+    ),
+    ("[[lights]]", &["position", "color", "intensity"]),
+    (
+        "[materials.NAME]",
+        &[
+            "color",
+            "ambient",
+            "ior",
+            "fresnel",
+            "tint",
+            "shininess",
+            "specular",
+            "diffuse",
+        ],
+    ),
+];
+
+/// `message` of an unknown field, with a hint when the field belongs to another table: a
+/// deleted `[camera]` header leaves its keys in the table above, where they are unknown.
+fn misplaced_hint(message: &str) -> String {
+    let field = message
+        .strip_prefix("unknown field `")
+        .and_then(|rest| rest.split('`').next());
+    let Some(field) = field else {
+        return message.to_string();
+    };
+    let tables: Vec<&str> = TABLE_KEYS
+        .iter()
+        .filter(|(_, keys)| keys.contains(&field))
+        .map(|(table, _)| *table)
+        .collect();
+    if tables.is_empty() {
+        return message.to_string();
+    }
+    format!(
+        "{message}; `{field}` belongs in {}: is its table header missing above it?",
+        tables.join(" or ")
+    )
+}
+
 fn v3(a: V3) -> DVec3 {
     DVec3::from_array(a.0)
 }
@@ -174,7 +234,7 @@ pub(super) fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result
     let src = Source { text, origin };
     let raw: RawScene = toml::from_str(text).map_err(|e| {
         let span = e.span().unwrap_or(0..0);
-        src.error(span, e.message().trim_end().to_string())
+        src.error(span, misplaced_hint(e.message().trim_end()))
     })?;
     let mut scene = Scene::new();
 
