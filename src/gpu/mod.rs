@@ -243,8 +243,11 @@ impl GpuRenderer {
         progress: &(dyn Fn(u64, u64) + Sync),
     ) -> Result<(Image, RenderStats)> {
         let start = Instant::now();
-        let packed = layout::pack(scene)?;
+        // The ray tree is judged before the scene is packed: a refused render of a large mesh
+        // then costs no packing (2.4 s for 1e6 triangles). pack validates again, in O(objects).
+        scene.validate()?;
         crate::raytree::check(scene, None)?;
+        let packed = layout::pack(scene)?;
         let build = start.elapsed();
         let key = ShaderKey::choose(&packed, choice);
         let setup_start = Instant::now();
