@@ -204,3 +204,30 @@ fn a_tree_the_estimate_misses_is_stopped_as_it_runs() {
     let (r, _) = render(&scene("ray_tree/slit_box"), "cpu", &o, "1", &[]);
     assert!(number(&refused(&r, &o), "about ", " rays") < 2e4);
 }
+
+#[test]
+fn many_lights_that_spend_the_probe_at_once_still_get_a_growth() {
+    // 17,000 lights: the probe's first pass alone (64 camera rays of 17,001 rays each)
+    // spends its 2^20 rays, so no growth can be measured; it must then assume the branching,
+    // not none (which called this tree of about 1e17 rays a million, and ran it).
+    let mut text = std::fs::read_to_string(scene("ray_tree/mirror_trap")).unwrap();
+    for i in 0..17_000 {
+        let a = i as f64 * 0.0003;
+        text.push_str(&format!(
+            "[[lights]]\nposition = [{:.4}, {:.4}, 0]\nintensity = 0.00006\n",
+            a.cos(),
+            a.sin()
+        ));
+    }
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("ray_tree");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("many_lights.toml");
+    std::fs::write(&path, text).unwrap();
+    for b in backends("many_lights_that_spend_the_probe_at_once_still_get_a_growth") {
+        let o = out(&format!("lights-{b}.png"));
+        let (r, took) = render(&path, b, &o, "1e11", &["--max-depth", "40"]);
+        let err = refused(&r, &o);
+        assert!(err.contains("would trace about"), "{b}: {err}");
+        eprintln!("{b}: refused after {took:?}: {err}");
+    }
+}
