@@ -99,11 +99,8 @@ var<private> rays: u32;
 // Of `rays`, those of the samples this dispatch ended.
 var<private> rays_done: u32;
 
-// params.resume: how this dispatch begins each pixel of the tile.
-const RESUME_NONE: u32 = 0u;   // at the first sample
-const RESUME_RECORD: u32 = 1u; // the suspended ones from their resume records
-const RESUME_RESTART: u32 = 2u; // the suspended ones at their sample in progress (the dispatch
-                                // before had no records)
+// params.resume, how this dispatch begins each pixel of the tile, is one of RESUME_NONE,
+// RESUME_RECORD and RESUME_RESTART (src/gpu/plan.rs, Resume).
 // The ray being traced and, once its closest hit is known, what shading it needs.
 var<private> ray: Pending;
 var<private> hit_p: vec3<f32>;

@@ -500,7 +500,7 @@ fn render(args: RenderArgs) -> Result<()> {
             (image, stats, "cpu".to_string())
         }
         Backend::Gpu => {
-            let gpu = GpuRenderer::new()?;
+            let gpu = open_gpu()?;
             let bar = Progress::new();
             let (image, stats) =
                 gpu.render_with(&scene, args.shader.choice(), &|done, total| {
@@ -535,7 +535,7 @@ fn compare(args: CompareArgs) -> Result<ExitCode> {
         None => None,
     };
     let scene = load(&args.scene, &args.overrides, Work::Compare)?;
-    let gpu = GpuRenderer::new()?;
+    let gpu = open_gpu()?;
     let bar = Progress::new();
     let (gpu_image, gpu_stats) =
         gpu.render_with(&scene, args.shader.choice(), &|done, total| {
@@ -730,7 +730,7 @@ fn bench(args: BenchArgs) -> Result<()> {
         scenes.push((short, scene));
     }
     let t = Instant::now();
-    let gpu = GpuRenderer::new()?;
+    let gpu = open_gpu()?;
     let device_ms = t.elapsed().as_secs_f64() * 1e3;
     if args.scaling || args.meshes {
         let options = whitted::bench::Options {
@@ -907,4 +907,10 @@ impl Drop for Progress {
     fn drop(&mut self) {
         self.bar.finish_and_clear();
     }
+}
+
+/// The GPU renderer, with the fault WHITTED_FAULT asks the tests to inject.
+fn open_gpu() -> Result<GpuRenderer> {
+    let fault = whitted::gpu::Fault::from_env()?;
+    Ok(GpuRenderer::new()?.with_fault(fault))
 }

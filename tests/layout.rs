@@ -2,11 +2,9 @@
 //! the composed WGSL, the size and member offsets of the #[repr(C)] Rust struct; and every
 //! shader variant the host can compose parses and validates. No GPU needed.
 
-use std::mem::{offset_of, size_of};
-
 use naga::proc::Layouter;
 use naga::valid::{Capabilities, ValidationFlags, Validator};
-use whitted::gpu::layout;
+use whitted::gpu::layout::{self, GpuStruct, wgsl::WgslValue};
 use whitted::gpu::{ShaderChoice, ShaderKey, shader};
 
 fn parse(src: &str) -> naga::Module {
@@ -38,15 +36,6 @@ fn wgsl_layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
     (layouter[handle].size, members)
 }
 
-macro_rules! rust_layout {
-    ($t:ty { $($f:ident),* $(,)? }) => {
-        (
-            size_of::<$t>() as u32,
-            vec![$((stringify!($f).to_string(), offset_of!($t, $f) as u32)),*],
-        )
-    };
-}
-
 fn full_key() -> ShaderKey {
     ShaderKey {
         spheres: true,
@@ -67,132 +56,15 @@ fn full_key() -> ShaderKey {
 
 #[test]
 fn shared_structs_have_the_same_layout_on_both_sides() {
-    let mut key = full_key();
-    key.bvh = Some(8);
-    let src = shader::trace_source(&key, None);
-    let module = parse(&src);
-    let cases = [
-        (
-            "Params",
-            rust_layout!(layout::Params {
-                right,
-                tan_half_fov,
-                up,
-                aspect,
-                forward,
-                _pad0,
-                background,
-                min_weight,
-                ambient,
-                _pad2,
-                width,
-                height,
-                samples,
-                max_depth,
-                tile_x,
-                tile_y,
-                tile_w,
-                tile_h,
-                n_spheres,
-                n_planes,
-                n_triangles,
-                n_lights,
-                sample_start,
-                sample_count,
-                n_nodes,
-                budget,
-                eye,
-                resume,
-            }),
-        ),
-        (
-            "Sphere",
-            rust_layout!(layout::Sphere {
-                center,
-                radius,
-                material,
-                _pad0,
-                _pad1,
-                _pad2
-            }),
-        ),
-        (
-            "Plane",
-            rust_layout!(layout::Plane {
-                point,
-                material,
-                normal,
-                _pad0
-            }),
-        ),
-        (
-            "Triangle",
-            rust_layout!(layout::Triangle {
-                v0,
-                material,
-                v1,
-                normal_oct,
-                v2,
-                _pad0
-            }),
-        ),
-        (
-            "Material",
-            rust_layout!(layout::Material {
-                color,
-                kind,
-                tint,
-                ior,
-                ambient,
-                diffuse,
-                specular,
-                shininess,
-                shadow,
-                fresnel,
-                _pad0,
-                _pad1
-            }),
-        ),
-        (
-            "Light",
-            rust_layout!(layout::Light {
-                position,
-                _pad0,
-                radiance,
-                _pad1
-            }),
-        ),
-        (
-            "WideNode",
-            rust_layout!(layout::WideNode {
-                lo_x,
-                lo_y,
-                lo_z,
-                hi_x,
-                hi_y,
-                hi_z,
-                child
-            }),
-        ),
-        (
-            "PixelOut",
-            rust_layout!(layout::PixelOut {
-                sum,
-                rays,
-                loops,
-                suspended,
-                lost,
-                done,
-                nodes,
-                prims,
-                _pad0,
-                _pad1
-            }),
-        ),
-    ];
-    for (name, rust) in cases {
-        assert_eq!(wgsl_layout(&module, name), rust, "struct {name}");
+    // The WGSL declarations are composed from the Rust field lists (src/gpu/layout/structs.rs);
+    // naga's layout of them must be the Rust one, member by member, in every variant.
+    let mut bvh = full_key();
+    bvh.bvh = Some(8);
+    for key in [full_key(), bvh, ShaderKey::all(&[1]).remove(0)] {
+        let module = parse(&shader::trace_source(&key, None));
+        layout::check_module(&module).unwrap_or_else(|e| panic!("{key:?}: {e}"));
     }
+    assert_eq!(layout::layouts().len(), 8, "every shared struct is checked");
 }
 
 #[test]
@@ -218,21 +90,139 @@ fn resume_records_have_the_size_the_host_allocates() {
     }
 }
 
+/// `src` with the member lines `first` and `second` of `struct name` swapped.
+fn swap_members(src: &str, name: &str, first: &str, second: &str) -> String {
+    let start = src.find(&format!("struct {name} {{")).expect("the struct");
+    let end = start + src[start..].find("\n}").expect("its end");
+    let body = &src[start..end];
+    let (a, b) = (format!("    {first}: "), format!("    {second}: "));
+    let line = |m: &str| {
+        let i = body.find(m).unwrap_or_else(|| panic!("member {m}"));
+        body[i..].split_inclusive('\n').next().unwrap().to_string()
+    };
+    let (la, lb) = (line(&a), line(&b));
+    let swapped = body
+        .replace(&la, "\u{1}")
+        .replace(&lb, &la)
+        .replace('\u{1}', &lb);
+    assert_ne!(swapped, body);
+    format!("{}{swapped}{}", &src[..start], &src[end..])
+}
+
 #[test]
 fn the_layout_check_notices_a_drift() {
-    // Negative control: the same comparison on a WGSL struct with one member moved.
-    let src = shader::trace_source(&full_key(), None).replace(
-        "struct Light {\n    position: vec3<f32>,\n    _pad0: u32,",
-        "struct Light {\n    _pad0: u32,\n    position: vec3<f32>,",
+    // Negative controls: a copy of the composed WGSL with two members of one struct swapped
+    // (of the same type, so that the shader still validates) fails the check, naming them.
+    let src = shader::trace_source(&full_key(), None);
+    for (name, a, b) in [
+        ("Material", "ior", "ambient"),
+        ("Light", "position", "radiance"),
+        ("Params", "width", "height"),
+    ] {
+        let module = parse(&swap_members(&src, name, a, b));
+        validate(&module, &src);
+        let e = layout::check_module(&module).expect_err("a swapped copy passes");
+        assert!(
+            e.starts_with(&format!("struct {name}: Rust has `{a}`")),
+            "{e}"
+        );
+    }
+    // A member dropped from the copy changes the size.
+    let short = src.replacen("    _pad1: u32,\n}", "}", 1);
+    assert!(layout::check_module(&parse(&short)).is_err());
+}
+
+/// The 32-bit words of an expression of literals (a struct, vector or scalar, f32s as
+/// `bitcast`s of their bits), in member order.
+fn words(arena: &naga::Arena<naga::Expression>, e: naga::Handle<naga::Expression>) -> Vec<u32> {
+    match &arena[e] {
+        naga::Expression::Literal(naga::Literal::F32(v)) => vec![v.to_bits()],
+        naga::Expression::Literal(naga::Literal::U32(v)) => vec![*v],
+        naga::Expression::As {
+            expr,
+            convert: None,
+            ..
+        } => words(arena, *expr),
+        naga::Expression::Compose { components, .. } => {
+            components.iter().flat_map(|c| words(arena, *c)).collect()
+        }
+        other => panic!("unexpected expression {other:?}"),
+    }
+}
+
+/// The words of each member of `v` at its Rust offset, in member order.
+fn rust_words<T: GpuStruct>(v: &T) -> Vec<u32> {
+    let bytes = bytemuck::bytes_of(v);
+    let width = |wgsl: &str| match wgsl {
+        "f32" | "u32" => 1,
+        "vec3<f32>" => 3,
+        _ => 4,
+    };
+    T::members()
+        .iter()
+        .flat_map(|m| {
+            (0..width(m.wgsl)).map(move |k| {
+                let at = m.offset + 4 * k;
+                u32::from_ne_bytes(bytes[at..at + 4].try_into().unwrap())
+            })
+        })
+        .collect()
+}
+
+/// A value of `T` whose every word differs, each a normal f32 as well.
+fn distinct<T: GpuStruct>() -> T {
+    let n = std::mem::size_of::<T>() / 4;
+    let words: Vec<u32> = (0..n).map(|i| (1.0 + i as f32 / 8.0).to_bits()).collect();
+    bytemuck::pod_read_unaligned(bytemuck::cast_slice(&words))
+}
+
+/// What naga makes of `literal`, the value of type `name` a function returns.
+fn evaluated(name: &str, literal: &str) -> Vec<u32> {
+    let src = format!(
+        "{}\nfn value() -> {name} {{\n    return {literal};\n}}\n",
+        layout::declarations()
     );
     let module = parse(&src);
-    let rust = rust_layout!(layout::Light {
-        position,
-        _pad0,
-        radiance,
-        _pad1
+    let (_, f) = module.functions.iter().next().expect("the function");
+    let returned = f.body.iter().find_map(|s| match s {
+        naga::Statement::Return { value: Some(v) } => Some(*v),
+        _ => None,
     });
-    assert_ne!(wgsl_layout(&module, "Light"), rust);
+    words(&f.expressions, returned.expect("a return"))
+}
+
+fn baked_matches<T: GpuStruct>() {
+    let v = distinct::<T>();
+    assert_eq!(
+        evaluated(T::NAME, &v.literal()),
+        rust_words(&v),
+        "{}",
+        T::NAME
+    );
+}
+
+#[test]
+fn baked_constructors_put_every_field_in_its_member() {
+    // The baked shader's constants, as naga evaluates them, hold the bytes the storage
+    // buffers hold, member by member.
+    baked_matches::<layout::Params>();
+    baked_matches::<layout::PixelOut>();
+    baked_matches::<layout::Sphere>();
+    baked_matches::<layout::Plane>();
+    baked_matches::<layout::Triangle>();
+    baked_matches::<layout::Material>();
+    baked_matches::<layout::WideNode>();
+    baked_matches::<layout::Light>();
+    // Negative control: a constructor written by position with two fields swapped (as the
+    // old bake code could drift) evaluates to other bytes.
+    let m = distinct::<layout::Material>();
+    let swapped = m.literal().replacen(
+        &format!("{}, {}", m.ior.literal(), m.ambient.literal()),
+        &format!("{}, {}", m.ambient.literal(), m.ior.literal()),
+        1,
+    );
+    assert_ne!(swapped, m.literal());
+    assert_ne!(evaluated("Material", &swapped), rust_words(&m));
 }
 
 #[test]

@@ -282,11 +282,97 @@ mod tests {
     #[test]
     fn offset_grows_with_magnitude_and_moves_along_n() {
         let n = DVec3::Y;
-        for y in [1e-3, 1.0, 1e5, -1e5] {
+        // Past the near-origin threshold (scale / 32) the offset is 256 ulps of the
+        // coordinate: in proportion to its magnitude, within the factor 2 of ulp steps.
+        let per_unit = 256.0 * f64::EPSILON;
+        let mut last = 0.0;
+        for y in [0.1, 1.0, 1e3, 1e5, 1e9, -1e5] {
             let p = DVec3::new(0.0, y, 0.0);
-            let q = offset_origin(p, n, 1.0);
-            assert!(q.y > p.y, "{y}");
-            assert!(q.y - p.y < 1e-9 * y.abs().max(1.0), "{y}");
+            let moved = offset_origin(p, n, 1.0).y - y;
+            assert!(moved > 0.0, "{y}: moves along n");
+            let relative = moved / (per_unit * y.abs());
+            assert!((0.5..=1.0).contains(&relative), "{y}: {relative}");
+            if y > 0.0 {
+                assert!(moved > last * 2.0, "{y}: {moved} after {last}");
+                last = moved;
+            }
         }
+        // Near the origin the absolute offset takes over, in proportion to `scale`.
+        let near = |scale: f64| offset_origin(DVec3::new(0.0, 1e-6, 0.0), n, scale).y - 1e-6;
+        let expected = 1.0 / 65536.0 / (1u64 << 29) as f64;
+        assert!((near(1.0) / expected - 1.0).abs() < 1e-6, "{}", near(1.0));
+        assert!((near(1e-3) / (expected * 1e-3) - 1.0).abs() < 1e-3);
+        // Along -n the point moves the other way by the same amount.
+        let p = DVec3::new(0.0, 1e5, 0.0);
+        let up = offset_origin(p, n, 1.0).y - p.y;
+        let down = p.y - offset_origin(p, -n, 1.0).y;
+        assert_eq!(up, down);
+    }
+
+    /// The textbook Moller-Trumbore test ("Fast, Minimum Storage Ray/Triangle Intersection",
+    /// 1997), which computes each triangle's barycentrics from its own edge vectors: the
+    /// negative control of the watertight test.
+    fn moller_trumbore(v: &[DVec3; 3], r: &Ray) -> bool {
+        let (e1, e2) = (v[1] - v[0], v[2] - v[0]);
+        let p = r.direction.cross(e2);
+        let det = e1.dot(p);
+        if det == 0.0 {
+            return false;
+        }
+        let s = r.origin - v[0];
+        let u = s.dot(p) / det;
+        let q = s.cross(e1);
+        let w = r.direction.dot(q) / det;
+        u >= 0.0 && w >= 0.0 && u + w <= 1.0 && e2.dot(q) / det > 0.0
+    }
+
+    /// Rays from `origins` aimed exactly at points of the edges and at the vertices of a fan
+    /// of triangles around an off-grid centre (the fan covers its hexagon, so every such ray
+    /// must hit one): how many hit none of them under `hits`.
+    fn leaks(hits: impl Fn(&[DVec3; 3], &Ray) -> bool) -> usize {
+        let c = DVec3::new(0.1234567, -0.3141593, 0.2718282);
+        let rim: Vec<DVec3> = (0..6)
+            .map(|k| {
+                let a = k as f64 * std::f64::consts::TAU / 6.0 + 0.1;
+                c + DVec3::new(a.cos(), a.sin(), 0.3 * (2.0 * a).sin())
+            })
+            .collect();
+        let fan: Vec<[DVec3; 3]> = (0..6).map(|k| [c, rim[k], rim[(k + 1) % 6]]).collect();
+        let mut targets = vec![c];
+        for r in &rim {
+            for i in 1..200 {
+                let s = i as f64 / 200.0;
+                // Points of the spoke from c to the rim vertex, shared by two triangles.
+                targets.push(c + s * (*r - c));
+            }
+        }
+        let mut missed = 0;
+        for (j, target) in targets.iter().enumerate() {
+            let a = j as f64 * 0.618034;
+            let origin = c + DVec3::new(3.0 * a.cos(), 3.0 * a.sin(), 4.0 + (j % 7) as f64);
+            let r = Ray {
+                origin,
+                direction: (*target - origin).normalize(),
+            };
+            if !fan.iter().any(|t| hits(t, &r)) {
+                missed += 1;
+            }
+        }
+        missed
+    }
+
+    #[test]
+    fn rays_through_shared_edges_and_vertices_never_fall_through() {
+        assert_eq!(
+            leaks(|t, r| triangle(t, r, f64::INFINITY).is_some()),
+            0,
+            "the watertight test leaks"
+        );
+        // Negative control: the textbook test lets some of the same rays through.
+        let textbook = leaks(moller_trumbore);
+        assert!(
+            textbook > 0,
+            "Moller-Trumbore leaked no ray: the test proves nothing"
+        );
     }
 }

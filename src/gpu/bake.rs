@@ -9,14 +9,15 @@
 use std::fmt::Write;
 use std::hash::{Hash, Hasher};
 
-use crate::gpu::layout::Packed;
+use crate::gpu::layout::wgsl::WgslValue;
+use crate::gpu::layout::{GpuStruct, Material, Packed};
 
 fn f(v: f32) -> String {
-    format!("bitcast<f32>({:#010x}u)", v.to_bits())
+    v.literal()
 }
 
 fn v3(v: [f32; 3]) -> String {
-    format!("vec3<f32>({}, {}, {})", f(v[0]), f(v[1]), f(v[2]))
+    v.literal()
 }
 
 /// A hash of everything the baked code depends on, for the pipeline cache key.
@@ -30,25 +31,36 @@ pub fn fingerprint(p: &Packed) -> u64 {
     h.finish()
 }
 
-/// The WGSL of `closest_hit`, `occluded`, `surface` and `light_at` for this scene.
+/// The WGSL of `closest_hit`, `occluded`, `surface`, `material_at` and `light_at` for this
+/// scene.
 pub fn code(p: &Packed) -> String {
-    let blocks = |material: u32| {
-        p.materials
-            .get(material as usize)
-            .is_some_and(|m| m.shadow != 0)
-    };
     let mut s = String::new();
-    let w = &mut s;
     // What one query tests, for the work counters of bench.
-    let blocking = p.spheres.iter().filter(|x| blocks(x.material)).count()
-        + p.planes.iter().filter(|x| blocks(x.material)).count()
-        + p.triangles.iter().filter(|x| blocks(x.material)).count();
+    let blocking = p.spheres.iter().filter(|x| blocks(p, x.material)).count()
+        + p.planes.iter().filter(|x| blocks(p, x.material)).count()
+        + p.triangles.iter().filter(|x| blocks(p, x.material)).count();
+    // The `let _ =` results of write! to a String cannot fail.
     let _ = writeln!(
-        w,
+        s,
         "const BAKED_TESTS: u32 = {}u;\nconst BAKED_SHADOW_TESTS: u32 = {blocking}u;",
         p.spheres.len() + p.planes.len() + p.triangles.len()
     );
-    // The `let _ =` results of write! to a String cannot fail.
+    closest_hit(&mut s, p);
+    occluded(&mut s, p);
+    surface(&mut s, p);
+    tables(&mut s, p);
+    s
+}
+
+/// Whether objects of `material` block shadow rays.
+fn blocks(p: &Packed, material: u32) -> bool {
+    p.materials
+        .get(material as usize)
+        .is_some_and(|m| m.shadow != 0)
+}
+
+/// `closest_hit`: every primitive tested in straight-line code.
+fn closest_hit(w: &mut String, p: &Packed) {
     let _ = writeln!(w, "fn closest_hit(o: vec3<f32>, d: vec3<f32>) -> Hit {{");
     let _ = writeln!(w, "    var best = Hit(T_INF, PRIM_NONE, 0u);");
     let _ = writeln!(w, "    var t = 0.0;");
@@ -81,14 +93,17 @@ pub fn code(p: &Packed) -> String {
         );
     }
     let _ = writeln!(w, "    return best;\n}}\n");
+}
 
+/// `occluded`: the shadow-blocking primitives tested in straight-line code.
+fn occluded(w: &mut String, p: &Packed) {
     // No early return: drivers lower each `return` inside an `if` into one more level of
     // nesting for the rest of the function, and llvmpipe ignores nesting past 80 levels.
     let _ = writeln!(
         w,
         "fn occluded(o: vec3<f32>, d: vec3<f32>, t_max: f32) -> bool {{\n    var blocked = false;"
     );
-    for sp in p.spheres.iter().filter(|x| blocks(x.material)) {
+    for sp in p.spheres.iter().filter(|x| blocks(p, x.material)) {
         let _ = writeln!(
             w,
             "    if !blocked {{ blocked = hit_sphere({}, {}, o, d, t_max) > 0.0; }}",
@@ -96,7 +111,7 @@ pub fn code(p: &Packed) -> String {
             f(sp.radius)
         );
     }
-    for pl in p.planes.iter().filter(|x| blocks(x.material)) {
+    for pl in p.planes.iter().filter(|x| blocks(p, x.material)) {
         let _ = writeln!(
             w,
             "    if !blocked {{ blocked = hit_plane({}, {}, o, d, t_max) > 0.0; }}",
@@ -104,7 +119,11 @@ pub fn code(p: &Packed) -> String {
             v3(pl.normal)
         );
     }
-    let blocking: Vec<_> = p.triangles.iter().filter(|x| blocks(x.material)).collect();
+    let blocking: Vec<_> = p
+        .triangles
+        .iter()
+        .filter(|x| blocks(p, x.material))
+        .collect();
     if !blocking.is_empty() {
         let _ = writeln!(w, "    let sh = make_shear(d);");
     }
@@ -118,7 +137,10 @@ pub fn code(p: &Packed) -> String {
         );
     }
     let _ = writeln!(w, "    return blocked;\n}}\n");
+}
 
+/// `surface`: the normal and material of a hit primitive.
+fn surface(w: &mut String, p: &Packed) {
     // Which primitive, material or light an index names is chosen by a balanced tree of
     // `if`s, log2(n) deep: a `switch` becomes a chain of nested `if`s in the driver (llvmpipe
     // ignored everything past 80 levels: lights past the 80th, materials past the 79th).
@@ -162,52 +184,34 @@ pub fn code(p: &Packed) -> String {
         .collect();
     kind(w, "PRIM_TRIANGLE", &triangles);
     let _ = writeln!(w, "    return Surface(vec3<f32>(0.0, 0.0, 1.0), 0u);\n}}\n");
+}
 
+/// `material_at` and `light_at`: the materials and lights chosen by index.
+fn tables(w: &mut String, p: &Packed) {
     let materials: Vec<String> = p
         .materials
         .iter()
-        .map(|m| {
-            format!(
-                "return Material({}, {}u, {}, {}, {}, {}, {}, {}, {}u, {}u, 0u, 0u);",
-                v3(m.color),
-                m.kind,
-                v3(m.tint),
-                f(m.ior),
-                f(m.ambient),
-                f(m.diffuse),
-                f(m.specular),
-                f(m.shininess),
-                m.shadow,
-                m.fresnel
-            )
-        })
+        .map(|m| format!("return {};", m.literal()))
         .collect();
     let _ = writeln!(w, "fn material_at(i: u32) -> Material {{");
     if_tree(w, "i", &materials, 1);
-    let _ = writeln!(
-        w,
-        "    return Material(vec3<f32>(0.0), 0u, vec3<f32>(0.0), 1.0, 0.0, 0.0, 0.0, 0.0, 0u, 0u, 0u, 0u);\n}}\n"
-    );
+    // Never reached for a valid index (every material index is below the count).
+    let none = Material {
+        ior: 1.0,
+        ..Material::default()
+    };
+    let _ = writeln!(w, "    return {};\n}}\n", none.literal());
     if !p.lights.is_empty() {
         let lights: Vec<String> = p
             .lights
             .iter()
-            .map(|l| {
-                format!(
-                    "return Light({}, 0u, {}, 0u);",
-                    v3(l.position),
-                    v3(l.radiance)
-                )
-            })
+            .map(|l| format!("return {};", l.literal()))
             .collect();
         let _ = writeln!(w, "fn light_at(i: u32) -> Light {{");
         if_tree(w, "i", &lights, 1);
-        let _ = writeln!(
-            w,
-            "    return Light(vec3<f32>(0.0), 0u, vec3<f32>(0.0), 0u);\n}}"
-        );
+        let none = crate::gpu::layout::Light::default();
+        let _ = writeln!(w, "    return {};\n}}", none.literal());
     }
-    s
 }
 
 /// Writes the statement `leaves[i]` for the value of `index`, chosen by a balanced tree of

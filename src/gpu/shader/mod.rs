@@ -3,208 +3,18 @@
 //! ... `//#endif` lines), and the bounce stack sized by a constant. A scene pays only for what
 //! it contains, and pipelines are cached by the [`ShaderKey`].
 
-use crate::gpu::layout::{Packed, kind};
-use crate::scene::{RayOffset, SphereFormula};
+mod key;
 
-const TYPES: &str = include_str!("../../shaders/types.wgsl");
-const BINDINGS: &str = include_str!("../../shaders/bindings.wgsl");
-const RNG: &str = include_str!("../../shaders/rng.wgsl");
-const INTERSECT: &str = include_str!("../../shaders/intersect.wgsl");
-const SHADE: &str = include_str!("../../shaders/shade.wgsl");
-const TRACE: &str = include_str!("../../shaders/trace.wgsl");
-const SAMPLES: &str = include_str!("../../shaders/samples.wgsl");
+use crate::gpu::layout::Packed;
+pub use key::{BAKE_LIMIT, ShaderChoice, ShaderKey};
 
-/// What the trace shader is specialised to: which primitive kinds and material features occur
-/// in the scene, and how deep the bounce stack must be.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct ShaderKey {
-    /// The scene has spheres.
-    pub spheres: bool,
-    /// The scene has planes.
-    pub planes: bool,
-    /// The scene has (hittable) triangles.
-    pub triangles: bool,
-    /// The scene has lights.
-    pub lights: bool,
-    /// Some object is a mirror or refractive and max_depth > 0: secondary rays exist.
-    pub secondary: bool,
-    /// Some object is refractive.
-    pub refractive: bool,
-    /// Some refractive object has `fresnel = true` (a hit may spawn two rays).
-    pub fresnel: bool,
-    /// Entries of the pending-ray stack: 1, or max_depth + 1 with fresnel materials.
-    pub stack_size: u32,
-    /// The textbook sphere formula instead of the stable one (for measurements).
-    pub naive_sphere: bool,
-    /// A fixed ray offset (the bits of an f32 distance) instead of the scaled one.
-    pub fixed_offset: Option<u32>,
-    /// The scene's primitives and lights are compiled in ([`super::bake`]); the value is
-    /// [`super::bake::fingerprint`] of what was baked.
-    pub baked: Option<u64>,
-    /// Spheres and triangles are found through a BVH; the value is its traversal stack size.
-    pub bvh: Option<u32>,
-    /// The variant for a tile's later dispatches: pixels that ran out of loop budget go on
-    /// from resume records, and save them again (a tile's first dispatch has none).
-    pub resumable: bool,
-}
-
-/// Which shader variant renders a scene.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum ShaderChoice {
-    /// Baked for scenes of at most [`BAKE_LIMIT`] primitives, specialised otherwise.
-    #[default]
-    Auto,
-    /// One shader for every scene: every primitive kind and material feature, the deepest
-    /// stack, the scene in storage buffers.
-    Generic,
-    /// Only the primitive kinds and material features the scene uses, the stack it needs,
-    /// the scene in storage buffers.
-    Specialised,
-    /// Specialised, and the primitives and lights written into the source as constants.
-    Baked,
-}
-
-/// The largest scene (spheres + planes + triangles) that [`ShaderChoice::Auto`] bakes.
-pub const BAKE_LIMIT: usize = 64;
-
-impl ShaderKey {
-    /// The key for a packed scene: only materials that some object uses count.
-    pub fn for_scene(p: &Packed) -> ShaderKey {
-        let used = p
-            .spheres
-            .iter()
-            .map(|s| s.material)
-            .chain(p.planes.iter().map(|s| s.material))
-            .chain(p.triangles.iter().map(|s| s.material))
-            .filter_map(|m| p.materials.get(m as usize));
-        let (mut mirror, mut refractive, mut fresnel) = (false, false, false);
-        for m in used {
-            mirror |= m.kind == kind::MIRROR;
-            refractive |= m.kind == kind::REFRACTIVE;
-            fresnel |= m.kind == kind::REFRACTIVE && m.fresnel != 0;
-        }
-        let depth = p.params.max_depth;
-        let secondary = (mirror || refractive) && depth > 0;
-        ShaderKey {
-            spheres: !p.spheres.is_empty(),
-            planes: !p.planes.is_empty(),
-            triangles: !p.triangles.is_empty(),
-            lights: !p.lights.is_empty(),
-            secondary,
-            refractive: secondary && refractive,
-            fresnel: secondary && fresnel,
-            stack_size: if secondary && fresnel { depth + 1 } else { 1 },
-            naive_sphere: p.numerics.sphere == SphereFormula::Naive,
-            fixed_offset: match p.numerics.offset {
-                RayOffset::Scaled => None,
-                RayOffset::Fixed(e) => Some((e as f32).to_bits()),
-            },
-            baked: None,
-            // The wide tree's traversal stacks up to three children per level.
-            bvh: (!p.wide.is_empty()).then_some(3 * p.wide_depth.max(1) + 1),
-            resumable: false,
-        }
-    }
-
-    /// The key of `choice` for a packed scene.
-    pub fn choose(p: &Packed, choice: ShaderChoice) -> ShaderKey {
-        let specialised = ShaderKey::for_scene(p);
-        let primitives = p.spheres.len() + p.planes.len() + p.triangles.len();
-        match choice {
-            ShaderChoice::Generic => ShaderKey {
-                spheres: true,
-                planes: true,
-                triangles: true,
-                lights: true,
-                secondary: true,
-                refractive: true,
-                fresnel: true,
-                stack_size: crate::scene::limits::MAX_DEPTH + 1,
-                // A tree deeper than 64 levels needs its own stack size.
-                bvh: Some(specialised.bvh.unwrap_or(1).max(64)),
-                ..specialised
-            },
-            ShaderChoice::Specialised => specialised,
-            ShaderChoice::Auto if primitives > BAKE_LIMIT => specialised,
-            ShaderChoice::Auto | ShaderChoice::Baked => ShaderKey {
-                baked: Some(super::bake::fingerprint(p)),
-                bvh: None,
-                ..specialised
-            },
-        }
-    }
-
-    fn flags(&self) -> [(&'static str, bool); 12] {
-        [
-            ("RESUMABLE", self.resumable),
-            ("BVH", self.bvh.is_some() && self.baked.is_none()),
-            ("BAKED", self.baked.is_some()),
-            ("NAIVE_SPHERE", self.naive_sphere),
-            ("FIXED_OFFSET", self.fixed_offset.is_some()),
-            ("SPHERES", self.spheres),
-            ("PLANES", self.planes),
-            ("TRIANGLES", self.triangles),
-            ("LIGHTS", self.lights),
-            ("SECONDARY", self.secondary),
-            ("REFRACTIVE", self.refractive),
-            ("FRESNEL", self.fresnel),
-        ]
-    }
-
-    /// Every key the host can produce, up to the stack size (which only changes a constant):
-    /// for validating all variants in tests.
-    pub fn all(stack_sizes: &[u32]) -> Vec<ShaderKey> {
-        let mut keys = Vec::new();
-        for bits in 0u32..128 {
-            let b = |i: u32| bits & (1 << i) != 0;
-            let (secondary, refractive, fresnel) = (b(4), b(5), b(6));
-            // refractive needs secondary, fresnel needs refractive: skip impossible keys.
-            if (refractive && !secondary) || (fresnel && !refractive) {
-                continue;
-            }
-            for &stack_size in stack_sizes {
-                if !fresnel && stack_size != 1 {
-                    continue;
-                }
-                keys.push(ShaderKey {
-                    spheres: b(0),
-                    planes: b(1),
-                    triangles: b(2),
-                    lights: b(3),
-                    secondary,
-                    refractive,
-                    fresnel,
-                    stack_size,
-                    naive_sphere: false,
-                    fixed_offset: None,
-                    baked: None,
-                    bvh: None,
-                    resumable: false,
-                });
-            }
-        }
-        // The naive variants on the fullest key.
-        let mut full = *keys.last().expect("at least one key");
-        full.naive_sphere = true;
-        keys.push(full);
-        full.fixed_offset = Some(1e-4f32.to_bits());
-        keys.push(full);
-        full.bvh = Some(24);
-        keys.push(full);
-        full.spheres = false;
-        keys.push(full);
-        // Every key again as the resumable variant.
-        let resumable: Vec<ShaderKey> = keys
-            .iter()
-            .map(|k| ShaderKey {
-                resumable: true,
-                ..*k
-            })
-            .collect();
-        keys.extend(resumable);
-        keys
-    }
-}
+const TYPES: &str = include_str!("../../../shaders/types.wgsl");
+const BINDINGS: &str = include_str!("../../../shaders/bindings.wgsl");
+const RNG: &str = include_str!("../../../shaders/rng.wgsl");
+const INTERSECT: &str = include_str!("../../../shaders/intersect.wgsl");
+const SHADE: &str = include_str!("../../../shaders/shade.wgsl");
+const TRACE: &str = include_str!("../../../shaders/trace.wgsl");
+const SAMPLES: &str = include_str!("../../../shaders/samples.wgsl");
 
 /// The trace shader's source for `key`; a baked key needs the packed scene it was made for.
 /// Panics on a defect of the shader files' directives, which the unit tests rule out for
@@ -275,8 +85,25 @@ pub fn compose_trace(key: &ShaderKey, scene: Option<&Packed>) -> Result<Composed
         (Some(_), Some(p)) => super::bake::code(p),
         _ => String::new(),
     };
+    let inserts = [
+        Insert {
+            name: "structs",
+            text: super::layout::wgsl(),
+            origin: "src/gpu/layout/structs.rs",
+        },
+        Insert {
+            name: "bindings",
+            text: super::bindings::declarations(key),
+            origin: "src/gpu/bindings.rs",
+        },
+        Insert {
+            name: "baked",
+            text: baked,
+            origin: "baked",
+        },
+    ];
     for (file, part) in PARTS {
-        preprocess(&mut c, file, part, &key.flags(), &baked)?;
+        preprocess(&mut c, file, part, &key.flags(), &inserts)?;
     }
     Ok(c)
 }
@@ -301,6 +128,14 @@ pub fn locate_error(c: &Composed) -> Option<String> {
     at(span.location(&c.source), e.as_inner().to_string())
 }
 
+/// Code the host writes into a shader at a `//#insert NAME` line.
+struct Insert {
+    name: &'static str,
+    text: String,
+    /// What its lines are reported as coming from.
+    origin: &'static str,
+}
+
 /// The shader files of the trace shader, in order, with their paths for messages.
 const PARTS: [(&str, &str); 6] = [
     ("shaders/types.wgsl", TYPES),
@@ -317,8 +152,8 @@ pub fn samples_source() -> String {
 }
 
 /// Appends `src` (the file `file`) to `out`, keeping or dropping the lines between `//#if
-/// NAME`, `//#else` and `//#endif` (nestable) by `flags`, and putting `baked` in place of a
-/// kept `//#insert baked` line. Strict: a name that is not a flag, an `//#else` or `//#endif`
+/// NAME`, `//#else` and `//#endif` (nestable) by `flags`, and putting the text of an insert
+/// in place of a kept `//#insert NAME` line. Strict: a name that is not a flag, an `//#else` or `//#endif`
 /// without its `//#if`, a second `//#else`, an `//#if` left open and any other `//#` line are
 /// errors naming the file and line.
 fn preprocess(
@@ -326,7 +161,7 @@ fn preprocess(
     file: &'static str,
     src: &str,
     flags: &[(&str, bool)],
-    baked: &str,
+    inserts: &[Insert],
 ) -> Result<(), String> {
     struct Block {
         cond: bool,
@@ -383,10 +218,11 @@ fn preprocess(
                 };
                 keep = b.outer;
             }
-            (Some("insert"), Some("baked"), None) => {
-                if keep {
-                    for (j, l) in baked.lines().enumerate() {
-                        out.push_line(l, ("baked", j as u32 + 1));
+            (Some("insert"), Some(name), None) if inserts.iter().any(|i| i.name == name) => {
+                let insert = inserts.iter().find(|i| i.name == name);
+                if let Some(insert) = insert.filter(|_| keep) {
+                    for (j, l) in insert.text.lines().enumerate() {
+                        out.push_line(l, (insert.origin, j as u32 + 1));
                     }
                 }
             }
@@ -405,7 +241,12 @@ mod tests {
 
     fn run(src: &str, flags: &[(&str, bool)]) -> Result<String, String> {
         let mut c = Composed::default();
-        preprocess(&mut c, "t.wgsl", src, flags, "BAKED CODE\n").map(|()| c.source)
+        let baked = [Insert {
+            name: "baked",
+            text: "BAKED CODE\n".into(),
+            origin: "baked",
+        }];
+        preprocess(&mut c, "t.wgsl", src, flags, &baked).map(|()| c.source)
     }
 
     #[test]

@@ -1,0 +1,156 @@
+//! The trace shader's resource bindings, in one table: from it follow both the WGSL
+//! declarations (composed into shaders/bindings.wgsl at `//#insert bindings`) and the entries
+//! of the host's bind groups, so the two cannot disagree on a number or on which bindings a
+//! variant has.
+
+use super::ShaderKey;
+
+/// What a binding of the trace shader holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Resource {
+    /// The uniform [`super::layout::Params`].
+    Params,
+    /// The materials.
+    Materials,
+    /// The lights.
+    Lights,
+    /// The spheres (in BVH order when there is one).
+    Spheres,
+    /// The planes.
+    Planes,
+    /// The triangles (in BVH order when there is one).
+    Triangles,
+    /// One [`super::layout::PixelOut`] per pixel of the tile.
+    Output,
+    /// The nodes of the 4-wide BVH.
+    BvhNodes,
+    /// The BVH's leaf references (needed only with spheres in the tree).
+    BvhRefs,
+    /// One resume record per pixel of the tile.
+    Resume,
+}
+
+/// One binding of group 0.
+#[derive(Clone, Copy, Debug)]
+pub struct Binding {
+    /// Its `@binding` number.
+    pub number: u32,
+    /// What it holds.
+    pub resource: Resource,
+    /// Its WGSL declaration after `@group(0) @binding(N) `.
+    pub wgsl: &'static str,
+    /// A comment written above it in the WGSL.
+    pub doc: &'static str,
+}
+
+/// Every binding of the trace shader; [`bindings`] picks those of a variant.
+pub const TRACE: [Binding; 10] = [
+    Binding {
+        number: 0,
+        resource: Resource::Params,
+        wgsl: "var<uniform> params: Params;",
+        doc: "",
+    },
+    Binding {
+        number: 1,
+        resource: Resource::Materials,
+        wgsl: "var<storage, read> materials: array<Material>;",
+        doc: "",
+    },
+    Binding {
+        number: 2,
+        resource: Resource::Lights,
+        wgsl: "var<storage, read> lights: array<Light>;",
+        doc: "",
+    },
+    Binding {
+        number: 3,
+        resource: Resource::Spheres,
+        wgsl: "var<storage, read> spheres: array<Sphere>;",
+        doc: "",
+    },
+    Binding {
+        number: 4,
+        resource: Resource::Planes,
+        wgsl: "var<storage, read> planes: array<Plane>;",
+        doc: "",
+    },
+    Binding {
+        number: 5,
+        resource: Resource::Triangles,
+        wgsl: "var<storage, read> triangles: array<Triangle>;",
+        doc: "",
+    },
+    Binding {
+        number: 6,
+        resource: Resource::Output,
+        wgsl: "var<storage, read_write> output: array<PixelOut>;",
+        doc: "One entry per pixel of the tile.",
+    },
+    Binding {
+        number: 7,
+        resource: Resource::BvhNodes,
+        wgsl: "var<storage, read> bvh_wide: array<WideNode>;",
+        doc: "",
+    },
+    Binding {
+        number: 8,
+        resource: Resource::BvhRefs,
+        wgsl: "var<storage, read> bvh_refs: array<u32>;",
+        doc: "With spheres in the tree a leaf names its primitives here; triangles alone need no list.",
+    },
+    Binding {
+        number: 9,
+        resource: Resource::Resume,
+        wgsl: "var<storage, read_write> resume: array<Resume>;",
+        doc: "One resume record per pixel of the tile (struct Resume in trace.wgsl).",
+    },
+];
+
+impl Resource {
+    /// Whether the variant `key` declares this binding: a baked shader has its scene as
+    /// constants; a specialised one only the kinds the scene contains.
+    pub fn wanted(self, key: &ShaderKey) -> bool {
+        let stored = key.baked.is_none();
+        match self {
+            Resource::Params | Resource::Output => true,
+            Resource::Materials => stored,
+            Resource::Lights => stored && key.lights,
+            Resource::Spheres => stored && key.spheres,
+            Resource::Planes => stored && key.planes,
+            Resource::Triangles => stored && key.triangles,
+            Resource::BvhNodes => stored && key.bvh.is_some(),
+            Resource::BvhRefs => stored && key.bvh.is_some() && key.spheres,
+            Resource::Resume => key.resumable,
+        }
+    }
+}
+
+/// The bindings the variant `key` declares, in binding order.
+pub fn bindings(key: &ShaderKey) -> impl Iterator<Item = &'static Binding> + '_ {
+    TRACE.iter().filter(|b| b.resource.wanted(key))
+}
+
+/// The WGSL declarations of `key`'s bindings.
+pub fn declarations(key: &ShaderKey) -> String {
+    let mut s = String::new();
+    for b in bindings(key) {
+        if !b.doc.is_empty() {
+            s.push_str(&format!("// {}\n", b.doc));
+        }
+        s.push_str(&format!("@group(0) @binding({}) {}\n", b.number, b.wgsl));
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn binding_numbers_are_distinct_and_in_order() {
+        for (i, b) in TRACE.iter().enumerate() {
+            assert_eq!(b.number, i as u32, "{b:?}");
+        }
+    }
+}

@@ -1,0 +1,274 @@
+//! The device and its pipelines: opening the adapter, compiling shaders into cached pipelines,
+//! creating buffers within the device's limits, submitting a dispatch and reading its output
+//! back, and turning wgpu's errors and a lost device into [`Error`]s.
+
+use std::time::Duration;
+
+use wgpu::util::DeviceExt;
+
+use super::GpuRenderer;
+use super::layout::Packed;
+use super::shader::{self, ShaderKey};
+use crate::{Error, Result};
+
+impl GpuRenderer {
+    pub(super) fn check(&self, what: &str) -> Result<()> {
+        if let Some(reason) = self.lost.lock().ok().and_then(|l| l.clone()) {
+            return Err(Error::Gpu(format!(
+                "the GPU device was lost during {what} ({reason})"
+            )));
+        }
+        let errors: Vec<String> = self
+            .errors
+            .lock()
+            .map(|mut e| std::mem::take(&mut *e))
+            .unwrap_or_default();
+        if let Some(first) = errors.first() {
+            return Err(Error::Gpu(format!(
+                "{what} failed: {}",
+                first.lines().collect::<Vec<_>>().join(" ")
+            )));
+        }
+        Ok(())
+    }
+
+    pub(super) fn compile(&self, label: &str, source: String) -> Result<wgpu::ComputePipeline> {
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = trusted_module(
+            &self.device,
+            wgpu::ShaderModuleDescriptor {
+                label: Some(label),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            },
+        );
+        let pipeline = self
+            .device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(label),
+                layout: None,
+                module: &module,
+                entry_point: Some("main"),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Gpu(format!(
+                "compiling the {label} shader failed: {e}"
+            )));
+        }
+        self.check("shader compilation")?;
+        Ok(pipeline)
+    }
+
+    pub(super) fn trace_pipeline(
+        &self,
+        key: &ShaderKey,
+        packed: &Packed,
+    ) -> Result<wgpu::ComputePipeline> {
+        if let Some(p) = self.pipelines.lock().ok().and_then(|m| m.get(key).cloned()) {
+            return Ok(p);
+        }
+        let composed = shader::compose_trace(key, Some(packed)).map_err(Error::Gpu)?;
+        let pipeline = self
+            .compile("trace", composed.source.clone())
+            .map_err(|e| match shader::locate_error(&composed) {
+                Some(at) => Error::Gpu(format!("{e} (first error at {at})")),
+                None => e,
+            })?;
+        if let Ok(mut m) = self.pipelines.lock() {
+            m.insert(*key, pipeline.clone());
+        }
+        Ok(pipeline)
+    }
+
+    pub(super) fn storage<T: bytemuck::Pod>(
+        &self,
+        label: &str,
+        data: &[T],
+    ) -> Result<wgpu::Buffer> {
+        self.storage_bytes(label, bytemuck::cast_slice(data))
+    }
+
+    /// A storage buffer holding `bytes`, refused (naming `label`) past the device's limits.
+    pub(super) fn storage_bytes(&self, label: &str, bytes: &[u8]) -> Result<wgpu::Buffer> {
+        let limits = self.device.limits();
+        if bytes.len() as u64 > limits.max_storage_buffer_binding_size
+            || bytes.len() as u64 > limits.max_buffer_size
+        {
+            return Err(Error::Limits(format!(
+                "the scene's {label} take {} bytes, more than this GPU's storage-buffer limit of {} bytes ({})",
+                bytes.len(),
+                limits
+                    .max_storage_buffer_binding_size
+                    .min(limits.max_buffer_size),
+                self.info.name
+            )));
+        }
+        Ok(self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytes,
+                usage: wgpu::BufferUsages::STORAGE,
+            }))
+    }
+
+    /// A buffer of resume records, written and read only by the shader.
+    pub(super) fn records_buffer(&self, size: u64) -> wgpu::Buffer {
+        self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("resume records"),
+            size,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        })
+    }
+
+    /// Submits one dispatch of `groups` workgroups and the copy of the first `len` bytes of
+    /// its output to the mappable buffer, which it starts mapping; see [`Self::collect`].
+    pub(super) fn submit(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        bind_group: &wgpu::BindGroup,
+        groups: [u32; 2],
+        out: &Output,
+        len: u64,
+    ) -> wgpu::SubmissionIndex {
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, bind_group, &[]);
+            pass.dispatch_workgroups(groups[0], groups[1], 1);
+        }
+        encoder.copy_buffer_to_buffer(&out.buffer, 0, &out.staging, 0, len);
+        self.queue.submit([encoder.finish()])
+    }
+
+    /// Waits for submission `index`, then maps `len` bytes of `buf` and copies them out.
+    pub(super) fn collect<T: bytemuck::Pod>(
+        &self,
+        buf: &wgpu::Buffer,
+        len: u64,
+        index: wgpu::SubmissionIndex,
+    ) -> Result<Vec<T>> {
+        let slice = buf.slice(0..len);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(index),
+                timeout: None,
+            })
+            .map_err(|e| {
+                // A lost device shows up here first; say so rather than what wgpu says.
+                self.check("rendering").err().unwrap_or_else(|| {
+                    Error::Gpu(format!(
+                        "the GPU device was lost or stopped answering during rendering: {e}"
+                    ))
+                })
+            })?;
+        self.check("rendering")?;
+        match rx.recv_timeout(Duration::from_secs(60)) {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return Err(Error::Gpu(format!("reading the image back failed: {e}"))),
+            Err(_) => return Err(Error::Gpu("reading the image back timed out".into())),
+        }
+        let words = {
+            let view = slice
+                .get_mapped_range()
+                .map_err(|e| Error::Gpu(format!("reading the image back failed: {e}")))?;
+            bytemuck::pod_collect_to_vec::<u8, T>(&view)
+        };
+        buf.unmap();
+        Ok(words)
+    }
+}
+
+/// A storage buffer a shader writes and the mappable buffer it is copied to for reading.
+pub(super) struct Output {
+    pub(super) buffer: wgpu::Buffer,
+    pub(super) staging: wgpu::Buffer,
+}
+
+impl Output {
+    pub(super) fn new(device: &wgpu::Device, label: &str, size: u64) -> Output {
+        let make = |usage| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        Output {
+            buffer: make(wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC),
+            staging: make(wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST),
+        }
+    }
+}
+
+/// A shader module of ours, compiled without the loop counter that wgpu otherwise adds to every
+/// loop (`force_loop_bounding`; measured: 2-7% of the GPU time on the mesh bench, 5 ms of the
+/// Cornell box's shader compilation), every other check kept (bounds checks off measured no
+/// faster).
+#[allow(unsafe_code)]
+fn trusted_module(
+    device: &wgpu::Device,
+    desc: wgpu::ShaderModuleDescriptor<'_>,
+) -> wgpu::ShaderModule {
+    let mut checks = wgpu::ShaderRuntimeChecks::checked();
+    checks.force_loop_bounding = false;
+    // SAFETY: wgpu requires that no loop of the shader runs for ever. Every loop of the trace
+    // shader pays from a finite budget before each iteration (src/gpu/budget.rs; checked in
+    // naga's IR by tests/shader_structure.rs) or is bounded: the stack copies by the stack
+    // sizes, the sample grid's and cycle walks' loops for sample counts of 1..=4096 (the
+    // scene's, validated by pack; sample_offsets checks its own) and indices below them.
+    unsafe { device.create_shader_module_trusted(desc, checks) }
+}
+
+pub(super) async fn pick_adapter(instance: &wgpu::Instance) -> Result<wgpu::Adapter> {
+    const HOW: &str = "install a Vulkan driver (on Debian/Ubuntu without a GPU: \
+                       `apt-get install mesa-vulkan-drivers` for the lavapipe software driver), \
+                       or render with --backend cpu";
+    if let Ok(wanted) = std::env::var("WGPU_ADAPTER_NAME") {
+        let wanted = wanted.to_lowercase();
+        let adapters = instance.enumerate_adapters(wgpu::Backends::all()).await;
+        let names: Vec<String> = adapters.iter().map(|a| a.get_info().name).collect();
+        return adapters
+            .into_iter()
+            .find(|a| a.get_info().name.to_lowercase().contains(&wanted))
+            .ok_or_else(|| {
+                Error::NoAdapter(format!(
+                    "no GPU adapter's name contains WGPU_ADAPTER_NAME={wanted:?} (found: {})",
+                    if names.is_empty() {
+                        "none".to_string()
+                    } else {
+                        names.join(", ")
+                    }
+                ))
+            });
+    }
+    instance
+        .request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::from_env().unwrap_or_default(),
+            compatible_surface: None,
+            ..Default::default()
+        })
+        .await
+        .map_err(|e| {
+            // A backend chosen by WGPU_BACKEND that this machine lacks is the likelier cause.
+            let chosen = std::env::var("WGPU_BACKEND")
+                .map(|b| {
+                    format!(
+                        " with WGPU_BACKEND={} (unset it, or name vulkan)",
+                        crate::escape(&b, 40)
+                    )
+                })
+                .unwrap_or_default();
+            Error::NoAdapter(format!("no GPU adapter found{chosen} ({e}); {HOW}"))
+        })
+}

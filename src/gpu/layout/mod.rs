@@ -1,0 +1,41 @@
+//! The GPU's bytes: the structs shared with the shaders, each described once (`structs.rs`,
+//! from which their WGSL declarations follow, checked against naga's layout by
+//! [`check_module`]), and [`pack`], which turns a [`crate::Scene`] into them.
+//!
+//! Positions are made camera-relative in f64 before they are rounded to f32: a scene far from
+//! the origin keeps the precision of one near it, since what matters to the image is where
+//! things are relative to the eye.
+
+mod normal;
+mod pack;
+mod structs;
+pub mod wgsl;
+mod wide;
+
+pub use normal::{decode_normal, encode_normal};
+pub use pack::{Packed, REF_SPHERE, kind, pack};
+pub use structs::*;
+pub use wgsl::{GpuStruct, check_module};
+pub use wide::{BvhNode, WIDE_LEAF, collapse};
+
+use super::plan::Resume;
+
+/// The structs and constants the shaders share with the host, as WGSL (composed into
+/// shaders/types.wgsl at `//#insert structs`).
+pub fn wgsl() -> String {
+    let constants = [
+        ("WIDE_LEAF", WIDE_LEAF),
+        ("REF_SPHERE", REF_SPHERE),
+        ("KIND_DIFFUSE", kind::DIFFUSE),
+        ("KIND_MIRROR", kind::MIRROR),
+        ("KIND_REFRACTIVE", kind::REFRACTIVE),
+        ("RESUME_NONE", Resume::None as u32),
+        ("RESUME_RECORD", Resume::Record as u32),
+        ("RESUME_RESTART", Resume::Restart as u32),
+    ];
+    let mut s = declarations();
+    for (name, value) in constants {
+        s.push_str(&format!("const {name}: u32 = {value:#x}u;\n"));
+    }
+    s
+}

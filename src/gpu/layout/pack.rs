@@ -1,0 +1,259 @@
+//! [`pack`]: a [`Scene`] turned into the structs the shaders read.
+
+use glam::DVec3;
+
+use super::{
+    BvhNode, Light, Material, Params, Plane, Sphere, Triangle, WideNode, collapse, encode_normal,
+};
+use crate::scene::{MaterialKind, Numerics, Scene, Shape};
+use crate::{Error, Result};
+
+/// The top bit of a BVH reference: set for a sphere, clear for a triangle; the other bits
+/// index `spheres` or `triangles`.
+pub const REF_SPHERE: u32 = 1 << 31;
+
+/// Material kind codes shared with the shader (`KIND_*` in types.wgsl).
+pub mod kind {
+    /// Local term only.
+    pub const DIFFUSE: u32 = 0;
+    /// Reflects.
+    pub const MIRROR: u32 = 1;
+    /// Refracts (and reflects under total internal reflection or with fresnel).
+    pub const REFRACTIVE: u32 = 2;
+}
+
+/// A scene in GPU form. `params` has the tile fields zeroed; the renderer sets them.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Packed {
+    /// Settings, camera frame and object counts.
+    pub params: Params,
+    /// All materials, indexed by the primitives' `material`.
+    pub materials: Vec<Material>,
+    /// All lights.
+    pub lights: Vec<Light>,
+    /// All spheres.
+    pub spheres: Vec<Sphere>,
+    /// All planes.
+    pub planes: Vec<Plane>,
+    /// All triangles that can be hit (degenerate ones, which never are, are left out).
+    pub triangles: Vec<Triangle>,
+    /// The numerical methods the shader is composed with.
+    pub numerics: Numerics,
+    /// The BVH over spheres and triangles, for scenes of more than
+    /// [`crate::bvh::MIN_PRIMITIVES`] of them (empty otherwise), with f32 boxes rounded
+    /// outwards; the GPU gets it collapsed into `wide`.
+    pub nodes: Vec<BvhNode>,
+    /// Leaf entries of the BVH: [`REF_SPHERE`] | sphere index, or a triangle index.
+    pub refs: Vec<u32>,
+    /// Depth of the BVH (its traversal stack needs one entry less).
+    pub bvh_depth: u32,
+    /// The 4-wide tree the GPU traverses ([`collapse`] of `nodes`), and its depth.
+    pub wide: Vec<WideNode>,
+    /// Depth of `wide`.
+    pub wide_depth: u32,
+}
+
+fn f3(v: DVec3) -> [f32; 3] {
+    v.as_vec3().to_array()
+}
+
+/// Packs a (valid) scene, every position relative to the camera.
+pub fn pack(scene: &Scene) -> Result<Packed> {
+    scene.validate()?;
+    let basis = scene
+        .camera
+        .basis()
+        .map_err(|e| Error::Invalid(format!("camera: {e}")))?;
+    let r = &scene.render;
+    // Camera-relative unless asked not to (a measurement of what it buys).
+    let eye = if r.numerics.camera_relative {
+        scene.camera.position
+    } else {
+        DVec3::ZERO
+    };
+    let mut p = Packed {
+        params: params(scene, &basis, eye),
+        numerics: r.numerics,
+        ..Packed::default()
+    };
+    p.materials = scene.materials.iter().map(material).collect();
+    p.lights = scene
+        .lights
+        .iter()
+        .map(|l| Light {
+            position: f3(l.position - eye),
+            radiance: f3(l.radiance()),
+            ..Light::default()
+        })
+        .collect();
+    let use_bvh = crate::bvh::wanted(&scene.objects);
+    let code = objects(&mut p, scene, eye, use_bvh);
+    p.params.n_spheres = p.spheres.len() as u32;
+    p.params.n_planes = p.planes.len() as u32;
+    p.params.n_triangles = p.triangles.len() as u32;
+    p.params.n_lights = p.lights.len() as u32;
+    if use_bvh {
+        attach_bvh(&mut p, scene, eye, &code)?;
+    }
+    Ok(p)
+}
+
+/// The settings and camera frame of `scene`, the eye at `scene.camera.position - eye`.
+fn params(scene: &Scene, basis: &crate::scene::CameraBasis, eye: DVec3) -> Params {
+    let r = &scene.render;
+    Params {
+        right: f3(basis.right),
+        tan_half_fov: basis.tan_half_fov as f32,
+        up: f3(basis.up),
+        aspect: (r.width as f64 / r.height as f64) as f32,
+        forward: f3(basis.forward),
+        background: f3(r.background),
+        min_weight: r.min_weight as f32,
+        ambient: f3(r.ambient),
+        width: r.width,
+        height: r.height,
+        samples: r.samples,
+        max_depth: r.max_depth,
+        eye: f3(scene.camera.position - eye),
+        ..Params::default()
+    }
+}
+
+/// The GPU form of a material.
+fn material(m: &crate::scene::Material) -> Material {
+    let (kind, ior, fresnel) = match m.kind {
+        MaterialKind::Diffuse => (kind::DIFFUSE, 1.0, false),
+        MaterialKind::Mirror => (kind::MIRROR, 1.0, false),
+        MaterialKind::Refractive { ior, fresnel } => (kind::REFRACTIVE, ior, fresnel),
+    };
+    Material {
+        color: f3(m.color),
+        kind,
+        tint: f3(m.tint),
+        ior: ior as f32,
+        ambient: m.ambient as f32,
+        diffuse: m.diffuse as f32,
+        specular: m.specular as f32,
+        shininess: m.shininess as f32,
+        shadow: m.shadow as u32,
+        fresnel: fresnel as u32,
+        ..Material::default()
+    }
+}
+
+/// Packs the objects into `p`'s primitive lists; returns for each object its BVH reference
+/// code (spheres and triangles; planes have none).
+fn objects(p: &mut Packed, scene: &Scene, eye: DVec3, use_bvh: bool) -> Vec<Option<u32>> {
+    // What each object became: its BVH reference code (spheres and triangles).
+    let mut code: Vec<Option<u32>> = Vec::with_capacity(scene.objects.len());
+    for o in &scene.objects {
+        let material = o.material.0 as u32;
+        code.push(match &o.shape {
+            Shape::Sphere { .. } => Some(REF_SPHERE | p.spheres.len() as u32),
+            Shape::Triangle { .. } => Some(p.triangles.len() as u32),
+            Shape::Plane { .. } => None,
+        });
+        match &o.shape {
+            Shape::Sphere { center, radius } => p.spheres.push(Sphere {
+                center: f3(*center - eye),
+                radius: *radius as f32,
+                material,
+                ..Sphere::default()
+            }),
+            Shape::Plane { point, normal } => p.planes.push(Plane {
+                point: f3(*point - eye),
+                material,
+                normal: f3(normal.normalize()),
+                ..Plane::default()
+            }),
+            Shape::Triangle {
+                vertices: [a, b, c],
+            } => {
+                let n = (*b - *a).cross(*c - *a);
+                let degenerate = n.length_squared() == 0.0 || !n.is_finite();
+                // A flat loop leaves degenerate triangles out; a BVH keeps them so that its
+                // references stay those of the CPU's tree (they are never hit either way).
+                if degenerate && !use_bvh {
+                    continue;
+                }
+                p.triangles.push(Triangle {
+                    v0: f3(*a - eye),
+                    material,
+                    v1: f3(*b - eye),
+                    normal_oct: if degenerate {
+                        encode_normal(DVec3::Z)
+                    } else {
+                        encode_normal(n.normalize())
+                    },
+                    v2: f3(*c - eye),
+                    ..Triangle::default()
+                });
+            }
+        }
+    }
+    code
+}
+
+/// Builds the BVH over `scene`'s spheres and triangles (the CPU reference builds the same
+/// tree from the same objects), reorders them into the order its leaves name them and
+/// collapses it into the wide tree the GPU traverses.
+fn attach_bvh(p: &mut Packed, scene: &Scene, eye: DVec3, code: &[Option<u32>]) -> Result<()> {
+    // The CPU reference builds the same tree from the same objects.
+    let bvh = crate::bvh::Bvh::build(&scene.objects);
+    let down = |v: f64| {
+        let f = v as f32;
+        if f as f64 > v { f.next_down() } else { f }
+    };
+    let up = |v: f64| {
+        let f = v as f32;
+        if (f as f64) < v { f.next_up() } else { f }
+    };
+    p.nodes = bvh
+        .nodes
+        .iter()
+        .map(|n| {
+            let (lo, hi) = (n.bounds.min - eye, n.bounds.max - eye);
+            BvhNode {
+                min: [down(lo.x), down(lo.y), down(lo.z)],
+                first: n.first,
+                max: [up(hi.x), up(hi.y), up(hi.z)],
+                count: n.count,
+            }
+        })
+        .collect();
+    // Spheres and triangles are stored in the order the leaves name them, so that a leaf's
+    // primitives lie side by side in memory (at a million triangles the scene is far larger
+    // than the caches of a CPU running lavapipe).
+    let (mut spheres, mut triangles) = (Vec::new(), Vec::new());
+    p.refs = bvh
+        .refs
+        .iter()
+        .map(|&i| match code[i as usize] {
+            Some(c) if c & REF_SPHERE != 0 => {
+                spheres.push(p.spheres[(c & !REF_SPHERE) as usize]);
+                REF_SPHERE | (spheres.len() as u32 - 1)
+            }
+            Some(c) => {
+                triangles.push(p.triangles[c as usize]);
+                triangles.len() as u32 - 1
+            }
+            None => 0,
+        })
+        .collect();
+    (p.spheres, p.triangles) = (spheres, triangles);
+    p.bvh_depth = bvh.depth() as u32;
+    // A wide leaf holds its first reference in 28 bits (WIDE_LEAF and the count above).
+    if p.refs.len() >= 1 << 28 {
+        return Err(Error::Limits(format!(
+            "the scene has {} spheres and triangles; the GPU's BVH holds at most {}",
+            p.refs.len(),
+            (1u32 << 28) - 1
+        )));
+    }
+    (p.wide, p.wide_depth) = collapse(&p.nodes);
+    p.params.n_nodes = p.wide.len() as u32;
+    // The flat loops skip what the tree holds.
+    p.params.n_spheres = 0;
+    p.params.n_triangles = 0;
+    Ok(())
+}

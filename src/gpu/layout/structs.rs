@@ -1,0 +1,157 @@
+//! The structs shared with the shaders, each written once ([`gpu_structs!`]): every padding
+//! field explicit, and the WGSL declarations composed from the same lists.
+#![allow(unsafe_code)] // bytemuck's derives emit `unsafe impl Pod`; they check the layout.
+
+use super::wgsl::gpu_structs;
+
+gpu_structs! {
+    /// Per-render settings and the camera frame, one uniform read by the trace shader.
+    #[allow(missing_docs)]
+    pub struct Params {
+        pub right: [f32; 3],
+        pub tan_half_fov: f32,
+        pub up: [f32; 3],
+        /// width / height
+        pub aspect: f32,
+        pub forward: [f32; 3],
+        pub _pad0: u32,
+        pub background: [f32; 3],
+        /// A secondary ray whose weight is below this is not traced ([render] min_weight).
+        pub min_weight: f32,
+        pub ambient: [f32; 3],
+        pub _pad2: u32,
+        pub width: u32,
+        pub height: u32,
+        pub samples: u32,
+        pub max_depth: u32,
+        /// The tile this dispatch covers: its top-left pixel and size.
+        pub tile_x: u32,
+        pub tile_y: u32,
+        pub tile_w: u32,
+        pub tile_h: u32,
+        pub n_spheres: u32,
+        pub n_planes: u32,
+        pub n_triangles: u32,
+        pub n_lights: u32,
+        /// This dispatch traces samples sample_start .. sample_start + sample_count.
+        pub sample_start: u32,
+        pub sample_count: u32,
+        /// Nodes of the 4-wide BVH (0: none; spheres and triangles are then tested in flat
+        /// loops, whose counts are zeroed while a BVH holds them).
+        pub n_nodes: u32,
+        /// What one invocation may spend on loop iterations in this dispatch (see charge,
+        /// src/gpu/budget.rs).
+        pub budget: u32,
+        /// Where camera rays start: zero, unless the scene is packed in world coordinates
+        /// (a measurement of what camera-relative packing buys).
+        pub eye: [f32; 3],
+        /// How the dispatch begins each pixel: RESUME_NONE at the first sample, RESUME_RECORD
+        /// the suspended ones from their resume records, RESUME_RESTART the suspended ones at
+        /// their sample in progress (the dispatch before had no records).
+        pub resume: u32,
+    }
+
+    /// What one dispatch leaves for one pixel.
+    #[allow(missing_docs)]
+    pub struct PixelOut {
+        /// The sum of the colours of the samples the pixel finished so far (the host takes it
+        /// from the dispatch that finishes the pixel, and divides by the sample count).
+        pub sum: [f32; 3],
+        /// The rays it traced in this dispatch (in a first dispatch that suspended, only those
+        /// of the samples it finished: the next one traces the sample in progress again).
+        pub rays: u32,
+        /// The loop budget it spent (see charge).
+        pub loops: u32,
+        /// Whether it stopped early with its state saved.
+        pub suspended: u32,
+        /// The rays it had to give up (0 by construction).
+        pub lost: u32,
+        /// The samples it finished in this dispatch.
+        pub done: u32,
+        /// BVH nodes visited and primitives tested in this dispatch (work done, so a sample
+        /// begun again after a first dispatch without records counts twice).
+        pub nodes: u32,
+        pub prims: u32,
+        pub _pad0: u32,
+        pub _pad1: u32,
+    }
+
+    /// A sphere (camera-relative centre).
+    #[allow(missing_docs)]
+    pub struct Sphere {
+        pub center: [f32; 3],
+        pub radius: f32,
+        pub material: u32,
+        pub _pad0: u32,
+        pub _pad1: u32,
+        pub _pad2: u32,
+    }
+
+    /// An infinite plane (camera-relative point, unit normal).
+    #[allow(missing_docs)]
+    pub struct Plane {
+        pub point: [f32; 3],
+        pub material: u32,
+        pub normal: [f32; 3],
+        pub _pad0: u32,
+    }
+
+    /// A triangle (camera-relative vertices) and its unit winding normal, computed in f64 and
+    /// stored octahedron-encoded in 2 x 16 bits (`normal_oct`, see
+    /// [`super::encode_normal`]), which keeps a triangle at 48 bytes. Computing the normal in
+    /// the shader from the f32 vertices instead would turn a needle triangle's normal into
+    /// noise.
+    #[allow(missing_docs)]
+    pub struct Triangle {
+        pub v0: [f32; 3],
+        pub material: u32,
+        pub v1: [f32; 3],
+        /// The unit normal, computed in f64 on the host, octahedron-encoded
+        /// (src/gpu/layout/pack.rs).
+        pub normal_oct: u32,
+        pub v2: [f32; 3],
+        pub _pad0: u32,
+    }
+
+    /// A material; `kind` is 0 diffuse, 1 mirror, 2 refractive ([`super::kind`]).
+    #[allow(missing_docs)]
+    pub struct Material {
+        pub color: [f32; 3],
+        pub kind: u32,
+        pub tint: [f32; 3],
+        pub ior: f32,
+        pub ambient: f32,
+        pub diffuse: f32,
+        pub specular: f32,
+        pub shininess: f32,
+        pub shadow: u32,
+        pub fresnel: u32,
+        pub _pad0: u32,
+        pub _pad1: u32,
+    }
+
+    /// A node of the 4-wide tree the GPU traverses, collapsed from the binary BVH
+    /// ([`super::collapse`]): the boxes of up to four children side by side (structure of
+    /// arrays), and what each child is: a node index, or WIDE_LEAF | (count - 1) << 28 | the
+    /// first reference of a leaf. An unused slot has an empty box (lo > hi), which no ray
+    /// enters.
+    #[allow(missing_docs)]
+    pub struct WideNode {
+        pub lo_x: [f32; 4],
+        pub lo_y: [f32; 4],
+        pub lo_z: [f32; 4],
+        pub hi_x: [f32; 4],
+        pub hi_y: [f32; 4],
+        pub hi_z: [f32; 4],
+        pub child: [u32; 4],
+    }
+
+    /// A point light (camera-relative position) with radiance = color * intensity.
+    #[allow(missing_docs)]
+    pub struct Light {
+        pub position: [f32; 3],
+        pub _pad0: u32,
+        pub radiance: [f32; 3],
+        pub _pad1: u32,
+    }
+}

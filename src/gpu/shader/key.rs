@@ -1,0 +1,196 @@
+//! [`ShaderKey`]: what a trace shader variant is specialised to, chosen from the packed scene.
+
+use crate::gpu::layout::{Packed, kind};
+use crate::scene::{RayOffset, SphereFormula};
+
+/// What the trace shader is specialised to: which primitive kinds and material features occur
+/// in the scene, and how deep the bounce stack must be.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ShaderKey {
+    /// The scene has spheres.
+    pub spheres: bool,
+    /// The scene has planes.
+    pub planes: bool,
+    /// The scene has (hittable) triangles.
+    pub triangles: bool,
+    /// The scene has lights.
+    pub lights: bool,
+    /// Some object is a mirror or refractive and max_depth > 0: secondary rays exist.
+    pub secondary: bool,
+    /// Some object is refractive.
+    pub refractive: bool,
+    /// Some refractive object has `fresnel = true` (a hit may spawn two rays).
+    pub fresnel: bool,
+    /// Entries of the pending-ray stack: 1, or max_depth + 1 with fresnel materials.
+    pub stack_size: u32,
+    /// The textbook sphere formula instead of the stable one (for measurements).
+    pub naive_sphere: bool,
+    /// A fixed ray offset (the bits of an f32 distance) instead of the scaled one.
+    pub fixed_offset: Option<u32>,
+    /// The scene's primitives and lights are compiled in ([`crate::gpu::bake`]); the value is
+    /// [`crate::gpu::bake::fingerprint`] of what was baked.
+    pub baked: Option<u64>,
+    /// Spheres and triangles are found through a BVH; the value is its traversal stack size.
+    pub bvh: Option<u32>,
+    /// The variant for a tile's later dispatches: pixels that ran out of loop budget go on
+    /// from resume records, and save them again (a tile's first dispatch has none).
+    pub resumable: bool,
+}
+
+/// Which shader variant renders a scene.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum ShaderChoice {
+    /// Baked for scenes of at most [`BAKE_LIMIT`] primitives, specialised otherwise.
+    #[default]
+    Auto,
+    /// One shader for every scene: every primitive kind and material feature, the deepest
+    /// stack, the scene in storage buffers.
+    Generic,
+    /// Only the primitive kinds and material features the scene uses, the stack it needs,
+    /// the scene in storage buffers.
+    Specialised,
+    /// Specialised, and the primitives and lights written into the source as constants.
+    Baked,
+}
+
+/// The largest scene (spheres + planes + triangles) that [`ShaderChoice::Auto`] bakes.
+pub const BAKE_LIMIT: usize = 64;
+
+impl ShaderKey {
+    /// The key for a packed scene: only materials that some object uses count.
+    pub fn for_scene(p: &Packed) -> ShaderKey {
+        let used = p
+            .spheres
+            .iter()
+            .map(|s| s.material)
+            .chain(p.planes.iter().map(|s| s.material))
+            .chain(p.triangles.iter().map(|s| s.material))
+            .filter_map(|m| p.materials.get(m as usize));
+        let (mut mirror, mut refractive, mut fresnel) = (false, false, false);
+        for m in used {
+            mirror |= m.kind == kind::MIRROR;
+            refractive |= m.kind == kind::REFRACTIVE;
+            fresnel |= m.kind == kind::REFRACTIVE && m.fresnel != 0;
+        }
+        let depth = p.params.max_depth;
+        let secondary = (mirror || refractive) && depth > 0;
+        ShaderKey {
+            spheres: !p.spheres.is_empty(),
+            planes: !p.planes.is_empty(),
+            triangles: !p.triangles.is_empty(),
+            lights: !p.lights.is_empty(),
+            secondary,
+            refractive: secondary && refractive,
+            fresnel: secondary && fresnel,
+            stack_size: if secondary && fresnel { depth + 1 } else { 1 },
+            naive_sphere: p.numerics.sphere == SphereFormula::Naive,
+            fixed_offset: match p.numerics.offset {
+                RayOffset::Scaled => None,
+                RayOffset::Fixed(e) => Some((e as f32).to_bits()),
+            },
+            baked: None,
+            // The wide tree's traversal stacks up to three children per level.
+            bvh: (!p.wide.is_empty()).then_some(3 * p.wide_depth.max(1) + 1),
+            resumable: false,
+        }
+    }
+
+    /// The key of `choice` for a packed scene.
+    pub fn choose(p: &Packed, choice: ShaderChoice) -> ShaderKey {
+        let specialised = ShaderKey::for_scene(p);
+        let primitives = p.spheres.len() + p.planes.len() + p.triangles.len();
+        match choice {
+            ShaderChoice::Generic => ShaderKey {
+                spheres: true,
+                planes: true,
+                triangles: true,
+                lights: true,
+                secondary: true,
+                refractive: true,
+                fresnel: true,
+                stack_size: crate::scene::limits::MAX_DEPTH + 1,
+                // A tree deeper than 64 levels needs its own stack size.
+                bvh: Some(specialised.bvh.unwrap_or(1).max(64)),
+                ..specialised
+            },
+            ShaderChoice::Specialised => specialised,
+            ShaderChoice::Auto if primitives > BAKE_LIMIT => specialised,
+            ShaderChoice::Auto | ShaderChoice::Baked => ShaderKey {
+                baked: Some(crate::gpu::bake::fingerprint(p)),
+                bvh: None,
+                ..specialised
+            },
+        }
+    }
+
+    pub(super) fn flags(&self) -> [(&'static str, bool); 12] {
+        [
+            ("RESUMABLE", self.resumable),
+            ("BVH", self.bvh.is_some() && self.baked.is_none()),
+            ("BAKED", self.baked.is_some()),
+            ("NAIVE_SPHERE", self.naive_sphere),
+            ("FIXED_OFFSET", self.fixed_offset.is_some()),
+            ("SPHERES", self.spheres),
+            ("PLANES", self.planes),
+            ("TRIANGLES", self.triangles),
+            ("LIGHTS", self.lights),
+            ("SECONDARY", self.secondary),
+            ("REFRACTIVE", self.refractive),
+            ("FRESNEL", self.fresnel),
+        ]
+    }
+
+    /// Every key the host can produce, up to the stack size (which only changes a constant):
+    /// for validating all variants in tests.
+    pub fn all(stack_sizes: &[u32]) -> Vec<ShaderKey> {
+        let mut keys = Vec::new();
+        for bits in 0u32..128 {
+            let b = |i: u32| bits & (1 << i) != 0;
+            let (secondary, refractive, fresnel) = (b(4), b(5), b(6));
+            // refractive needs secondary, fresnel needs refractive: skip impossible keys.
+            if (refractive && !secondary) || (fresnel && !refractive) {
+                continue;
+            }
+            for &stack_size in stack_sizes {
+                if !fresnel && stack_size != 1 {
+                    continue;
+                }
+                keys.push(ShaderKey {
+                    spheres: b(0),
+                    planes: b(1),
+                    triangles: b(2),
+                    lights: b(3),
+                    secondary,
+                    refractive,
+                    fresnel,
+                    stack_size,
+                    naive_sphere: false,
+                    fixed_offset: None,
+                    baked: None,
+                    bvh: None,
+                    resumable: false,
+                });
+            }
+        }
+        // The naive variants on the fullest key.
+        let mut full = *keys.last().expect("at least one key");
+        full.naive_sphere = true;
+        keys.push(full);
+        full.fixed_offset = Some(1e-4f32.to_bits());
+        keys.push(full);
+        full.bvh = Some(24);
+        keys.push(full);
+        full.spheres = false;
+        keys.push(full);
+        // Every key again as the resumable variant.
+        let resumable: Vec<ShaderKey> = keys
+            .iter()
+            .map(|k| ShaderKey {
+                resumable: true,
+                ..*k
+            })
+            .collect();
+        keys.extend(resumable);
+        keys
+    }
+}
