@@ -139,7 +139,7 @@ struct Hit {
     index: u32,
 }
 
-// Decodes an octahedron-encoded unit normal (encode_normal in src/gpu/layout.rs).
+// Decodes an octahedron-encoded unit normal (encode_normal in src/gpu/layout/normal.rs).
 fn decode_normal(bits: u32) -> vec3<f32> {
     let p = unpack2x16snorm(bits);
     var n = vec3<f32>(p.x, p.y, 1.0 - abs(p.x) - abs(p.y));
@@ -201,7 +201,7 @@ fn shadow_query() -> bool {
 }
 //#else
 //#if BVH
-// The BVH of src/bvh.rs collapsed into a 4-wide tree (src/gpu/layout.rs collapse), with the boxes
+// The BVH of src/bvh.rs collapsed into a 4-wide tree (src/gpu/layout/wide.rs collapse), with the boxes
 // the CPU reference tests (rounded outwards to f32): children tested against the current
 // closest distance, the nearest entered first, the others stacked; leaves' references tested
 // in order. BVH_STACK (three entries per level of the wide tree) is composed in by the host.
@@ -304,7 +304,7 @@ fn bvh_query(any_hit: bool) -> bool {
 //#if SPHERES
                 let r = bvh_refs[i];
 //#else
-                // Triangles alone are stored in the order the leaves name them (src/gpu/layout.rs):
+                // Triangles alone are stored in the order the leaves name them (src/gpu/layout/pack.rs):
                 // the reference is the index, and no load is needed.
                 let r = i;
 //#endif

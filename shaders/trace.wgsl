@@ -15,7 +15,7 @@
 // leaves at most one sibling waiting). Without them every hit spawns at most one ray, and the
 // stack is a single slot: no dynamically indexed array, which llvmpipe keeps in memory and
 // reaches with a gather per SIMD lane. STEP_WEIGHT, LIGHT_WEIGHT are composed in too
-// (src/gpu/shader.rs), and tests/shader_structure.rs checks them against the code.
+// (src/gpu/shader/), and tests/shader_structure.rs checks them against the code.
 
 struct Pending {
     origin: vec3<f32>,

@@ -12,7 +12,7 @@ use crate::{Error, Result};
 /// index `spheres` or `triangles`.
 pub const REF_SPHERE: u32 = 1 << 31;
 
-/// Material kind codes shared with the shader (`KIND_*` in types.wgsl).
+/// Material kind codes shared with the shader (`KIND_*` in the shaders, composed from these values).
 pub mod kind {
     /// Local term only.
     pub const DIFFUSE: u32 = 0;
