@@ -238,6 +238,7 @@ fn a_mesh_beyond_the_storage_buffer_limit_is_refused_before_allocating() {
         return;
     }
     // A device that allows 1 MiB per storage buffer, and 30,000 triangles (1.4 MB of them).
+    common::quiet_headless_vulkan();
     let small = whitted::GpuRenderer::with_limits(|mut l| {
         l.max_storage_buffer_binding_size = 1 << 20;
         l

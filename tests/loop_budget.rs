@@ -135,6 +135,7 @@ fn a_fresnel_glass_mesh_matches_the_reference_in_image_and_ray_count() {
 fn a_tiny_budget_changes_nothing() {
     with_gpu("tiny_budget", |_| {
         // A renderer of its own: the budget belongs to the renderer.
+        common::quiet_headless_vulkan();
         let tiny = GpuRenderer::new().unwrap().with_loop_budget(1);
         let gpu = common::gpu().unwrap();
         let mut scenes = vec![(

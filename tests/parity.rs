@@ -9,7 +9,7 @@ mod common;
 use common::{
     assert_parity, assert_rays_agree, parity_verdict, render_both, report, scene, with_gpu,
 };
-use whitted::{Scene, Shape};
+use whitted::{Image, Scene, Shape};
 
 fn cornell(size: u32) -> Scene {
     let mut s = Scene::builtin("cornell").unwrap();
@@ -268,12 +268,14 @@ fn every_shader_variant_matches_the_reference() {
             ("glass_in_out", scene("parity/glass_in_out.toml")),
         ] {
             let (expected, cpu_stats) = whitted::cpu::render(&s).unwrap();
+            let mut images = Vec::new();
             for choice in [
                 ShaderChoice::Generic,
                 ShaderChoice::Specialised,
                 ShaderChoice::Baked,
             ] {
                 let (actual, stats) = gpu.render_with(&s, choice, &|_, _| {}).unwrap();
+                images.push((choice, actual.clone(), stats.rays));
                 let d = whitted::image::difference(&expected, &actual).unwrap();
                 report(&format!("{name} {choice:?}"), &d);
                 assert!(parity_verdict(&d).is_ok(), "{name} {choice:?}: {d:?}");
@@ -283,8 +285,31 @@ fn every_shader_variant_matches_the_reference() {
                     "{name} {choice:?}: rays {cpu_stats:?} vs {stats:?}"
                 );
             }
+            // The variants against each other, directly: the same rays with the same
+            // arithmetic give the same bits (measured on llvmpipe: 0 pixels differ).
+            let (_, first, first_rays) = &images[0];
+            for (choice, image, rays) in &images[1..] {
+                assert_eq!(differing(first, image), 0, "{name}: Generic vs {choice:?}");
+                assert_eq!(first_rays, rays, "{name}: Generic vs {choice:?}");
+            }
+            // Negative control: the comparison sees a light 0.1% brighter.
+            let mut brighter = s.clone();
+            brighter.lights[0].intensity *= 1.001;
+            let (other, _) = gpu
+                .render_with(&brighter, ShaderChoice::Baked, &|_, _| {})
+                .unwrap();
+            assert!(differing(first, &other) > 0, "{name}: a brighter light");
         }
     });
+}
+
+/// Pixels of `a` and `b` that are not bit-identical.
+fn differing(a: &Image, b: &Image) -> usize {
+    a.pixels
+        .iter()
+        .zip(&b.pixels)
+        .filter(|(x, y)| x != y)
+        .count()
 }
 
 /// `[render] min_weight` (adaptive tree depth) cuts the same rays on both backends, and above

@@ -36,6 +36,28 @@ pub fn assert_rays_agree(name: &str, cpu: u64, gpu: u64) {
     );
 }
 
+/// Mesa's implicit Vulkan layer `device_select` probes for a Wayland display while adapters are
+/// enumerated, and without XDG_RUNTIME_DIR (CI, a headless machine) libwayland prints "error:
+/// XDG_RUNTIME_DIR is invalid or not set" on stderr for every device opened. There is no display
+/// to select for, so the layer is switched off (its NODEVICE_SELECT switch) as the binary does
+/// (src/main.rs, quiet_headless_vulkan). Every test that opens a GPU calls this first.
+pub fn quiet_headless_vulkan() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        if std::env::var_os("XDG_RUNTIME_DIR").is_none()
+            && std::env::var_os("NODEVICE_SELECT").is_none()
+        {
+            // SAFETY: the only code of a test binary that reads the environment outside std's
+            // lock is the Vulkan driver, and every test opens its device after this Once
+            // has completed (other threads calling it wait for it).
+            #[allow(unsafe_code)]
+            unsafe {
+                std::env::set_var("NODEVICE_SELECT", "1");
+            }
+        }
+    });
+}
+
 /// The GPU renderer shared by the tests of one binary; `None` only when WHITTED_SKIP_GPU=1
 /// asks to skip (the caller then prints "skipped"). Without an adapter the test fails.
 pub fn gpu() -> Option<&'static GpuRenderer> {
@@ -43,6 +65,7 @@ pub fn gpu() -> Option<&'static GpuRenderer> {
     if std::env::var("WHITTED_SKIP_GPU").as_deref() == Ok("1") {
         return None;
     }
+    quiet_headless_vulkan();
     match GPU.get_or_init(|| GpuRenderer::new().map_err(|e| e.to_string())) {
         Ok(g) => Some(g),
         Err(e) => panic!(
