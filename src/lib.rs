@@ -48,14 +48,17 @@ pub mod bench;
 pub mod bvh;
 pub mod cpu;
 mod font;
+#[doc(hidden)] // for the binary and the tests, not part of the library's API
 pub mod fsio;
 pub mod gpu;
 pub mod image;
 pub mod memory;
 pub mod mesh;
+#[doc(hidden)] // the binary's allocator
 pub mod oom;
 mod plot;
 pub mod raytree;
+#[doc(hidden)] // for the tests that check the GPU's sample positions against it
 pub mod sample;
 pub mod scene;
 

@@ -1,17 +1,25 @@
 //! The GPU host: [`GpuRenderer`], one device that renders any number of scenes. Its parts,
-//! one concern each: the device and its pipeline cache ([`device`]), the data the shaders
+//! one concern each: the device and its pipeline cache (`device.rs`), the data the shaders
 //! share with the host ([`layout`], [`bindings`]), the composed shader ([`shader`], [`bake`]),
 //! the pure dispatch planner ([`plan`], [`budget`]), running the dispatches and the
 //! accumulation of their results.
 
+// The host's parts are public for the tests (layout, composition, planning), not part of the
+// library's API: they are hidden from its documentation.
 mod accumulate;
+#[doc(hidden)]
 pub mod bake;
+#[doc(hidden)]
 pub mod bindings;
+#[doc(hidden)]
 pub mod budget;
 mod device;
 mod dispatch;
+#[doc(hidden)]
 pub mod layout;
+#[doc(hidden)]
 pub mod plan;
+#[doc(hidden)]
 pub mod shader;
 
 use std::collections::HashMap;

@@ -1,6 +1,6 @@
 //! The GPU's bytes: the structs shared with the shaders, each described once (`structs.rs`,
 //! from which their WGSL declarations follow, checked against naga's layout by
-//! [`check_module`]), and [`pack`], which turns a [`crate::Scene`] into them.
+//! [`check_module`]), and [`fn@pack`], which turns a [`crate::Scene`] into them.
 //!
 //! Positions are made camera-relative in f64 before they are rounded to f32: a scene far from
 //! the origin keeps the precision of one near it, since what matters to the image is where

@@ -1,4 +1,4 @@
-//! The structs shared with the shaders, each written once ([`gpu_structs!`]): every padding
+//! The structs shared with the shaders, each written once (`gpu_structs!`): every padding
 //! field explicit, and the WGSL declarations composed from the same lists.
 #![allow(unsafe_code)] // bytemuck's derives emit `unsafe impl Pod`; they check the layout.
 
@@ -16,7 +16,7 @@ gpu_structs! {
         pub forward: [f32; 3],
         pub _pad0: u32,
         pub background: [f32; 3],
-        /// A secondary ray whose weight is below this is not traced ([render] min_weight).
+        /// A secondary ray whose weight is below this is not traced (`[render] min_weight`).
         pub min_weight: f32,
         pub ambient: [f32; 3],
         pub _pad2: u32,

@@ -1,6 +1,6 @@
 //! One description of each struct the host shares with the shaders, from which follow the
 //! Rust `#[repr(C)]` struct, the WGSL declaration and the WGSL constructor of a value (the
-//! baked shader's constants), all in the order of one field list: [`gpu_structs!`].
+//! baked shader's constants), all in the order of one field list: `gpu_structs!`.
 //!
 //! Why a declarative macro: the field list is written once, in Rust, next to the doc comments
 //! that explain it; the WGSL follows from it with nothing to install or run at build time
@@ -72,7 +72,7 @@ pub struct Member {
     pub doc: &'static [&'static str],
 }
 
-/// A struct shared with the shaders ([`gpu_structs!`]).
+/// A struct shared with the shaders (`gpu_structs!`).
 pub trait GpuStruct: bytemuck::Pod {
     /// The name, the same on both sides.
     const NAME: &'static str;
