@@ -37,21 +37,8 @@ fn wgsl_layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
 }
 
 fn full_key() -> ShaderKey {
-    ShaderKey {
-        spheres: true,
-        planes: true,
-        triangles: true,
-        lights: true,
-        secondary: true,
-        refractive: true,
-        fresnel: true,
-        stack_size: 6,
-        naive_sphere: false,
-        fixed_offset: None,
-        baked: None,
-        bvh: None,
-        resumable: false,
-    }
+    // Everything on, a stack of 6, no BVH: the first of `all` is everything off.
+    ShaderKey::full(6, ShaderKey::all(&[1]).remove(0))
 }
 
 #[test]

@@ -95,23 +95,30 @@ impl ShaderKey {
         }
     }
 
+    /// `base` with every primitive kind and material feature on and a stack of `stack_size`.
+    pub fn full(stack_size: u32, base: ShaderKey) -> ShaderKey {
+        ShaderKey {
+            spheres: true,
+            planes: true,
+            triangles: true,
+            lights: true,
+            secondary: true,
+            refractive: true,
+            fresnel: true,
+            stack_size,
+            ..base
+        }
+    }
+
     /// The key of `choice` for a packed scene.
     pub fn choose(p: &Packed, choice: ShaderChoice) -> ShaderKey {
         let specialised = ShaderKey::for_scene(p);
         let primitives = p.spheres.len() + p.planes.len() + p.triangles.len();
         match choice {
             ShaderChoice::Generic => ShaderKey {
-                spheres: true,
-                planes: true,
-                triangles: true,
-                lights: true,
-                secondary: true,
-                refractive: true,
-                fresnel: true,
-                stack_size: crate::scene::limits::MAX_DEPTH + 1,
                 // A tree deeper than 64 levels needs its own stack size.
                 bvh: Some(specialised.bvh.unwrap_or(1).max(64)),
-                ..specialised
+                ..ShaderKey::full(crate::scene::limits::MAX_DEPTH + 1, specialised)
             },
             ShaderChoice::Specialised => specialised,
             ShaderChoice::Auto if primitives > BAKE_LIMIT => specialised,
