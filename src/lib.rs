@@ -83,8 +83,8 @@ pub fn escape(text: &str, max: usize) -> String {
 }
 pub use crate::image::Image;
 pub use crate::scene::{
-    Camera, Light, Material, MaterialId, MaterialKind, Numerics, Object, RayOffset, RenderSettings,
-    Scene, Shape, SphereFormula,
+    Camera, Light, Material, MaterialId, MaterialKind, MeshTransform, Numerics, Object, RayOffset,
+    RenderSettings, Scene, Shape, SphereFormula,
 };
 
 /// Everything that can go wrong in the library. Each variant says what and where.
@@ -112,6 +112,14 @@ pub enum Error {
         path: String,
         /// The underlying error.
         source: std::io::Error,
+    },
+    /// A mesh file could not be read or is malformed (tobj reports no line numbers).
+    #[error("mesh file {path}: {message}")]
+    Mesh {
+        /// The OBJ file.
+        path: String,
+        /// What is wrong.
+        message: String,
     },
     /// Encoding an image failed, or the output path is not usable.
     #[error("{path}: {message}")]

@@ -6,12 +6,31 @@ use std::path::Path;
 
 use glam::DVec3;
 
+use crate::{Error, Result};
+
 /// A triangle soup: three corners per triangle.
 pub type Triangles = Vec<[DVec3; 3]>;
 
-/// The triangles of every object in an OBJ file, polygons fanned into triangles. The message
-/// of an error says what is wrong with the file (tobj reports no line numbers).
-pub fn load_obj(path: &Path) -> Result<Triangles, String> {
+/// The triangles of every object in an OBJ file, polygons fanned into triangles. An error is
+/// an [`Error::Mesh`] naming the file and what is wrong with it (tobj reports no line numbers).
+///
+/// ```
+/// let mesh = whitted::mesh::load_obj("tests/scenes/bunny.obj")?;
+/// assert_eq!(mesh.len(), 8);
+/// let err = whitted::mesh::load_obj("no/such.obj").unwrap_err();
+/// assert!(err.to_string().starts_with("mesh file no/such.obj: "), "{err}");
+/// # Ok::<(), whitted::Error>(())
+/// ```
+pub fn load_obj(path: impl AsRef<Path>) -> Result<Triangles> {
+    let path = path.as_ref();
+    obj_triangles(path).map_err(|message| Error::Mesh {
+        path: path.display().to_string(),
+        message,
+    })
+}
+
+/// [`load_obj`], with what is wrong as a message that does not name the file.
+fn obj_triangles(path: &Path) -> Result<Triangles, String> {
     let options = tobj::LoadOptions {
         triangulate: true,
         ignore_points: true,
@@ -34,8 +53,8 @@ pub fn load_obj(path: &Path) -> Result<Triangles, String> {
     let bytes =
         crate::fsio::read_regular(path, crate::fsio::MAX_MESH_BYTES, "mesh file").map_err(|e| {
             match e {
-                crate::Error::Io { source, .. } => source.to_string(),
-                crate::Error::Output { message, .. } => message,
+                Error::Io { source, .. } => source.to_string(),
+                Error::Output { message, .. } => message,
                 other => other.to_string(),
             }
         })?;
@@ -325,11 +344,16 @@ mod tests {
         assert_eq!(tris.len(), 2, "a quad face is fanned into two triangles");
         let bad = dir.join("bad.obj");
         std::fs::write(&bad, "v 0 0 0\nv 1 0 0\nf 1 2 9\n").unwrap();
-        assert!(load_obj(&bad).unwrap_err().contains("malformed"));
+        let e = load_obj(&bad).unwrap_err().to_string();
+        assert!(e.contains("malformed") && e.contains("bad.obj"), "{e}");
         let empty = dir.join("empty.obj");
         std::fs::write(&empty, "# nothing\n").unwrap();
-        assert!(load_obj(&empty).unwrap_err().contains("no faces"));
-        assert!(load_obj(&dir.join("missing.obj")).is_err());
+        let e = load_obj(&empty).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            format!("mesh file {}: the OBJ file has no faces", empty.display())
+        );
+        assert!(load_obj(dir.join("missing.obj")).is_err());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
