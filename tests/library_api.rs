@@ -1,0 +1,206 @@
+//! The library as a new user meets it: a Cornell box with a mesh built in code with the calls
+//! of README.md ("Library") renders bit for bit like the same scene loaded from its TOML file,
+//! and a changed material or mesh transform in the file gives a different image.
+
+use whitted::{Image, Scene};
+
+/// The README's example, word for word (`the_readme_example_is_this_code` checks it).
+fn cornell_in_code() -> whitted::Result<(Scene, Image)> {
+    // README begin
+    use whitted::glam::DVec3;
+    use whitted::{Light, Material, MeshTransform, Scene, Shape, cpu};
+
+    // The default camera looks at the box [-1, 1]^3 from +z (README, "Scene format").
+    let mut scene = Scene::new();
+    scene.render.width = 32;
+    scene.render.height = 32;
+
+    // Materials with the scene file's defaults: ka 0.1, kd 0.7, ks 0, shininess 32.
+    let blue = scene.add_material(Material::diffuse("blue", DVec3::new(0.2, 0.3, 0.8)));
+    let glass = scene.add_material(Material::glass("glass", 1.5).with_phong(0.0, 0.0, 0.5, 50.0));
+    let green = scene.add_material(Material::diffuse("green", DVec3::new(0.15, 0.75, 0.15)));
+    let mirror = Material::mirror("mirror", DVec3::ONE).with_phong(0.0, 0.0, 0.5, 50.0);
+    let mirror = scene.add_material(mirror);
+    let red = scene.add_material(Material::diffuse("red", DVec3::new(0.75, 0.15, 0.15)));
+    let white = scene.add_material(Material::diffuse("white", DVec3::splat(0.75)));
+
+    // Quads (two triangles each), as `type = "quad"`: corner, u, v.
+    let (x, y, z) = (2.0 * DVec3::X, 2.0 * DVec3::Y, 2.0 * DVec3::Z);
+    scene.add_quad(DVec3::new(-1.0, -1.0, -1.0), x, z, white); // floor
+    scene.add_quad(DVec3::new(-1.0, 1.0, -1.0), x, z, white); // ceiling
+    scene.add_quad(DVec3::new(-1.0, -1.0, -1.0), x, y, white); // back wall
+    scene.add_quad(DVec3::new(-1.0, -1.0, -1.0), z, y, red); // left wall
+    scene.add_quad(DVec3::new(1.0, -1.0, -1.0), z, y, green); // right wall
+    let ball = |center| Shape::Sphere {
+        center,
+        radius: 0.4,
+    };
+    scene.add_object(ball(DVec3::new(-0.45, -0.6, -0.35)), mirror);
+    scene.add_object(ball(DVec3::new(0.5, -0.6, 0.3)), glass);
+
+    // An OBJ file scaled by 0.3, then moved, as `type = "mesh"` with `scale` and `translate`.
+    let place = MeshTransform::new(0.3, DVec3::new(0.05, 0.25, -0.3));
+    scene.add_obj("tests/scenes/bunny.obj", place, blue)?;
+
+    scene.add_light(Light::new(DVec3::new(0.0, 0.9, 0.0))); // white, intensity 1
+    let (image, _stats) = cpu::render(&scene)?; // or whitted::GpuRenderer::new()?.render(&scene)?
+    // README end
+    Ok((scene, image))
+}
+
+const TOML_PATH: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/scenes/library_cornell.toml"
+);
+
+fn render(scene: &Scene) -> Image {
+    whitted::cpu::render(scene).unwrap().0
+}
+
+/// Pixels whose bits differ in any channel.
+fn differing_pixels(a: &Image, b: &Image) -> usize {
+    assert_eq!((a.width, a.height), (b.width, b.height));
+    let bits = |p: &[f32; 3]| p.map(f32::to_bits);
+    a.pixels
+        .iter()
+        .zip(&b.pixels)
+        .filter(|(p, q)| bits(p) != bits(q))
+        .count()
+}
+
+#[test]
+fn a_scene_built_in_code_renders_like_its_toml_file() {
+    let (built, image) = cornell_in_code().unwrap();
+    let loaded = Scene::load(TOML_PATH).unwrap();
+    // 5 quads of 2 triangles, 2 spheres, the 8 faces of bunny.obj.
+    assert_eq!(built.object_count(), 20);
+    assert_eq!(
+        built, loaded,
+        "the same materials, objects, lights, camera and settings"
+    );
+    let from_file = render(&loaded);
+    assert_eq!(
+        differing_pixels(&image, &from_file),
+        0,
+        "bit-identical images"
+    );
+    // Not a blank image: the walls, spheres and mesh all show.
+    let distinct: std::collections::HashSet<[u32; 3]> =
+        image.pixels.iter().map(|p| p.map(f32::to_bits)).collect();
+    assert!(distinct.len() > 100, "{} distinct colours", distinct.len());
+}
+
+/// The negative controls: the comparison above sees a changed material, a changed mesh
+/// transform and a changed mesh material.
+#[test]
+fn a_changed_material_or_transform_gives_a_different_image() {
+    let (_, image) = cornell_in_code().unwrap();
+    let text = std::fs::read_to_string(TOML_PATH).unwrap();
+    let dir = std::env::temp_dir().join(format!("whitted-library-api-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/bunny.obj"),
+        dir.join("bunny.obj"),
+    )
+    .unwrap();
+    let variants = [
+        (
+            "[materials.red]\ncolor = [0.75, 0.15, 0.15]",
+            "[materials.red]\ncolor = [0.7, 0.15, 0.15]",
+        ),
+        ("scale = 0.3", "scale = 0.31"),
+        (
+            "translate = [0.05, 0.25, -0.3]",
+            "translate = [0.05, 0.2, -0.3]",
+        ),
+        (
+            "[materials.glass]\ntype = \"refractive\"\nior = 1.5",
+            "[materials.glass]\ntype = \"refractive\"\nior = 1.45",
+        ),
+    ];
+    for (from, to) in variants {
+        assert!(text.contains(from), "{from}");
+        let path = dir.join("variant.toml");
+        std::fs::write(&path, text.replace(from, to)).unwrap();
+        let changed = render(&Scene::load(&path).unwrap());
+        let n = differing_pixels(&image, &changed);
+        eprintln!("`{to}`: {n} of {} pixels differ", image.pixels.len());
+        assert!(n > 0, "`{to}` changed no pixel");
+    }
+    // The same file unchanged from the other folder still agrees (the control of the control).
+    let path = dir.join("variant.toml");
+    std::fs::write(&path, &text).unwrap();
+    assert_eq!(
+        differing_pixels(&image, &render(&Scene::load(&path).unwrap())),
+        0
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_mesh_transform_the_file_refuses_is_refused_in_code() {
+    use whitted::glam::DVec3;
+    use whitted::{Error, Material, MeshTransform};
+    let mut scene = Scene::new();
+    let m = scene.add_material(Material::diffuse("m", DVec3::ONE));
+    let tri = [[DVec3::ZERO, DVec3::X, DVec3::Y]];
+    let e = scene.add_mesh(&tri, MeshTransform::new(0.0, DVec3::ZERO), m);
+    assert!(
+        matches!(&e, Err(Error::Invalid(msg)) if msg == "mesh: scale must be a finite, non-zero number, got 0"),
+        "{e:?}"
+    );
+    let e = scene.add_obj(
+        "tests/scenes/bunny.obj",
+        MeshTransform::new(1.0, DVec3::NAN),
+        m,
+    );
+    assert!(
+        matches!(&e, Err(Error::Invalid(msg)) if msg.contains("translate")),
+        "{e:?}"
+    );
+    assert_eq!(scene.object_count(), 0, "nothing was added");
+    let e = scene
+        .add_obj("tests/scenes/none.obj", MeshTransform::default(), m)
+        .unwrap_err();
+    assert!(
+        matches!(&e, Error::Mesh { path, .. } if path == "tests/scenes/none.obj"),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string()
+            .starts_with("mesh file tests/scenes/none.obj: "),
+        "{e}"
+    );
+    scene
+        .add_mesh(&tri, MeshTransform::new(-2.0, DVec3::Z), m)
+        .unwrap();
+    let placed = [
+        DVec3::Z,
+        DVec3::new(-2.0, 0.0, 1.0),
+        DVec3::new(0.0, -2.0, 1.0),
+    ];
+    assert_eq!(
+        scene.objects[0].shape,
+        whitted::Shape::Triangle { vertices: placed }
+    );
+}
+
+/// README.md's "Library" section shows `cornell_in_code` between its markers, line for line,
+/// so that the example a user copies is code that compiles and passes.
+#[test]
+fn the_readme_example_is_this_code() {
+    let source = include_str!("library_api.rs");
+    let begin = source.find("// README begin\n").unwrap() + "// README begin\n".len();
+    let end = source.find("    // README end").unwrap();
+    let example: String = source[begin..end]
+        .lines()
+        .map(|l| l.strip_prefix("    ").unwrap_or(l))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let readme = include_str!("../README.md");
+    let block = format!("```rust\n{example}```\n");
+    assert!(
+        readme.contains(&block),
+        "README.md's \"Library\" section must show, as is:\n{block}"
+    );
+}
