@@ -309,63 +309,17 @@ pub fn csv(rows: &[Row]) -> String {
     out
 }
 
-/// The error-against-time plots, one panel per scene stacked in one image: RMSE against median
-/// milliseconds, log-log, one labelled point per configuration, one colour per family and
-/// backend.
-pub fn plot(rows: &[Row]) -> Image {
-    let mut scenes: Vec<&str> = Vec::new();
-    for r in rows {
-        if !scenes.contains(&r.scene.as_str()) {
-            scenes.push(&r.scene);
-        }
-    }
-    let panels: Vec<Image> = scenes
-        .iter()
-        .map(|scene| {
-            let mut series: Vec<String> = Vec::new();
-            let mut points = Vec::new();
-            for r in rows.iter().filter(|r| r.scene == *scene) {
-                let name = format!("{} {}", r.family, r.backend);
-                let i = series.iter().position(|s| *s == name).unwrap_or_else(|| {
-                    series.push(name);
-                    series.len() - 1
-                });
-                points.push(crate::plot::Point {
-                    x: r.ms,
-                    // Exact agreement would sit at minus infinity; 1e-7 is below anything
-                    // an f32 image can show.
-                    y: r.rmse.max(1e-7),
-                    label: r.config.clone(),
-                    series: i,
-                });
-            }
-            crate::plot::loglog(
-                &points,
-                &series,
-                &format!("{scene}: error against time"),
-                "median render time (ms)",
-                "RMSE against the reference",
-            )
-        })
-        .collect();
-    let width = panels.iter().map(|p| p.width).max().unwrap_or(1);
-    let height = panels.iter().map(|p| p.height).sum::<u32>().max(1);
-    let mut out = Image {
-        width,
-        height,
-        pixels: vec![[1.0; 3]; (width * height) as usize],
-    };
-    let mut y0 = 0;
-    for p in &panels {
-        for y in 0..p.height {
-            let dst = ((y0 + y) * width) as usize;
-            let src = (y * p.width) as usize;
-            out.pixels[dst..dst + p.width as usize]
-                .copy_from_slice(&p.pixels[src..src + p.width as usize]);
-        }
-        y0 += p.height;
-    }
-    out
+/// The error-against-time plot of a run, encoded for `path`: SVG when its name ends in .svg,
+/// else PNG (or EXR). Per scene, RMSE against median milliseconds, log-log, the sweeps (against
+/// their converged references) and the checks (against the CPU at the same settings) in two
+/// panels, one colour per family and backend.
+pub fn plot(rows: &[Row], options: &Options, path: &std::path::Path) -> Result<Vec<u8>> {
+    crate::plot::bench(rows, options, path)
+}
+
+/// Checks the plot's file name (.svg, .png or .exr) and that its folder exists.
+pub fn check_plot_path(path: &std::path::Path) -> Result<()> {
+    crate::plot::check_path(path)
 }
 
 /// One mesh scene of the scaling or meshes run.

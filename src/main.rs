@@ -57,7 +57,7 @@ enum Command {
     /// min_weight 0), GPU f32 against CPU f64, the generic / specialised / baked shader
     /// variants, and on the Cornell box (and the box moved by 1e5) robust numerics against the
     /// naive sphere formula, fixed epsilons and world-space f32 coordinates. Prints a table
-    /// and writes it as CSV, and an error-against-time plot as PNG.
+    /// and writes it as CSV, and an error-against-time plot as PNG or SVG.
     Bench(BenchArgs),
 }
 
@@ -81,7 +81,7 @@ struct BenchArgs {
     /// Where to write the table as CSV.
     #[arg(long, default_value = "bench.csv")]
     csv: PathBuf,
-    /// Where to write the error-against-time plot (PNG).
+    /// Where to write the error-against-time plot: SVG when the name ends in .svg, else PNG.
     #[arg(long, default_value = "bench.png")]
     plot: PathBuf,
     /// Instead of the families: the scaling run, a mesh of about 1e3, 1e4, 1e5 and 1e6
@@ -706,7 +706,7 @@ fn bench(args: BenchArgs) -> Result<()> {
     let plot_out = if args.scaling || args.meshes {
         None
     } else {
-        whitted::image::check_output_path(&args.plot)?;
+        whitted::bench::check_plot_path(&args.plot)?;
         Some(whitted::fsio::PendingFile::create(&args.plot)?)
     };
     let names: Vec<String> = if args.scenes.is_empty() {
@@ -838,10 +838,7 @@ fn bench(args: BenchArgs) -> Result<()> {
         );
     })?;
     // The plot is encoded first: if that fails, neither file is replaced.
-    let plot = whitted::bench::plot(&rows);
-    let plot_bytes = plot
-        .encode(whitted::image::Format::from_path(&args.plot)?)
-        .map_err(|m| anyhow::anyhow!("{}: {m}", args.plot.display()))?;
+    let plot_bytes = whitted::bench::plot(&rows, &options, &args.plot)?;
     csv_out.commit(whitted::bench::csv(&rows).as_bytes())?;
     plot_out
         .ok_or_else(|| anyhow::anyhow!("{}: no plot output", args.plot.display()))?

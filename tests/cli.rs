@@ -316,15 +316,44 @@ fn compare_refuses_a_bad_diff_path_before_rendering() {
 }
 
 #[test]
+fn bench_refuses_a_bad_plot_path_before_rendering() {
+    let dir = temp_dir("bench-plot");
+    let folder = dir.join("p.svg");
+    std::fs::create_dir(&folder).unwrap();
+    let csv = dir.join("b.csv");
+    for (plot, words) in [
+        (folder.clone(), &["p.svg", "a folder"][..]),
+        (dir.join("no/such/p.svg"), &["p.svg", "does not exist"][..]),
+        (dir.join("p.bmp"), &["p.bmp", ".svg, .png or .exr"][..]),
+    ] {
+        let o = whitted(&[
+            "bench",
+            "--csv",
+            csv.to_str().unwrap(),
+            "--plot",
+            plot.to_str().unwrap(),
+        ]);
+        let err = assert_one_line_error(&o);
+        for w in words {
+            assert!(err.contains(w), "{w:?} in {err}");
+        }
+    }
+    // Nothing was written, not even the table or a temporary file.
+    let left: Vec<_> = std::fs::read_dir(&dir).unwrap().flatten().collect();
+    assert_eq!(left.len(), 1, "{left:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn bench_writes_the_table_the_csv_and_the_plot() {
     if std::env::var("WHITTED_SKIP_GPU").as_deref() == Ok("1") {
         eprintln!("bench_writes_the_table: skipped (WHITTED_SKIP_GPU=1)");
         return;
     }
     let dir = temp_dir("bench");
-    let (csv, png) = (dir.join("b.csv"), dir.join("b.png"));
-    // A small bench of `scene`, writing the table to csv and the plot to png.
-    let bench = |scene: &str, reference_samples: &str| {
+    let (csv, png, svg) = (dir.join("b.csv"), dir.join("b.png"), dir.join("b.svg"));
+    // A small bench of `scene`, writing the table to csv and the plot to `plot`.
+    let bench = |scene: &str, reference_samples: &str, plot: &std::path::Path| {
         let o = whitted(&[
             "bench",
             scene,
@@ -339,12 +368,12 @@ fn bench_writes_the_table_the_csv_and_the_plot() {
             "--csv",
             csv.to_str().unwrap(),
             "--plot",
-            png.to_str().unwrap(),
+            plot.to_str().unwrap(),
         ]);
         assert!(o.status.success(), "{}", stderr(&o));
         o
     };
-    let o = bench("cornell", "16");
+    let o = bench("cornell", "16", &png);
     let out = String::from_utf8_lossy(&o.stdout);
     for family in ["samples", "depth", "precision", "shader", "numerics"] {
         assert!(out.contains(family), "{family} missing from:\n{out}");
@@ -356,14 +385,18 @@ fn bench_writes_the_table_the_csv_and_the_plot() {
     // weight in the box is 1: the family would cut nothing).
     assert_eq!(lines.len() - 1, 29, "{table}");
     assert!(table.contains("cornell,gpu,numerics,world f32 +1e5,"));
+    // One scene: its two panels (the sweeps, the checks) side by side.
     let plot = whitted::Image::open(&png).unwrap();
-    assert_eq!(plot.width, 1000);
+    assert_eq!((plot.width, plot.height), (1440, 520));
     // On fresnel glass the min_weight family cuts rays, the more the higher the weight.
     let fresnel = concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/tests/scenes/parity/fresnel.toml"
     );
-    bench(fresnel, "4");
+    bench(fresnel, "4", &svg);
+    let svg = std::fs::read_to_string(&svg).unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    assert!(svg.contains("min_weight gpu, vs CPU f64 at min_weight 0"));
     let table = std::fs::read_to_string(&csv).unwrap();
     let rays = |config: &str| -> u64 {
         let line = table
