@@ -5,8 +5,8 @@
 //! that no axis mixes errors against different kinds of reference. The points of a family that
 //! sweeps a setting are joined in order; labels go where they overlap nothing ([`place`]).
 //!
-//! The text is DejaVu Sans (assets/DejaVuSans-Latin1.ttf, a Latin-1 subset; Bitstream Vera
-//! license, in assets/DejaVuSans-LICENSE.txt), embedded so that the PNG looks the same
+//! The text is DejaVu Sans (src/plot/font/DejaVuSans-Latin1.ttf, a Latin-1 subset; Bitstream Vera
+//! license, in src/plot/font/DejaVuSans-LICENSE.txt), embedded so that the PNG looks the same
 //! everywhere; the SVG names it, with sans-serif as the fallback.
 
 mod place;
@@ -22,7 +22,7 @@ use crate::image::{Format, Image};
 use crate::{Error, Result};
 use place::{Obstacles, Px, Rect};
 
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans-Latin1.ttf");
+static FONT: &[u8] = include_bytes!("../src/plot/font/DejaVuSans-Latin1.ttf");
 /// The name the font is registered under, which the SVG writes as its font-family.
 const FAMILY: &str = "DejaVu Sans, sans-serif";
 
