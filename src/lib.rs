@@ -53,9 +53,11 @@ pub mod gpu;
 pub mod image;
 pub mod memory;
 pub mod mesh;
+pub mod metrics;
 pub mod oom;
 mod plot;
 pub mod raytree;
+mod report;
 pub mod sample;
 pub mod scene;
 

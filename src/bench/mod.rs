@@ -1,0 +1,331 @@
+//! `whitted bench`: speed against error. Every configuration is timed (a warm-up render, then
+//! the median of several; compile time apart) and its image measured against a converged f64
+//! CPU reference of the same family: 1024 samples for the sample counts, depth 64 for the
+//! depth limits, the same settings for numerics, precision and shader variants.
+
+use glam::DVec3;
+
+use crate::gpu::{GpuRenderer, ShaderChoice};
+use crate::metrics::error_report;
+use crate::scene::{RayOffset, SphereFormula};
+use crate::{Image, RenderStats, Result, Scene, cpu};
+
+mod export;
+mod meshes;
+
+pub use crate::report::bench::{csv, plot, scale_csv};
+pub use export::export;
+pub use meshes::{ScaleRow, bench_meshes, box_with_mesh, mesh_scene, meshes, scaling};
+
+/// What to measure.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Image width of every render.
+    pub width: u32,
+    /// Image height of every render.
+    pub height: u32,
+    /// Timed renders per configuration, after one warm-up.
+    pub runs: usize,
+    /// Samples per pixel of the converged reference for the sample-count family.
+    pub reference_samples: u32,
+}
+
+impl Default for Options {
+    /// 160x135: width - height odd, so that no pixel centre lies exactly on an edge of the
+    /// Cornell box where two walls tie (see tests/hard_cases.rs).
+    fn default() -> Self {
+        Options {
+            width: 160,
+            height: 135,
+            runs: 5,
+            reference_samples: 1024,
+        }
+    }
+}
+
+/// One measured configuration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    /// The scene's name.
+    pub scene: String,
+    /// "gpu" or "cpu".
+    pub backend: &'static str,
+    /// Which trade it belongs to: samples, depth, min_weight, numerics, precision, shader.
+    pub family: &'static str,
+    /// The configuration within the family.
+    pub config: String,
+    /// Median render time in milliseconds (compile excluded).
+    pub ms: f64,
+    /// The warm-up render's extra time over the median: shader compilation and pipeline
+    /// creation, in milliseconds (GPU only).
+    pub compile_ms: Option<f64>,
+    /// Rays traced by one render.
+    pub rays: u64,
+    /// Millions of rays per second at the median time.
+    pub mrays_per_s: f64,
+    /// RMSE against the family's reference.
+    pub rmse: f64,
+    /// Mean FLIP against the family's reference.
+    pub flip: f32,
+    /// Share of pixels more than 1/255 off the reference on some channel.
+    pub over_1_255: f64,
+}
+
+/// A change to a scene's settings that makes one configuration.
+type Tweak = fn(&mut Scene);
+
+/// Timing of one configuration: its image, warm-up and median time, rays.
+struct Timed {
+    image: Image,
+    first_ms: f64,
+    median_ms: f64,
+    rays: u64,
+    loops: u64,
+    nodes: u64,
+    prims: u64,
+}
+
+/// Times renders: the warm-up and the median, each without the scene's preparation (BVH build
+/// and packing, which the scaling run reports on its own), so that they are tracing times plus,
+/// for the warm-up, any shader compilation.
+fn timed(runs: usize, mut render: impl FnMut() -> Result<(Image, RenderStats)>) -> Result<Timed> {
+    let ms = |s: &RenderStats| s.elapsed.saturating_sub(s.build).as_secs_f64() * 1e3;
+    let (image, stats) = render()?;
+    let first_ms = ms(&stats);
+    let mut times = Vec::new();
+    for _ in 0..runs {
+        let (_, s) = render()?;
+        times.push(ms(&s));
+    }
+    times.sort_by(f64::total_cmp);
+    let median_ms = if times.is_empty() {
+        first_ms
+    } else {
+        times[times.len() / 2]
+    };
+    Ok(Timed {
+        image,
+        first_ms,
+        median_ms,
+        rays: stats.rays,
+        loops: stats.loops,
+        nodes: stats.nodes,
+        prims: stats.prims,
+    })
+}
+
+/// `scene` moved by `by` along every axis, camera and lights included
+/// ([`Scene::translated`]).
+pub fn translated(scene: &Scene, by: f64) -> Scene {
+    scene.translated(DVec3::splat(by))
+}
+
+/// Measures every configuration of every scene, calling `log` with a line as each finishes.
+pub fn run(
+    gpu: &GpuRenderer,
+    scenes: &[(String, Scene)],
+    options: &Options,
+    log: &mut dyn FnMut(&Row),
+) -> Result<Vec<Row>> {
+    let mut bench = Families {
+        gpu,
+        options,
+        name: "",
+        base: Scene::new(),
+        rows: Vec::new(),
+        log,
+    };
+    for (name, scene) in scenes {
+        bench.name = name;
+        bench.base = scene.clone();
+        bench.base.render.width = options.width;
+        bench.base.render.height = options.height;
+        bench.base.render.samples = 1;
+        let cpu_at_16 = bench.samples()?;
+        bench.depths()?;
+        bench.min_weights()?;
+        bench.precision()?;
+        if let Some(cpu16) = &cpu_at_16 {
+            bench.shaders(cpu16)?;
+        }
+        if name == "cornell" {
+            bench.numerics()?;
+        }
+    }
+    Ok(bench.rows)
+}
+
+/// The families of one scene, measured in turn: the renderer, the options, the scene at the
+/// bench's size and 1 sample, and the rows so far.
+struct Families<'a> {
+    gpu: &'a GpuRenderer,
+    options: &'a Options,
+    name: &'a str,
+    base: Scene,
+    rows: Vec<Row>,
+    log: &'a mut dyn FnMut(&Row),
+}
+
+impl Families<'_> {
+    /// Times `s` on the GPU with the shader variant `choice`.
+    fn gpu(&self, s: &Scene, choice: ShaderChoice) -> Result<Timed> {
+        timed(self.options.runs, || {
+            self.gpu.render_with(s, choice, &|_, _| {})
+        })
+    }
+
+    /// Times `s` on the CPU reference.
+    fn cpu(&self, s: &Scene) -> Result<Timed> {
+        timed(self.options.runs, || cpu::render(s))
+    }
+
+    /// Measures `t` against `reference`, logs the row and keeps it.
+    fn push(
+        &mut self,
+        backend: &'static str,
+        family: &'static str,
+        config: String,
+        t: &Timed,
+        reference: &Image,
+    ) -> Result<()> {
+        let rep = error_report(reference, &t.image)?;
+        let row = Row {
+            scene: self.name.to_string(),
+            backend,
+            family,
+            config,
+            ms: t.median_ms,
+            compile_ms: (backend == "gpu").then(|| (t.first_ms - t.median_ms).max(0.0)),
+            rays: t.rays,
+            mrays_per_s: t.rays as f64 / (t.median_ms * 1e-3).max(1e-9) / 1e6,
+            rmse: rep.difference.rmse,
+            flip: rep.flip_mean,
+            over_1_255: 1.0 - rep.difference.share_within_1_255(),
+        };
+        (self.log)(&row);
+        self.rows.push(row);
+        Ok(())
+    }
+
+    /// Sample counts against a converged reference, on both backends. Returns the CPU's
+    /// image at 16 samples, the reference of the shader family.
+    fn samples(&mut self) -> Result<Option<Image>> {
+        let mut reference = self.base.clone();
+        reference.render.samples = self.options.reference_samples;
+        let (converged, _) = cpu::render(&reference)?;
+        let mut cpu_at_16 = None;
+        for n in [1, 4, 16, 64] {
+            let mut s = self.base.clone();
+            s.render.samples = n;
+            let g = self.gpu(&s, ShaderChoice::Auto)?;
+            self.push("gpu", "samples", format!("{n} spp"), &g, &converged)?;
+            let c = self.cpu(&s)?;
+            self.push("cpu", "samples", format!("{n} spp"), &c, &converged)?;
+            if n == 16 {
+                cpu_at_16 = Some(c.image);
+            }
+        }
+        Ok(cpu_at_16)
+    }
+
+    /// Depth limits against depth 64.
+    fn depths(&mut self) -> Result<()> {
+        let mut deep = self.base.clone();
+        deep.render.max_depth = 64;
+        let (deepest, _) = cpu::render(&deep)?;
+        for d in [1, 2, 3, 5, 8] {
+            let mut s = self.base.clone();
+            s.render.max_depth = d;
+            let g = self.gpu(&s, ShaderChoice::Auto)?;
+            self.push("gpu", "depth", format!("depth {d}"), &g, &deepest)?;
+        }
+        Ok(())
+    }
+
+    /// Adaptive tree depth against the full tree (min_weight 0), at the scene's own depth and
+    /// at least 8, where trees are worth cutting; only on scenes where some weight falls below
+    /// 1 (fresnel glass, or a tint under 1), since elsewhere it cuts nothing.
+    fn min_weights(&mut self) -> Result<()> {
+        let mut full = self.base.clone();
+        full.render.max_depth = full.render.max_depth.max(8);
+        let cuttable = full.materials.iter().any(|m| match m.kind {
+            crate::MaterialKind::Diffuse => false,
+            crate::MaterialKind::Refractive { fresnel: true, .. } => true,
+            _ => m.tint.abs().max_element() < 1.0,
+        });
+        let (uncut, _) = cpu::render(&full)?;
+        let weights: &[(&str, f64)] = if cuttable {
+            &[
+                ("0", 0.0),
+                ("1/1024", 1.0 / 1024.0),
+                ("1/255", 1.0 / 255.0),
+                ("1/64", 1.0 / 64.0),
+            ]
+        } else {
+            &[]
+        };
+        for &(label, w) in weights {
+            let mut s = full.clone();
+            s.render.min_weight = w;
+            let config = format!("min_weight {label}");
+            let g = self.gpu(&s, ShaderChoice::Auto)?;
+            self.push("gpu", "min_weight", config.clone(), &g, &uncut)?;
+            let c = self.cpu(&s)?;
+            self.push("cpu", "min_weight", config, &c, &uncut)?;
+        }
+        Ok(())
+    }
+
+    /// f32 on the GPU against the f64 reference at the same settings.
+    fn precision(&mut self) -> Result<()> {
+        let (exact, _) = cpu::render(&self.base)?;
+        let g = self.gpu(&self.base, ShaderChoice::Auto)?;
+        self.push("gpu", "precision", "f32 gpu".into(), &g, &exact)
+    }
+
+    /// How the scene reaches the shader, at 16 samples, against the CPU at 16 samples.
+    fn shaders(&mut self, cpu16: &Image) -> Result<()> {
+        let mut s = self.base.clone();
+        s.render.samples = 16;
+        for (label, choice) in [
+            ("generic", ShaderChoice::Generic),
+            ("specialised", ShaderChoice::Specialised),
+            ("baked", ShaderChoice::Baked),
+        ] {
+            let g = self.gpu(&s, choice)?;
+            self.push("gpu", "shader", label.into(), &g, cpu16)?;
+        }
+        Ok(())
+    }
+
+    /// Robust numerics against the naive variants, on the scene and the scene moved by 1e5.
+    fn numerics(&mut self) -> Result<()> {
+        let variants: [(&str, Tweak); 6] = [
+            ("robust", |_| {}),
+            ("naive sphere", |s| {
+                s.render.numerics.sphere = SphereFormula::Naive
+            }),
+            ("eps 1e-3", |s| {
+                s.render.numerics.offset = RayOffset::Fixed(1e-3)
+            }),
+            ("eps 1e-4", |s| {
+                s.render.numerics.offset = RayOffset::Fixed(1e-4)
+            }),
+            ("eps 1e-5", |s| {
+                s.render.numerics.offset = RayOffset::Fixed(1e-5)
+            }),
+            ("world f32", |s| s.render.numerics.camera_relative = false),
+        ];
+        let moved = translated(&self.base, 1e5);
+        for (tag, s) in [("", self.base.clone()), (" +1e5", moved)] {
+            let (exact, _) = cpu::render(&s)?;
+            for (label, apply) in variants {
+                let mut v = s.clone();
+                apply(&mut v);
+                let g = self.gpu(&v, ShaderChoice::Auto)?;
+                self.push("gpu", "numerics", format!("{label}{tag}"), &g, &exact)?;
+            }
+        }
+        Ok(())
+    }
+}

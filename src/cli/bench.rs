@@ -1,0 +1,175 @@
+//! `whitted bench`: speed against error over families of settings, or the mesh runs, printed
+//! as a table while they are measured and written as CSV (and, for the families, a plot).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Result;
+use clap::Args;
+
+use super::{check_memory, check_parse_memory};
+use whitted::fsio::PendingFile;
+use whitted::scene::{Work, limits};
+use whitted::{GpuRenderer, Scene, bench};
+
+#[derive(Args)]
+pub(crate) struct BenchArgs {
+    /// Scene files or built-in names; default: cornell, tir_dense, grazing_plane.
+    scenes: Vec<String>,
+    /// Width of every render.
+    #[arg(long, default_value_t = 160, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    width: u32,
+    /// Height of every render (160x135 keeps width - height odd, so that no pixel centre lies
+    /// exactly on an edge of the Cornell box, where two walls tie).
+    #[arg(long, default_value_t = 135, value_parser = clap::value_parser!(u32).range(1..=4096))]
+    height: u32,
+    /// Timed renders per configuration, after one warm-up.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=100))]
+    runs: u64,
+    /// Samples per pixel of the converged reference for the sample-count family.
+    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_SAMPLES as i64))]
+    reference_samples: u32,
+    /// Where to write the table as CSV.
+    #[arg(long, default_value = "bench.csv")]
+    csv: PathBuf,
+    /// Where to write the error-against-time plot (PNG).
+    #[arg(long, default_value = "bench.png")]
+    plot: PathBuf,
+    /// Instead of the families: the scaling run, a mesh of about 1e3, 1e4, 1e5 and 1e6
+    /// triangles (at --width x --height, e.g. 512 x 512) with BVH build time, GPU and CPU
+    /// render time and GPU memory per triangle, written to --csv.
+    #[arg(long, conflicts_with = "meshes")]
+    scaling: bool,
+    /// Instead of the families: meshes with the statistics of real models (a bumpy sphere of 2e4
+    /// and 8e4 triangles, a torus knot of 1e4 and 1e5, 1e4 slivers, a dense cluster of 1e4) in
+    /// the Cornell box, diffuse, mirror and glass: BVH build, GPU memory and loop budget per
+    /// ray, GPU and CPU render time and their image difference, written to --csv.
+    #[arg(long)]
+    meshes: bool,
+    /// With --meshes: also write each scene into a folder of this one (an OBJ file per
+    /// material and scene.json), for another renderer to render the same scenes
+    /// (tests/peers/mitsuba_whitted.py).
+    #[arg(long, value_name = "DIR", requires = "meshes")]
+    export: Option<PathBuf>,
+}
+
+/// `whitted bench`: the families, or with --scaling or --meshes the mesh runs.
+pub(crate) fn bench(args: BenchArgs) -> Result<()> {
+    if args.csv.extension().and_then(|e| e.to_str()) != Some("csv") {
+        anyhow::bail!(
+            "{}: the table file's name must end in .csv",
+            args.csv.display()
+        );
+    }
+    // Both outputs are prepared before the bench runs and written only at its end.
+    let csv_out = PendingFile::create(&args.csv)?;
+    let plot_out = if args.scaling || args.meshes {
+        None
+    } else {
+        whitted::image::check_output_path(&args.plot)?;
+        Some(PendingFile::create(&args.plot)?)
+    };
+    let scenes = scenes(&args)?;
+    let t = Instant::now();
+    let gpu = GpuRenderer::new()?;
+    let device_ms = t.elapsed().as_secs_f64() * 1e3;
+    match plot_out {
+        // Only the families draw a plot.
+        None => mesh_runs(&args, &gpu, csv_out),
+        Some(plot_out) => families(&args, &gpu, &scenes, device_ms, csv_out, plot_out),
+    }
+}
+
+/// The scenes named on the command line (or the default three) at the bench's size, each
+/// under its short name, checked for memory before anything is rendered.
+fn scenes(args: &BenchArgs) -> Result<Vec<(String, Scene)>> {
+    let names: Vec<String> = if args.scenes.is_empty() {
+        ["cornell", "tir_dense", "grazing_plane"]
+            .map(String::from)
+            .to_vec()
+    } else {
+        args.scenes.clone()
+    };
+    let mut scenes = Vec::new();
+    for n in &names {
+        check_parse_memory(n)?;
+        let mut scene = Scene::open(n)?;
+        // Every render of the bench is at its own size.
+        scene.render.width = args.width;
+        scene.render.height = args.height;
+        check_memory(&scene, Work::Compare)?;
+        let short = std::path::Path::new(n)
+            .file_stem()
+            .map_or(n.clone(), |s| s.to_string_lossy().into_owned());
+        scenes.push((short, scene));
+    }
+    Ok(scenes)
+}
+
+/// The scaling or the meshes run: a table line per mesh scene as it is measured, then the CSV.
+fn mesh_runs(args: &BenchArgs, gpu: &GpuRenderer, csv_out: PendingFile) -> Result<()> {
+    let options = bench::Options {
+        width: args.width,
+        height: args.height,
+        runs: args.runs as usize,
+        reference_samples: 1,
+    };
+    say!(
+        "{} on gpu [{}]: {}x{}, 1 sample, median of {} runs",
+        if args.meshes { "meshes" } else { "scaling" },
+        gpu.adapter_summary(),
+        args.width,
+        args.height,
+        args.runs
+    );
+    say!("{}", bench::ScaleRow::table_header());
+    let mut print = |r: &bench::ScaleRow| say!("{}", r.table_line());
+    let rows = if args.meshes {
+        bench::meshes(gpu, &options, args.export.as_deref(), &mut print)?
+    } else {
+        bench::scaling(
+            gpu,
+            &[1_000, 10_000, 100_000, 1_000_000],
+            &options,
+            &mut print,
+        )?
+    };
+    csv_out.commit(bench::scale_csv(&rows).as_bytes())?;
+    say!("wrote {}", args.csv.display());
+    Ok(())
+}
+
+/// The families: a table line per configuration as it is measured, then the CSV and the plot.
+fn families(
+    args: &BenchArgs,
+    gpu: &GpuRenderer,
+    scenes: &[(String, Scene)],
+    device_ms: f64,
+    csv_out: PendingFile,
+    plot_out: PendingFile,
+) -> Result<()> {
+    let options = bench::Options {
+        width: args.width,
+        height: args.height,
+        runs: args.runs as usize,
+        reference_samples: args.reference_samples,
+    };
+    say!(
+        "bench on gpu [{}]: device created in {device_ms:.0} ms; {}x{}, median of {} runs after a warm-up",
+        gpu.adapter_summary(),
+        options.width,
+        options.height,
+        options.runs
+    );
+    say!("{}", bench::Row::table_header());
+    let rows = bench::run(gpu, scenes, &options, &mut |r| say!("{}", r.table_line()))?;
+    // The plot is encoded first: if that fails, neither file is replaced.
+    let plot = bench::plot(&rows);
+    let plot_bytes = plot
+        .encode(whitted::image::Format::from_path(&args.plot)?)
+        .map_err(|m| anyhow::anyhow!("{}: {m}", args.plot.display()))?;
+    csv_out.commit(bench::csv(&rows).as_bytes())?;
+    plot_out.commit(&plot_bytes)?;
+    say!("wrote {} and {}", args.csv.display(), args.plot.display());
+    Ok(())
+}

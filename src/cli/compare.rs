@@ -1,0 +1,224 @@
+//! `whitted compare`: the scene on the GPU and on the CPU reference, how far apart the two
+//! images are, the sheet of both with their error, and the thresholds that make exit status 3.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use clap::Args;
+
+use super::{Overrides, Progress, ShaderArgs, load, parse_finite, timing};
+use whitted::metrics::ErrorReport;
+use whitted::scene::Work;
+use whitted::{GpuRenderer, RenderStats, cpu};
+
+#[derive(Args)]
+pub(crate) struct CompareArgs {
+    /// Scene file (.toml) or built-in scene name.
+    #[arg(default_value = "cornell")]
+    scene: String,
+    /// Write a PNG sheet: CPU image | GPU image | heat map of the per-pixel error (log scale,
+    /// black <= 1e-4, then blue, green, yellow, red at 1; magenta for NaN/Inf) with a legend.
+    #[arg(long, value_name = "DIFF.png")]
+    diff: Option<PathBuf>,
+    #[command(flatten)]
+    overrides: Overrides,
+    #[command(flatten)]
+    shader: ShaderArgs,
+    /// Fail (exit 3) if the largest channel error exceeds this.
+    #[arg(long, value_name = "X", value_parser = parse_finite)]
+    max_abs: Option<f64>,
+    /// Fail if the RMSE exceeds this.
+    #[arg(long, value_name = "X", value_parser = parse_finite)]
+    max_rmse: Option<f64>,
+    /// Fail if the PSNR (dB) is below this.
+    #[arg(long, value_name = "DB", value_parser = parse_finite)]
+    min_psnr: Option<f64>,
+    /// Fail if the mean FLIP error exceeds this.
+    #[arg(long, value_name = "X", value_parser = parse_finite)]
+    max_flip: Option<f64>,
+    /// Fail if the share of pixels (0..1) with a channel over 1/255 exceeds this.
+    #[arg(long, value_name = "SHARE", value_parser = parse_finite)]
+    max_over_1_255: Option<f64>,
+    /// Fail if the share of pixels (0..1) with a channel over 0.1 exceeds this.
+    #[arg(long, value_name = "SHARE", value_parser = parse_finite)]
+    max_over_0_1: Option<f64>,
+    /// Fail if the two backends' ray counts differ by more than this share of the CPU's. Both
+    /// trace the same ray trees; f32 and f64 put a few rays on different sides of an edge (at
+    /// most 0.055% measured, a cloud of 74 glass spheres at depth 8; with many lights one such
+    /// ray brings a shadow ray per light: raise this there). Rays lost to a driver's loop limit
+    /// are caught by the GPU's own check, which fails the render.
+    #[arg(long, value_name = "SHARE", default_value_t = 0.001, value_parser = parse_finite)]
+    max_ray_diff: f64,
+}
+
+/// `whitted compare`: both renders, the table of their difference, the sheet, the thresholds.
+pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
+    let diff_out = match &args.diff {
+        Some(diff) => {
+            whitted::image::check_output_path(diff)?;
+            Some(whitted::fsio::PendingFile::create(diff)?)
+        }
+        None => None,
+    };
+    let scene = load(&args.scene, &args.overrides, Work::Compare)?;
+    let gpu = GpuRenderer::new()?;
+    let bar = Progress::new();
+    let (gpu_image, gpu_stats) =
+        gpu.render_with(&scene, args.shader.choice(), &|done, total| {
+            bar.set(done, total)
+        })?;
+    let (cpu_image, cpu_stats) =
+        cpu::render_with_progress(&scene, &|done, total| bar.set(done, total))?;
+    drop(bar);
+    let rep = whitted::metrics::error_report(&cpu_image, &gpu_image)?;
+    let stats = [cpu_stats, gpu_stats];
+    let r = &scene.render;
+    say!(
+        "compare {} {}x{} {} spp depth {}: gpu [{}] against the cpu reference (f64)",
+        args.scene,
+        r.width,
+        r.height,
+        r.samples,
+        r.max_depth,
+        gpu.adapter_summary()
+    );
+    if !r.numerics.is_robust() {
+        say!("numerics: {:?}", r.numerics);
+    }
+    let mut rows = table(&rep, &stats);
+    // The difference image is written before the table is printed, so that a reader of the
+    // table that stops early (`| head -1`) does not lose it.
+    if let Some(out) = diff_out {
+        whitted::image::comparison_sheet(&cpu_image, &gpu_image, ["cpu (f64)", "gpu (f32)"])?
+            .save_to(out)?;
+    }
+    if let Some(peak) = whitted::memory::peak() {
+        rows.push(("peak memory", format!("{:.1} MB", peak as f64 / 1e6)));
+    }
+    for (k, v) in &rows {
+        say!("  {k:<28} {v}");
+    }
+    if let Some(path) = &args.diff {
+        say!(
+            "  {:<28} {} (cpu | gpu | error heat map, log scale 1e-4 .. 1)",
+            "difference image",
+            path.display()
+        );
+    }
+    let failed = missed_thresholds(&args, &rep, &stats);
+    Ok(if failed {
+        ExitCode::from(3)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// The share by which the GPU's ray count (`stats[1]`) differs from the CPU's (`stats[0]`).
+fn ray_difference(stats: &[RenderStats; 2]) -> f64 {
+    (stats[1].rays as f64 - stats[0].rays as f64) / (stats[0].rays as f64).max(1.0)
+}
+
+/// The table's rows, name and value: the measures of `rep`, then the rays and times of the
+/// two renders (`stats`: cpu, gpu).
+fn table(rep: &ErrorReport, stats: &[RenderStats; 2]) -> Vec<(&'static str, String)> {
+    let d = &rep.difference;
+    let [cpu_stats, gpu_stats] = stats;
+    let share = |n: usize| 100.0 * n as f64 / d.pixels.max(1) as f64;
+    vec![
+        ("max abs error", format!("{:.6}", d.max_abs)),
+        ("RMSE", format!("{:.6}", d.rmse)),
+        ("PSNR", format!("{:.2} dB", rep.psnr)),
+        ("mean FLIP", format!("{:.6}", rep.flip_mean)),
+        ("99th percentile error", format!("{:.6}", rep.p99)),
+        ("99.9th percentile error", format!("{:.6}", rep.p999)),
+        (
+            "pixels over 1/255",
+            format!(
+                "{} of {} ({:.4}%)",
+                d.over_1_255,
+                d.pixels,
+                share(d.over_1_255)
+            ),
+        ),
+        (
+            "pixels over 0.1",
+            format!("{} ({:.4}%)", d.over_0_1, share(d.over_0_1)),
+        ),
+        (
+            "NaN/Inf pixels (cpu / gpu)",
+            format!("{} / {}", d.non_finite_a, d.non_finite_b),
+        ),
+        (
+            "rays (cpu / gpu)",
+            format!(
+                "{} / {} ({:+.4}%)",
+                cpu_stats.rays,
+                gpu_stats.rays,
+                100.0 * ray_difference(stats)
+            ),
+        ),
+        ("time cpu", timing(cpu_stats, false)),
+        ("time gpu", timing(gpu_stats, true)),
+    ]
+}
+
+/// Checks the measures against the thresholds given, and the ray counts against
+/// `--max-ray-diff`, with a line on stderr for each one missed. True when one was.
+fn missed_thresholds(args: &CompareArgs, rep: &ErrorReport, stats: &[RenderStats; 2]) -> bool {
+    let d = &rep.difference;
+    let over = |n: usize| n as f64 / d.pixels.max(1) as f64;
+    let checks = [
+        ("max abs error", d.max_abs as f64, args.max_abs, false),
+        ("RMSE", d.rmse, args.max_rmse, false),
+        ("PSNR", rep.psnr, args.min_psnr, true),
+        ("mean FLIP", rep.flip_mean as f64, args.max_flip, false),
+        (
+            "share over 1/255",
+            over(d.over_1_255),
+            args.max_over_1_255,
+            false,
+        ),
+        ("share over 0.1", over(d.over_0_1), args.max_over_0_1, false),
+    ];
+    let mut failed = false;
+    for (name, value, limit, is_min) in checks {
+        let Some(limit) = limit else { continue };
+        // A NaN measure never meets a threshold.
+        let ok = if is_min {
+            value.partial_cmp(&limit).is_some_and(|o| o.is_ge())
+        } else {
+            value.partial_cmp(&limit).is_some_and(|o| o.is_le())
+        };
+        if !ok {
+            failed = true;
+            tell!(
+                "threshold exceeded: {name} is {value:.6}, {} {limit}",
+                if is_min { "below" } else { "above" }
+            );
+        }
+    }
+    // A ray count off by more than f32 against f64 explains means rays went missing (or
+    // appeared): the image may still look close, so this fails even without thresholds.
+    let ray_diff = ray_difference(stats);
+    if ray_diff
+        .abs()
+        .partial_cmp(&args.max_ray_diff)
+        .is_none_or(|o| o.is_gt())
+    {
+        failed = true;
+        tell!(
+            "threshold exceeded: rays differ by {:+.4}% (gpu {} against cpu {}), more than {}%",
+            100.0 * ray_diff,
+            stats[1].rays,
+            stats[0].rays,
+            100.0 * args.max_ray_diff
+        );
+    }
+    // NaN or Inf on either side fails any threshold check.
+    if (d.non_finite_a > 0 || d.non_finite_b > 0) && checks.iter().any(|c| c.2.is_some()) {
+        failed = true;
+        tell!("threshold exceeded: NaN/Inf pixels present");
+    }
+    failed
+}

@@ -1,0 +1,269 @@
+//! The commands of the `whitted` command line, one file each, and what they share: how the
+//! scene reaches the GPU, the flags that override a scene's `[render]` table, loading a scene
+//! with its memory checks, the summary of a render's time and the progress bar.
+
+use std::io::IsTerminal;
+use std::sync::Once;
+use std::time::{Duration, Instant};
+
+use anyhow::Result;
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use whitted::gpu::ShaderChoice;
+use whitted::scene::{Work, limits};
+use whitted::{Numerics, RayOffset, Scene, SphereFormula};
+
+mod bench;
+mod compare;
+mod render;
+
+pub(crate) use bench::{BenchArgs, bench};
+pub(crate) use compare::{CompareArgs, compare};
+pub(crate) use render::{RenderArgs, render};
+
+/// How the scene reaches the GPU.
+#[derive(Args)]
+struct ShaderArgs {
+    /// The shader variant: `baked` writes a small scene's primitives into the shader as
+    /// constants (fastest on lavapipe, one compile per scene), `specialised` keeps them in
+    /// storage buffers with only the code the scene needs, `generic` is one shader for every
+    /// scene; `auto` bakes scenes of at most 64 primitives and specialises the rest.
+    #[arg(long, value_enum, default_value_t = ShaderArg::Auto)]
+    shader: ShaderArg,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum ShaderArg {
+    Auto,
+    Generic,
+    Specialised,
+    Baked,
+}
+
+impl ShaderArgs {
+    fn choice(&self) -> ShaderChoice {
+        match self.shader {
+            ShaderArg::Auto => ShaderChoice::Auto,
+            ShaderArg::Generic => ShaderChoice::Generic,
+            ShaderArg::Specialised => ShaderChoice::Specialised,
+            ShaderArg::Baked => ShaderChoice::Baked,
+        }
+    }
+}
+
+/// Flags that override the scene file's `[render]` table.
+#[derive(Args)]
+struct Overrides {
+    /// Image width in pixels.
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_DIMENSION as i64))]
+    width: Option<u32>,
+    /// Image height in pixels.
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_DIMENSION as i64))]
+    height: Option<u32>,
+    /// Rays per pixel (1 = through the pixel centre; more = stratified, the same on both backends).
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_SAMPLES as i64))]
+    samples: Option<u32>,
+    /// Secondary (mirror / refraction) rays allowed along one camera path.
+    #[arg(long, allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(0..=limits::MAX_DEPTH as i64))]
+    max_depth: Option<u32>,
+    /// Adaptive tree depth: a secondary ray whose weight (the product of the tints and Fresnel
+    /// factors along its path, largest RGB magnitude) is below this is not traced; 0 = off.
+    #[arg(long, value_name = "W", value_parser = parse_min_weight)]
+    min_weight: Option<f64>,
+    /// Ray-sphere solver, for measurements: the stable default or the textbook formula.
+    #[arg(long, value_enum, default_value_t = SphereArg::Stable)]
+    sphere_formula: SphereArg,
+    /// Self-intersection guard, for measurements: `scaled` (the default, proportional to the
+    /// hit point's magnitude) or a fixed distance such as 1e-4.
+    #[arg(long, default_value = "scaled", value_parser = parse_offset)]
+    ray_offset: RayOffset,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum SphereArg {
+    /// Haines et al., Ray Tracing Gems ch. 7.
+    Stable,
+    /// (-b +- sqrt(b^2 - 4ac)) / 2a.
+    Naive,
+}
+
+fn parse_min_weight(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(w)
+            if w == 0.0
+                || (w.is_finite()
+                    && (f32::MIN_POSITIVE as f64..=limits::MAX_RADIOMETRIC).contains(&w)) =>
+        {
+            Ok(w)
+        }
+        _ => Err(format!(
+            "expected 0 (off) or a weight from {:e} to {:e}, got `{s}`",
+            f32::MIN_POSITIVE,
+            limits::MAX_RADIOMETRIC
+        )),
+    }
+}
+
+/// A threshold of `compare`: a finite number (NaN never passes a comparison, and an infinite
+/// bound is no bound).
+fn parse_finite(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        _ => Err(format!("expected a finite number, got `{s}`")),
+    }
+}
+
+fn parse_offset(s: &str) -> Result<RayOffset, String> {
+    if s == "scaled" {
+        return Ok(RayOffset::Scaled);
+    }
+    match s.parse::<f64>() {
+        // The shader takes the distance as an f32 constant.
+        Ok(e) if e.is_finite() && e >= 0.0 && e <= f32::MAX as f64 => Ok(RayOffset::Fixed(e)),
+        _ => Err(format!(
+            "expected `scaled` or a distance from 0 to {:e}, got `{s}`",
+            f32::MAX
+        )),
+    }
+}
+
+/// Refuses, before allocating anything, a render that would need more memory than there is.
+fn check_memory(scene: &Scene, work: Work) -> Result<()> {
+    let what = format!(
+        "a {}x{} render of this scene",
+        scene.render.width, scene.render.height
+    );
+    Ok(whitted::memory::check(
+        &what,
+        scene.memory_estimate_for(work),
+    )?)
+}
+
+/// Refuses, before reading it, a scene file whose parsing would need more memory than there is
+/// (a file that is not there or not regular is left to the loader to report).
+fn check_parse_memory(spec: &str) -> Result<()> {
+    if whitted::scene::BUILTIN_NAMES.contains(&spec) {
+        return Ok(());
+    }
+    let Ok(meta) = std::fs::metadata(spec) else {
+        return Ok(());
+    };
+    if !meta.is_file() {
+        return Ok(());
+    }
+    let what = format!(
+        "{}: reading this {:.0} MB scene file (a large mesh is lighter as an OBJ file)",
+        whitted::escape(spec, 200),
+        meta.len() as f64 / 1e6
+    );
+    Ok(whitted::memory::check(
+        &what,
+        Scene::parse_memory_estimate(meta.len()),
+    )?)
+}
+
+fn load(spec: &str, overrides: &Overrides, work: Work) -> Result<Scene> {
+    check_parse_memory(spec)?;
+    let mut scene = Scene::open(spec)?;
+    let r = &mut scene.render;
+    r.width = overrides.width.unwrap_or(r.width);
+    r.height = overrides.height.unwrap_or(r.height);
+    r.samples = overrides.samples.unwrap_or(r.samples);
+    r.max_depth = overrides.max_depth.unwrap_or(r.max_depth);
+    r.min_weight = overrides.min_weight.unwrap_or(r.min_weight);
+    r.numerics = Numerics {
+        sphere: match overrides.sphere_formula {
+            SphereArg::Stable => SphereFormula::Stable,
+            SphereArg::Naive => SphereFormula::Naive,
+        },
+        offset: overrides.ray_offset,
+        camera_relative: true,
+    };
+    check_memory(&scene, work)?;
+    if whitted::scene::BUILTIN_NAMES.contains(&spec) && std::path::Path::new(spec).exists() {
+        tell!(
+            "warning: `{spec}` is the built-in scene, not the file or folder of that name here \
+             (write ./{spec} for that)"
+        );
+    }
+    for w in scene.warnings() {
+        tell!(
+            "warning: {}: {}",
+            whitted::escape(spec, 200),
+            whitted::escape(&w, 500)
+        );
+    }
+    Ok(scene)
+}
+
+/// A render's time, rays and speed, as `render` and `compare` print them: "0.110 s (shader
+/// compile 0.016 s), 586064 rays, 6.25 Mrays/s".
+fn timing(stats: &whitted::RenderStats, gpu: bool) -> String {
+    format!(
+        "{:.3} s{}, {} rays, {:.2} Mrays/s",
+        stats.elapsed.as_secs_f64(),
+        time_parts(stats, gpu),
+        stats.rays,
+        stats.mrays_per_s()
+    )
+}
+
+/// The parts of a render's time that are not tracing, for the summary line: shader compilation
+/// (GPU) and the scene's preparation (BVH, packing) when it is noticeable.
+fn time_parts(stats: &whitted::RenderStats, gpu: bool) -> String {
+    let mut parts = Vec::new();
+    if gpu {
+        parts.push(format!("shader compile {:.3} s", stats.setup.as_secs_f64()));
+    }
+    if stats.build.as_secs_f64() >= 0.0005 {
+        parts.push(format!("scene build {:.3} s", stats.build.as_secs_f64()));
+    }
+    if parts.is_empty() {
+        String::new()
+    } else {
+        format!(" ({})", parts.join(", "))
+    }
+}
+
+/// A progress bar on stderr that appears only once the work has taken about a second, and
+/// never when stderr is not a terminal.
+struct Progress {
+    bar: ProgressBar,
+    start: Instant,
+    show: Once,
+}
+
+impl Progress {
+    fn new() -> Progress {
+        let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
+        if let Ok(style) =
+            ProgressStyle::with_template("{bar:40} {percent:>3}% of the samples, {eta} left")
+        {
+            bar.set_style(style);
+        }
+        Progress {
+            bar,
+            start: Instant::now(),
+            show: Once::new(),
+        }
+    }
+
+    /// Moves the bar to `done` of `total` camera samples (from any thread).
+    fn set(&self, done: u64, total: u64) {
+        if self.start.elapsed() > Duration::from_secs(1) && std::io::stderr().is_terminal() {
+            self.show
+                .call_once(|| self.bar.set_draw_target(ProgressDrawTarget::stderr()));
+        }
+        if self.bar.length() != Some(total) {
+            self.bar.set_length(total);
+        }
+        self.bar.set_position(done);
+    }
+}
+
+impl Drop for Progress {
+    fn drop(&mut self) {
+        self.bar.finish_and_clear();
+    }
+}

@@ -1,0 +1,82 @@
+//! `whitted render`: a scene to a PNG or EXR file, on the GPU or the CPU reference.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use clap::{Args, ValueEnum};
+
+use super::{Overrides, Progress, ShaderArgs, load, timing};
+use whitted::scene::Work;
+use whitted::{GpuRenderer, cpu};
+
+#[derive(Args)]
+pub(crate) struct RenderArgs {
+    /// Scene file (.toml) or built-in scene name.
+    #[arg(default_value = "cornell")]
+    scene: String,
+    /// Output file; the extension (.png or .exr) picks the format. Written whole or not at all.
+    #[arg(short, long, default_value = "render.png")]
+    output: PathBuf,
+    /// Which renderer: the WGSL compute shader, or the f64 CPU reference.
+    #[arg(long, value_enum, default_value_t = Backend::Gpu)]
+    backend: Backend,
+    #[command(flatten)]
+    overrides: Overrides,
+    #[command(flatten)]
+    shader: ShaderArgs,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Backend {
+    /// The WGSL compute shader through wgpu.
+    Gpu,
+    /// The f64 reference renderer on all CPU cores.
+    Cpu,
+}
+
+pub(crate) fn render(args: RenderArgs) -> Result<()> {
+    // Refuse a bad output path before spending time on the render: the output's temporary
+    // file is created now.
+    whitted::image::check_output_path(&args.output)?;
+    let output = whitted::fsio::PendingFile::create(&args.output)?;
+    let exr = args
+        .output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
+    let work = match args.backend {
+        Backend::Cpu => Work::Cpu { exr },
+        Backend::Gpu => Work::Gpu,
+    };
+    let scene = load(&args.scene, &args.overrides, work)?;
+    let r = &scene.render;
+    let (image, stats, backend) = match args.backend {
+        Backend::Cpu => {
+            let bar = Progress::new();
+            let (image, stats) =
+                cpu::render_with_progress(&scene, &|done, total| bar.set(done, total))
+                    .context("CPU render failed")?;
+            (image, stats, "cpu".to_string())
+        }
+        Backend::Gpu => {
+            let gpu = GpuRenderer::new()?;
+            let bar = Progress::new();
+            let (image, stats) =
+                gpu.render_with(&scene, args.shader.choice(), &|done, total| {
+                    bar.set(done, total)
+                })?;
+            (image, stats, format!("gpu [{}]", gpu.adapter_summary()))
+        }
+    };
+    image.save_to(output)?;
+    say!(
+        "{backend} {}x{} {} spp depth {}: {}{} -> {}",
+        r.width,
+        r.height,
+        r.samples,
+        r.max_depth,
+        timing(&stats, args.backend == Backend::Gpu),
+        whitted::memory::peak_note(),
+        args.output.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,11 @@
+//! What the command line shows of images and measurements, kept out of the library's public
+//! API: the heat map of an error and the compare sheet, and the bench's rows as a text table,
+//! as CSV and as the error-against-time plot.
+
+pub(crate) mod bench;
+mod heat;
+mod sheet;
+mod table;
+
+pub use heat::difference_image;
+pub use sheet::comparison_sheet;
