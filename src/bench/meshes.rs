@@ -189,7 +189,8 @@ pub fn box_with_mesh(
 }
 
 /// The meshes run: every mesh of [`bench_meshes`] in the box, diffuse, mirror and glass. With
-/// `export`, each scene is also written there for renderers to compare with ([`export`]).
+/// `export`, each scene is also written there for renderers to compare with
+/// ([`export`](crate::bench::export())).
 pub fn meshes(
     gpu: &GpuRenderer,
     options: &Options,
