@@ -54,10 +54,12 @@ pub mod gpu;
 pub mod image;
 pub mod memory;
 pub mod mesh;
+pub mod metrics;
 #[doc(hidden)] // the binary's allocator
 pub mod oom;
 mod plot;
 pub mod raytree;
+mod report;
 #[doc(hidden)] // for the tests that check the GPU's sample positions against it
 pub mod sample;
 pub mod scene;
