@@ -7,6 +7,7 @@
 //! `whitted::bench::bench_meshes()`.
 use std::time::Instant;
 use wgpu::util::DeviceExt;
+use whitted::Render;
 
 const COMMON: &str = r#"
 struct WideNode { lo_x: vec4<f32>, lo_y: vec4<f32>, lo_z: vec4<f32>, hi_x: vec4<f32>, hi_y: vec4<f32>, hi_z: vec4<f32>, child: vec4<u32> }
@@ -299,8 +300,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let gpu = whitted::GpuRenderer::new()?;
     let mut runs = Vec::new();
     for _ in 0..5 {
-        let (_, g) = gpu.render(&plain)?;
-        let (_, c) = whitted::cpu::render(&plain)?;
+        let Render { stats: g, .. } = gpu.render(&plain)?;
+        let Render { stats: c, .. } = whitted::cpu::render(&plain)?;
         runs.push((
             g.trace_time().as_secs_f64() * 1e3,
             c.trace_time().as_secs_f64() * 1e3,
@@ -313,7 +314,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         v.sort_by(|a, b| a.total_cmp(b));
         v[v.len() / 2]
     };
-    let (_, g) = gpu.render(&plain)?;
+    let Render { stats: g, .. } = gpu.render(&plain)?;
     println!(
         "renderer gpu: {} dispatches, {:.1} loops, {:.1} nodes, {:.1} prims per ray, setup {:.2} ms, build {:.2} ms, elapsed {:.2} ms",
         g.dispatches,

@@ -17,25 +17,27 @@
 //!
 //! ```no_run
 //! // On the GPU (needs an adapter: lavapipe will do), against the reference.
-//! use whitted::{GpuRenderer, Scene, cpu, image};
+//! use whitted::{Backend, GpuRenderer, Render, Scene, image};
 //!
 //! let mut scene = Scene::builtin("cornell").unwrap();
 //! scene.render.width = 64;
 //! scene.render.height = 64;
-//! let (gpu_image, _) = GpuRenderer::new()?.render(&scene)?;
-//! let (cpu_image, _) = cpu::render(&scene)?;
+//! let gpu = GpuRenderer::new()?;
+//! // Either backend, called the same way; a render is its image and its stats.
+//! let Render { image: gpu_image, .. } = Backend::Gpu(&gpu, Default::default()).render(&scene, &|_, _| {})?;
+//! let Render { image: cpu_image, .. } = Backend::Cpu.render(&scene, &|_, _| {})?;
 //! let d = image::difference(&cpu_image, &gpu_image)?;
 //! println!("max abs error {}", d.max_abs);
 //! # Ok::<(), whitted::Error>(())
 //! ```
 //!
 //! ```
-//! use whitted::{Scene, cpu};
+//! use whitted::{Render, Scene, cpu};
 //!
 //! let mut scene = Scene::builtin("cornell").unwrap();
 //! scene.render.width = 32;
 //! scene.render.height = 32;
-//! let (image, stats) = cpu::render(&scene).unwrap();
+//! let Render { image, stats } = cpu::render(&scene).unwrap();
 //! assert_eq!((image.width, image.height), (32, 32));
 //! assert!(stats.rays >= 32 * 32);
 //! ```
@@ -59,12 +61,14 @@ pub mod metrics;
 pub mod oom;
 mod plot;
 pub mod raytree;
+mod render;
 mod report;
 #[doc(hidden)] // for the tests that check the GPU's sample positions against it
 pub mod sample;
 pub mod scene;
 
 pub use crate::gpu::GpuRenderer;
+pub use crate::render::{Backend, Render, RenderStats};
 
 /// `text` as it may be shown in a one-line message: control characters (ANSI escapes, line
 /// breaks) and the Unicode bidirectional controls written as `\u{..}` escapes, and text past
@@ -146,47 +150,6 @@ pub enum Error {
     /// There is no scene built in under that name.
     #[error("unknown built-in scene `{0}` (built in: {names})", names = scene::BUILTIN_NAMES.join(", "))]
     UnknownBuiltin(String),
-}
-
-/// What a render did.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct RenderStats {
-    /// Every ray traced: camera rays, secondary (mirror and refraction) rays and shadow rays.
-    pub rays: u64,
-    /// Wall-clock time of the whole render, preparation included.
-    pub elapsed: std::time::Duration,
-    /// Of `elapsed`, the time spent compiling shaders and creating pipelines (zero on the CPU
-    /// and when the pipeline came from the cache).
-    pub setup: std::time::Duration,
-    /// Of `elapsed`, the time spent preparing the scene: building its BVH, on the GPU packing
-    /// it into buffers, and where the bound of [`crate::raytree`] does not settle it, probing
-    /// the size of its ray tree.
-    pub build: std::time::Duration,
-    /// GPU dispatches the render took (0 on the CPU): a tile takes one more for each time one
-    /// of its pixels ran out of loop budget and had to be resumed.
-    pub dispatches: u64,
-    /// The loop budget the GPU's invocations spent, summed (0 on the CPU): a node visit of
-    /// the BVH counts 2 plus the primitives of its leaf, a flat primitive test, a light and a
-    /// step of the ray tree 1 each and more ([`crate::gpu::budget`]); divided by `rays`, the
-    /// traversal work per ray.
-    pub loops: u64,
-    /// BVH nodes the GPU visited (0 on the CPU; the 4-wide tree's nodes).
-    pub nodes: u64,
-    /// Primitives the GPU tested for an intersection, in BVH leaves, flat loops and baked code
-    /// (0 on the CPU).
-    pub prims: u64,
-}
-
-impl RenderStats {
-    /// The time spent tracing: `elapsed` less `setup` and `build`.
-    pub fn trace_time(&self) -> std::time::Duration {
-        self.elapsed.saturating_sub(self.setup + self.build)
-    }
-
-    /// Millions of rays per second over [`RenderStats::trace_time`].
-    pub fn mrays_per_s(&self) -> f64 {
-        self.rays as f64 / self.trace_time().as_secs_f64().max(1e-9) / 1e6
-    }
 }
 
 /// Shorthand for results whose error is [`Error`].

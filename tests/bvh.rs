@@ -5,6 +5,7 @@
 mod common;
 
 use glam::DVec3;
+use whitted::Render;
 use whitted::cpu::{Ray, Tracer, intersect};
 use whitted::{Light, Material, MaterialKind, Scene, Shape};
 
@@ -172,11 +173,11 @@ fn inside_icosphere() -> Scene {
 fn a_closed_mesh_around_the_camera_never_shows_the_background() {
     let s = inside_icosphere();
     assert_eq!(s.object_count(), 20_480);
-    let (img, _) = whitted::cpu::render(&s).unwrap();
+    let Render { image: img, .. } = whitted::cpu::render(&s).unwrap();
     let leaks = img.pixels.iter().filter(|p| **p == [1.0, 0.0, 1.0]).count();
     assert_eq!(leaks, 0, "cpu: {leaks} pixels show the background");
     common::with_gpu("closed_mesh_gpu", |gpu| {
-        let (g, _) = gpu.render(&s).unwrap();
+        let Render { image: g, .. } = gpu.render(&s).unwrap();
         let leaks = g.pixels.iter().filter(|p| **p == [1.0, 0.0, 1.0]).count();
         assert_eq!(leaks, 0, "gpu: {leaks} pixels show the background");
         common::assert_parity(gpu, "closed_icosphere", &s);
@@ -253,10 +254,10 @@ fn a_mesh_beyond_the_storage_buffer_limit_is_refused_before_allocating() {
                 "{msg}"
             );
         }
-        other => panic!("expected a Limits error, got {:?}", other.map(|r| r.1)),
+        other => panic!("expected a Limits error, got {:?}", other.map(|r| r.stats)),
     }
     // The same scene renders on a device with the adapter's own limits.
-    let (img, _) = common::gpu().expect("adapter").render(&s).unwrap();
+    let Render { image: img, .. } = common::gpu().expect("adapter").render(&s).unwrap();
     assert_eq!(img.non_finite_count(), 0);
 }
 

@@ -3,6 +3,7 @@
 //! built-in Cornell box's pixels landing where they should.
 
 use glam::DVec3;
+use whitted::Render;
 use whitted::cpu::{self, Ray, Tracer};
 use whitted::{Image, Light, Material, MaterialKind, Scene, Shape};
 
@@ -10,7 +11,7 @@ use whitted::{Image, Light, Material, MaterialKind, Scene, Shape};
 fn one_pixel(scene: &mut Scene) -> DVec3 {
     scene.render.width = 1;
     scene.render.height = 1;
-    let (img, _) = cpu::render(scene).unwrap();
+    let Render { image: img, .. } = cpu::render(scene).unwrap();
     let p = img.get(0, 0);
     DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)
 }
@@ -239,9 +240,9 @@ fn a_sphere_of_ior_one_without_highlight_is_invisible() {
         },
         g,
     );
-    let (a, _) = cpu::render(&without).unwrap();
-    let (b, stats) = cpu::render(&with).unwrap();
-    let (_, base) = cpu::render(&without).unwrap();
+    let Render { image: a, .. } = cpu::render(&without).unwrap();
+    let Render { image: b, stats } = cpu::render(&with).unwrap();
+    let Render { stats: base, .. } = cpu::render(&without).unwrap();
     assert!(
         stats.rays > base.rays,
         "the sphere was hit and traced through"
@@ -253,7 +254,7 @@ fn a_sphere_of_ior_one_without_highlight_is_invisible() {
         ior: 1.5,
         fresnel: false,
     };
-    let (c, _) = cpu::render(&with).unwrap();
+    let Render { image: c, .. } = cpu::render(&with).unwrap();
     assert!(max_diff(&a, &c) > 0.1);
 }
 
@@ -273,12 +274,12 @@ fn depth_zero_turns_a_mirror_into_its_local_term() {
     as_mirror.render.max_depth = 0;
     let mut as_diffuse = as_mirror.clone();
     as_diffuse.materials[id.0].kind = MaterialKind::Diffuse;
-    let (a, _) = cpu::render(&as_mirror).unwrap();
-    let (b, _) = cpu::render(&as_diffuse).unwrap();
+    let Render { image: a, .. } = cpu::render(&as_mirror).unwrap();
+    let Render { image: b, .. } = cpu::render(&as_diffuse).unwrap();
     assert_eq!(a, b);
     // With depth the mirror adds its reflection.
     as_mirror.render.max_depth = 1;
-    let (c, _) = cpu::render(&as_mirror).unwrap();
+    let Render { image: c, .. } = cpu::render(&as_mirror).unwrap();
     assert!(max_diff(&a, &c) > 0.05);
 }
 
@@ -307,11 +308,17 @@ fn samples_average_stratified_positions_deterministically() {
     s.render.width = 24;
     s.render.height = 24;
     s.render.samples = 9;
-    let (a, sa) = cpu::render(&s).unwrap();
-    let (b, _) = cpu::render(&s).unwrap();
+    let Render {
+        image: a,
+        stats: sa,
+    } = cpu::render(&s).unwrap();
+    let Render { image: b, .. } = cpu::render(&s).unwrap();
     assert_eq!(a, b, "the same scene renders to the same bits");
     s.render.samples = 1;
-    let (c, sc) = cpu::render(&s).unwrap();
+    let Render {
+        image: c,
+        stats: sc,
+    } = cpu::render(&s).unwrap();
     assert!(sa.rays > 8 * sc.rays);
     assert!(max_diff(&a, &c) > 0.05, "supersampling changes edge pixels");
 }
@@ -321,7 +328,7 @@ fn the_cornell_box_pixels_land_where_they_should() {
     let mut s = Scene::builtin("cornell").unwrap();
     s.render.width = 64;
     s.render.height = 64;
-    let (img, stats) = cpu::render(&s).unwrap();
+    let Render { image: img, stats } = cpu::render(&s).unwrap();
     assert_eq!(img.non_finite_count(), 0);
     assert!(stats.rays > 64 * 64);
     let is_red = |p: [f32; 3]| p[0] > 2.0 * p[1] && p[0] > 2.0 * p[2] && p[0] > 0.05;

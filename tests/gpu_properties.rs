@@ -9,6 +9,7 @@ mod common;
 
 use common::{report, with_gpu, write_failure_images};
 use glam::DVec3;
+use whitted::Render;
 use whitted::gpu::ShaderChoice;
 use whitted::{Light, Material, MaterialId, MaterialKind, Scene, Shape};
 
@@ -207,7 +208,10 @@ fn generated_scenes_past_every_limit_match_the_reference_on_every_variant() {
         for seed in 0..16u64 {
             let (c, s) = generate(seed);
             assert!(s.validate().is_ok(), "seed {seed}: {c:?}");
-            let (expected, cpu) = whitted::cpu::render(&s).unwrap();
+            let Render {
+                image: expected,
+                stats: cpu,
+            } = whitted::cpu::render(&s).unwrap();
             let primitives = c.spheres + c.planes + c.triangles;
             let mut choices = vec![ShaderChoice::Auto, ShaderChoice::Specialised];
             // Baking compiles the scene in: past 100 primitives the compile takes seconds.
@@ -219,7 +223,10 @@ fn generated_scenes_past_every_limit_match_the_reference_on_every_variant() {
             }
             for choice in choices {
                 let name = format!("seed{seed}_{choice:?}");
-                let (actual, g) = match gpu.render_with(&s, choice, &|_, _| {}) {
+                let Render {
+                    image: actual,
+                    stats: g,
+                } = match gpu.render_with(&s, choice, &|_, _| {}) {
                     Ok(r) => r,
                     Err(e) => {
                         failures.push(format!("{name} {c:?}: {e}"));

@@ -8,6 +8,7 @@ mod common;
 
 use common::{assert_parity, parity_verdict, report, with_gpu};
 use glam::DVec3;
+use whitted::Render;
 use whitted::image::difference;
 use whitted::{GpuRenderer, Image, RayOffset, Scene, Shape, SphereFormula, cpu};
 
@@ -25,13 +26,13 @@ fn cornell_128x113() -> Scene {
 }
 
 fn cpu_image(s: &Scene) -> (Image, u64) {
-    let (img, stats) = cpu::render(s).unwrap();
+    let Render { image: img, stats } = cpu::render(s).unwrap();
     assert_eq!(img.non_finite_count(), 0, "CPU NaN/Inf");
     (img, stats.rays)
 }
 
 fn gpu_image(gpu: &GpuRenderer, s: &Scene) -> (Image, u64) {
-    let (img, stats) = gpu.render(s).unwrap();
+    let Render { image: img, stats } = gpu.render(s).unwrap();
     assert_eq!(img.non_finite_count(), 0, "GPU NaN/Inf");
     (img, stats.rays)
 }

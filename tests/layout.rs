@@ -330,7 +330,7 @@ fn the_wide_tree_holds_every_leaf_of_the_binary_one_once() {
 fn packing_is_camera_relative_in_f64() {
     let s = whitted::Scene::builtin("cornell").unwrap();
     let near = layout::pack(&s).unwrap();
-    let far = layout::pack(&whitted::bench::translated(&s, 1e5)).unwrap();
+    let far = layout::pack(&s.translated(whitted::glam::DVec3::splat(1e5))).unwrap();
     // Moving by 1e5 and back in f64 changes a coordinate by about 1e-11, far below what f32
     // resolves, so the camera-relative f32 data are identical.
     assert_eq!(near, far);

@@ -8,7 +8,7 @@ use whitted::{Image, Scene};
 fn cornell_in_code() -> whitted::Result<(Scene, Image)> {
     // README begin
     use whitted::glam::DVec3;
-    use whitted::{Light, Material, MeshTransform, Scene, Shape, cpu};
+    use whitted::{Light, Material, MeshTransform, Render, Scene, Shape, cpu};
 
     // The default camera looks at the box [-1, 1]^3 from +z (README, "Scene format").
     let mut scene = Scene::new();
@@ -43,7 +43,7 @@ fn cornell_in_code() -> whitted::Result<(Scene, Image)> {
     scene.add_obj("tests/scenes/bunny.obj", place, blue)?;
 
     scene.add_light(Light::new(DVec3::new(0.0, 0.9, 0.0))); // white, intensity 1
-    let (image, _stats) = cpu::render(&scene)?; // or whitted::GpuRenderer::new()?.render(&scene)?
+    let Render { image, .. } = cpu::render(&scene)?; // or whitted::GpuRenderer::new()?.render(&scene)?
     // README end
     Ok((scene, image))
 }
@@ -54,7 +54,7 @@ const TOML_PATH: &str = concat!(
 );
 
 fn render(scene: &Scene) -> Image {
-    whitted::cpu::render(scene).unwrap().0
+    whitted::cpu::render(scene).unwrap().image
 }
 
 /// Pixels whose bits differ in any channel.

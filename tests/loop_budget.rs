@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::{assert_rays_agree, report, with_gpu, write_failure_images};
+use whitted::Render;
 use whitted::gpu::GpuRenderer;
 use whitted::image::difference;
 
@@ -117,8 +118,14 @@ fn a_fresnel_glass_mesh_matches_the_reference_in_image_and_ray_count() {
         let path = glass_mesh_scene(&tmp("glass_mesh"), 64);
         let scene = whitted::Scene::load(&path).unwrap();
         let plan = gpu.plan(&scene, Default::default()).unwrap();
-        let (expected, cpu) = whitted::cpu::render(&scene).unwrap();
-        let (actual, g) = gpu.render(&scene).unwrap();
+        let Render {
+            image: expected,
+            stats: cpu,
+        } = whitted::cpu::render(&scene).unwrap();
+        let Render {
+            image: actual,
+            stats: g,
+        } = gpu.render(&scene).unwrap();
         let d = difference(&expected, &actual).unwrap();
         report("glass_mesh", &d);
         eprintln!("glass_mesh: {plan:?}");
@@ -151,8 +158,14 @@ fn a_tiny_budget_changes_nothing() {
         box_.render.samples = 9;
         scenes.push(("cornell", box_));
         for (name, s) in &scenes {
-            let (a, sa) = gpu.render(s).unwrap();
-            let (b, sb) = tiny.render(s).unwrap();
+            let Render {
+                image: a,
+                stats: sa,
+            } = gpu.render(s).unwrap();
+            let Render {
+                image: b,
+                stats: sb,
+            } = tiny.render(s).unwrap();
             let plan = tiny.plan(s, Default::default()).unwrap();
             eprintln!(
                 "{name}: {} rays; budget {} -> {}: {} -> {} dispatches",

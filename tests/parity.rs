@@ -9,6 +9,7 @@ mod common;
 use common::{
     assert_parity, assert_rays_agree, parity_verdict, render_both, report, scene, with_gpu,
 };
+use whitted::Render;
 use whitted::{Image, Scene, Shape};
 
 fn cornell(size: u32) -> Scene {
@@ -88,7 +89,7 @@ fn every_depth_and_an_empty_scene() {
         .unwrap();
         empty.render.width = 16;
         empty.render.height = 16;
-        let (image, stats) = gpu.render(&empty).unwrap();
+        let Render { image, stats } = gpu.render(&empty).unwrap();
         assert!(image.pixels.iter().all(|p| *p == [0.2, 0.4, 0.6]));
         assert_eq!(stats.rays, 256);
     });
@@ -111,8 +112,10 @@ fn negative_control_a_sphere_moved_by_five_percent_of_its_radius_fails() {
             }
         }
         assert_eq!(n, 1);
-        let (expected, _) = whitted::cpu::render(&reference).unwrap();
-        let (actual, _) = gpu.render(&moved).unwrap();
+        let Render {
+            image: expected, ..
+        } = whitted::cpu::render(&reference).unwrap();
+        let Render { image: actual, .. } = gpu.render(&moved).unwrap();
         let d = whitted::image::difference(&expected, &actual).unwrap();
         report("negative_control", &d);
         assert!(
@@ -168,8 +171,14 @@ fn tiles_and_sample_chunks_cover_the_image_exactly_once() {
         s.render.max_depth = 1;
         let plan = gpu.plan(&s, ShaderChoice::Specialised).unwrap();
         assert!(plan.tile_h < 23 && 23 % plan.tile_h != 0, "{plan:?}");
-        let (expected, cpu_stats) = whitted::cpu::render(&s).unwrap();
-        let (actual, gpu_stats) = gpu
+        let Render {
+            image: expected,
+            stats: cpu_stats,
+        } = whitted::cpu::render(&s).unwrap();
+        let Render {
+            image: actual,
+            stats: gpu_stats,
+        } = gpu
             .render_with(&s, ShaderChoice::Specialised, &|_, _| {})
             .unwrap();
         let d = whitted::image::difference(&expected, &actual).unwrap();
@@ -192,8 +201,14 @@ fn llvmpipe_loop_cap_does_not_darken_many_sample_renders() {
         let mut s = cornell(16);
         s.render.samples = 2048;
         s.render.max_depth = 1;
-        let (expected, cpu_stats) = whitted::cpu::render(&s).unwrap();
-        let (actual, gpu_stats) = gpu.render(&s).unwrap();
+        let Render {
+            image: expected,
+            stats: cpu_stats,
+        } = whitted::cpu::render(&s).unwrap();
+        let Render {
+            image: actual,
+            stats: gpu_stats,
+        } = gpu.render(&s).unwrap();
         let d = whitted::image::difference(&expected, &actual).unwrap();
         report("loop_cap_2048spp", &d);
         assert!(d.max_abs < 1e-3, "{d:?}");
@@ -219,7 +234,7 @@ fn assert_resumed(gpu: &whitted::GpuRenderer, name: &str, s: &Scene) {
     let plan = gpu.plan(s, Default::default()).unwrap();
     let tiles =
         s.render.width.div_ceil(plan.tile_w) as u64 * s.render.height.div_ceil(plan.tile_h) as u64;
-    let (_, stats) = gpu.render(s).unwrap();
+    let Render { stats, .. } = gpu.render(s).unwrap();
     eprintln!("{name}: {tiles} tiles, {} dispatches", stats.dispatches);
     assert!(
         stats.dispatches > tiles,
@@ -267,14 +282,20 @@ fn every_shader_variant_matches_the_reference() {
             ("fresnel", scene("parity/fresnel.toml")),
             ("glass_in_out", scene("parity/glass_in_out.toml")),
         ] {
-            let (expected, cpu_stats) = whitted::cpu::render(&s).unwrap();
+            let Render {
+                image: expected,
+                stats: cpu_stats,
+            } = whitted::cpu::render(&s).unwrap();
             let mut images = Vec::new();
             for choice in [
                 ShaderChoice::Generic,
                 ShaderChoice::Specialised,
                 ShaderChoice::Baked,
             ] {
-                let (actual, stats) = gpu.render_with(&s, choice, &|_, _| {}).unwrap();
+                let Render {
+                    image: actual,
+                    stats,
+                } = gpu.render_with(&s, choice, &|_, _| {}).unwrap();
                 images.push((choice, actual.clone(), stats.rays));
                 let d = whitted::image::difference(&expected, &actual).unwrap();
                 report(&format!("{name} {choice:?}"), &d);
@@ -295,7 +316,7 @@ fn every_shader_variant_matches_the_reference() {
             // Negative control: the comparison sees a light 0.1% brighter.
             let mut brighter = s.clone();
             brighter.lights[0].intensity *= 1.001;
-            let (other, _) = gpu
+            let Render { image: other, .. } = gpu
                 .render_with(&brighter, ShaderChoice::Baked, &|_, _| {})
                 .unwrap();
             assert!(differing(first, &other) > 0, "{name}: a brighter light");
@@ -318,15 +339,15 @@ fn differing(a: &Image, b: &Image) -> usize {
 fn min_weight_cuts_the_same_rays_on_both_backends() {
     with_gpu("min_weight", |gpu| {
         let mut s = scene("parity/fresnel.toml");
-        let (_, all) = whitted::cpu::render(&s).unwrap();
+        let Render { stats: all, .. } = whitted::cpu::render(&s).unwrap();
         s.render.min_weight = 1.0 / 255.0;
         assert_parity(gpu, "min_weight_1_255", &s);
-        let (_, cpu) = whitted::cpu::render(&s).unwrap();
+        let Render { stats: cpu, .. } = whitted::cpu::render(&s).unwrap();
         // It cut rays (a third of them here), and not all secondary rays.
         assert!(cpu.rays * 10 < all.rays * 9, "{} of {}", cpu.rays, all.rays);
         let mut flat = s.clone();
         flat.render.max_depth = 0;
-        assert!(cpu.rays > whitted::cpu::render(&flat).unwrap().1.rays);
+        assert!(cpu.rays > whitted::cpu::render(&flat).unwrap().stats.rays);
 
         // Mirrors with a tint of 0.5 (the single-slot stack of shaders without fresnel): at
         // 0.1 the fourth reflection (weight 0.0625) is cut, the third (0.125) traced.
@@ -334,10 +355,10 @@ fn min_weight_cuts_the_same_rays_on_both_backends() {
         for mat in &mut m.materials {
             mat.tint = glam::DVec3::splat(0.5);
         }
-        let (_, uncut) = whitted::cpu::render(&m).unwrap();
+        let Render { stats: uncut, .. } = whitted::cpu::render(&m).unwrap();
         m.render.min_weight = 0.1;
         assert_parity(gpu, "min_weight_mirrors", &m);
-        let (_, cpu_m) = whitted::cpu::render(&m).unwrap();
+        let Render { stats: cpu_m, .. } = whitted::cpu::render(&m).unwrap();
         assert!(cpu_m.rays < uncut.rays, "{} of {}", cpu_m.rays, uncut.rays);
         // Above every weight (tints are at most 1): no secondary ray, as at depth 0.
         s.render.min_weight = 1.5;
@@ -352,8 +373,11 @@ fn min_weight_cuts_the_same_rays_on_both_backends() {
             ),
             ("gpu", gpu.render(&s).unwrap(), gpu.render(&flat).unwrap()),
         ] {
-            assert_eq!(a.1.rays, b.1.rays, "{name}");
-            assert!(a.0.pixels == b.0.pixels, "{name}: not the depth-0 image");
+            assert_eq!(a.stats.rays, b.stats.rays, "{name}");
+            assert!(
+                a.image.pixels == b.image.pixels,
+                "{name}: not the depth-0 image"
+            );
         }
     });
 }

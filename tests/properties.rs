@@ -4,6 +4,7 @@
 
 use glam::DVec3;
 use proptest::prelude::*;
+use whitted::Render;
 use whitted::{Light, Material, MaterialKind, Scene, Shape};
 
 const EXAMPLES: [&str; 2] = [
@@ -124,7 +125,7 @@ proptest! {
         s.render.samples = samples;
         s.render.max_depth = max_depth;
         prop_assert!(s.validate().is_ok());
-        let (img, _) = whitted::cpu::render(&s).unwrap();
+        let Render { image: img, .. } = whitted::cpu::render(&s).unwrap();
         prop_assert!(img.pixels.iter().flatten().all(|v| !v.is_nan()), "NaN in {s:?}");
     }
 }

@@ -9,7 +9,7 @@ use glam::DVec3;
 use super::{Options, timed};
 use crate::gpu::{GpuRenderer, ShaderChoice};
 use crate::scene::Shape;
-use crate::{Result, Scene, cpu};
+use crate::{Backend, Result, Scene};
 
 /// One mesh scene of the scaling or meshes run.
 #[derive(Clone, Debug, PartialEq)]
@@ -105,10 +105,8 @@ fn measure_mesh(gpu: &GpuRenderer, name: &str, s: &Scene, options: &Options) -> 
     let bytes = std::mem::size_of_val(packed.triangles.as_slice())
         + std::mem::size_of_val(packed.wide.as_slice())
         + refs;
-    let g = timed(options.runs, || {
-        gpu.render_with(s, ShaderChoice::Auto, &|_, _| {})
-    })?;
-    let c = timed(options.runs.min(3), || cpu::render(s))?;
+    let g = timed(options.runs, Backend::Gpu(gpu, ShaderChoice::Auto), s)?;
+    let c = timed(options.runs.min(3), Backend::Cpu, s)?;
     let d = crate::image::difference(&c.image, &g.image)?;
     Ok(ScaleRow {
         name: name.to_string(),

@@ -8,7 +8,7 @@ use glam::DVec3;
 use crate::gpu::{GpuRenderer, ShaderChoice};
 use crate::metrics::error_report;
 use crate::scene::{RayOffset, SphereFormula};
-use crate::{Image, RenderStats, Result, Scene, cpu};
+use crate::{Backend, Image, Render, RenderStats, Result, Scene, cpu};
 
 mod export;
 mod meshes;
@@ -88,13 +88,14 @@ struct Timed {
 /// Times renders: the warm-up and the median, each without the scene's preparation (BVH build
 /// and packing, which the scaling run reports on its own), so that they are tracing times plus,
 /// for the warm-up, any shader compilation.
-fn timed(runs: usize, mut render: impl FnMut() -> Result<(Image, RenderStats)>) -> Result<Timed> {
+fn timed(runs: usize, backend: Backend, scene: &Scene) -> Result<Timed> {
+    let render = || backend.render(scene, &|_, _| {});
     let ms = |s: &RenderStats| s.elapsed.saturating_sub(s.build).as_secs_f64() * 1e3;
-    let (image, stats) = render()?;
+    let Render { image, stats } = render()?;
     let first_ms = ms(&stats);
     let mut times = Vec::new();
     for _ in 0..runs {
-        let (_, s) = render()?;
+        let Render { stats: s, .. } = render()?;
         times.push(ms(&s));
     }
     times.sort_by(f64::total_cmp);
@@ -112,12 +113,6 @@ fn timed(runs: usize, mut render: impl FnMut() -> Result<(Image, RenderStats)>) 
         nodes: stats.nodes,
         prims: stats.prims,
     })
-}
-
-/// `scene` moved by `by` along every axis, camera and lights included
-/// ([`Scene::translated`]).
-pub fn translated(scene: &Scene, by: f64) -> Scene {
-    scene.translated(DVec3::splat(by))
 }
 
 /// Measures every configuration of every scene, calling `log` with a line as each finishes.
@@ -169,14 +164,12 @@ struct Families<'a> {
 impl Families<'_> {
     /// Times `s` on the GPU with the shader variant `choice`.
     fn gpu(&self, s: &Scene, choice: ShaderChoice) -> Result<Timed> {
-        timed(self.options.runs, || {
-            self.gpu.render_with(s, choice, &|_, _| {})
-        })
+        timed(self.options.runs, Backend::Gpu(self.gpu, choice), s)
     }
 
     /// Times `s` on the CPU reference.
     fn cpu(&self, s: &Scene) -> Result<Timed> {
-        timed(self.options.runs, || cpu::render(s))
+        timed(self.options.runs, Backend::Cpu, s)
     }
 
     /// Measures `t` against `reference`, logs the row and keeps it.
@@ -212,7 +205,9 @@ impl Families<'_> {
     fn samples(&mut self) -> Result<Option<Image>> {
         let mut reference = self.base.clone();
         reference.render.samples = self.options.reference_samples;
-        let (converged, _) = cpu::render(&reference)?;
+        let Render {
+            image: converged, ..
+        } = cpu::render(&reference)?;
         let mut cpu_at_16 = None;
         for n in [1, 4, 16, 64] {
             let mut s = self.base.clone();
@@ -232,7 +227,7 @@ impl Families<'_> {
     fn depths(&mut self) -> Result<()> {
         let mut deep = self.base.clone();
         deep.render.max_depth = 64;
-        let (deepest, _) = cpu::render(&deep)?;
+        let Render { image: deepest, .. } = cpu::render(&deep)?;
         for d in [1, 2, 3, 5, 8] {
             let mut s = self.base.clone();
             s.render.max_depth = d;
@@ -253,7 +248,7 @@ impl Families<'_> {
             crate::MaterialKind::Refractive { fresnel: true, .. } => true,
             _ => m.tint.abs().max_element() < 1.0,
         });
-        let (uncut, _) = cpu::render(&full)?;
+        let Render { image: uncut, .. } = cpu::render(&full)?;
         let weights: &[(&str, f64)] = if cuttable {
             &[
                 ("0", 0.0),
@@ -278,7 +273,7 @@ impl Families<'_> {
 
     /// f32 on the GPU against the f64 reference at the same settings.
     fn precision(&mut self) -> Result<()> {
-        let (exact, _) = cpu::render(&self.base)?;
+        let Render { image: exact, .. } = cpu::render(&self.base)?;
         let g = self.gpu(&self.base, ShaderChoice::Auto)?;
         self.push("gpu", "precision", "f32 gpu".into(), &g, &exact)
     }
@@ -316,9 +311,9 @@ impl Families<'_> {
             }),
             ("world f32", |s| s.render.numerics.camera_relative = false),
         ];
-        let moved = translated(&self.base, 1e5);
+        let moved = self.base.translated(DVec3::splat(1e5));
         for (tag, s) in [("", self.base.clone()), (" +1e5", moved)] {
-            let (exact, _) = cpu::render(&s)?;
+            let Render { image: exact, .. } = cpu::render(&s)?;
             for (label, apply) in variants {
                 let mut v = s.clone();
                 apply(&mut v);

@@ -8,9 +8,10 @@ use anyhow::Result;
 use clap::Args;
 
 use super::{Overrides, Progress, ShaderArgs, load, parse_finite, timing};
+use whitted::Render;
 use whitted::metrics::ErrorReport;
 use whitted::scene::Work;
-use whitted::{RenderStats, cpu};
+use whitted::{Backend, RenderStats};
 
 #[derive(Args)]
 pub(crate) struct CompareArgs {
@@ -64,12 +65,15 @@ pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
     let scene = load(&args.scene, &args.overrides, Work::Compare)?;
     let gpu = super::open_gpu()?;
     let bar = Progress::new();
-    let (gpu_image, gpu_stats) =
-        gpu.render_with(&scene, args.shader.choice(), &|done, total| {
-            bar.set(done, total)
-        })?;
-    let (cpu_image, cpu_stats) =
-        cpu::render_with_progress(&scene, &|done, total| bar.set(done, total))?;
+    let progress = |done, total| bar.set(done, total);
+    let Render {
+        image: gpu_image,
+        stats: gpu_stats,
+    } = Backend::Gpu(&gpu, args.shader.choice()).render(&scene, &progress)?;
+    let Render {
+        image: cpu_image,
+        stats: cpu_stats,
+    } = Backend::Cpu.render(&scene, &progress)?;
     drop(bar);
     let rep = whitted::metrics::error_report(&cpu_image, &gpu_image)?;
     let stats = [cpu_stats, gpu_stats];

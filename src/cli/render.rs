@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use clap::{Args, ValueEnum};
 
 use super::{Overrides, Progress, ShaderArgs, load, timing};
-use whitted::cpu;
+use whitted::Render;
 use whitted::scene::Work;
 
 #[derive(Args)]
@@ -49,24 +49,22 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
     };
     let scene = load(&args.scene, &args.overrides, work)?;
     let r = &scene.render;
-    let (image, stats, backend) = match args.backend {
-        Backend::Cpu => {
-            let bar = Progress::new();
-            let (image, stats) =
-                cpu::render_with_progress(&scene, &|done, total| bar.set(done, total))
-                    .context("CPU render failed")?;
-            (image, stats, "cpu".to_string())
-        }
-        Backend::Gpu => {
-            let gpu = super::open_gpu()?;
-            let bar = Progress::new();
-            let (image, stats) =
-                gpu.render_with(&scene, args.shader.choice(), &|done, total| {
-                    bar.set(done, total)
-                })?;
-            (image, stats, format!("gpu [{}]", gpu.adapter_summary()))
-        }
+    let gpu = match args.backend {
+        Backend::Gpu => Some(super::open_gpu()?),
+        Backend::Cpu => None,
     };
+    let backend = match &gpu {
+        Some(gpu) => whitted::Backend::Gpu(gpu, args.shader.choice()),
+        None => whitted::Backend::Cpu,
+    };
+    let bar = Progress::new();
+    let rendered = backend.render(&scene, &|done, total| bar.set(done, total));
+    let Render { image, stats } = match backend {
+        whitted::Backend::Cpu => rendered.context("CPU render failed")?,
+        whitted::Backend::Gpu(..) => rendered?,
+    };
+    drop(bar);
+    let backend = backend.describe();
     image.save_to(output)?;
     say!(
         "{backend} {}x{} {} spp depth {}: {}{} -> {}",

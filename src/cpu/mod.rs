@@ -12,7 +12,7 @@ use rayon::prelude::*;
 pub use intersect::Ray;
 
 use crate::scene::{CameraBasis, MaterialKind, RayOffset, Scene, SphereFormula};
-use crate::{Image, RenderStats, Result, sample};
+use crate::{Image, Render, RenderStats, Result, sample};
 
 /// The closest hit of a ray: where, the normal there, how far, and which object.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -55,19 +55,16 @@ pub fn near_camera(scene: &Scene) -> std::borrow::Cow<'_, Scene> {
 /// let mut scene = whitted::Scene::builtin("cornell").unwrap();
 /// scene.render.width = 16;
 /// scene.render.height = 16;
-/// let (image, _) = whitted::cpu::render(&scene).unwrap();
+/// let image = whitted::cpu::render(&scene).unwrap().image;
 /// assert_eq!(image.non_finite_count(), 0);
 /// ```
-pub fn render(scene: &Scene) -> Result<(Image, RenderStats)> {
+pub fn render(scene: &Scene) -> Result<Render> {
     render_with_progress(scene, &|_, _| {})
 }
 
 /// Like [`render`], calling `progress(done, total)` as rows finish (from any thread), in camera
 /// samples (pixels times samples per pixel).
-pub fn render_with_progress(
-    scene: &Scene,
-    progress: &(dyn Fn(u64, u64) + Sync),
-) -> Result<(Image, RenderStats)> {
+pub fn render_with_progress(scene: &Scene, progress: &(dyn Fn(u64, u64) + Sync)) -> Result<Render> {
     scene.validate()?;
     let start = Instant::now();
     let scene = near_camera(scene);
@@ -118,7 +115,7 @@ pub fn render_with_progress(
         nodes: 0,
         prims: 0,
     };
-    Ok((image, stats))
+    Ok(Render { image, stats })
 }
 
 /// The reference's view of one scene: the scene plus its camera frame.

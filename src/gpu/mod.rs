@@ -28,7 +28,7 @@ use std::time::Instant;
 
 use wgpu::util::DeviceExt;
 
-use crate::{Error, Image, RenderStats, Result, Scene};
+use crate::{Error, Render, RenderStats, Result, Scene};
 use device::Output;
 use layout::Packed;
 pub use plan::{MAX_RECORD_BYTES, Plan, WORK_PER_DISPATCH, WORKGROUP, tile_size};
@@ -82,7 +82,7 @@ impl Fault {
 /// let gpu = whitted::gpu::GpuRenderer::new()?;
 /// println!("{}", gpu.adapter_summary());
 /// let scene = whitted::Scene::builtin("cornell")?;
-/// let (image, stats) = gpu.render(&scene)?;
+/// let whitted::Render { image, stats } = gpu.render(&scene)?;
 /// image.save("cornell.png")?;
 /// println!("{:.2} Mrays/s", stats.mrays_per_s());
 /// # Ok::<(), whitted::Error>(())
@@ -190,7 +190,7 @@ impl GpuRenderer {
     }
 
     /// Renders `scene` on the GPU.
-    pub fn render(&self, scene: &Scene) -> Result<(Image, RenderStats)> {
+    pub fn render(&self, scene: &Scene) -> Result<Render> {
         self.render_with_progress(scene, &|_, _| {})
     }
 
@@ -200,7 +200,7 @@ impl GpuRenderer {
         &self,
         scene: &Scene,
         progress: &(dyn Fn(u64, u64) + Sync),
-    ) -> Result<(Image, RenderStats)> {
+    ) -> Result<Render> {
         self.render_with(scene, ShaderChoice::Auto, progress)
     }
 
@@ -211,7 +211,7 @@ impl GpuRenderer {
         scene: &Scene,
         choice: ShaderChoice,
         progress: &(dyn Fn(u64, u64) + Sync),
-    ) -> Result<(Image, RenderStats)> {
+    ) -> Result<Render> {
         let start = Instant::now();
         // The ray tree is judged before the scene is packed: a refused render of a large mesh
         // then costs no packing (2.4 s for 1e6 triangles). pack validates again, in O(objects).
@@ -224,9 +224,9 @@ impl GpuRenderer {
         let pipeline = self.trace_pipeline(&key, &packed)?;
         let setup = setup_start.elapsed();
         let run = self.dispatch_tiles(&pipeline, &packed, &key, progress)?;
-        Ok((
-            run.image,
-            RenderStats {
+        Ok(Render {
+            image: run.image,
+            stats: RenderStats {
                 rays: run.counts.rays,
                 elapsed: start.elapsed(),
                 setup: setup + run.setup,
@@ -236,7 +236,7 @@ impl GpuRenderer {
                 nodes: run.counts.nodes,
                 prims: run.counts.prims,
             },
-        ))
+        })
     }
 
     /// How renders of `scene` are cut into dispatches on this adapter.

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use whitted::image::{Difference, difference, difference_image};
+use whitted::{Backend, Render};
 use whitted::{GpuRenderer, Image, Scene};
 
 /// Share of pixels that must be within 1/255 of the CPU reference on every channel. Set on
@@ -128,8 +129,15 @@ pub fn write_failure_images(name: &str, expected: &Image, actual: &Image) -> Vec
 /// Renders `scene` on both backends and compares the GPU image with the reference; also the
 /// rays each traced (CPU, GPU).
 pub fn render_both(gpu: &GpuRenderer, scene: &Scene) -> (Image, Image, Difference, (u64, u64)) {
-    let (expected, cpu) = whitted::cpu::render(scene).expect("CPU render");
-    let (actual, g) = gpu.render(scene).expect("GPU render");
+    let both = |backend: Backend| backend.render(scene, &|_, _| {});
+    let Render {
+        image: expected,
+        stats: cpu,
+    } = both(Backend::Cpu).expect("CPU render");
+    let Render {
+        image: actual,
+        stats: g,
+    } = both(Backend::Gpu(gpu, Default::default())).expect("GPU render");
     let d = difference(&expected, &actual).expect("same size");
     (expected, actual, d, (cpu.rays, g.rays))
 }
