@@ -46,12 +46,14 @@
 /// not add glam and match its version.
 pub use glam;
 
+#[cfg(feature = "gpu")]
 pub mod bench;
 pub mod bvh;
 pub mod cpu;
 mod font;
 #[doc(hidden)] // for the binary and the tests, not part of the library's API
 pub mod fsio;
+#[cfg(feature = "gpu")]
 pub mod gpu;
 pub mod image;
 pub mod memory;
@@ -59,6 +61,7 @@ pub mod mesh;
 pub mod metrics;
 #[doc(hidden)] // the binary's allocator
 pub mod oom;
+#[cfg(feature = "gpu")]
 mod plot;
 pub mod raytree;
 mod render;
@@ -67,6 +70,7 @@ mod report;
 pub mod sample;
 pub mod scene;
 
+#[cfg(feature = "gpu")]
 pub use crate::gpu::GpuRenderer;
 pub use crate::render::{Backend, Render, RenderStats};
 

@@ -1,5 +1,6 @@
 //! One result type for both backends, [`Render`], and one way to call either, [`Backend`].
 
+#[cfg(feature = "gpu")]
 use crate::gpu::{GpuRenderer, ShaderChoice};
 use std::time::Duration;
 
@@ -31,7 +32,12 @@ pub enum Backend<'a> {
     /// The f64 reference on all cores ([`crate::cpu::render`]).
     Cpu,
     /// A GPU, with a choice of shader variant ([`GpuRenderer::render_with`]).
+    #[cfg(feature = "gpu")]
     Gpu(&'a GpuRenderer, ShaderChoice),
+    /// Never made: holds the lifetime when the crate is built without its GPU backend.
+    #[cfg(not(feature = "gpu"))]
+    #[doc(hidden)]
+    NoGpu(std::convert::Infallible, std::marker::PhantomData<&'a ()>),
 }
 
 impl Backend<'_> {
@@ -39,7 +45,10 @@ impl Backend<'_> {
     pub fn render(&self, scene: &Scene, progress: &(dyn Fn(u64, u64) + Sync)) -> Result<Render> {
         match self {
             Backend::Cpu => crate::cpu::render_with_progress(scene, progress),
+            #[cfg(feature = "gpu")]
             Backend::Gpu(gpu, choice) => gpu.render_with(scene, *choice, progress),
+            #[cfg(not(feature = "gpu"))]
+            Backend::NoGpu(never, _) => match *never {},
         }
     }
 
@@ -47,7 +56,10 @@ impl Backend<'_> {
     pub fn describe(&self) -> String {
         match self {
             Backend::Cpu => "cpu".to_string(),
+            #[cfg(feature = "gpu")]
             Backend::Gpu(gpu, _) => format!("gpu [{}]", gpu.adapter_summary()),
+            #[cfg(not(feature = "gpu"))]
+            Backend::NoGpu(never, _) => match *never {},
         }
     }
 }

@@ -2,9 +2,11 @@
 //! API: the heat map of an error and the compare sheet, and the bench's rows as a text table,
 //! as CSV and as the error-against-time plot.
 
+#[cfg(feature = "gpu")]
 pub(crate) mod bench;
 mod heat;
 mod sheet;
+#[cfg(feature = "gpu")]
 mod table;
 
 pub use heat::difference_image;

@@ -3,7 +3,6 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use whitted::Render;
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {
@@ -17,7 +16,7 @@ fuzz_target!(|data: &[u8]| {
         scene.render.samples = scene.render.samples.min(2);
         scene.render.max_depth = scene.render.max_depth.min(3);
         if scene.objects.len() <= 64 {
-            let Render { image: img, .. } = whitted::cpu::render(&scene).expect("a loaded scene renders");
+            let img = whitted::cpu::render(&scene).expect("a loaded scene renders").image;
             let nan = img.pixels.iter().flatten().any(|v| v.is_nan());
             assert!(!nan, "NaN in a render of:\n{text}");
         }
