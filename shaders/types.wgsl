@@ -1,8 +1,8 @@
 // Shared structs and constants. The structs the host shares (Params, PixelOut, Sphere, Plane,
 // Triangle, Material, WideNode, Light) are declared once, in src/gpu/layout/structs.rs, and
 // composed in at the marker below; naga's layout of them is checked against the Rust one
-// (layout::check_module, tests/layout.rs), as are the constants WIDE_LEAF, REF_SPHERE
-// and KIND_*.
+// (layout::check_module, tests/layout.rs). The constants WIDE_LEAF, REF_SPHERE, KIND_* and
+// RESUME_* are composed there too, from the Rust values.
 
 //#insert structs
 

@@ -5,11 +5,12 @@
 //!
 //! - [`Scene`]: the neutral model (objects, lights, materials, camera, render settings), loaded
 //!   from the TOML scene format (README.md, "Scene format") or built in code.
-//! - [`GpuRenderer`]: the product. It packs the scene into storage buffers ([`gpu::layout`]),
-//!   composes a compute shader that holds only what the scene uses ([`gpu::shader`], from the
-//!   files of `shaders/`), and evaluates every pixel's ray tree iteratively with an explicit
-//!   bounce stack, in f32, in tiles of dispatches that no driver loop limit can cut short
-//!   ([`gpu::budget`]).
+//! - `GpuRenderer` (feature `gpu`, on by default): the product. It packs the scene into
+//!   storage buffers (`src/gpu/layout/`), composes a compute shader that holds only what the
+//!   scene uses (`src/gpu/shader/`, from the files of `shaders/`), and evaluates every pixel's
+//!   ray tree iteratively with an explicit bounce stack, in f32, in tiles of dispatches that no
+//!   driver loop limit can cut short (`src/gpu/budget.rs`).
+//! - [`Backend`] and [`Render`]: either backend called the same way, and what a render gives.
 //! - [`cpu::render`]: the reference renderer, a recursive `trace` in f64 on all cores, which
 //!   the GPU's images are measured against ([`image::difference`]).
 //! - [`raytree`] and [`memory`]: what a render may cost, checked before it starts.
@@ -142,6 +143,10 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// An environment variable of the library's (WHITTED_MAX_RAYS, WHITTED_MAX_MEMORY,
+    /// WHITTED_FAULT) holds what it cannot read; the message names it and what it expects.
+    #[error("{0}")]
+    Environment(String),
     /// No GPU adapter could be found (the message says how to install one).
     #[error("{0}")]
     NoAdapter(String),

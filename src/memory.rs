@@ -14,13 +14,13 @@ pub const MESH_BYTES_PER_BYTE: u64 = 8;
 pub fn available() -> Result<Option<u64>> {
     if let Some(raw) = std::env::var_os("WHITTED_MAX_MEMORY") {
         let Some(v) = raw.to_str() else {
-            return Err(Error::Invalid(format!(
+            return Err(Error::Environment(format!(
                 "WHITTED_MAX_MEMORY={}: not UTF-8; expected bytes, or a number with K, M or G",
                 crate::escape(&raw.to_string_lossy(), 40)
             )));
         };
         let bad = || {
-            Error::Invalid(format!(
+            Error::Environment(format!(
                 "WHITTED_MAX_MEMORY={}: expected bytes, or a number with K, M or G",
                 crate::escape(v, 40)
             ))

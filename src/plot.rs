@@ -22,7 +22,7 @@ use crate::image::{Format, Image};
 use crate::{Error, Result};
 use place::{Obstacles, Px, Rect};
 
-static FONT: &[u8] = include_bytes!("../src/plot/font/DejaVuSans-Latin1.ttf");
+static FONT: &[u8] = include_bytes!("plot/font/DejaVuSans-Latin1.ttf");
 /// The name the font is registered under, which the SVG writes as its font-family.
 const FAMILY: &str = "DejaVu Sans, sans-serif";
 

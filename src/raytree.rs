@@ -39,7 +39,7 @@ pub fn max_rays() -> Result<Option<u64>> {
         return Ok(Some(DEFAULT_MAX_RAYS));
     };
     let bad = || {
-        Error::Invalid(format!(
+        Error::Environment(format!(
             "WHITTED_MAX_RAYS={}: expected a count of rays such as 5e11, or 0 for no limit",
             crate::escape(&raw.to_string_lossy(), 40)
         ))

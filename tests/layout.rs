@@ -114,9 +114,22 @@ fn the_layout_check_notices_a_drift() {
             "{e}"
         );
     }
-    // A member dropped from the copy changes the size.
+    // A member dropped from the copy: the count differs (the size need not: PixelOut stays 48
+    // bytes at its 16-byte alignment).
     let short = src.replacen("    _pad1: u32,\n}", "}", 1);
-    assert!(layout::check_module(&parse(&short)).is_err());
+    let e = layout::check_module(&parse(&short)).expect_err("a shorter copy passes");
+    assert!(
+        e.contains("10 members in 48 bytes, the shader 9 in 48"),
+        "{e}"
+    );
+    // A member retyped in the copy, names and order kept: only naga's alignment rules move
+    // it (a vec2 aligns to 8 bytes, so it lands at 16 where Rust has the f32 at 12).
+    let retyped = src.replacen("    tan_half_fov: f32,", "    tan_half_fov: vec2<f32>,", 1);
+    let e = layout::check_module(&parse(&retyped)).expect_err("a retyped copy passes");
+    assert!(
+        e.starts_with("struct Params: Rust has `tan_half_fov` at byte 12, the shader `tan_half_fov` at byte 16"),
+        "{e}"
+    );
 }
 
 /// The 32-bit words of an expression of literals (a struct, vector or scalar, f32s as

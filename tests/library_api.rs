@@ -90,8 +90,8 @@ fn a_scene_built_in_code_renders_like_its_toml_file() {
     assert!(distinct.len() > 100, "{} distinct colours", distinct.len());
 }
 
-/// The negative controls: the comparison above sees a changed material, a changed mesh
-/// transform and a changed mesh material.
+/// The negative controls: the comparison above sees a changed wall colour, a changed mesh
+/// scale and translation, and a changed glass ior.
 #[test]
 fn a_changed_material_or_transform_gives_a_different_image() {
     let (_, image) = cornell_in_code().unwrap();

@@ -326,9 +326,10 @@ mod tests {
         u >= 0.0 && w >= 0.0 && u + w <= 1.0 && e2.dot(q) / det > 0.0
     }
 
-    /// Rays from `origins` aimed exactly at points of the edges and at the vertices of a fan
-    /// of triangles around an off-grid centre (the fan covers its hexagon, so every such ray
-    /// must hit one): how many hit none of them under `hits`.
+    /// Rays aimed at the shared vertex of a fan of triangles around an off-grid centre and at
+    /// points of its spokes, the edges two triangles share (rounded in f64, so on or a rounding
+    /// error beside them; the fan covers its hexagon, so every such ray must hit one): how many
+    /// hit none of them under `hits`.
     fn leaks(hits: impl Fn(&[DVec3; 3], &Ray) -> bool) -> usize {
         let c = DVec3::new(0.1234567, -0.3141593, 0.2718282);
         let rim: Vec<DVec3> = (0..6)

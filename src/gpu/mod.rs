@@ -66,7 +66,7 @@ impl Fault {
             Some("device-lost") => Ok(Some(Fault::DeviceLost)),
             Some("unbounded-loops") => Ok(Some(Fault::UnboundedLoops { checked: true })),
             Some("unbounded-loops-unchecked") => Ok(Some(Fault::UnboundedLoops { checked: false })),
-            _ => Err(Error::Invalid(format!(
+            _ => Err(Error::Environment(format!(
                 "WHITTED_FAULT={}: expected device-lost, unbounded-loops or unbounded-loops-unchecked",
                 crate::escape(&v.to_string_lossy(), 60)
             ))),

@@ -8,8 +8,8 @@
 //! a second description or a build step). What the macro cannot know, the WGSL type's size
 //! and alignment rules, [`check_module`] checks against naga's own layout of the composed
 //! shader, so that a declaration that lays out differently from the Rust struct (a
-//! `vec3<f32>` before an `f32` that Rust packs tightly, a field moved in a copy of the WGSL)
-//! is an error, not a wrong image.
+//! `vec3<f32>` followed by another `vec3<f32>`, which WGSL aligns to 16 bytes and Rust packs
+//! at 12; a field moved or retyped in a copy of the WGSL) is an error, not a wrong image.
 
 use std::fmt::Write;
 

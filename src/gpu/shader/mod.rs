@@ -89,12 +89,12 @@ pub fn compose_trace(key: &ShaderKey, scene: Option<&Packed>) -> Result<Composed
         Insert {
             name: "structs",
             text: super::layout::wgsl(),
-            origin: "src/gpu/layout/structs.rs",
+            origin: "structs generated from src/gpu/layout/structs.rs",
         },
         Insert {
             name: "bindings",
             text: super::bindings::declarations(key),
-            origin: "src/gpu/bindings.rs",
+            origin: "bindings generated from src/gpu/bindings.rs",
         },
         Insert {
             name: "baked",
