@@ -2,6 +2,11 @@
 //! CPU-vs-GPU parity check with its thresholds and failure images.
 #![allow(dead_code)] // each test binary uses its own subset
 
+/// Running the real binary on hostile inputs: a bounded wait and the one-line failure contract.
+pub mod binary;
+/// The hard scenes: each backend's image, both against an expected one, a closed-form renderer.
+pub mod hard;
+
 use std::path::PathBuf;
 use std::sync::OnceLock;
 

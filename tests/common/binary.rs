@@ -1,0 +1,76 @@
+//! Helpers for the tests that run the real binary on hostile and unlucky inputs
+//! (tests/hostile.rs, tests/odd_values.rs, tests/memory.rs): a scratch folder, the command, a
+//! bounded wait, and the one-line failure contract.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+pub fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("whitted-hostile-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+pub fn whitted() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_whitted"))
+}
+
+/// A CPU render of `size` x `size` pixels into `out` (of the built-in box unless a scene is
+/// added).
+pub fn cpu_render(out: &Path, size: u32) -> Command {
+    let mut c = whitted();
+    c.args(["render", "--backend", "cpu", "-o"]).arg(out).args([
+        "--width",
+        &size.to_string(),
+        "--height",
+        &size.to_string(),
+    ]);
+    c
+}
+
+/// Runs `c` to its end within `seconds`, or kills it and fails the test: a render that
+/// blocks (on a planted FIFO) or runs long (an output refused only at the end) is a failure
+/// here, not a test that hangs.
+pub fn within(c: &mut Command, seconds: u64) -> Output {
+    let mut child = c
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > Duration::from_secs(seconds) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("still running after {seconds} s: {c:?}");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.wait_with_output().unwrap()
+}
+
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The failure contract: status 1, one line on stderr holding every one of `words`, no panic.
+pub fn fails_with(o: &Output, words: &[&str]) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "status of {err:?}");
+    assert_eq!(err.lines().count(), 1, "one line: {err:?}");
+    assert!(!err.contains("panicked"), "{err}");
+    for w in words {
+        assert!(err.contains(w), "{w:?} in {err:?}");
+    }
+}
+
+pub fn temporaries(d: &Path) -> Vec<String> {
+    std::fs::read_dir(d)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".tmp"))
+        .collect()
+}

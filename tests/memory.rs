@@ -1,0 +1,175 @@
+//! Memory, run through the real binary on the CPU backend (README, "Memory"): a scene too big
+//! to parse is refused before it is read, each estimate bounds the peak it is made for, and an
+//! allocation that fails anyway is one line.
+
+mod common;
+
+use common::binary::{cpu_render, dir, fails_with, stderr, temporaries, whitted, within};
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// Runs `c` (a render or compare) to its end and returns its output with the peak resident
+/// memory it reports (`peak 23.4 MB` on its summary line, `peak memory` in compare's table:
+/// VmHWM of its own /proc status). wait4's figure would not do: a child spawned by vfork
+/// inherits the high-water mark of this test process, which holds the other tests' data.
+fn with_peak(c: &mut Command) -> (Output, u64) {
+    let o = within(c, 120);
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    let peak = ["peak ", "peak memory"]
+        .iter()
+        .find_map(|k| {
+            let i = text.find(k)? + k.len();
+            let rest = text[i..].trim_start();
+            rest.split_whitespace().next()?.parse::<f64>().ok()
+        })
+        .map_or(0, |mb| (mb * 1e6) as u64);
+    (o, peak)
+}
+
+/// A scene of `n` small spheres (about 90 bytes of text each).
+fn many_spheres(path: &Path, n: usize) {
+    let mut s = String::from(
+        "[camera]\nposition = [0, 0, 50]\nlook_at = [0, 0, 0]\n[materials.w]\ntype = \"diffuse\"\n\
+         [[lights]]\nposition = [0, 10, 10]\n",
+    );
+    for i in 0..n {
+        s.push_str(&format!(
+            "[[objects]]\ntype = \"sphere\"\ncenter = [{:.3}, {:.3}, {:.3}]\nradius = 0.1\nmaterial = \"w\"\n",
+            (i % 100) as f64 * 0.3 - 15.0,
+            (i / 100 % 100) as f64 * 0.3 - 15.0,
+            -((i / 10000) as f64) * 0.3
+        ));
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+#[test]
+fn a_scene_too_big_to_parse_is_refused_before_it_is_read() {
+    // 100k spheres, 9 MB of text: parsing takes about 340 MB. Under a limit of 300M it used
+    // to be parsed anyway (the estimate came after, at 200 B an object).
+    let d = dir("parse-memory");
+    let scene = d.join("many.toml");
+    many_spheres(&scene, 100_000);
+    let bytes = std::fs::metadata(&scene).unwrap().len();
+    let (o, peak) = with_peak(
+        cpu_render(&d.join("out.png"), 8)
+            .arg(&scene)
+            .env("WHITTED_MAX_MEMORY", "300M"),
+    );
+    // The refusal comes from the check before the file is opened: its line, not the
+    // parser's, and no summary (no render).
+    fails_with(&o, &["many.toml", "reading this", "WHITTED_MAX_MEMORY"]);
+    assert_eq!(peak, 0);
+    // With room, it renders, within the estimate of parsing it.
+    let (o, peak) = with_peak(
+        cpu_render(&d.join("out.png"), 8)
+            .arg(&scene)
+            .env("WHITTED_MAX_MEMORY", "4G"),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let estimate = whitted::Scene::parse_memory_estimate(bytes);
+    eprintln!("{bytes} bytes of scene: peak {peak}, estimate {estimate}");
+    assert!(peak <= estimate, "peak {peak} > estimate {estimate}");
+    // A mesh file is refused before it is read in the same way (9 MB: about 72 MB to load).
+    let mut obj = String::new();
+    for i in 0..400_000 {
+        obj.push_str(&format!("v {} {} 0\n", i % 300, i / 300));
+    }
+    for i in 0..200_000 {
+        obj.push_str(&format!("f {} {} {}\n", i + 1, i + 2, i + 301));
+    }
+    std::fs::write(d.join("big.obj"), obj).unwrap();
+    let mesh_scene = d.join("mesh.toml");
+    std::fs::write(
+        &mesh_scene,
+        "[camera]\nposition = [0, 0, 500]\nlook_at = [0, 0, 0]\n[materials.w]\ntype = \"diffuse\"\n\
+         [[objects]]\ntype = \"mesh\"\nfile = \"big.obj\"\nmaterial = \"w\"\n",
+    )
+    .unwrap();
+    let (o, peak) = with_peak(
+        cpu_render(&d.join("out.png"), 8)
+            .arg(&mesh_scene)
+            .env("WHITTED_MAX_MEMORY", "40M"),
+    );
+    fails_with(
+        &o,
+        &[
+            "mesh.toml:",
+            "loading this",
+            "mesh file",
+            "WHITTED_MAX_MEMORY",
+        ],
+    );
+    assert_eq!(peak, 0);
+}
+
+#[test]
+fn the_memory_estimates_bound_the_peaks() {
+    use whitted::scene::Work;
+    let d = dir("image-memory");
+    let mut scene = whitted::Scene::builtin("cornell").unwrap();
+    scene.render.width = 1024;
+    scene.render.height = 1024;
+    let mut cases: Vec<(Vec<&str>, Work)> = vec![
+        (
+            vec!["render", "--backend", "cpu", "-o", "o.png"],
+            Work::Cpu { exr: false },
+        ),
+        (
+            vec!["render", "--backend", "cpu", "-o", "o.exr"],
+            Work::Cpu { exr: true },
+        ),
+    ];
+    if std::env::var("WHITTED_SKIP_GPU").as_deref() == Ok("1") {
+        eprintln!("the_memory_estimates_bound_the_peaks: GPU half skipped (WHITTED_SKIP_GPU=1)");
+    } else {
+        cases.push((vec!["render", "--backend", "gpu", "-o", "o.exr"], Work::Gpu));
+        cases.push((vec!["compare", "--diff", "d.png"], Work::Compare));
+    }
+    for (args, work) in cases {
+        let (o, peak) = with_peak(
+            whitted()
+                .args(&args)
+                .args(["--width", "1024", "--height", "1024"])
+                .current_dir(&d),
+        );
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        let estimate = scene.memory_estimate_for(work);
+        eprintln!("{args:?}: peak {peak}, estimate {estimate}");
+        // The GPU's fixed part was measured on lavapipe; another driver's is its own.
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        let cpu = matches!(work, Work::Cpu { .. });
+        if !cpu && !stdout.contains("llvmpipe") {
+            eprintln!("{args:?}: not lavapipe, the estimate not checked: {stdout}");
+            continue;
+        }
+        assert!(
+            peak <= estimate,
+            "{args:?}: peak {peak} > estimate {estimate}"
+        );
+    }
+}
+
+#[test]
+fn a_failed_allocation_is_one_line() {
+    // Under ulimit -v, beyond what the estimates see, an allocation fails: one line and
+    // status 1 (it used to abort with Rust's message, status 134), no temporary file left.
+    let d = dir("oom");
+    let scene = d.join("many.toml");
+    many_spheres(&scene, 100_000);
+    let o = within(
+        Command::new("sh")
+            .arg("-c")
+            .arg("ulimit -v 250000 && exec \"$0\" render --backend cpu --width 8 --height 8 -o \"$1\" \"$2\"")
+            .arg(env!("CARGO_BIN_EXE_whitted"))
+            .arg(d.join("out.png"))
+            .arg(&scene)
+            .env("WHITTED_MAX_MEMORY", "10G"),
+        60,
+    );
+    fails_with(
+        &o,
+        &["out of memory", "bytes failed", "no output was written"],
+    );
+    assert_eq!(temporaries(&d), Vec::<String>::new());
+}
