@@ -32,7 +32,7 @@ pub struct Options {
 
 impl Default for Options {
     /// 160x135: width - height odd, so that no pixel centre lies exactly on an edge of the
-    /// Cornell box where two walls tie (see tests/hard_cases.rs).
+    /// Cornell box where two walls tie (see cornell_128x113 in tests/common/hard.rs).
     fn default() -> Self {
         Options {
             width: 160,

@@ -165,7 +165,6 @@ pub mod analytic {
         out
     }
 
-    /// Asserts that at least 99.9% of the unambiguous pixels are within 1/255 of the closed form.
     /// Whether at most 0.1% of the unambiguous pixels are more than 1/255 off the closed form;
     /// (off, checked).
     pub fn matches(expected: &[Pixel], img: &Image) -> (bool, usize, usize) {
