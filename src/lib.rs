@@ -62,8 +62,6 @@ pub mod mesh;
 pub mod metrics;
 #[doc(hidden)] // the binary's allocator
 pub mod oom;
-#[cfg(feature = "gpu")]
-mod plot;
 pub mod raytree;
 mod render;
 mod report;

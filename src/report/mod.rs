@@ -5,6 +5,8 @@
 #[cfg(feature = "gpu")]
 pub(crate) mod bench;
 mod heat;
+#[cfg(feature = "gpu")]
+mod plot;
 mod sheet;
 #[cfg(feature = "gpu")]
 mod table;
