@@ -10,9 +10,9 @@ pub mod hard;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
+use whitted::gpu::ShaderChoice;
 use whitted::image::{Difference, difference, difference_image};
-use whitted::{Backend, Render};
-use whitted::{GpuRenderer, Image, Scene};
+use whitted::{Backend, GpuRenderer, Image, Render, Scene};
 
 /// Share of pixels that must be within 1/255 of the CPU reference on every channel. Set on
 /// llvmpipe (LLVM 15.0.6, 256 bits), Mesa 22.3.6, Vulkan, wgpu 30: the rest are the discrete
@@ -134,17 +134,17 @@ pub fn write_failure_images(name: &str, expected: &Image, actual: &Image) -> Vec
 /// Renders `scene` on both backends and compares the GPU image with the reference; also the
 /// rays each traced (CPU, GPU).
 pub fn render_both(gpu: &GpuRenderer, scene: &Scene) -> (Image, Image, Difference, (u64, u64)) {
+    let (cpu, g) = render_pair(gpu, scene, Default::default());
+    let d = difference(&cpu.image, &g.image).expect("same size");
+    (cpu.image, g.image, d, (cpu.stats.rays, g.stats.rays))
+}
+
+/// The CPU's and the GPU's renders of `scene`, the GPU with the shader variant `choice`.
+pub fn render_pair(gpu: &GpuRenderer, scene: &Scene, choice: ShaderChoice) -> (Render, Render) {
     let both = |backend: Backend| backend.render(scene, &|_, _| {});
-    let Render {
-        image: expected,
-        stats: cpu,
-    } = both(Backend::Cpu).expect("CPU render");
-    let Render {
-        image: actual,
-        stats: g,
-    } = both(Backend::Gpu(gpu, Default::default())).expect("GPU render");
-    let d = difference(&expected, &actual).expect("same size");
-    (expected, actual, d, (cpu.rays, g.rays))
+    let cpu = both(Backend::Cpu).expect("CPU render");
+    let g = both(Backend::Gpu(gpu, choice)).expect("GPU render");
+    (cpu, g)
 }
 
 /// Asserts GPU-vs-CPU parity on `scene`, images and ray counts, printing the figures; on
