@@ -118,16 +118,8 @@ fn a_fresnel_glass_mesh_matches_the_reference_in_image_and_ray_count() {
         let path = glass_mesh_scene(&tmp("glass_mesh"), 64);
         let scene = whitted::Scene::load(&path).unwrap();
         let plan = gpu.plan(&scene, Default::default()).unwrap();
-        let (
-            Render {
-                image: expected,
-                stats: cpu,
-            },
-            Render {
-                image: actual,
-                stats: g,
-            },
-        ) = common::render_pair(gpu, &scene, Default::default());
+        let (cpu, g) = common::render_pair(gpu, &scene, Default::default());
+        let (expected, cpu, actual, g) = (cpu.image, cpu.stats, g.image, g.stats);
         let d = difference(&expected, &actual).unwrap();
         report("glass_mesh", &d);
         eprintln!("glass_mesh: {plan:?}");

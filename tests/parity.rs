@@ -171,16 +171,8 @@ fn tiles_and_sample_chunks_cover_the_image_exactly_once() {
         s.render.max_depth = 1;
         let plan = gpu.plan(&s, ShaderChoice::Specialised).unwrap();
         assert!(plan.tile_h < 23 && 23 % plan.tile_h != 0, "{plan:?}");
-        let (
-            Render {
-                image: expected,
-                stats: cpu_stats,
-            },
-            Render {
-                image: actual,
-                stats: gpu_stats,
-            },
-        ) = common::render_pair(gpu, &s, ShaderChoice::Specialised);
+        let (cpu, g) = common::render_pair(gpu, &s, ShaderChoice::Specialised);
+        let (expected, cpu_stats, actual, gpu_stats) = (cpu.image, cpu.stats, g.image, g.stats);
         let d = whitted::image::difference(&expected, &actual).unwrap();
         report("tiles_300spp", &d);
         assert!(d.max_abs < 1e-3, "{d:?}");
@@ -201,16 +193,8 @@ fn llvmpipe_loop_cap_does_not_darken_many_sample_renders() {
         let mut s = cornell(16);
         s.render.samples = 2048;
         s.render.max_depth = 1;
-        let (
-            Render {
-                image: expected,
-                stats: cpu_stats,
-            },
-            Render {
-                image: actual,
-                stats: gpu_stats,
-            },
-        ) = common::render_pair(gpu, &s, Default::default());
+        let (cpu, g) = common::render_pair(gpu, &s, Default::default());
+        let (expected, cpu_stats, actual, gpu_stats) = (cpu.image, cpu.stats, g.image, g.stats);
         let d = whitted::image::difference(&expected, &actual).unwrap();
         report("loop_cap_2048spp", &d);
         assert!(d.max_abs < 1e-3, "{d:?}");
