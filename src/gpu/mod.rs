@@ -1,8 +1,8 @@
 //! The GPU host: [`GpuRenderer`], one device that renders any number of scenes. Its parts,
 //! one concern each: the device and its pipeline cache (`device.rs`), the data the shaders
-//! share with the host ([`layout`], [`bindings`]), the composed shader ([`shader`], [`bake`]),
-//! the pure dispatch planner ([`plan`], [`budget`]), running the dispatches and the
-//! accumulation of their results.
+//! share with the host (`layout/`, `bindings.rs`), the composed shader (`shader/`,
+//! `bake.rs`), the pure dispatch planner (`plan.rs`, `budget.rs`), running the dispatches
+//! (`dispatch.rs`) and the accumulation of their results (`accumulate.rs`).
 
 // The host's parts are public for the tests (layout, composition, planning), not part of the
 // library's API: they are hidden from its documentation.
@@ -267,7 +267,7 @@ impl GpuRenderer {
     /// llvmpipe, the CPU driver behind Mesa's lavapipe, stops every loop of a SIMD vector of
     /// invocations once all its loops together have run 65535 iterations
     /// (LP_MAX_TGSI_LOOP_ITERATIONS, one counter for every loop of a shader): the image simply
-    /// comes out darker. The loop budget ([`budget`]) keeps every vector under half of it.
+    /// comes out darker. The loop budget (src/gpu/budget.rs) keeps every vector under half of it.
     pub fn loop_cap(&self) -> Option<u32> {
         let i = &self.info;
         (i.driver.to_lowercase().contains("llvmpipe") || i.name.to_lowercase().contains("llvmpipe"))

@@ -28,7 +28,7 @@ pub struct Plan {
     pub tile_w: u32,
     /// Tile height in pixels.
     pub tile_h: u32,
-    /// What one invocation may spend on loop iterations in one dispatch ([`budget`]); one that
+    /// What one invocation may spend on loop iterations in one dispatch (src/gpu/budget.rs); one that
     /// needs more saves its state and goes on in the tile's next dispatch.
     pub budget: u32,
     /// The adapter's loop cap, if it has one ([`super::GpuRenderer::loop_cap`]).
