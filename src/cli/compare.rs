@@ -18,7 +18,7 @@ pub(crate) struct CompareArgs {
     /// Scene file (.toml) or built-in scene name.
     #[arg(default_value = "cornell")]
     scene: String,
-    /// Write a PNG sheet: CPU image | GPU image | heat map of the per-pixel error (log scale,
+    /// Write a sheet (PNG, or EXR by the extension): CPU image | GPU image | heat map of the per-pixel error (log scale,
     /// black <= 1e-4, then blue, green, yellow, red at 1; magenta for NaN/Inf) with a legend.
     #[arg(long, value_name = "DIFF.png")]
     diff: Option<PathBuf>,
