@@ -104,11 +104,14 @@ fn hit_triangle(v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, o: vec3<f32>, sh: S
     let u = cx * by - cy * bx;
     let v = ax * cy - ay * cx;
     let w = bx * ay - by * ax;
-    if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
-        return -1.0;
-    }
     let det = u + v + w;
     if det == 0.0 {
+        return -1.0;
+    }
+    // Inside, or within the tie tolerance of an edge (every barycentric coordinate at least
+    // -TIE), as on the CPU: a ray through the edge where two walls meet hits both.
+    let e = TIE * abs(det);
+    if (u < -e || v < -e || w < -e) && (u > e || v > e || w > e) {
         return -1.0;
     }
     let t_scaled = u * (sh.s.z * a[sh.kz]) + v * (sh.s.z * b[sh.kz]) + w * (sh.s.z * c[sh.kz]);
@@ -137,6 +140,33 @@ struct Hit {
     t: f32,
     prim: u32,
     index: u32,
+    // The primitive's object index in the scene, which decides ties.
+    object: u32,
+}
+
+// The tie rule (TIE and wins_tie in src/cpu/mod.rs): hits whose distances differ by at most
+// TIE of the nearer are a tie, won by the object listed first. tie_limit(best) is the
+// farthest a hit may be and still win.
+fn tie_limit(t: f32) -> f32 {
+    return min(t + TIE * t, T_INF);
+}
+
+// Whether a hit at t (below tie_limit(best.t)) of `object` replaces `best`.
+fn wins(best: Hit, t: f32, object: u32) -> bool {
+    return t < best.t - TIE * best.t || object < best.object;
+}
+
+// The shadow query's view of the surface point it leaves (Leaving in src/cpu/mod.rs): the
+// direction of the ray being shaded and twice the offset of the shadow ray's origin from the
+// point; set by shade_lights before every shadow query.
+var<private> q_din: vec3<f32>;
+var<private> q_tol: f32;
+
+// Whether a flat primitive of unit normal n, met at t by the shadow ray, is one the point
+// lies on and which the ray leaves towards the side it was seen from: it does not block.
+fn leaves(n: vec3<f32>, t: f32) -> bool {
+    let nd = dot(n, q_d);
+    return t * abs(nd) <= q_tol && nd * dot(n, q_din) < 0.0;
 }
 
 // Decodes an octahedron-encoded unit normal (encode_normal in src/gpu/layout/normal.rs).
@@ -175,7 +205,7 @@ var<private> bsp: u32;
 fn query_begin(o: vec3<f32>, d: vec3<f32>, t_max: f32) {
     q_o = o;
     q_d = d;
-    q_best = Hit(t_max, PRIM_NONE, 0u);
+    q_best = Hit(t_max, PRIM_NONE, 0u, NO_OBJECT);
     q_cursor = 0u;
     q_node = 0u;
 //#if BVH
@@ -263,6 +293,34 @@ fn hit_ref(r: u32, o: vec3<f32>, d: vec3<f32>, sh: Shear, t_max: f32) -> f32 {
 //#endif
 }
 
+// The object index of a reference, which decides ties.
+fn ref_object(r: u32) -> u32 {
+//#if SPHERES
+    if (r & REF_SPHERE) != 0u {
+        return spheres[r & ~REF_SPHERE].object;
+    }
+//#endif
+//#if TRIANGLES
+    return triangles[r].object;
+//#else
+    return NO_OBJECT;
+//#endif
+}
+
+// Whether a shadow ray that meets reference r at t leaves it (leaves): triangles only.
+fn ref_leaves(r: u32, t: f32) -> bool {
+//#if SPHERES
+    if (r & REF_SPHERE) != 0u {
+        return false;
+    }
+//#endif
+//#if TRIANGLES
+    return leaves(decode_normal(triangles[r].normal_oct), t);
+//#else
+    return false;
+//#endif
+}
+
 fn ref_material(r: u32) -> u32 {
 //#if SPHERES
     if (r & REF_SPHERE) != 0u {
@@ -287,6 +345,11 @@ fn bvh_query(any_hit: bool) -> bool {
     let flat = (q_d == vec3<f32>(0.0)) | (abs(inv) > vec3<f32>(T_INF));
     // What sorts a missed child last.
     let miss = bitcast<f32>(0x7f800000u);
+    // How far a hit may lie: the shadow query's end, or within a tie of the closest so far.
+    var limit = q_best.t;
+    if !any_hit {
+        limit = tie_limit(q_best.t);
+    }
     loop {
         let e = q_node;
         let leaf = (e & WIDE_LEAF) != 0u;
@@ -308,27 +371,31 @@ fn bvh_query(any_hit: bool) -> bool {
                 // the reference is the index, and no load is needed.
                 let r = i;
 //#endif
-                let t = hit_ref(r, q_o, q_d, sh, q_best.t);
+                let t = hit_ref(r, q_o, q_d, sh, limit);
                 if t > 0.0 {
                     if any_hit {
-                        if materials[ref_material(r)].shadow != 0u {
+                        if materials[ref_material(r)].shadow != 0u && !ref_leaves(r, t) {
                             q_best.prim = PRIM_BLOCKED;
                             return true;
                         }
                     } else {
-                        var prim = PRIM_TRIANGLE;
-                        var index = r;
-                        if (r & REF_SPHERE) != 0u {
-                            prim = PRIM_SPHERE;
-                            index = r & ~REF_SPHERE;
+                        let object = ref_object(r);
+                        if wins(q_best, t, object) {
+                            var prim = PRIM_TRIANGLE;
+                            var index = r;
+                            if (r & REF_SPHERE) != 0u {
+                                prim = PRIM_SPHERE;
+                                index = r & ~REF_SPHERE;
+                            }
+                            q_best = Hit(t, prim, index, object);
+                            limit = tie_limit(t);
                         }
-                        q_best = Hit(t, prim, index);
                     }
                 }
             }
         } else {
             let w = bvh_wide[e];
-            let t = wide_hit(w, q_o, inv, flat, q_best.t);
+            let t = wide_hit(w, q_o, inv, flat, limit);
             var k0 = select(miss, t.x, t.x >= 0.0);
             var k1 = select(miss, t.y, t.y >= 0.0);
             var k2 = select(miss, t.z, t.z >= 0.0);
@@ -395,9 +462,9 @@ fn query(any_hit: bool) -> bool {
                 return true;
             }
         } else {
-            let t = hit_sphere(s.center, s.radius, q_o, q_d, q_best.t);
-            if t > 0.0 {
-                q_best = Hit(t, PRIM_SPHERE, q_cursor);
+            let t = hit_sphere(s.center, s.radius, q_o, q_d, tie_limit(q_best.t));
+            if t > 0.0 && wins(q_best, t, s.object) {
+                q_best = Hit(t, PRIM_SPHERE, q_cursor, s.object);
             }
         }
     }
@@ -412,14 +479,17 @@ fn query(any_hit: bool) -> bool {
         let i = q_cursor - params.n_spheres;
         let p = planes[i];
         if any_hit {
-            if materials[p.material].shadow != 0u && hit_plane(p.point, p.normal, q_o, q_d, q_best.t) > 0.0 {
-                q_best.prim = PRIM_BLOCKED;
-                return true;
+            if materials[p.material].shadow != 0u {
+                let t = hit_plane(p.point, p.normal, q_o, q_d, q_best.t);
+                if t > 0.0 && !leaves(p.normal, t) {
+                    q_best.prim = PRIM_BLOCKED;
+                    return true;
+                }
             }
         } else {
-            let t = hit_plane(p.point, p.normal, q_o, q_d, q_best.t);
-            if t > 0.0 {
-                q_best = Hit(t, PRIM_PLANE, i);
+            let t = hit_plane(p.point, p.normal, q_o, q_d, tie_limit(q_best.t));
+            if t > 0.0 && wins(q_best, t, p.object) {
+                q_best = Hit(t, PRIM_PLANE, i, p.object);
             }
         }
     }
@@ -436,14 +506,17 @@ fn query(any_hit: bool) -> bool {
         let i = q_cursor - before;
         let tri = triangles[i];
         if any_hit {
-            if materials[tri.material].shadow != 0u && hit_triangle(tri.v0, tri.v1, tri.v2, q_o, sh, q_best.t) > 0.0 {
-                q_best.prim = PRIM_BLOCKED;
-                return true;
+            if materials[tri.material].shadow != 0u {
+                let t = hit_triangle(tri.v0, tri.v1, tri.v2, q_o, sh, q_best.t);
+                if t > 0.0 && !leaves(decode_normal(tri.normal_oct), t) {
+                    q_best.prim = PRIM_BLOCKED;
+                    return true;
+                }
             }
         } else {
-            let t = hit_triangle(tri.v0, tri.v1, tri.v2, q_o, sh, q_best.t);
-            if t > 0.0 {
-                q_best = Hit(t, PRIM_TRIANGLE, i);
+            let t = hit_triangle(tri.v0, tri.v1, tri.v2, q_o, sh, tie_limit(q_best.t));
+            if t > 0.0 && wins(q_best, t, tri.object) {
+                q_best = Hit(t, PRIM_TRIANGLE, i, tri.object);
             }
         }
     }

@@ -178,6 +178,9 @@ fn shade_lights(m: Material) -> bool {
             query_begin(shadow_o, l, dist);
             light_open = true;
         }
+        // The rule that keeps the surfaces the point lies on from blocking it (leaves).
+        q_din = ray.dir;
+        q_tol = 2.0 * length(shadow_o - hit_p);
         if !shadow_query() {
             return false;
         }
@@ -263,7 +266,7 @@ struct Resume {
     flags: u32,
     sp: u32,
     bsp: u32,
-    _pad0: u32,
+    q_object: u32,
     sum: vec3<f32>,
     _pad1: u32,
     stack: array<Pending, STACK_SIZE>,
@@ -288,6 +291,7 @@ fn save(i: u32) {
     resume[i].q_t = q_best.t;
     resume[i].q_prim = q_best.prim;
     resume[i].q_index = q_best.index;
+    resume[i].q_object = q_best.object;
     resume[i].hit_scale = hit_scale;
     resume[i].flags = select(0u, 1u, hit_front) | select(0u, 2u, light_open);
 //#if FRESNEL
@@ -322,7 +326,7 @@ fn load(i: u32) {
     q_cursor = resume[i].q_cursor;
     q_d = resume[i].q_d;
     q_node = resume[i].q_node;
-    q_best = Hit(resume[i].q_t, resume[i].q_prim, resume[i].q_index);
+    q_best = Hit(resume[i].q_t, resume[i].q_prim, resume[i].q_index, resume[i].q_object);
     hit_scale = resume[i].hit_scale;
     let flags = resume[i].flags;
     hit_front = (flags & 1u) != 0u;

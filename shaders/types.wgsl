@@ -32,5 +32,8 @@ const PRIM_TRIANGLE: u32 = 3u;
 // What a shadow query finds when a shadow-blocking primitive lies before its end.
 const PRIM_BLOCKED: u32 = 4u;
 
+// The object index of no hit (every object's index is lower: it wins every tie).
+const NO_OBJECT: u32 = 0xffffffffu;
+
 // The largest finite f32: "no upper bound" for a ray's t (WGSL has no infinity literal).
 const T_INF: f32 = 3.40282347e38;

@@ -103,6 +103,12 @@ pub fn bounds(shape: &Shape) -> Option<Aabb> {
         Shape::Triangle { vertices } => {
             let mut b = Aabb::EMPTY;
             vertices.iter().for_each(|v| b.grow_point(*v));
+            // A ray that passes within the tie tolerance of an edge hits the triangle
+            // (src/cpu/intersect.rs, triangle): each vertex of that grown triangle moves out
+            // by TIE |2 v_j - v_k - v_l|, at most 2 TIE times the box's extents summed.
+            let pad = 2.0 * crate::cpu::TIE * (b.max - b.min).element_sum();
+            b.min -= DVec3::splat(pad);
+            b.max += DVec3::splat(pad);
             Some(b)
         }
         Shape::Plane { .. } => None,

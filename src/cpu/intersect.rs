@@ -126,7 +126,8 @@ pub fn plane(point: DVec3, normal: DVec3, ray: &Ray, t_max: f64) -> Option<Hit> 
 /// from the origin, and the edge functions are evaluated there; a point on a shared edge gets
 /// the same edge function value from both triangles (same operands, same order), so a ray can
 /// never pass between two triangles that share an edge. Degenerate triangles (det = 0) are
-/// never hit.
+/// never hit. A ray within the tie tolerance of an edge ([`crate::cpu::TIE`] of the
+/// triangle's size, in barycentric terms) hits it.
 pub fn triangle(v: &[DVec3; 3], ray: &Ray, t_max: f64) -> Option<Hit> {
     let d = ray.direction;
     let kz = d.abs().max_position();
@@ -153,11 +154,16 @@ pub fn triangle(v: &[DVec3; 3], ray: &Ray, t_max: f64) -> Option<Hit> {
     let u = cx * by - cy * bx;
     let vv = ax * cy - ay * cx;
     let w = bx * ay - by * ax;
-    if (u < 0.0 || vv < 0.0 || w < 0.0) && (u > 0.0 || vv > 0.0 || w > 0.0) {
-        return None;
-    }
     let det = u + vv + w;
     if det == 0.0 {
+        return None;
+    }
+    // Inside, or within the tie tolerance of an edge: every barycentric coordinate (u, v, w
+    // over det) at least -TIE. A ray through the edge where two walls meet then hits both
+    // on either backend, whichever side of the edge f32 or f64 rounds it to, and the tie
+    // rule picks the same one (src/cpu/mod.rs, TIE). Still watertight: this only adds hits.
+    let e = crate::cpu::TIE * det.abs();
+    if (u < -e || vv < -e || w < -e) && (u > e || vv > e || w > e) {
         return None;
     }
     let t_scaled = u * (sz * a[kz]) + vv * (sz * b[kz]) + w * (sz * c[kz]);

@@ -49,6 +49,62 @@ pub fn near_camera(scene: &Scene) -> std::borrow::Cow<'_, Scene> {
     }
 }
 
+/// The tie rule's tolerance: two hits of one ray whose distances differ by at most this
+/// fraction of the nearer one are a tie, and the object listed first in the scene wins it
+/// ([`wins_tie`]). Where two surfaces meet (the edges of a box) a ray through the edge hits
+/// both at the same distance, and f32 and f64 round the two distances differently: without a
+/// rule the backends pick different walls. 2^-17 is 64 ulps of f32, well above the rounding
+/// of f32's ray-primitive distances (a few ulps), and at the Cornell box's scale (t ~ 4) it
+/// merges surfaces only when they are within 3e-5 of each other along the ray. Both backends
+/// apply it, in every closest-hit query: flat loops, BVHs and the baked shader.
+pub const TIE: f64 = 1.0 / 131072.0;
+
+/// The farthest distance at which a hit can still win against a best hit at `t` (a tie).
+pub fn tie_limit(t: f64) -> f64 {
+    t + TIE * t
+}
+
+/// Whether a hit at `t` of object `object` replaces the best hit so far (at `best_t`, of
+/// `best_object`), given `t < tie_limit(best_t)`: it is nearer by more than the tolerance, or
+/// tied and listed earlier in the scene.
+pub fn wins_tie(t: f64, object: u32, best_t: f64, best_object: u32) -> bool {
+    t < best_t - TIE * best_t || object < best_object
+}
+
+/// How a shadow ray leaves the surface point it starts from: the rule of
+/// [`Tracer::occluded_leaving`]. A point where two flat surfaces meet lies on both, and its
+/// shadow ray, offset along the normal of the one it was shaded on, starts on (or, at an acute
+/// edge, just behind) the other one: without the rule that wall blocks it at t ~ 0 and the
+/// point gets only its ambient term (acne along every concave edge).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Leaving {
+    /// The direction of the ray whose hit is being shaded.
+    pub incoming: DVec3,
+    /// A plane within this distance of the shadow ray's origin passes through the point:
+    /// twice the offset from the surface point to the origin.
+    pub tolerance: f64,
+}
+
+impl Leaving {
+    /// For a shadow ray from `origin`, the surface point `point` moved off its surface, which
+    /// a ray of direction `incoming` hit.
+    pub fn new(point: DVec3, origin: DVec3, incoming: DVec3) -> Leaving {
+        Leaving {
+            incoming,
+            tolerance: 2.0 * (origin - point).length(),
+        }
+    }
+
+    /// Whether a flat surface of unit normal `n`, met at `t` by a ray of direction `d`, is one
+    /// the point lies on and the ray leaves towards the side it was seen from (so it does not
+    /// block the ray): its plane is within the tolerance of the origin (t |n.d| is the
+    /// origin's distance to it), and `d` and the incoming ray cross it in opposite senses.
+    pub fn leaves(&self, n: DVec3, t: f64, d: DVec3) -> bool {
+        let nd = n.dot(d);
+        t * nd.abs() <= self.tolerance && nd * n.dot(self.incoming) < 0.0
+    }
+}
+
 /// Renders `scene` with the reference renderer.
 ///
 /// ```
@@ -202,13 +258,18 @@ impl<'a> Tracer<'a> {
         sum / r.samples as f64
     }
 
-    /// The closest object the ray meets, if any.
+    /// The closest object the ray meets, if any, under the tie rule ([`TIE`], [`wins_tie`]):
+    /// of hits within a relative distance [`TIE`] of each other, the lowest object index.
     pub fn closest_hit(&self, ray: &Ray) -> Option<Intersection> {
         let best = std::cell::Cell::new(None::<(usize, intersect::Hit)>);
-        let t_max = || best.get().map_or(f64::INFINITY, |(_, h)| h.t);
+        let t_max = || best.get().map_or(f64::INFINITY, |(_, h)| tie_limit(h.t));
         let test = |i: usize| {
             let shape = &self.scene.objects[i].shape;
-            if let Some(hit) = intersect::intersect_with(shape, ray, t_max(), self.sphere) {
+            if let Some(hit) = intersect::intersect_with(shape, ray, t_max(), self.sphere)
+                && best
+                    .get()
+                    .is_none_or(|(j, b)| wins_tie(hit.t, i as u32, b.t, j as u32))
+            {
                 best.set(Some((i, hit)));
             }
             false
@@ -236,10 +297,24 @@ impl<'a> Tracer<'a> {
     /// Whether an object that blocks shadows lies on the ray before `distance`; stops at the
     /// first one found.
     pub fn occluded(&self, ray: &Ray, distance: f64) -> bool {
+        self.occluded_leaving(ray, distance, None)
+    }
+
+    /// [`Tracer::occluded`] for a shadow ray that leaves a surface point ([`Leaving`]): a
+    /// flat object whose plane passes within the tolerance of the ray's origin, and which
+    /// the ray leaves towards the side the shaded ray came from, does not block it (at a
+    /// concave edge the point lies on both walls, and the other wall is met at t ~ 0).
+    pub fn occluded_leaving(&self, ray: &Ray, distance: f64, leaving: Option<&Leaving>) -> bool {
         let blocks = |i: usize| {
             let o = &self.scene.objects[i];
-            self.scene.material_of(o).shadow
-                && intersect::intersect_with(&o.shape, ray, distance, self.sphere).is_some()
+            if !self.scene.material_of(o).shadow {
+                return false;
+            }
+            let Some(hit) = intersect::intersect_with(&o.shape, ray, distance, self.sphere) else {
+                return false;
+            };
+            let flat = !matches!(o.shape, crate::Shape::Sphere { .. });
+            !(flat && leaving.is_some_and(|l| l.leaves(hit.normal, hit.t, ray.direction)))
         };
         if self.flat.iter().any(|&i| blocks(i)) {
             return true;
@@ -358,6 +433,7 @@ impl<'a> Tracer<'a> {
         let v = -dir;
         let mut c = m.color * m.ambient * scene.render.ambient;
         let origin = intersect::spawn_origin(hit.point, n, hit.scale, self.offset);
+        let leaving = Leaving::new(hit.point, origin, dir);
         for light in &scene.lights {
             let to_light = light.position - origin;
             let dist = to_light.length();
@@ -370,12 +446,13 @@ impl<'a> Tracer<'a> {
                 continue;
             }
             *rays += 1;
-            if self.occluded(
+            if self.occluded_leaving(
                 &Ray {
                     origin,
                     direction: l,
                 },
                 dist,
+                Some(&leaving),
             ) {
                 continue;
             }

@@ -62,22 +62,24 @@ fn blocks(p: &Packed, material: u32) -> bool {
 /// `closest_hit`: every primitive tested in straight-line code.
 fn closest_hit(w: &mut String, p: &Packed) {
     let _ = writeln!(w, "fn closest_hit(o: vec3<f32>, d: vec3<f32>) -> Hit {{");
-    let _ = writeln!(w, "    var best = Hit(T_INF, PRIM_NONE, 0u);");
+    let _ = writeln!(w, "    var best = Hit(T_INF, PRIM_NONE, 0u, NO_OBJECT);");
     let _ = writeln!(w, "    var t = 0.0;");
     for (i, sp) in p.spheres.iter().enumerate() {
         let _ = writeln!(
             w,
-            "    t = hit_sphere({}, {}, o, d, best.t);\n    if t > 0.0 {{ best = Hit(t, PRIM_SPHERE, {i}u); }}",
+            "    t = hit_sphere({}, {}, o, d, tie_limit(best.t));\n    if t > 0.0 && wins(best, t, {o}u) {{ best = Hit(t, PRIM_SPHERE, {i}u, {o}u); }}",
             v3(sp.center),
-            f(sp.radius)
+            f(sp.radius),
+            o = sp.object
         );
     }
     for (i, pl) in p.planes.iter().enumerate() {
         let _ = writeln!(
             w,
-            "    t = hit_plane({}, {}, o, d, best.t);\n    if t > 0.0 {{ best = Hit(t, PRIM_PLANE, {i}u); }}",
+            "    t = hit_plane({}, {}, o, d, tie_limit(best.t));\n    if t > 0.0 && wins(best, t, {o}u) {{ best = Hit(t, PRIM_PLANE, {i}u, {o}u); }}",
             v3(pl.point),
-            v3(pl.normal)
+            v3(pl.normal),
+            o = pl.object
         );
     }
     if !p.triangles.is_empty() {
@@ -86,10 +88,11 @@ fn closest_hit(w: &mut String, p: &Packed) {
     for (i, tr) in p.triangles.iter().enumerate() {
         let _ = writeln!(
             w,
-            "    t = hit_triangle({}, {}, {}, o, sh, best.t);\n    if t > 0.0 {{ best = Hit(t, PRIM_TRIANGLE, {i}u); }}",
+            "    t = hit_triangle({}, {}, {}, o, sh, tie_limit(best.t));\n    if t > 0.0 && wins(best, t, {o}u) {{ best = Hit(t, PRIM_TRIANGLE, {i}u, {o}u); }}",
             v3(tr.v0),
             v3(tr.v1),
-            v3(tr.v2)
+            v3(tr.v2),
+            o = tr.object
         );
     }
     let _ = writeln!(w, "    return best;\n}}\n");
@@ -114,9 +117,9 @@ fn occluded(w: &mut String, p: &Packed) {
     for pl in p.planes.iter().filter(|x| blocks(p, x.material)) {
         let _ = writeln!(
             w,
-            "    if !blocked {{ blocked = hit_plane({}, {}, o, d, t_max) > 0.0; }}",
+            "    if !blocked {{ let t = hit_plane({}, {n}, o, d, t_max); blocked = t > 0.0 && !leaves({n}, t); }}",
             v3(pl.point),
-            v3(pl.normal)
+            n = v3(pl.normal)
         );
     }
     let blocking: Vec<_> = p
@@ -130,10 +133,11 @@ fn occluded(w: &mut String, p: &Packed) {
     for tr in blocking {
         let _ = writeln!(
             w,
-            "    if !blocked {{ blocked = hit_triangle({}, {}, {}, o, sh, t_max) > 0.0; }}",
+            "    if !blocked {{ let t = hit_triangle({}, {}, {}, o, sh, t_max); blocked = t > 0.0 && !leaves(decode_normal({}u), t); }}",
             v3(tr.v0),
             v3(tr.v1),
-            v3(tr.v2)
+            v3(tr.v2),
+            tr.normal_oct
         );
     }
     let _ = writeln!(w, "    return blocked;\n}}\n");

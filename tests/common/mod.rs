@@ -4,6 +4,8 @@
 
 /// Running the real binary on hostile inputs: a bounded wait and the one-line failure contract.
 pub mod binary;
+/// The pixels on a box's corner edges, and acne measures there.
+pub mod edges;
 /// The hard scenes: each backend's image, both against an expected one, a closed-form renderer.
 pub mod hard;
 

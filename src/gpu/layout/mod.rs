@@ -37,5 +37,7 @@ pub fn wgsl() -> String {
     for (name, value) in constants {
         s.push_str(&format!("const {name}: u32 = {value:#x}u;\n"));
     }
+    // The tie rule's tolerance (a power of two, so exact in f32 and in this decimal form).
+    s.push_str(&format!("const TIE: f32 = {:?};\n", crate::cpu::TIE as f32));
     s
 }

@@ -146,8 +146,9 @@ fn material(m: &crate::scene::Material) -> Material {
 fn objects(p: &mut Packed, scene: &Scene, eye: DVec3, use_bvh: bool) -> Vec<Option<u32>> {
     // What each object became: its BVH reference code (spheres and triangles).
     let mut code: Vec<Option<u32>> = Vec::with_capacity(scene.objects.len());
-    for o in &scene.objects {
+    for (object, o) in scene.objects.iter().enumerate() {
         let material = o.material.0 as u32;
+        let object = object as u32;
         code.push(match &o.shape {
             Shape::Sphere { .. } => Some(REF_SPHERE | p.spheres.len() as u32),
             Shape::Triangle { .. } => Some(p.triangles.len() as u32),
@@ -158,13 +159,14 @@ fn objects(p: &mut Packed, scene: &Scene, eye: DVec3, use_bvh: bool) -> Vec<Opti
                 center: f3(*center - eye),
                 radius: *radius as f32,
                 material,
+                object,
                 ..Sphere::default()
             }),
             Shape::Plane { point, normal } => p.planes.push(Plane {
                 point: f3(*point - eye),
                 material,
                 normal: f3(normal.normalize()),
-                ..Plane::default()
+                object,
             }),
             Shape::Triangle {
                 vertices: [a, b, c],
@@ -186,7 +188,7 @@ fn objects(p: &mut Packed, scene: &Scene, eye: DVec3, use_bvh: bool) -> Vec<Opti
                         encode_normal(n.normalize())
                     },
                     v2: f3(*c - eye),
-                    ..Triangle::default()
+                    object,
                 });
             }
         }

@@ -82,7 +82,8 @@ gpu_structs! {
         pub center: [f32; 3],
         pub radius: f32,
         pub material: u32,
-        pub _pad0: u32,
+        /// The object's index in the scene, which decides ties (`TIE` in src/cpu/mod.rs).
+        pub object: u32,
         pub _pad1: u32,
         pub _pad2: u32,
     }
@@ -93,7 +94,8 @@ gpu_structs! {
         pub point: [f32; 3],
         pub material: u32,
         pub normal: [f32; 3],
-        pub _pad0: u32,
+        /// The object's index in the scene, which decides ties.
+        pub object: u32,
     }
 
     /// A triangle (camera-relative vertices) and its unit winding normal, computed in f64 and
@@ -110,7 +112,8 @@ gpu_structs! {
         /// (src/gpu/layout/pack.rs).
         pub normal_oct: u32,
         pub v2: [f32; 3],
-        pub _pad0: u32,
+        /// The object's index in the scene, which decides ties.
+        pub object: u32,
     }
 
     /// A material; `kind` is 0 diffuse, 1 mirror, 2 refractive ([`super::kind`]).
