@@ -28,8 +28,10 @@ impl Rng {
 fn flat_closest(scene: &Scene, ray: &Ray) -> Option<(usize, f64)> {
     let mut best: Option<(usize, f64)> = None;
     for (i, o) in scene.objects.iter().enumerate() {
-        let t_max = best.map_or(f64::INFINITY, |b| b.1);
-        if let Some(h) = intersect::intersect(&o.shape, ray, t_max) {
+        let t_max = best.map_or(f64::INFINITY, |b| whitted::cpu::tie_limit(b.1));
+        if let Some(h) = intersect::intersect(&o.shape, ray, t_max)
+            && best.is_none_or(|(j, t)| whitted::cpu::wins_tie(h.t, i as u32, t, j as u32))
+        {
             best = Some((i, h.t));
         }
     }
@@ -45,12 +47,8 @@ fn assert_same_hits(scene: &Scene, rays: &[Ray]) {
         match (flat, bvh) {
             (None, None) => {}
             (Some((i, t)), Some((j, u))) => {
-                assert_eq!(t, u, "ray {k}: distance");
-                if i != j {
-                    // Only an exact tie may pick a different object.
-                    let o = &scene.objects[i].shape;
-                    assert!(intersect::intersect(o, ray, f64::INFINITY).map(|h| h.t) == Some(u));
-                }
+                // The tie rule makes the choice independent of the order objects are tested in.
+                assert_eq!((i, t), (j, u), "ray {k}: object and distance");
             }
             other => panic!("ray {k}: flat and BVH disagree: {other:?}"),
         }
