@@ -6,10 +6,8 @@
 
 mod common;
 
-use common::hard::{
-    analytic, assert_both_match, cornell_128x113, cpu_image, gpu_image, hard, without,
-};
-use common::{assert_parity, parity_verdict, report, with_gpu};
+use common::hard::{analytic, assert_both_match, cornell_128, cpu_image, gpu_image, hard, without};
+use common::{Bounds, assert_parity_within, parity_verdict, report, with_gpu};
 use glam::DVec3;
 use whitted::image::difference;
 use whitted::{Image, RayOffset, Scene, SphereFormula, cpu};
@@ -17,10 +15,10 @@ use whitted::{Image, RayOffset, Scene, SphereFormula, cpu};
 #[test]
 fn translated_by_1e5_renders_like_the_untranslated_box() {
     with_gpu("translated_1e5", |gpu| {
-        let (expected, _) = cpu_image(&cornell_128x113());
+        let (expected, _) = cpu_image(&cornell_128());
         let s = hard("translated_1e5");
         assert_both_match(gpu, "translated_1e5", &s, &expected);
-        assert_parity(gpu, "translated_1e5 parity", &s);
+        assert_parity_within(gpu, "translated_1e5 parity", &s, Bounds::EXACT);
     });
 }
 
@@ -31,7 +29,7 @@ fn far_from_the_origin_both_backends_render_the_box_as_if_moved_near_it() {
     // the origin, on both backends. The CPU reference used to trace in world coordinates and
     // part from the GPU from 1e10 on: at 1e12 57% of pixels off, at 9.99e14 78%, with the
     // walls unlit (shadow rays starting inside their own surface).
-    let near = cornell_128x113();
+    let near = cornell_128();
     let cases: Vec<(String, Scene, Image)> = [1e9, 1e12, 9.99e14]
         .into_iter()
         .map(|off| {
@@ -61,11 +59,11 @@ fn far_from_the_origin_both_backends_render_the_box_as_if_moved_near_it() {
 #[test]
 fn scaled_by_1000_and_by_a_thousandth_render_like_the_unit_box() {
     with_gpu("scaled", |gpu| {
-        let (expected, _) = cpu_image(&cornell_128x113());
+        let (expected, _) = cpu_image(&cornell_128());
         for name in ["scaled_1e3", "scaled_1e-3"] {
             let s = hard(name);
             assert_both_match(gpu, name, &s, &expected);
-            assert_parity(gpu, &format!("{name} parity"), &s);
+            assert_parity_within(gpu, &format!("{name} parity"), &s, Bounds::EXACT);
         }
     });
 }
@@ -73,7 +71,7 @@ fn scaled_by_1000_and_by_a_thousandth_render_like_the_unit_box() {
 #[test]
 fn fixed_epsilons_fail_where_the_scaled_offset_holds() {
     with_gpu("fixed_epsilons", |gpu| {
-        let (expected, _) = cpu_image(&cornell_128x113());
+        let (expected, _) = cpu_image(&cornell_128());
         // (scene, fixed offset): too small for f32's error at 1000 units (acne), and too large
         // for a 2 mm box (shadows start beyond the spheres).
         for (name, eps) in [
@@ -133,7 +131,7 @@ fn a_unit_sphere_1e4_away_is_a_disc_of_the_right_size() {
         // Only pixels on the outline may flip: a few of its ~126.
         assert!(covered(&c).abs_diff(expected) <= 4);
         assert!(covered(&g).abs_diff(expected) <= 8);
-        assert_parity(gpu, "far_sphere parity", &s);
+        assert_parity_within(gpu, "far_sphere parity", &s, Bounds::EXACT);
     });
 }
 
@@ -160,7 +158,7 @@ fn grazing_rays_and_a_grazing_light_give_no_acne_and_attached_shadows() {
         let expected = analytic::render(&s);
         analytic::assert_matches("grazing_plane (cpu)", &expected, &cpu_image(&s).0);
         analytic::assert_matches("grazing_plane (gpu)", &expected, &gpu_image(gpu, &s).0);
-        assert_parity(gpu, "grazing_plane parity", &s);
+        assert_parity_within(gpu, "grazing_plane parity", &s, Bounds::EXACT);
         // Negative control: acne is lit floor wrongly found in shadow; at this grazing angle
         // the light adds only about 2/255, so check that an image with every point shadowed
         // (the light removed) fails the same comparison.
@@ -226,6 +224,6 @@ fn contact_shadows_are_present() {
             lit(&gpu_image(gpu, &bare).0).is_some(),
             "the contact check cannot fail"
         );
-        assert_parity(gpu, "contact_shadows parity", &s);
+        assert_parity_within(gpu, "contact_shadows parity", &s, Bounds::EXACT);
     });
 }

@@ -7,7 +7,8 @@
 mod common;
 
 use common::{
-    assert_parity, assert_rays_agree, parity_verdict, render_both, report, scene, with_gpu,
+    Bounds, assert_parity_within, assert_rays_agree, parity_verdict, render_both, report, scene,
+    verdict_within, with_gpu,
 };
 use whitted::Render;
 use whitted::{Image, Scene, Shape};
@@ -19,68 +20,93 @@ fn cornell(size: u32) -> Scene {
     s
 }
 
+// The bounds of each scene (tests/common, Bounds), from what llvmpipe measured; in brackets
+// the measured pixels over 1/255, over 0.1 and the largest error. The box's corner edges run
+// through pixel centres at every size (a square image, a symmetric camera); since the tie
+// rule they are not among the flips.
+
+/// The Cornell box at 256x256 with max_depth 2 or more [2, 1, 0.335]: one pixel where the
+/// glass sphere's silhouette flips, and its neighbour.
+fn cornell_256_bounds() -> Bounds {
+    Bounds::at_most(256 * 256, 3, 1, 0.4)
+}
+
+/// The fresnel trees of parity/fresnel.toml, 96x96 [7, 0, 0.0269]: deep fresnel weights that
+/// f32 and f64 sum differently.
+fn fresnel_bounds() -> Bounds {
+    Bounds::at_most(96 * 96, 8, 0, 0.05)
+}
+
 #[test]
 fn cornell_box_256() {
     with_gpu("cornell_box_256", |gpu| {
-        assert_parity(gpu, "cornell_256", &cornell(256));
+        assert_parity_within(gpu, "cornell_256", &cornell(256), cornell_256_bounds());
     });
 }
 
 #[test]
 fn mirror_chain() {
     with_gpu("mirror_chain", |gpu| {
-        assert_parity(gpu, "mirror_chain", &scene("parity/mirror_chain.toml"));
+        // [1, 0, 0.0256]: one pixel at the end of a chain of mirrors.
+        let bounds = Bounds::at_most(96 * 96, 2, 0, 0.05);
+        let s = scene("parity/mirror_chain.toml");
+        assert_parity_within(gpu, "mirror_chain", &s, bounds);
     });
 }
 
 #[test]
 fn refraction_into_and_out_of_spheres_and_boxes() {
     with_gpu("glass_in_out", |gpu| {
-        assert_parity(gpu, "glass_in_out", &scene("parity/glass_in_out.toml"));
+        let s = scene("parity/glass_in_out.toml");
+        assert_parity_within(gpu, "glass_in_out", &s, Bounds::EXACT);
     });
 }
 
 #[test]
 fn total_internal_reflection() {
     with_gpu("total_internal", |gpu| {
-        assert_parity(gpu, "total_internal", &scene("parity/total_internal.toml"));
+        let s = scene("parity/total_internal.toml");
+        assert_parity_within(gpu, "total_internal", &s, Bounds::EXACT);
     });
 }
 
 #[test]
 fn fresnel_ray_trees() {
     with_gpu("fresnel", |gpu| {
-        assert_parity(gpu, "fresnel", &scene("parity/fresnel.toml"));
+        let s = scene("parity/fresnel.toml");
+        assert_parity_within(gpu, "fresnel", &s, fresnel_bounds());
     });
 }
 
 #[test]
 fn triangles_and_planes() {
     with_gpu("triangles_planes", |gpu| {
-        assert_parity(
-            gpu,
-            "triangles_planes",
-            &scene("parity/triangles_planes.toml"),
-        );
+        let s = scene("parity/triangles_planes.toml");
+        assert_parity_within(gpu, "triangles_planes", &s, Bounds::EXACT);
     });
 }
 
 #[test]
 fn supersampling() {
     with_gpu("supersampled", |gpu| {
-        assert_parity(gpu, "supersampled", &scene("parity/supersampled.toml"));
+        let s = scene("parity/supersampled.toml");
+        assert_parity_within(gpu, "supersampled", &s, Bounds::EXACT);
     });
 }
 
 #[test]
 fn every_depth_and_an_empty_scene() {
     with_gpu("depths", |gpu| {
-        // 256 pixels wide: the box's corner edges run through pixel centres exactly (the camera
-        // is symmetric), and those ties flip between walls; at 64x64 they alone are 0.4%.
+        // Depth 0 and 1 see no glass silhouette flip [0, 0, 0.00024].
         for depth in [0, 1, 2, 64] {
             let mut s = cornell(256);
             s.render.max_depth = depth;
-            assert_parity(gpu, &format!("cornell_depth_{depth}"), &s);
+            let bounds = if depth < 2 {
+                Bounds::EXACT
+            } else {
+                cornell_256_bounds()
+            };
+            assert_parity_within(gpu, &format!("cornell_depth_{depth}"), &s, bounds);
         }
         let mut empty = Scene::from_toml_str(
             "[camera]\n[render]\nbackground = [0.2, 0.4, 0.6]\n",
@@ -125,6 +151,17 @@ fn negative_control_a_sphere_moved_by_five_percent_of_its_radius_fails() {
         // And the unmoved scene passes the same check on the same renderer.
         let (_, _, same, _) = render_both(gpu, &reference);
         assert!(parity_verdict(&same).is_ok());
+        // The bounds that hold a scene at 0 see a light 2% brighter (0.01 on a lit wall).
+        let mut exact = cornell(64);
+        exact.render.max_depth = 1;
+        let (_, _, held, _) = render_both(gpu, &exact);
+        assert!(verdict_within(&held, &Bounds::EXACT).is_ok(), "{held:?}");
+        let mut brighter = exact.clone();
+        brighter.lights[0].intensity *= 1.02;
+        let Render { image: a, .. } = whitted::cpu::render(&exact).unwrap();
+        let Render { image: b, .. } = gpu.render(&brighter).unwrap();
+        let d = whitted::image::difference(&a, &b).unwrap();
+        assert!(verdict_within(&d, &Bounds::EXACT).is_err(), "{d:?}");
     });
 }
 
@@ -206,7 +243,7 @@ fn llvmpipe_loop_cap_does_not_darken_many_sample_renders() {
         deep.render.height = 24;
         deep.render.samples = 64;
         deep.render.max_depth = 12;
-        assert_parity(gpu, "fresnel_depth_12", &deep);
+        assert_parity_within(gpu, "fresnel_depth_12", &deep, Bounds::EXACT);
         assert_resumed(gpu, "fresnel_depth_12", &deep);
     });
 }
@@ -251,8 +288,7 @@ fn a_sample_heavier_than_the_loop_cap_renders() {
         for i in 0..8 {
             s.add_light(whitted::Light::new(glam::DVec3::new(i as f64, 2.0, 2.0)));
         }
-        let d = assert_parity(gpu, "heavy_sample", &s);
-        assert_eq!(d.over_1_255, 0, "{d:?}");
+        assert_parity_within(gpu, "heavy_sample", &s, Bounds::EXACT);
         assert_resumed(gpu, "heavy_sample", &s);
     });
 }
@@ -261,12 +297,14 @@ fn a_sample_heavier_than_the_loop_cap_renders() {
 fn every_shader_variant_matches_the_reference() {
     with_gpu("shader_variants", |gpu| {
         use whitted::gpu::ShaderChoice;
-        let mut box_ = cornell(128);
-        box_.render.height = 113;
-        for (name, s) in [
-            ("cornell", box_),
-            ("fresnel", scene("parity/fresnel.toml")),
-            ("glass_in_out", scene("parity/glass_in_out.toml")),
+        for (name, s, bounds) in [
+            ("cornell", cornell(128), Bounds::EXACT),
+            ("fresnel", scene("parity/fresnel.toml"), fresnel_bounds()),
+            (
+                "glass_in_out",
+                scene("parity/glass_in_out.toml"),
+                Bounds::EXACT,
+            ),
         ] {
             let Render {
                 image: expected,
@@ -285,7 +323,10 @@ fn every_shader_variant_matches_the_reference() {
                 images.push((choice, actual.clone(), stats.rays));
                 let d = whitted::image::difference(&expected, &actual).unwrap();
                 report(&format!("{name} {choice:?}"), &d);
-                assert!(parity_verdict(&d).is_ok(), "{name} {choice:?}: {d:?}");
+                assert!(
+                    verdict_within(&d, &bounds).is_ok(),
+                    "{name} {choice:?}: {d:?}"
+                );
                 let diff = cpu_stats.rays.abs_diff(stats.rays);
                 assert!(
                     diff * 1000 <= cpu_stats.rays,
@@ -327,7 +368,7 @@ fn min_weight_cuts_the_same_rays_on_both_backends() {
         let mut s = scene("parity/fresnel.toml");
         let Render { stats: all, .. } = whitted::cpu::render(&s).unwrap();
         s.render.min_weight = 1.0 / 255.0;
-        assert_parity(gpu, "min_weight_1_255", &s);
+        assert_parity_within(gpu, "min_weight_1_255", &s, fresnel_bounds());
         let Render { stats: cpu, .. } = whitted::cpu::render(&s).unwrap();
         // It cut rays (a third of them here), and not all secondary rays.
         assert!(cpu.rays * 10 < all.rays * 9, "{} of {}", cpu.rays, all.rays);
@@ -343,7 +384,7 @@ fn min_weight_cuts_the_same_rays_on_both_backends() {
         }
         let Render { stats: uncut, .. } = whitted::cpu::render(&m).unwrap();
         m.render.min_weight = 0.1;
-        assert_parity(gpu, "min_weight_mirrors", &m);
+        assert_parity_within(gpu, "min_weight_mirrors", &m, Bounds::EXACT);
         let Render { stats: cpu_m, .. } = whitted::cpu::render(&m).unwrap();
         assert!(cpu_m.rays < uncut.rays, "{} of {}", cpu_m.rays, uncut.rays);
         // Above every weight (tints are at most 1): no secondary ray, as at depth 0.

@@ -2,7 +2,7 @@
 //! of tests/scenes/hard/, the box they are derived from, each backend's image with no NaN/Inf,
 //! both backends against an expected image, and a closed-form renderer for diffuse scenes.
 
-use super::{parity_verdict, report};
+use super::{Bounds, report, verdict_within};
 use glam::DVec3;
 use whitted::Render;
 use whitted::image::difference;
@@ -12,12 +12,12 @@ pub fn hard(name: &str) -> Scene {
     super::scene(&format!("hard/{name}.toml"))
 }
 
-/// The built-in box at the size of the derived hard scenes (128x113: width - height odd, so that no
-/// pixel centre lies exactly on a corner edge where two walls tie).
-pub fn cornell_128x113() -> Scene {
+/// The built-in box at the size of the derived hard scenes (128x128: the corner edges run
+/// through pixel centres, and the tie rule makes both backends pick the same wall there).
+pub fn cornell_128() -> Scene {
     let mut s = Scene::builtin("cornell").unwrap();
     s.render.width = 128;
-    s.render.height = 113;
+    s.render.height = 128;
     s
 }
 
@@ -33,12 +33,23 @@ pub fn gpu_image(gpu: &GpuRenderer, s: &Scene) -> (Image, u64) {
     (img, stats.rays)
 }
 
-/// Both backends' images of `s` against `expected` under the parity thresholds.
+/// Both backends' images of `s` against `expected` under the default parity bounds.
 pub fn assert_both_match(gpu: &GpuRenderer, name: &str, s: &Scene, expected: &Image) {
+    assert_both_match_within(gpu, name, s, expected, Bounds::DEFAULT);
+}
+
+/// Both backends' images of `s` against `expected` within `bounds`.
+pub fn assert_both_match_within(
+    gpu: &GpuRenderer,
+    name: &str,
+    s: &Scene,
+    expected: &Image,
+    bounds: Bounds,
+) {
     for (backend, img) in [("cpu", cpu_image(s).0), ("gpu", gpu_image(gpu, s).0)] {
         let d = difference(expected, &img).unwrap();
         report(&format!("{name} ({backend})"), &d);
-        if let Err(why) = parity_verdict(&d) {
+        if let Err(why) = verdict_within(&d, &bounds) {
             let paths = super::write_failure_images(&format!("{name}-{backend}"), expected, &img);
             panic!("{name} on the {backend}: {why}; images: {paths:?}");
         }

@@ -16,11 +16,48 @@ use whitted::gpu::ShaderChoice;
 use whitted::image::{Difference, difference, difference_image};
 use whitted::{Backend, GpuRenderer, Image, Render, Scene};
 
-/// Share of pixels that must be within 1/255 of the CPU reference on every channel. Set on
-/// llvmpipe (LLVM 15.0.6, 256 bits), Mesa 22.3.6, Vulkan, wgpu 30: the rest are the discrete
-/// flips where f32 and f64 round to different sides of a silhouette, a shadow edge or a
-/// total-internal-reflection boundary.
-pub const MIN_SHARE_WITHIN_1_255: f64 = 0.999;
+/// What a parity check allows between the GPU's image and the CPU reference. The pixels it
+/// lets through are the discrete flips where f32 and f64 round to different sides of a
+/// silhouette, a shadow edge or a total-internal-reflection boundary; exact ties (a ray
+/// through the edge where two walls meet) are no longer among them (the tie rule). Each scene
+/// has its own bounds, set from what llvmpipe (LLVM 15.0.6, 256 bits), Mesa 22.3.6, Vulkan,
+/// wgpu 30 measured, and a scene that measured 0 is held at 0 ([`Bounds::EXACT`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bounds {
+    /// Pixels with some channel more than 1/255 off, as a share of the image.
+    pub share_over_1_255: f64,
+    /// Pixels with some channel more than 0.1 off.
+    pub over_0_1: usize,
+    /// The largest channel difference.
+    pub max_abs: f32,
+}
+
+impl Bounds {
+    /// For any scene: at most 0.02% of the pixels over 1/255 and 2 over 0.1 (issue 14's
+    /// bound on the Cornell box at 512x512).
+    pub const DEFAULT: Bounds = Bounds {
+        share_over_1_255: 0.0002,
+        over_0_1: 2,
+        max_abs: f32::INFINITY,
+    };
+
+    /// No pixel over 1/255 (so nothing over 0.1 either).
+    pub const EXACT: Bounds = Bounds {
+        share_over_1_255: 0.0,
+        over_0_1: 0,
+        max_abs: 1.0 / 255.0,
+    };
+
+    /// At most `over_1_255` pixels of an image of `pixels` over 1/255, `over_0_1` over 0.1,
+    /// and no error above `max_abs`.
+    pub fn at_most(pixels: u32, over_1_255: u32, over_0_1: usize, max_abs: f32) -> Bounds {
+        Bounds {
+            share_over_1_255: over_1_255 as f64 / pixels as f64,
+            over_0_1,
+            max_abs,
+        }
+    }
+}
 
 /// The largest relative difference between the CPU's and the GPU's ray counts on the parity
 /// scenes: f32 and f64 put a few shadow rays and secondary rays on different sides of an edge
@@ -97,19 +134,40 @@ pub fn artifacts_dir() -> PathBuf {
     dir
 }
 
-/// Whether `d` meets the parity thresholds; the reason when not.
+/// Whether `d` meets the default parity bounds ([`Bounds::DEFAULT`]); the reason when not.
 pub fn parity_verdict(d: &Difference) -> Result<(), String> {
+    verdict_within(d, &Bounds::DEFAULT)
+}
+
+/// Whether `d` is within `b` and has no NaN or Inf; the reason when not.
+pub fn verdict_within(d: &Difference, b: &Bounds) -> Result<(), String> {
     if d.non_finite_a > 0 || d.non_finite_b > 0 {
         return Err(format!(
             "{} NaN/Inf pixels in the reference, {} on the GPU",
             d.non_finite_a, d.non_finite_b
         ));
     }
-    if d.share_within_1_255() < MIN_SHARE_WITHIN_1_255 {
+    let share = 1.0 - d.share_within_1_255();
+    // The share compared as a pixel count, so that a bound set from a count holds it exactly.
+    let allowed = (b.share_over_1_255 * d.pixels as f64 + 1e-9).floor() as usize;
+    if d.over_1_255 > allowed {
         return Err(format!(
-            "only {:.4}% of pixels within 1/255 (need {:.1}%)",
-            100.0 * d.share_within_1_255(),
-            100.0 * MIN_SHARE_WITHIN_1_255
+            "{} pixels ({:.4}%) over 1/255 (at most {allowed}, {:.4}%)",
+            d.over_1_255,
+            100.0 * share,
+            100.0 * b.share_over_1_255
+        ));
+    }
+    if d.over_0_1 > b.over_0_1 {
+        return Err(format!(
+            "{} pixels over 0.1 (at most {})",
+            d.over_0_1, b.over_0_1
+        ));
+    }
+    if d.max_abs > b.max_abs {
+        return Err(format!(
+            "largest error {} (at most {})",
+            d.max_abs, b.max_abs
         ));
     }
     Ok(())
@@ -149,13 +207,23 @@ pub fn render_pair(gpu: &GpuRenderer, scene: &Scene, choice: ShaderChoice) -> (R
     (cpu, g)
 }
 
-/// Asserts GPU-vs-CPU parity on `scene`, images and ray counts, printing the figures; on
-/// failure writes the images.
+/// Asserts GPU-vs-CPU parity on `scene` within [`Bounds::DEFAULT`] ([`assert_parity_within`]).
 pub fn assert_parity(gpu: &GpuRenderer, name: &str, scene: &Scene) -> Difference {
+    assert_parity_within(gpu, name, scene, Bounds::DEFAULT)
+}
+
+/// Asserts GPU-vs-CPU parity on `scene`, images within `bounds` and ray counts, printing the
+/// figures; on failure writes the images.
+pub fn assert_parity_within(
+    gpu: &GpuRenderer,
+    name: &str,
+    scene: &Scene,
+    bounds: Bounds,
+) -> Difference {
     let (expected, actual, d, (cpu_rays, gpu_rays)) = render_both(gpu, scene);
     report(name, &d);
     assert_rays_agree(name, cpu_rays, gpu_rays);
-    if let Err(why) = parity_verdict(&d) {
+    if let Err(why) = verdict_within(&d, &bounds) {
         let paths = write_failure_images(name, &expected, &actual);
         panic!("{name}: GPU differs from the CPU reference: {why}; images: {paths:?}");
     }
