@@ -131,7 +131,19 @@ fn begin_ray(r: Pending) {
     ray = r;
     rays += 1u;
     query_begin(r.origin, r.dir, T_INF);
+    q_tie = NO_TIE;
     phase = PHASE_CLOSEST;
+}
+
+// The origin of a new ray from the hit at p, moved off along n (the offset normal or its
+// opposite): by the ray offset, and from a tied hit also by 4 TIE times the distance
+// (spawn_from in src/cpu/mod.rs says why).
+fn leave(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    var o = offset_origin(p, n, hit_scale);
+    if q_tie != NO_TIE {
+        o += (4.0 * TIE * length(p - ray.origin)) * n;
+    }
+    return o;
 }
 
 // After the closest hit: the surface, the ambient term, and the lights to come.
@@ -146,7 +158,8 @@ fn shade_begin() {
     hit_scale = max(max(o.x, o.y), max(o.z, q_best.t));
     let m = material_at(hit_mat);
     color += ray.weight * m.color * m.ambient * params.ambient;
-    shadow_o = offset_origin(p, hit_n, hit_scale);
+    // The shadow queries leave q_tie as the closest query set it (spawn reads it again).
+    shadow_o = leave(p, offset_normal(p, hit_n, ray.dir));
     light = 0u;
     light_open = false;
     phase = PHASE_LIGHTS;
@@ -205,7 +218,8 @@ fn spawn(m: Material) {
         return;
     }
     let w = ray.weight * m.tint;
-    var next = Pending(offset_origin(hit_p, hit_n, hit_scale), ray.depth + 1u, reflect_dir(ray.dir, hit_n), w);
+    let off = offset_normal(hit_p, hit_n, ray.dir);
+    var next = Pending(leave(hit_p, off), ray.depth + 1u, reflect_dir(ray.dir, hit_n), w);
 //#if REFRACTIVE
     if m.kind == KIND_REFRACTIVE {
         var n1 = 1.0;
@@ -216,7 +230,7 @@ fn spawn(m: Material) {
         }
         let r = refract_dir(ray.dir, hit_n, n1, n2);
         if r.ok {
-            let through = Pending(offset_origin(hit_p, -hit_n, hit_scale), ray.depth + 1u, r.dir, w);
+            let through = Pending(leave(hit_p, -off), ray.depth + 1u, r.dir, w);
 //#if FRESNEL
             if m.fresnel != 0u {
                 if r.fresnel < 1.0 {
@@ -268,7 +282,7 @@ struct Resume {
     bsp: u32,
     q_object: u32,
     sum: vec3<f32>,
-    _pad1: u32,
+    q_tie: u32,
     stack: array<Pending, STACK_SIZE>,
     bvh: array<u32, BVH_STACK>,
 }
@@ -292,6 +306,7 @@ fn save(i: u32) {
     resume[i].q_prim = q_best.prim;
     resume[i].q_index = q_best.index;
     resume[i].q_object = q_best.object;
+    resume[i].q_tie = q_tie;
     resume[i].hit_scale = hit_scale;
     resume[i].flags = select(0u, 1u, hit_front) | select(0u, 2u, light_open);
 //#if FRESNEL
@@ -327,6 +342,7 @@ fn load(i: u32) {
     q_d = resume[i].q_d;
     q_node = resume[i].q_node;
     q_best = Hit(resume[i].q_t, resume[i].q_prim, resume[i].q_index, resume[i].q_object);
+    q_tie = resume[i].q_tie;
     hit_scale = resume[i].hit_scale;
     let flags = resume[i].flags;
     hit_front = (flags & 1u) != 0u;

@@ -41,6 +41,15 @@ pub fn intersect_with(shape: &Shape, ray: &Ray, t_max: f64, formula: SphereFormu
     }
 }
 
+/// The outward geometric normal (unit) of `shape` at a point `p` on it, as [`Hit::normal`].
+pub fn normal_at(shape: &Shape, p: DVec3) -> DVec3 {
+    match shape {
+        Shape::Sphere { center, radius } => (p - *center) / *radius,
+        Shape::Plane { normal, .. } => normal.normalize(),
+        Shape::Triangle { vertices: v } => (v[1] - v[0]).cross(v[2] - v[0]).normalize(),
+    }
+}
+
 /// Ray-sphere in the form of Haines et al., "Precision Improvements for Ray/Sphere
 /// Intersection" (Ray Tracing Gems, ch. 7). The naive discriminant b^2 - 4ac subtracts two
 /// nearly equal large numbers when the sphere is small against its distance; here it comes

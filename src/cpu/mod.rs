@@ -30,6 +30,9 @@ pub struct Intersection {
     /// The magnitude of the numbers `point` was computed from (the largest coordinate of the
     /// ray's origin, or the distance), which bounds its rounding error near zero.
     pub scale: f64,
+    /// The object the hit tied with ([`TIE`]): the point lies on both, as on the edge where
+    /// two walls meet. New rays leave along both normals ([`Tracer::offset_normal`]).
+    pub tied: Option<usize>,
 }
 
 /// A camera at least this far from the origin (in its largest coordinate) makes the
@@ -262,15 +265,24 @@ impl<'a> Tracer<'a> {
     /// of hits within a relative distance [`TIE`] of each other, the lowest object index.
     pub fn closest_hit(&self, ray: &Ray) -> Option<Intersection> {
         let best = std::cell::Cell::new(None::<(usize, intersect::Hit)>);
+        let tied = std::cell::Cell::new(None::<usize>);
         let t_max = || best.get().map_or(f64::INFINITY, |(_, h)| tie_limit(h.t));
         let test = |i: usize| {
             let shape = &self.scene.objects[i].shape;
-            if let Some(hit) = intersect::intersect_with(shape, ray, t_max(), self.sphere)
-                && best
-                    .get()
-                    .is_none_or(|(j, b)| wins_tie(hit.t, i as u32, b.t, j as u32))
-            {
-                best.set(Some((i, hit)));
+            if let Some(hit) = intersect::intersect_with(shape, ray, t_max(), self.sphere) {
+                match best.get() {
+                    Some((j, b)) if hit.t >= b.t - TIE * b.t => {
+                        // A tie: the object listed first wins, the other is remembered.
+                        if i < j {
+                            best.set(Some((i, hit)));
+                        }
+                        tied.set(Some(i.max(j)));
+                    }
+                    _ => {
+                        best.set(Some((i, hit)));
+                        tied.set(None);
+                    }
+                }
             }
             false
         };
@@ -290,8 +302,37 @@ impl<'a> Tracer<'a> {
                 object,
                 front_face,
                 scale: ray.origin.abs().max_element().max(hit.t),
+                tied: tied.get(),
             }
         })
+    }
+
+    /// The direction new rays from `hit` (of a ray of direction `d`) are offset along: its
+    /// facing normal, or where it tied with another object (the point lies on both) the mean
+    /// of both facing normals, so that the origin leaves both surfaces (at a concave edge the
+    /// other wall would otherwise be met at t ~ 0, in front or behind as rounding falls).
+    pub fn offset_normal(&self, hit: &Intersection, d: DVec3) -> DVec3 {
+        let Some(j) = hit.tied else {
+            return hit.normal;
+        };
+        let other = intersect::normal_at(&self.scene.objects[j].shape, hit.point);
+        let sum = hit.normal + if other.dot(d) > 0.0 { -other } else { other };
+        let len = sum.length();
+        if len > 1e-3 { sum / len } else { hit.normal }
+    }
+
+    /// The origin of a new ray from `hit`, moved off its surface along `n` (the offset normal
+    /// or its opposite): by the ray offset, and from a tied hit also by 4 TIE times the
+    /// distance. A tied hit may lie up to TIE times the distance behind the other surface
+    /// (the two hits are within that along the ray), far more than f64's offset: without
+    /// the extra the origin could stay behind it and the other wall shadow the point.
+    pub fn spawn_from(&self, hit: &Intersection, n: DVec3) -> DVec3 {
+        let o = intersect::spawn_origin(hit.point, n, hit.scale, self.offset);
+        if hit.tied.is_some() {
+            o + 4.0 * TIE * hit.distance * n
+        } else {
+            o
+        }
     }
 
     /// Whether an object that blocks shadows lies on the ray before `distance`; stops at the
@@ -368,12 +409,13 @@ impl<'a> Tracer<'a> {
         let w = weight * m.tint;
         let min = self.scene.render.min_weight;
         let traced = |w: DVec3| min == 0.0 || w.abs().max_element() >= min;
+        let off = self.offset_normal(&hit, ray.direction);
         let reflected = |rays: &mut u64, w: DVec3| {
             if !traced(w) {
                 return DVec3::ZERO;
             }
             let r = Ray {
-                origin: intersect::spawn_origin(hit.point, hit.normal, hit.scale, self.offset),
+                origin: self.spawn_from(&hit, off),
                 direction: reflect(ray.direction, hit.normal),
             };
             self.trace_weighted(&r, depth + 1, w, rays)
@@ -398,12 +440,7 @@ impl<'a> Tracer<'a> {
                         return DVec3::ZERO;
                     }
                     let r = Ray {
-                        origin: intersect::spawn_origin(
-                            hit.point,
-                            -hit.normal,
-                            hit.scale,
-                            self.offset,
-                        ),
+                        origin: self.spawn_from(&hit, -off),
                         direction: dir_t,
                     };
                     self.trace_weighted(&r, depth + 1, w, rays)
@@ -432,7 +469,8 @@ impl<'a> Tracer<'a> {
         let n = hit.normal;
         let v = -dir;
         let mut c = m.color * m.ambient * scene.render.ambient;
-        let origin = intersect::spawn_origin(hit.point, n, hit.scale, self.offset);
+        let off = self.offset_normal(hit, dir);
+        let origin = self.spawn_from(hit, off);
         let leaving = Leaving::new(hit.point, origin, dir);
         for light in &scene.lights {
             let to_light = light.position - origin;

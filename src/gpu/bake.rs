@@ -61,13 +61,13 @@ fn blocks(p: &Packed, material: u32) -> bool {
 
 /// `closest_hit`: every primitive tested in straight-line code.
 fn closest_hit(w: &mut String, p: &Packed) {
-    let _ = writeln!(w, "fn closest_hit(o: vec3<f32>, d: vec3<f32>) -> Hit {{");
-    let _ = writeln!(w, "    var best = Hit(T_INF, PRIM_NONE, 0u, NO_OBJECT);");
+    // It leaves its answer in q_best and q_tie (consider, in intersect.wgsl).
+    let _ = writeln!(w, "fn closest_hit(o: vec3<f32>, d: vec3<f32>) {{");
     let _ = writeln!(w, "    var t = 0.0;");
     for (i, sp) in p.spheres.iter().enumerate() {
         let _ = writeln!(
             w,
-            "    t = hit_sphere({}, {}, o, d, tie_limit(best.t));\n    if t > 0.0 && wins(best, t, {o}u) {{ best = Hit(t, PRIM_SPHERE, {i}u, {o}u); }}",
+            "    t = hit_sphere({}, {}, o, d, tie_limit(q_best.t));\n    if t > 0.0 {{ consider(t, PRIM_SPHERE, {i}u, {o}u); }}",
             v3(sp.center),
             f(sp.radius),
             o = sp.object
@@ -76,7 +76,7 @@ fn closest_hit(w: &mut String, p: &Packed) {
     for (i, pl) in p.planes.iter().enumerate() {
         let _ = writeln!(
             w,
-            "    t = hit_plane({}, {}, o, d, tie_limit(best.t));\n    if t > 0.0 && wins(best, t, {o}u) {{ best = Hit(t, PRIM_PLANE, {i}u, {o}u); }}",
+            "    t = hit_plane({}, {}, o, d, tie_limit(q_best.t));\n    if t > 0.0 {{ consider(t, PRIM_PLANE, {i}u, {o}u); }}",
             v3(pl.point),
             v3(pl.normal),
             o = pl.object
@@ -88,14 +88,14 @@ fn closest_hit(w: &mut String, p: &Packed) {
     for (i, tr) in p.triangles.iter().enumerate() {
         let _ = writeln!(
             w,
-            "    t = hit_triangle({}, {}, {}, o, sh, tie_limit(best.t));\n    if t > 0.0 && wins(best, t, {o}u) {{ best = Hit(t, PRIM_TRIANGLE, {i}u, {o}u); }}",
+            "    t = hit_triangle({}, {}, {}, o, sh, tie_limit(q_best.t));\n    if t > 0.0 {{ consider(t, PRIM_TRIANGLE, {i}u, {o}u); }}",
             v3(tr.v0),
             v3(tr.v1),
             v3(tr.v2),
             o = tr.object
         );
     }
-    let _ = writeln!(w, "    return best;\n}}\n");
+    let _ = writeln!(w, "}}\n");
 }
 
 /// `occluded`: the shadow-blocking primitives tested in straight-line code.

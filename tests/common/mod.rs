@@ -8,6 +8,8 @@ pub mod binary;
 pub mod edges;
 /// The hard scenes: each backend's image, both against an expected one, a closed-form renderer.
 pub mod hard;
+/// Deterministic randomness for generated scenes.
+pub mod rng;
 
 use std::path::PathBuf;
 use std::sync::OnceLock;
