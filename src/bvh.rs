@@ -103,12 +103,6 @@ pub fn bounds(shape: &Shape) -> Option<Aabb> {
         Shape::Triangle { vertices } => {
             let mut b = Aabb::EMPTY;
             vertices.iter().for_each(|v| b.grow_point(*v));
-            // A ray that passes within the tie tolerance of an edge hits the triangle
-            // (src/cpu/intersect.rs, triangle): each vertex of that grown triangle moves out
-            // by TIE |2 v_j - v_k - v_l|, at most 2 TIE times the box's extents summed.
-            let pad = 2.0 * crate::cpu::TIE * (b.max - b.min).element_sum();
-            b.min -= DVec3::splat(pad);
-            b.max += DVec3::splat(pad);
             Some(b)
         }
         Shape::Plane { .. } => None,
@@ -188,6 +182,18 @@ impl Bvh {
                     nodes[node].count = n as u32;
                 }
             }
+        }
+        // A ray that passes within the tie tolerance of a triangle's edge hits it
+        // (src/cpu/intersect.rs, triangle): each vertex of that grown triangle moves out by
+        // TIE |2 v_j - v_k - v_l|, on each axis at most 2 TIE times the triangle's extent along
+        // it. The grown triangle stays in its plane, so a wall's flat box stays flat (padded
+        // across it, the box would hold the origin of every shadow ray leaving the wall, and
+        // the meshes of `bench --meshes` tested 24% more triangles per ray). Every node's box
+        // grows by 2 TIE times its own extents, which covers the triangles below it.
+        for node in &mut nodes {
+            let pad = 2.0 * crate::cpu::TIE * (node.bounds.max - node.bounds.min);
+            node.bounds.min -= pad;
+            node.bounds.max += pad;
         }
         Bvh {
             nodes,
