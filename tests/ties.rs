@@ -2,8 +2,9 @@
 //! same distance, and the point it finds lies on both. The tie rule (`whitted::cpu::TIE`: the
 //! object listed first wins) makes both backends pick the same wall; the shadow-ray rule
 //! (`whitted::cpu::Leaving`) keeps the other wall, met at t ~ 0, from shadowing the point.
-//! Measured on the code before them (8e7a691), Cornell box 512x512: 58 (GPU) and 59 (CPU)
-//! edge pixels darker than every neighbour, 64 pixels over 0.1 between the backends.
+//! Measured on the code before them (8e7a691), Cornell box 512x512: 36 (CPU) and 32 (GPU) of
+//! the 1,020 diagonal pixels darker than every neighbour, and 64 pixels over 0.1 and 112 over
+//! 1/255 between the backends, all on the diagonals. Now 0 and 0; 0 and 0 (held there).
 
 mod common;
 
@@ -85,12 +86,12 @@ fn assert_clean_edges(
 fn cornell_box_edges_have_no_acne_and_both_backends_agree_at_512() {
     with_gpu("cornell_edges", |gpu| {
         let edge = diagonal(512);
-        // At most 0.02% over 1/255 (52 of 262,144 pixels) and 2 over 0.1: measured 0 and 0
-        // at the origin, 0 and 0 moved by 1e5.
+        // Issue 14 asked for at most 0.02% over 1/255 (52 of 262,144 pixels) and 2 over 0.1;
+        // measured 0 and 0 at the origin and moved by 1e5, so held at 0.
         for moved in [0.0, 1e5] {
             let s = cornell(512, moved);
             let name = format!("cornell_512+{moved}");
-            assert_clean_edges(gpu, &name, &s, (&edge, Edges::Crossed), 2, 52);
+            assert_clean_edges(gpu, &name, &s, (&edge, Edges::Crossed), 0, 0);
         }
     });
 }
