@@ -91,7 +91,9 @@ fn make_shear(d: vec3<f32>) -> Shear {
     return Shear(kx, ky, kz, vec3<f32>(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]));
 }
 
-fn hit_triangle(v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, o: vec3<f32>, sh: Shear, t_max: f32) -> f32 {
+// `edge`: the edge tolerance, TIE for closest hits and 0 for shadow rays (intersect_shadow in
+// src/cpu/intersect.rs says why).
+fn hit_triangle(v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, o: vec3<f32>, sh: Shear, t_max: f32, edge: f32) -> f32 {
     let a = v0 - o;
     let b = v1 - o;
     let c = v2 - o;
@@ -110,7 +112,7 @@ fn hit_triangle(v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, o: vec3<f32>, sh: S
     }
     // Inside, or within the tie tolerance of an edge (every barycentric coordinate at least
     // -TIE), as on the CPU: a ray through the edge where two walls meet hits both.
-    let e = TIE * abs(det);
+    let e = edge * abs(det);
     if (u < -e || v < -e || w < -e) && (u > e || v > e || w > e) {
         return -1.0;
     }
@@ -148,7 +150,8 @@ struct Hit {
 // TIE of the nearer are a tie, won by the object listed first. tie_limit(best) is the
 // farthest a hit may be and still win.
 fn tie_limit(t: f32) -> f32 {
-    return min(t + TIE * t, T_INF);
+    // Never past T_INF (f32 overflow is not defined to give infinity in WGSL).
+    return t + min(TIE * t, T_INF - t);
 }
 
 // The primitive tied with the closest hit (the point lies on both: the edge where two walls
@@ -163,7 +166,7 @@ fn tie_code(prim: u32, index: u32) -> u32 {
 
 // A hit at t (below tie_limit(q_best.t)) of primitive `index` of kind `prim`: it replaces
 // q_best when nearer by more than the tolerance, or tied and listed earlier; a tie is
-// remembered in q_tie (consider in src/cpu/mod.rs).
+// remembered in q_tie (as in the closure of Tracer::closest_hit, src/cpu/mod.rs).
 fn consider(t: f32, prim: u32, index: u32, object: u32) {
     if t < q_best.t - TIE * q_best.t {
         q_tie = NO_TIE;
@@ -298,7 +301,7 @@ fn order(ka: ptr<function, f32>, va: ptr<function, u32>, kb: ptr<function, f32>,
 }
 
 // Tests one reference: returns its distance (or -1).
-fn hit_ref(r: u32, o: vec3<f32>, d: vec3<f32>, sh: Shear, t_max: f32) -> f32 {
+fn hit_ref(r: u32, o: vec3<f32>, d: vec3<f32>, sh: Shear, t_max: f32, edge: f32) -> f32 {
 //#if SPHERES
     if (r & REF_SPHERE) != 0u {
         let s = spheres[r & ~REF_SPHERE];
@@ -307,7 +310,7 @@ fn hit_ref(r: u32, o: vec3<f32>, d: vec3<f32>, sh: Shear, t_max: f32) -> f32 {
 //#endif
 //#if TRIANGLES
     let tri = triangles[r];
-    return hit_triangle(tri.v0, tri.v1, tri.v2, o, sh, t_max);
+    return hit_triangle(tri.v0, tri.v1, tri.v2, o, sh, t_max, edge);
 //#else
     return -1.0;
 //#endif
@@ -367,8 +370,10 @@ fn bvh_query(any_hit: bool) -> bool {
     let miss = bitcast<f32>(0x7f800000u);
     // How far a hit may lie: the shadow query's end, or within a tie of the closest so far.
     var limit = q_best.t;
+    var edge = 0.0;
     if !any_hit {
         limit = tie_limit(q_best.t);
+        edge = TIE;
     }
     loop {
         let e = q_node;
@@ -391,7 +396,7 @@ fn bvh_query(any_hit: bool) -> bool {
                 // the reference is the index, and no load is needed.
                 let r = i;
 //#endif
-                let t = hit_ref(r, q_o, q_d, sh, limit);
+                let t = hit_ref(r, q_o, q_d, sh, limit, edge);
                 if t > 0.0 {
                     if any_hit {
                         if materials[ref_material(r)].shadow != 0u && !ref_leaves(r, t) {
@@ -524,14 +529,14 @@ fn query(any_hit: bool) -> bool {
         let tri = triangles[i];
         if any_hit {
             if materials[tri.material].shadow != 0u {
-                let t = hit_triangle(tri.v0, tri.v1, tri.v2, q_o, sh, q_best.t);
+                let t = hit_triangle(tri.v0, tri.v1, tri.v2, q_o, sh, q_best.t, 0.0);
                 if t > 0.0 && !leaves(decode_normal(tri.normal_oct), t) {
                     q_best.prim = PRIM_BLOCKED;
                     return true;
                 }
             }
         } else {
-            let t = hit_triangle(tri.v0, tri.v1, tri.v2, q_o, sh, tie_limit(q_best.t));
+            let t = hit_triangle(tri.v0, tri.v1, tri.v2, q_o, sh, tie_limit(q_best.t), TIE);
             if t > 0.0 {
                 consider(t, PRIM_TRIANGLE, i, tri.object);
             }

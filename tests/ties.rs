@@ -167,16 +167,22 @@ fn coincident(k: u32, first_red: bool) -> Scene {
     } else {
         [green, red]
     };
-    for m in order {
+    for (copy, m) in order.into_iter().enumerate() {
         let step = 2.0 / k as f64;
         for i in 0..k {
             for j in 0..k {
                 let corner = DVec3::new(-1.0 + i as f64 * step, -1.0 + j as f64 * step, 0.0);
-                // Tilted, so that the two copies' distances round differently per pixel.
+                // Tilted, off the axes, so that rounding differs from pixel to pixel.
                 let tilt = |p: DVec3| DVec3::new(p.x, p.y, 0.3 * p.x - 0.17 * p.y);
                 let u = tilt(corner + DVec3::X * step) - tilt(corner);
                 let v = tilt(corner + DVec3::Y * step) - tilt(corner);
-                s.add_quad(tilt(corner), u, v, m);
+                if copy == 0 {
+                    s.add_quad(tilt(corner), u, v, m);
+                } else {
+                    // The same quad split along its other diagonal: the two copies'
+                    // distances round differently, pixel by pixel.
+                    s.add_quad(tilt(corner) + u, v, -u, m);
+                }
             }
         }
     }

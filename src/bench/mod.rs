@@ -31,8 +31,9 @@ pub struct Options {
 }
 
 impl Default for Options {
-    /// 160x135: width - height odd, so that no pixel centre lies exactly on an edge of the
-    /// Cornell box where two walls tie (see cornell_128x113 in tests/common/hard.rs).
+    /// 160x135: chosen (width - height odd, so that no pixel centre lies exactly on an edge of
+    /// the Cornell box) before the tie rule made both backends pick the same wall there; kept
+    /// so that figures stay comparable with earlier runs.
     fn default() -> Self {
         Options {
             width: 160,

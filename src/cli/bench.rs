@@ -19,8 +19,8 @@ pub(crate) struct BenchArgs {
     /// Width of every render.
     #[arg(long, default_value_t = 160, value_parser = clap::value_parser!(u32).range(1..=4096))]
     width: u32,
-    /// Height of every render (160x135 keeps width - height odd, so that no pixel centre lies
-    /// exactly on an edge of the Cornell box, where two walls tie).
+    /// Height of every render (160x135 was chosen when a ray through an edge of the Cornell box
+    /// could pick a different wall on each backend; kept so that figures stay comparable).
     #[arg(long, default_value_t = 135, value_parser = clap::value_parser!(u32).range(1..=4096))]
     height: u32,
     /// Timed renders per configuration, after one warm-up.

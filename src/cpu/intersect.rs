@@ -41,6 +41,23 @@ pub fn intersect_with(shape: &Shape, ray: &Ray, t_max: f64, formula: SphereFormu
     }
 }
 
+/// [`intersect_with`] for a shadow ray: triangles without the edge tolerance (their exact
+/// extent, still watertight). The tolerance exists so that the closest-hit queries of both
+/// backends pick the same wall for a ray through an edge; a shadow ray only asks whether
+/// anything blocks it, and from a point just beside a convex edge the other face's widened
+/// strip would (the CPU's offset, 2^-29 of the GPU's, does not clear a strip of 2^-17).
+pub fn intersect_shadow(
+    shape: &Shape,
+    ray: &Ray,
+    t_max: f64,
+    formula: SphereFormula,
+) -> Option<Hit> {
+    match shape {
+        Shape::Triangle { vertices } => triangle_within(vertices, ray, t_max, 0.0),
+        _ => intersect_with(shape, ray, t_max, formula),
+    }
+}
+
 /// The outward geometric normal (unit) of `shape` at a point `p` on it, as [`Hit::normal`].
 pub fn normal_at(shape: &Shape, p: DVec3) -> DVec3 {
     match shape {
@@ -138,6 +155,12 @@ pub fn plane(point: DVec3, normal: DVec3, ray: &Ray, t_max: f64) -> Option<Hit> 
 /// never hit. A ray within the tie tolerance of an edge ([`crate::cpu::TIE`] of the
 /// triangle's size, in barycentric terms) hits it.
 pub fn triangle(v: &[DVec3; 3], ray: &Ray, t_max: f64) -> Option<Hit> {
+    triangle_within(v, ray, t_max, crate::cpu::TIE)
+}
+
+/// [`triangle`] with an edge tolerance of `edge` (barycentric): [`crate::cpu::TIE`] for
+/// closest hits, 0 for shadow rays ([`intersect_shadow`]).
+pub fn triangle_within(v: &[DVec3; 3], ray: &Ray, t_max: f64, edge: f64) -> Option<Hit> {
     let d = ray.direction;
     let kz = d.abs().max_position();
     let mut kx = (kz + 1) % 3;
@@ -171,7 +194,7 @@ pub fn triangle(v: &[DVec3; 3], ray: &Ray, t_max: f64) -> Option<Hit> {
     // over det) at least -TIE. A ray through the edge where two walls meet then hits both
     // on either backend, whichever side of the edge f32 or f64 rounds it to, and the tie
     // rule picks the same one (src/cpu/mod.rs, TIE). Still watertight: this only adds hits.
-    let e = crate::cpu::TIE * det.abs();
+    let e = edge * det.abs();
     if (u < -e || vv < -e || w < -e) && (u > e || vv > e || w > e) {
         return None;
     }

@@ -84,7 +84,10 @@ pub struct Leaving {
     /// The direction of the ray whose hit is being shaded.
     pub incoming: DVec3,
     /// A plane within this distance of the shadow ray's origin passes through the point:
-    /// twice the offset from the surface point to the origin.
+    /// twice the offset from the surface point to the origin. So it is each backend's own:
+    /// about 2^-15 of the coordinates on the GPU (f32) and 2^-44 on the CPU (f64); a flat
+    /// surface between the two (a wall 1e-5 thick seen from behind at unit scale) shadows the
+    /// point on the CPU and not on the GPU, as the offset alone already does.
     pub tolerance: f64,
 }
 
@@ -270,19 +273,15 @@ impl<'a> Tracer<'a> {
         let test = |i: usize| {
             let shape = &self.scene.objects[i].shape;
             if let Some(hit) = intersect::intersect_with(shape, ray, t_max(), self.sphere) {
-                match best.get() {
-                    Some((j, b)) if hit.t >= b.t - TIE * b.t => {
-                        // A tie: the object listed first wins, the other is remembered.
-                        if i < j {
-                            best.set(Some((i, hit)));
-                        }
-                        tied.set(Some(i.max(j)));
-                    }
-                    _ => {
-                        best.set(Some((i, hit)));
-                        tied.set(None);
-                    }
+                let previous = best.get();
+                if previous.is_none_or(|(j, b)| wins_tie(hit.t, i as u32, b.t, j as u32)) {
+                    best.set(Some((i, hit)));
                 }
+                // Of a tie, the object that lost is remembered (consider in intersect.wgsl).
+                tied.set(match previous {
+                    Some((j, b)) if hit.t >= b.t - TIE * b.t => Some(i.max(j)),
+                    _ => None,
+                });
             }
             false
         };
@@ -351,7 +350,8 @@ impl<'a> Tracer<'a> {
             if !self.scene.material_of(o).shadow {
                 return false;
             }
-            let Some(hit) = intersect::intersect_with(&o.shape, ray, distance, self.sphere) else {
+            let Some(hit) = intersect::intersect_shadow(&o.shape, ray, distance, self.sphere)
+            else {
                 return false;
             };
             let flat = !matches!(o.shape, crate::Shape::Sphere { .. });

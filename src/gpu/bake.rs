@@ -88,7 +88,7 @@ fn closest_hit(w: &mut String, p: &Packed) {
     for (i, tr) in p.triangles.iter().enumerate() {
         let _ = writeln!(
             w,
-            "    t = hit_triangle({}, {}, {}, o, sh, tie_limit(q_best.t));\n    if t > 0.0 {{ consider(t, PRIM_TRIANGLE, {i}u, {o}u); }}",
+            "    t = hit_triangle({}, {}, {}, o, sh, tie_limit(q_best.t), TIE);\n    if t > 0.0 {{ consider(t, PRIM_TRIANGLE, {i}u, {o}u); }}",
             v3(tr.v0),
             v3(tr.v1),
             v3(tr.v2),
@@ -133,7 +133,7 @@ fn occluded(w: &mut String, p: &Packed) {
     for tr in blocking {
         let _ = writeln!(
             w,
-            "    if !blocked {{ let t = hit_triangle({}, {}, {}, o, sh, t_max); blocked = t > 0.0 && !leaves(decode_normal({}u), t); }}",
+            "    if !blocked {{ let t = hit_triangle({}, {}, {}, o, sh, t_max, 0.0); blocked = t > 0.0 && !leaves(decode_normal({}u), t); }}",
             v3(tr.v0),
             v3(tr.v1),
             v3(tr.v2),
