@@ -120,8 +120,9 @@ fn degenerate_triangles_are_never_hit_and_needles_never_give_nan() {
     with_gpu("degenerate_triangles", |gpu| {
         let s = hard("degenerate_triangles");
         let (expected, _) = cpu_image(&without(&s, &[1, 2, 3]));
-        // Measured [3 over 1/255, 3 over 0.1]: needles 1e-7 wide that f32 hits and f64 does
-        // not (the CPU matches the expected image exactly).
+        // Measured [3 over 1/255, 3 over 0.1] on the GPU: needles 1e-7 wide that f32 hits and
+        // f64 does not (the CPU measured 0 against the expected image; both are held to the
+        // needles' bounds).
         let needles = Bounds::at_most(64 * 64, 3, 3, 0.5);
         assert_both_match_within(gpu, "degenerate_triangles", &s, &expected, needles);
         assert_parity_within(gpu, "degenerate_triangles parity", &s, needles);

@@ -1,10 +1,12 @@
 //! Generated small scenes full of exact ties: boxes of quads seen along their axis (corner
 //! edges through pixel centres at even and odd sizes), cubes and spheres resting on their
 //! floors (concave edges and contact points), a wall doubled by a coincident quad of another
-//! material, near the origin and moved by 1e3 or 1e5; rendered on the GPU with each shader
-//! variant and compared with the CPU reference within the default parity bounds
-//! (tests/common, Bounds), in image and ray count. Deterministic: a failing case prints its
-//! seed. WHITTED_SKIP_GPU=1 skips it (and says so).
+//! material, near the origin and moved by 1e3 or 1e5; rendered on the GPU (the automatic
+//! shader: baked up to 64 primitives, with the specialised one besides, and past that through
+//! a BVH) and compared with the CPU reference within the default parity bounds (tests/common,
+//! Bounds), in image and ray count. Measured: 0 pixels over 1/255 in all 24 cases; on the code
+//! before the tie rule (8e7a691) 9 of them fail, up to 13% of the pixels over 1/255.
+//! Deterministic: a failing case prints its seed. WHITTED_SKIP_GPU=1 skips it (and says so).
 
 mod common;
 
@@ -170,7 +172,7 @@ fn generate(seed: u64) -> (Case, Scene) {
 }
 
 /// Ray counts may differ where f32 and f64 put a silhouette's ray on different sides (a hit
-/// brings its shadow rays): 0.1%, or three such flips per light, whichever is more.
+/// brings its shadow rays): 0.1%, or 3 (1 + lights) rays, whichever is more.
 const MAX_RAY_DIFF: f64 = 0.001;
 const FLIPS: u64 = 3;
 
