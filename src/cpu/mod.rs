@@ -85,7 +85,7 @@ pub struct Leaving {
     pub incoming: DVec3,
     /// A plane within this distance of the shadow ray's origin passes through the point:
     /// twice the offset from the surface point to the origin. So it is each backend's own:
-    /// about 2^-15 of the coordinates on the GPU (f32) and 2^-44 on the CPU (f64); a flat
+    /// about 2^-14 of the coordinates on the GPU (f32) and 2^-43 on the CPU (f64); a flat
     /// surface between the two (a wall 1e-5 thick seen from behind at unit scale) shadows the
     /// point on the CPU and not on the GPU, as the offset alone already does.
     pub tolerance: f64,
