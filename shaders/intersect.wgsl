@@ -110,8 +110,8 @@ fn hit_triangle(v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, o: vec3<f32>, sh: S
     if det == 0.0 {
         return -1.0;
     }
-    // Inside, or within the tie tolerance of an edge (every barycentric coordinate at least
-    // -TIE), as on the CPU: a ray through the edge where two walls meet hits both.
+    // Inside, or within `edge` of an edge (every barycentric coordinate at least -edge), as
+    // on the CPU: with edge = TIE a ray through the edge where two walls meet hits both.
     let e = edge * abs(det);
     if (u < -e || v < -e || w < -e) && (u > e || v > e || w > e) {
         return -1.0;
