@@ -160,6 +160,8 @@ var<private> q_tie: u32;
 
 const NO_TIE: u32 = 0u;
 
+// index < 2^29: the host refuses a scene with more primitives of a kind (pack, in
+// src/gpu/layout/pack.rs).
 fn tie_code(prim: u32, index: u32) -> u32 {
     return (prim << 29u) | index;
 }

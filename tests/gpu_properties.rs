@@ -8,7 +8,7 @@
 mod common;
 
 use common::rng::Rng;
-use common::{report, with_gpu, write_failure_images};
+use common::{generated_rays_agree, report, with_gpu, write_failure_images};
 use glam::DVec3;
 use whitted::Render;
 use whitted::gpu::ShaderChoice;
@@ -168,8 +168,6 @@ fn generate(seed: u64) -> (Counts, Scene) {
 /// cloud; past 80 lights or materials up to 86% of the pixels off.
 const MAX_OVER_1_255: usize = 2;
 const MAX_OVER_0_1: usize = 1;
-const MAX_RAY_DIFF: f64 = 0.001;
-const FLIPS: u64 = 3;
 
 #[test]
 fn generated_scenes_past_every_limit_match_the_reference_on_every_variant() {
@@ -212,11 +210,9 @@ fn generated_scenes_past_every_limit_match_the_reference_on_every_variant() {
                     g.rays,
                     100.0 * ray_diff
                 );
-                let rays_apart = cpu.rays.abs_diff(g.rays);
-                let flips = FLIPS * (1 + c.lights);
                 if d.over_1_255 > MAX_OVER_1_255
                     || d.over_0_1 > MAX_OVER_0_1
-                    || (ray_diff.abs() > MAX_RAY_DIFF && rays_apart > flips)
+                    || !generated_rays_agree(cpu.rays, g.rays, c.lights)
                     || d.non_finite_b > d.non_finite_a
                 {
                     let paths = write_failure_images(&name, &expected, &actual);

@@ -3,7 +3,7 @@
 //! floors (concave edges and contact points), a wall doubled by a coincident quad of another
 //! material, near the origin and moved by 1e3 or 1e5; rendered on the GPU (the automatic
 //! shader: baked up to 64 primitives, with the specialised one besides, and past that through
-//! a BVH) and compared with the CPU reference within the default parity bounds (tests/common,
+//! a BVH; every sixth case also with the generic one) and compared with the CPU reference within the default parity bounds (tests/common,
 //! Bounds), in image and ray count. Measured: 0 pixels over 1/255 in all 24 cases; on the code
 //! before the tie rule (8e7a691) 9 of them fail, up to 13% of the pixels over 1/255.
 //! Deterministic: a failing case prints its seed. WHITTED_SKIP_GPU=1 skips it (and says so).
@@ -11,7 +11,9 @@
 mod common;
 
 use common::rng::Rng;
-use common::{Bounds, report, verdict_within, with_gpu, write_failure_images};
+use common::{
+    Bounds, generated_rays_agree, report, verdict_within, with_gpu, write_failure_images,
+};
 use glam::DVec3;
 use whitted::gpu::ShaderChoice;
 use whitted::{Light, Material, MaterialId, Scene, Shape};
@@ -171,11 +173,6 @@ fn generate(seed: u64) -> (Case, Scene) {
     (c, s.translated(DVec3::splat(c.moved)))
 }
 
-/// Ray counts may differ where f32 and f64 put a silhouette's ray on different sides (a hit
-/// brings its shadow rays): 0.1%, or 3 (1 + lights) rays, whichever is more.
-const MAX_RAY_DIFF: f64 = 0.001;
-const FLIPS: u64 = 3;
-
 #[test]
 fn generated_scenes_full_of_ties_match_the_reference() {
     with_gpu("tie_properties", |gpu| {
@@ -185,10 +182,14 @@ fn generated_scenes_full_of_ties_match_the_reference() {
             assert!(s.validate().is_ok(), "seed {seed}: {c:?}");
             let cpu = whitted::cpu::render(&s).unwrap();
             // Auto bakes scenes of at most 64 primitives (run the specialised shader too)
-            // and specialises larger ones, which then go through the BVH.
+            // and specialises larger ones, which then go through the BVH; every sixth case
+            // runs the generic shader as well.
             let mut choices = vec![ShaderChoice::Auto];
             if c.primitives <= 64 {
                 choices.push(ShaderChoice::Specialised);
+            }
+            if seed % 6 == 0 {
+                choices.push(ShaderChoice::Generic);
             }
             for choice in choices {
                 let name = format!("ties_seed{seed}_{choice:?}");
@@ -202,9 +203,7 @@ fn generated_scenes_full_of_ties_match_the_reference() {
                 let d = whitted::image::difference(&cpu.image, &g.image).unwrap();
                 report(&name, &d);
                 let (cr, gr) = (cpu.stats.rays, g.stats.rays);
-                let flips = FLIPS * (1 + s.lights.len() as u64);
-                let rays_off =
-                    cr.abs_diff(gr) as f64 > (MAX_RAY_DIFF * cr as f64).max(flips as f64);
+                let rays_off = !generated_rays_agree(cr, gr, s.lights.len() as u64);
                 if let Err(why) = verdict_within(&d, &Bounds::DEFAULT).and_then(|()| {
                     if rays_off {
                         Err(format!("rays cpu {cr} gpu {gr}"))

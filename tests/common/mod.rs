@@ -68,6 +68,17 @@ impl Bounds {
 /// glass mesh at 256x256) to -50%.
 pub const MAX_RAY_DIFF: f64 = 0.0005;
 
+/// Whether the ray counts of a generated scene agree: within 0.1%, or within three path
+/// flips per light, whichever is more. Where f32 and f64 send one deep ray to different sides
+/// of a silhouette, it hits or misses, and a hit brings its shadow rays, one per light (the
+/// figures are in tests/gpu_properties.rs).
+pub fn generated_rays_agree(cpu: u64, gpu: u64, lights: u64) -> bool {
+    const MAX_RAY_DIFF: f64 = 0.001;
+    const FLIPS: u64 = 3;
+    let apart = cpu.abs_diff(gpu);
+    apart as f64 <= MAX_RAY_DIFF * cpu as f64 || apart <= FLIPS * (1 + lights)
+}
+
 /// Asserts that the two backends traced the same rays, up to [`MAX_RAY_DIFF`].
 pub fn assert_rays_agree(name: &str, cpu: u64, gpu: u64) {
     let diff = cpu.abs_diff(gpu) as f64 / cpu.max(1) as f64;

@@ -92,6 +92,14 @@ pub fn pack(scene: &Scene) -> Result<Packed> {
     p.params.n_planes = p.planes.len() as u32;
     p.params.n_triangles = p.triangles.len() as u32;
     p.params.n_lights = p.lights.len() as u32;
+    // The shader remembers a tied primitive as its kind in the top 3 bits and its index in
+    // the other 29 (tie_code in intersect.wgsl); no device's buffers hold that many anyway.
+    let most = p.spheres.len().max(p.planes.len()).max(p.triangles.len());
+    if most >= 1 << 29 {
+        return Err(Error::Limits(format!(
+            "the scene has {most} primitives of one kind; the GPU backend takes fewer than 2^29"
+        )));
+    }
     if use_bvh {
         attach_bvh(&mut p, scene, eye, &code)?;
     }
