@@ -100,7 +100,7 @@ pub fn bounds(shape: &Shape) -> Option<Aabb> {
             min: *center - DVec3::splat(*radius),
             max: *center + DVec3::splat(*radius),
         }),
-        Shape::Triangle { vertices } => {
+        Shape::Triangle { vertices } | Shape::SmoothTriangle { vertices, .. } => {
             let mut b = Aabb::EMPTY;
             vertices.iter().for_each(|v| b.grow_point(*v));
             Some(b)

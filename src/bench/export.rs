@@ -5,7 +5,6 @@ use glam::DVec3;
 
 use crate::Result;
 use crate::Scene;
-use crate::scene::Shape;
 
 /// Writes a scene of triangles into `dir` for another renderer: one OBJ file per material
 /// (`m<i>.obj`, world coordinates) and `scene.json` with the camera, the render settings, the
@@ -20,7 +19,7 @@ pub fn export(s: &Scene, dir: &std::path::Path) -> Result<()> {
     let mut objs = vec![String::new(); s.materials.len()];
     let mut counts = vec![0usize; s.materials.len()];
     for o in &s.objects {
-        let Shape::Triangle { vertices } = &o.shape else {
+        let Some(vertices) = o.shape.triangle() else {
             return Err(crate::Error::Invalid(
                 "only scenes of triangles can be exported".into(),
             ));

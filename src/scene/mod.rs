@@ -239,7 +239,9 @@ impl Scene {
             match &mut o.shape {
                 Shape::Sphere { center, .. } => *center += by,
                 Shape::Plane { point, .. } => *point += by,
-                Shape::Triangle { vertices } => vertices.iter_mut().for_each(|v| *v += by),
+                Shape::Triangle { vertices } | Shape::SmoothTriangle { vertices, .. } => {
+                    vertices.iter_mut().for_each(|v| *v += by)
+                }
             }
         }
         for l in &mut s.lights {

@@ -29,6 +29,15 @@ pub enum Shape {
         /// The three corners.
         vertices: [DVec3; 3],
     },
+    /// A triangle shaded with interpolated normals (a `smooth` mesh's): where a ray meets it,
+    /// the shading normal is the barycentric interpolation of the three vertex normals, while
+    /// its geometry (and the side that is outside, its winding) is the flat triangle's.
+    SmoothTriangle {
+        /// The three corners.
+        vertices: [DVec3; 3],
+        /// The unit normal at each corner, on the winding's side of the surface.
+        normals: [DVec3; 3],
+    },
 }
 
 impl Shape {
@@ -45,6 +54,14 @@ impl Shape {
                 vertices: [c, c + u + v, c + v],
             },
         ]
+    }
+
+    /// The corners of a triangle, flat or smooth; `None` for a sphere or a plane.
+    pub fn triangle(&self) -> Option<&[DVec3; 3]> {
+        match self {
+            Shape::Triangle { vertices } | Shape::SmoothTriangle { vertices, .. } => Some(vertices),
+            _ => None,
+        }
     }
 
     /// Checks the rules of the format.
@@ -70,6 +87,19 @@ impl Shape {
             Shape::Triangle { vertices } => {
                 for v in vertices {
                     check_vec("vertices", *v, Kind::Geometry)?;
+                }
+            }
+            Shape::SmoothTriangle { vertices, normals } => {
+                for v in vertices {
+                    check_vec("vertices", *v, Kind::Geometry)?;
+                }
+                for n in normals {
+                    if !(n.is_finite() && n.length_squared() > 0.0) {
+                        return Err(FieldError::new(
+                            "normals",
+                            "a vertex normal must be finite and not zero",
+                        ));
+                    }
                 }
             }
         }

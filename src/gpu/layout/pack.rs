@@ -159,7 +159,7 @@ fn objects(p: &mut Packed, scene: &Scene, eye: DVec3, use_bvh: bool) -> Vec<Opti
         let object = object as u32;
         code.push(match &o.shape {
             Shape::Sphere { .. } => Some(REF_SPHERE | p.spheres.len() as u32),
-            Shape::Triangle { .. } => Some(p.triangles.len() as u32),
+            Shape::Triangle { .. } | Shape::SmoothTriangle { .. } => Some(p.triangles.len() as u32),
             Shape::Plane { .. } => None,
         });
         match &o.shape {
@@ -178,6 +178,10 @@ fn objects(p: &mut Packed, scene: &Scene, eye: DVec3, use_bvh: bool) -> Vec<Opti
             }),
             Shape::Triangle {
                 vertices: [a, b, c],
+            }
+            | Shape::SmoothTriangle {
+                vertices: [a, b, c],
+                ..
             } => {
                 let n = (*b - *a).cross(*c - *a);
                 let degenerate = n.length_squared() == 0.0 || !n.is_finite();
