@@ -105,6 +105,8 @@ var<private> rays_done: u32;
 var<private> ray: Pending;
 var<private> hit_p: vec3<f32>;
 var<private> hit_n: vec3<f32>;
+// The shading normal (facing like hit_n): interpolated on a smooth triangle, else hit_n.
+var<private> hit_s: vec3<f32>;
 var<private> hit_front: bool;
 var<private> hit_mat: u32;
 var<private> hit_scale: f32;
@@ -152,6 +154,11 @@ fn shade_begin() {
     let surf = surface(q_best, p);
     hit_front = dot(surf.normal, ray.dir) < 0.0;
     hit_n = select(-surf.normal, surf.normal, hit_front);
+//#if SMOOTH
+    hit_s = shading_at(q_best, p, hit_n);
+//#else
+    hit_s = hit_n;
+//#endif
     hit_mat = surf.material;
     hit_p = p;
     let o = abs(ray.origin);
@@ -181,7 +188,7 @@ fn shade_lights(m: Material) -> bool {
         let to_light = l_i.position - shadow_o;
         let dist = length(to_light);
         let l = to_light / dist;
-        let n_dot_l = dot(hit_n, l);
+        let n_dot_l = dot(hit_s, l);
         if !light_open {
             if !(dist > 0.0 && dist < T_INF) || n_dot_l <= 0.0 {
                 light += 1u;
@@ -202,7 +209,7 @@ fn shade_lights(m: Material) -> bool {
         if q_best.prim == PRIM_BLOCKED {
             continue;
         }
-        let r = 2.0 * n_dot_l * hit_n - l;
+        let r = 2.0 * n_dot_l * hit_s - l;
         color += ray.weight * (m.color * m.diffuse * n_dot_l * l_i.radiance
             + m.specular * phong(dot(r, v), m.shininess) * l_i.radiance);
     }
@@ -219,7 +226,7 @@ fn spawn(m: Material) {
     }
     let w = ray.weight * m.tint;
     let off = offset_normal(hit_p, hit_n, ray.dir);
-    var next = Pending(leave(hit_p, off), ray.depth + 1u, reflect_dir(ray.dir, hit_n), w);
+    var next = Pending(leave(hit_p, off), ray.depth + 1u, bend(reflect_dir(ray.dir, hit_s), hit_n, hit_s), w);
 //#if REFRACTIVE
     if m.kind == KIND_REFRACTIVE {
         var n1 = 1.0;
@@ -228,9 +235,9 @@ fn spawn(m: Material) {
             n1 = m.ior;
             n2 = 1.0;
         }
-        let r = refract_dir(ray.dir, hit_n, n1, n2);
+        let r = refract_dir(ray.dir, hit_s, n1, n2);
         if r.ok {
-            let through = Pending(leave(hit_p, -off), ray.depth + 1u, r.dir, w);
+            let through = Pending(leave(hit_p, -off), ray.depth + 1u, bend(r.dir, -hit_n, hit_s), w);
 //#if FRESNEL
             if m.fresnel != 0u {
                 if r.fresnel < 1.0 {
@@ -266,6 +273,10 @@ struct Resume {
     phase: u32,
     hit_n: vec3<f32>,
     hit_mat: u32,
+//#if SMOOTH
+    hit_s: vec3<f32>,
+    hit_s_pad: u32,
+//#endif
     shadow_o: vec3<f32>,
     light: u32,
     q_o: vec3<f32>,
@@ -296,6 +307,9 @@ fn save(i: u32) {
     resume[i].phase = phase;
     resume[i].hit_n = hit_n;
     resume[i].hit_mat = hit_mat;
+//#if SMOOTH
+    resume[i].hit_s = hit_s;
+//#endif
     resume[i].shadow_o = shadow_o;
     resume[i].light = light;
     resume[i].q_o = q_o;
@@ -335,6 +349,11 @@ fn load(i: u32) {
     phase = resume[i].phase;
     hit_n = resume[i].hit_n;
     hit_mat = resume[i].hit_mat;
+//#if SMOOTH
+    hit_s = resume[i].hit_s;
+//#else
+    hit_s = hit_n;
+//#endif
     shadow_o = resume[i].shadow_o;
     light = resume[i].light;
     q_o = resume[i].q_o;

@@ -264,6 +264,7 @@ fn keys_follow_the_scene() {
             spheres: true,
             planes: false,
             triangles: true,
+            smooth: false,
             lights: true,
             secondary: true,
             refractive: true,
@@ -287,6 +288,49 @@ fn keys_follow_the_scene() {
     let key = ShaderKey::for_scene(&layout::pack(&fresnel).unwrap());
     assert!(key.fresnel);
     assert_eq!(key.stack_size, fresnel.render.max_depth + 1);
+}
+
+/// Vertex normals are packed only for a scene with smooth triangles (12 bytes a triangle
+/// beside its 48), one entry per triangle in the triangles' order, also through the BVH's
+/// reordering: a flat triangle's entry is its own normal three times.
+#[test]
+fn vertex_normals_are_packed_only_when_some_triangle_is_smooth() {
+    use whitted::glam::DVec3;
+    use whitted::MeshTransform;
+    assert_eq!(std::mem::size_of::<layout::SmoothNormals>(), 12);
+    let mut s = whitted::bench::mesh_scene(500, 8, 8);
+    let flat = layout::pack(&s).unwrap();
+    assert!(flat.smooth.is_empty());
+    assert!(!ShaderKey::for_scene(&flat).smooth);
+    let ball = whitted::mesh::icosphere(2);
+    let white = s.material_id("white").unwrap();
+    s.add_smooth_mesh(
+        &ball,
+        &ball,
+        MeshTransform::new(0.3, DVec3::new(0.0, 0.5, 0.0)),
+        white,
+    )
+    .unwrap();
+    let p = layout::pack(&s).unwrap();
+    assert!(!p.nodes.is_empty(), "through a BVH");
+    assert!(ShaderKey::for_scene(&p).smooth);
+    assert_eq!(p.smooth.len(), p.triangles.len());
+    let (mut smooth, mut flat) = (0, 0);
+    for (t, n) in p.triangles.iter().zip(&p.smooth) {
+        if [n.n0, n.n1, n.n2] == [t.normal_oct; 3] {
+            flat += 1;
+        } else {
+            // A smooth one: its vertex normals point away from the ball's centre, as its
+            // corners do (normals follow their triangle through the reordering).
+            smooth += 1;
+            let centre = DVec3::new(0.0, 0.5, 0.0) - s.camera.position;
+            let corner = DVec3::from_array(t.v0.map(f64::from)) - centre;
+            let n0 = layout::decode_normal(n.n0);
+            assert!(n0.dot(corner.normalize()) > 0.999, "{n0} at {corner}");
+        }
+    }
+    assert_eq!(smooth, ball.len());
+    assert!(flat > 0);
 }
 
 #[test]

@@ -151,6 +151,24 @@ fn a_tiny_budget_changes_nothing() {
         (box_.render.width, box_.render.height) = (32, 32);
         box_.render.samples = 9;
         scenes.push(("cornell", box_));
+        // Smooth shading: the shading normal is part of the resume record.
+        let mut smooth = whitted::Scene::builtin("cornell").unwrap();
+        (smooth.render.width, smooth.render.height) = (24, 24);
+        let glass = smooth.material_id("glass").unwrap();
+        smooth
+            .objects
+            .retain(|o| !matches!(o.shape, whitted::Shape::Sphere { .. }) || o.material != glass);
+        let at = whitted::glam::DVec3::new(0.5, -0.6, 0.3);
+        for t in whitted::mesh::icosphere(2) {
+            smooth.add_object(
+                whitted::Shape::SmoothTriangle {
+                    vertices: t.map(|p| at + 0.4 * p),
+                    normals: Box::new(t),
+                },
+                glass,
+            );
+        }
+        scenes.push(("smooth_glass", smooth));
         for (name, s) in &scenes {
             let Render {
                 image: a,

@@ -19,8 +19,13 @@ use crate::{Image, Render, RenderStats, Result, sample};
 pub struct Intersection {
     /// The hit point.
     pub point: DVec3,
-    /// Unit normal turned to face the incoming ray.
+    /// Unit geometric normal turned to face the incoming ray: it decides the side (entering
+    /// or leaving) and the direction new rays are offset along.
     pub normal: DVec3,
+    /// Unit shading normal, on the same side as `normal`: the interpolated vertex normal of
+    /// a smooth triangle ([`shading_normal`]), else `normal` itself. The shading rules
+    /// (Phong, reflected and refracted directions) use it.
+    pub shading: DVec3,
     /// Distance from the ray's origin.
     pub distance: f64,
     /// Index of the object in [`Scene::objects`].
@@ -294,9 +299,12 @@ impl<'a> Tracer<'a> {
         let best = best.get();
         best.map(|(object, hit)| {
             let front_face = hit.normal.dot(ray.direction) < 0.0;
+            let point = ray.origin + hit.t * ray.direction;
+            let normal = if front_face { hit.normal } else { -hit.normal };
             Intersection {
-                point: ray.origin + hit.t * ray.direction,
-                normal: if front_face { hit.normal } else { -hit.normal },
+                point,
+                normal,
+                shading: shading_normal(&self.scene.objects[object].shape, point, normal),
                 distance: hit.t,
                 object,
                 front_face,
@@ -416,7 +424,7 @@ impl<'a> Tracer<'a> {
             }
             let r = Ray {
                 origin: self.spawn_from(&hit, off),
-                direction: reflect(ray.direction, hit.normal),
+                direction: bend(reflect(ray.direction, hit.shading), hit.normal, hit.shading),
             };
             self.trace_weighted(&r, depth + 1, w, rays)
         };
@@ -430,7 +438,7 @@ impl<'a> Tracer<'a> {
                 } else {
                     (ior, 1.0)
                 };
-                let refracted = refract(ray.direction, hit.normal, n1, n2);
+                let refracted = refract(ray.direction, hit.shading, n1, n2);
                 let Some((dir_t, f)) = refracted else {
                     // Total internal reflection: the reflected ray is traced instead (F = 1).
                     return local + m.tint * reflected(rays, w);
@@ -441,7 +449,7 @@ impl<'a> Tracer<'a> {
                     }
                     let r = Ray {
                         origin: self.spawn_from(&hit, -off),
-                        direction: dir_t,
+                        direction: bend(dir_t, -hit.normal, hit.shading),
                     };
                     self.trace_weighted(&r, depth + 1, w, rays)
                 };
@@ -466,7 +474,7 @@ impl<'a> Tracer<'a> {
     pub fn local(&self, hit: &Intersection, dir: DVec3, rays: &mut u64) -> DVec3 {
         let scene = self.scene;
         let m = scene.material_of(&scene.objects[hit.object]);
-        let n = hit.normal;
+        let n = hit.shading;
         let v = -dir;
         let mut c = m.color * m.ambient * scene.render.ambient;
         let off = self.offset_normal(hit, dir);
@@ -501,6 +509,78 @@ impl<'a> Tracer<'a> {
         }
         c
     }
+}
+
+/// How far above the surface it leaves ([`bend`]) a secondary ray from a smooth triangle is
+/// kept, as the cosine of its angle with the geometric normal: 2^-7 (0.45 degrees).
+pub const BEND: f64 = 1.0 / 128.0;
+
+/// The shading normal at `p` on `shape`, on the side of `normal` (the geometric normal turned
+/// to face the ray): for a smooth triangle the vertex normals interpolated with the point's
+/// barycentric coordinates ([`barycentric`]) and normalised, else `normal`. Where the
+/// interpolated normal lies on the other side of the surface (vertex normals that disagree
+/// with the winding) or is zero, the geometric normal is used.
+pub fn shading_normal(shape: &crate::Shape, p: DVec3, normal: DVec3) -> DVec3 {
+    let crate::Shape::SmoothTriangle { vertices, normals } = shape else {
+        return normal;
+    };
+    let b = barycentric(vertices, p);
+    let s = b.x * normals[0] + b.y * normals[1] + b.z * normals[2];
+    // Turned to the side of the facing geometric normal: the vertex normals are on the
+    // winding's side, as the outward geometric normal is.
+    let outward = intersect::normal_at(shape, p);
+    let s = if outward.dot(normal) < 0.0 { -s } else { s };
+    let len = s.length();
+    if !(len > 0.0 && len.is_finite()) || s.dot(normal) <= 0.0 {
+        return normal;
+    }
+    s / len
+}
+
+/// The barycentric coordinates (weights of v0, v1, v2) of the point of the triangle's plane
+/// nearest `p`, each clamped at 0 and the three scaled to sum to 1 (a hit within the tie
+/// tolerance of an edge lies just outside; its weights are those of the edge). From the areas
+/// of the sub-triangles against the whole, along the triangle's normal: the same formula on
+/// both backends (shading_normal in intersect.wgsl). A degenerate triangle gives the centroid.
+pub fn barycentric(v: &[DVec3; 3], p: DVec3) -> DVec3 {
+    let n = (v[1] - v[0]).cross(v[2] - v[0]);
+    let nn = n.dot(n);
+    let b0 = n.dot((v[2] - v[1]).cross(p - v[1]));
+    let b1 = n.dot((v[0] - v[2]).cross(p - v[2]));
+    let b2 = n.dot((v[1] - v[0]).cross(p - v[0]));
+    let b = DVec3::new(b0, b1, b2).max(DVec3::ZERO);
+    let sum = b.x + b.y + b.z;
+    if !(nn > 0.0 && sum > 0.0 && sum.is_finite()) {
+        return DVec3::splat(1.0 / 3.0);
+    }
+    b / sum
+}
+
+/// A secondary ray's direction `d` kept on the side of the surface it leaves towards: `side`,
+/// the geometric normal of that side (the facing normal for a reflection, its opposite for a
+/// refraction). Where the shading normal differs from the geometric one (a smooth triangle),
+/// the direction it gives may cross the surface it leaves (near a silhouette, where the two
+/// normals disagree most): followed, such a ray would leak through the surface (a refraction
+/// back out, a reflection into the body) or start inside it and come back black. So a
+/// direction less than [`BEND`] above the surface (d.side < BEND) is turned, about the axis
+/// in the surface across its path, until it is BEND above it (cosine BEND with `side`,
+/// its heading along the surface kept): continuous where the rule starts to act, and a
+/// direction straight into the surface (no heading) leaves along `side`. On flat surfaces (`shading` = the geometric normal) the directions are on
+/// their side by construction and left alone, so the rule changes nothing there.
+pub fn bend(d: DVec3, side: DVec3, shading: DVec3) -> DVec3 {
+    if shading == side || shading == -side {
+        return d;
+    }
+    let above = d.dot(side);
+    if above >= BEND {
+        return d;
+    }
+    let along = d - above * side;
+    let len = along.length();
+    if len == 0.0 {
+        return side;
+    }
+    (1.0 - BEND * BEND).sqrt() / len * along + BEND * side
 }
 
 /// max(0, x)^n with 0^0 = 1, defined the same way on both backends (the GPU's pow is

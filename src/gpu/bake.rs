@@ -26,6 +26,7 @@ pub fn fingerprint(p: &Packed) -> u64 {
     bytemuck::cast_slice::<_, u8>(&p.spheres).hash(&mut h);
     bytemuck::cast_slice::<_, u8>(&p.planes).hash(&mut h);
     bytemuck::cast_slice::<_, u8>(&p.triangles).hash(&mut h);
+    bytemuck::cast_slice::<_, u8>(&p.smooth).hash(&mut h);
     bytemuck::cast_slice::<_, u8>(&p.lights).hash(&mut h);
     bytemuck::cast_slice::<_, u8>(&p.materials).hash(&mut h);
     h.finish()
@@ -48,6 +49,7 @@ pub fn code(p: &Packed) -> String {
     closest_hit(&mut s, p);
     occluded(&mut s, p);
     surface(&mut s, p);
+    shading(&mut s, p);
     tables(&mut s, p);
     s
 }
@@ -188,6 +190,41 @@ fn surface(w: &mut String, p: &Packed) {
         .collect();
     kind(w, "PRIM_TRIANGLE", &triangles);
     let _ = writeln!(w, "    return Surface(vec3<f32>(0.0, 0.0, 1.0), 0u);\n}}\n");
+}
+
+/// `shading_at` (scenes with smooth triangles only): the shading normal of a hit, each smooth
+/// triangle's vertex normals written in (as `shading_at` of intersect.wgsl reads them).
+fn shading(w: &mut String, p: &Packed) {
+    if p.smooth.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        w,
+        "fn shading_at(h: Hit, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {{\n    if h.prim != PRIM_TRIANGLE {{\n        return n;\n    }}"
+    );
+    let triangles: Vec<String> = p
+        .triangles
+        .iter()
+        .zip(&p.smooth)
+        .map(|(tr, c)| {
+            let o = tr.normal_oct;
+            if c.n0 == o && c.n1 == o && c.n2 == o {
+                "return n;".to_string()
+            } else {
+                format!(
+                    "return smooth_normal(p, {}, {}, {}, {}u, {}u, {}u, n, decode_normal({o}u));",
+                    v3(tr.v0),
+                    v3(tr.v1),
+                    v3(tr.v2),
+                    c.n0,
+                    c.n1,
+                    c.n2
+                )
+            }
+        })
+        .collect();
+    if_tree(w, "h.index", &triangles, 1);
+    let _ = writeln!(w, "    return n;\n}}\n");
 }
 
 /// `material_at` and `light_at`: the materials and lights chosen by index.

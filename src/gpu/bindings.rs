@@ -28,6 +28,8 @@ pub enum Resource {
     BvhRefs,
     /// One resume record per pixel of the tile.
     Resume,
+    /// The triangles' vertex normals (scenes with smooth triangles).
+    SmoothNormals,
 }
 
 /// One binding of group 0.
@@ -44,7 +46,7 @@ pub struct Binding {
 }
 
 /// Every binding of the trace shader; [`bindings`] picks those of a variant.
-pub const TRACE: [Binding; 10] = [
+pub const TRACE: [Binding; 11] = [
     Binding {
         number: 0,
         resource: Resource::Params,
@@ -105,6 +107,12 @@ pub const TRACE: [Binding; 10] = [
         wgsl: "var<storage, read_write> resume: array<Resume>;",
         doc: "One resume record per pixel of the tile (struct Resume in trace.wgsl).",
     },
+    Binding {
+        number: 10,
+        resource: Resource::SmoothNormals,
+        wgsl: "var<storage, read> smooth_normals: array<SmoothNormals>;",
+        doc: "The vertex normals of each triangle, in the triangles' order.",
+    },
 ];
 
 impl Resource {
@@ -122,6 +130,7 @@ impl Resource {
             Resource::BvhNodes => stored && key.bvh.is_some(),
             Resource::BvhRefs => stored && key.bvh.is_some() && key.spheres,
             Resource::Resume => key.resumable,
+            Resource::SmoothNormals => stored && key.smooth,
         }
     }
 }

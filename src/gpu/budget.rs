@@ -111,10 +111,12 @@ pub fn min_budget(key: &ShaderKey, samples: u32) -> u32 {
 }
 
 /// Bytes of one resume record (struct Resume of trace.wgsl): a ray, nine 16-byte groups of
-/// state, the pending-ray stack and the BVH stack, rounded to the struct's 16-byte alignment.
+/// state (ten with smooth shading, for the shading normal), the pending-ray stack and the BVH
+/// stack, rounded to the struct's 16-byte alignment.
 pub fn resume_record_bytes(key: &ShaderKey) -> u64 {
     let pending = 48;
-    let bytes = pending + 9 * 16 + pending * key.stack_size as u64 + 4 * bvh_stack(key) as u64;
+    let groups = 9 + key.smooth as u64;
+    let bytes = pending + groups * 16 + pending * key.stack_size as u64 + 4 * bvh_stack(key) as u64;
     bytes.div_ceil(16) * 16
 }
 

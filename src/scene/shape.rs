@@ -35,8 +35,9 @@ pub enum Shape {
     SmoothTriangle {
         /// The three corners.
         vertices: [DVec3; 3],
-        /// The unit normal at each corner, on the winding's side of the surface.
-        normals: [DVec3; 3],
+        /// The unit normal at each corner, on the winding's side of the surface (boxed, so
+        /// that an object of a scene without smooth triangles stays as small as before).
+        normals: Box<[DVec3; 3]>,
     },
 }
 
@@ -93,7 +94,7 @@ impl Shape {
                 for v in vertices {
                     check_vec("vertices", *v, Kind::Geometry)?;
                 }
-                for n in normals {
+                for n in normals.iter() {
                     if !(n.is_finite() && n.length_squared() > 0.0) {
                         return Err(FieldError::new(
                             "normals",

@@ -39,5 +39,10 @@ pub fn wgsl() -> String {
     }
     // The tie rule's tolerance (a power of two, so exact in f32 and in this decimal form).
     s.push_str(&format!("const TIE: f32 = {:?};\n", crate::cpu::TIE as f32));
+    // How far above its surface a secondary ray from a smooth triangle is kept (a power of two).
+    s.push_str(&format!(
+        "const BEND: f32 = {:?};\n",
+        crate::cpu::BEND as f32
+    ));
     s
 }

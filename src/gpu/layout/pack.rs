@@ -3,7 +3,8 @@
 use glam::DVec3;
 
 use super::{
-    BvhNode, Light, Material, Params, Plane, Sphere, Triangle, WideNode, collapse, encode_normal,
+    BvhNode, Light, Material, Params, Plane, SmoothNormals, Sphere, Triangle, WideNode, collapse,
+    encode_normal,
 };
 use crate::scene::{MaterialKind, Numerics, Scene, Shape};
 use crate::{Error, Result};
@@ -37,6 +38,10 @@ pub struct Packed {
     pub planes: Vec<Plane>,
     /// All triangles that can be hit (degenerate ones, which never are, are left out).
     pub triangles: Vec<Triangle>,
+    /// The vertex normals of every triangle, in the order of `triangles`, when some triangle
+    /// is smooth ([`Shape::SmoothTriangle`]); empty otherwise (a scene pays for them only
+    /// when it shades with them).
+    pub smooth: Vec<SmoothNormals>,
     /// The numerical methods the shader is composed with.
     pub numerics: Numerics,
     /// The BVH over spheres and triangles, for scenes of more than
@@ -154,6 +159,10 @@ fn material(m: &crate::scene::Material) -> Material {
 fn objects(p: &mut Packed, scene: &Scene, eye: DVec3, use_bvh: bool) -> Vec<Option<u32>> {
     // What each object became: its BVH reference code (spheres and triangles).
     let mut code: Vec<Option<u32>> = Vec::with_capacity(scene.objects.len());
+    let smooth = scene
+        .objects
+        .iter()
+        .any(|o| matches!(o.shape, Shape::SmoothTriangle { .. }));
     for (object, o) in scene.objects.iter().enumerate() {
         let material = o.material.0 as u32;
         let object = object as u32;
@@ -190,18 +199,28 @@ fn objects(p: &mut Packed, scene: &Scene, eye: DVec3, use_bvh: bool) -> Vec<Opti
                 if degenerate && !use_bvh {
                     continue;
                 }
+                let normal_oct = if degenerate {
+                    encode_normal(DVec3::Z)
+                } else {
+                    encode_normal(n.normalize())
+                };
                 p.triangles.push(Triangle {
                     v0: f3(*a - eye),
                     material,
                     v1: f3(*b - eye),
-                    normal_oct: if degenerate {
-                        encode_normal(DVec3::Z)
-                    } else {
-                        encode_normal(n.normalize())
-                    },
+                    normal_oct,
                     v2: f3(*c - eye),
                     object,
                 });
+                if smooth {
+                    let [n0, n1, n2] = match &o.shape {
+                        Shape::SmoothTriangle { normals, .. } => {
+                            normals.map(|n| encode_normal(n.normalize()))
+                        }
+                        _ => [normal_oct; 3],
+                    };
+                    p.smooth.push(SmoothNormals { n0, n1, n2 });
+                }
             }
         }
     }
@@ -238,7 +257,7 @@ fn attach_bvh(p: &mut Packed, scene: &Scene, eye: DVec3, code: &[Option<u32>]) -
     // Spheres and triangles are stored in the order the leaves name them, so that a leaf's
     // primitives lie side by side in memory (at a million triangles the scene is far larger
     // than the caches of a CPU running lavapipe).
-    let (mut spheres, mut triangles) = (Vec::new(), Vec::new());
+    let (mut spheres, mut triangles, mut smooth) = (Vec::new(), Vec::new(), Vec::new());
     p.refs = bvh
         .refs
         .iter()
@@ -249,12 +268,15 @@ fn attach_bvh(p: &mut Packed, scene: &Scene, eye: DVec3, code: &[Option<u32>]) -
             }
             Some(c) => {
                 triangles.push(p.triangles[c as usize]);
+                if let Some(n) = p.smooth.get(c as usize) {
+                    smooth.push(*n);
+                }
                 triangles.len() as u32 - 1
             }
             None => 0,
         })
         .collect();
-    (p.spheres, p.triangles) = (spheres, triangles);
+    (p.spheres, p.triangles, p.smooth) = (spheres, triangles, smooth);
     p.bvh_depth = bvh.depth() as u32;
     // A wide leaf holds its first reference in 28 bits (WIDE_LEAF and the count above).
     if p.refs.len() >= 1 << 28 {

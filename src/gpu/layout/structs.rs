@@ -116,6 +116,17 @@ gpu_structs! {
         pub object: u32,
     }
 
+    /// The vertex normals of a triangle, for smooth shading: octahedron-encoded as
+    /// [`Triangle::normal_oct`], 12 bytes. Only a scene with smooth triangles has them, one per
+    /// triangle in the triangles' order; a flat triangle's three are its `normal_oct`, so that
+    /// its shading normal is its geometric one.
+    #[allow(missing_docs)]
+    pub struct SmoothNormals {
+        pub n0: u32,
+        pub n1: u32,
+        pub n2: u32,
+    }
+
     /// A material; `kind` is 0 diffuse, 1 mirror, 2 refractive ([`super::kind`]).
     #[allow(missing_docs)]
     pub struct Material {

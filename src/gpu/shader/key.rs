@@ -13,6 +13,8 @@ pub struct ShaderKey {
     pub planes: bool,
     /// The scene has (hittable) triangles.
     pub triangles: bool,
+    /// Some triangle is smooth: shading normals are interpolated from vertex normals.
+    pub smooth: bool,
     /// The scene has lights.
     pub lights: bool,
     /// Some object is a mirror or refractive and max_depth > 0: secondary rays exist.
@@ -78,6 +80,7 @@ impl ShaderKey {
             spheres: !p.spheres.is_empty(),
             planes: !p.planes.is_empty(),
             triangles: !p.triangles.is_empty(),
+            smooth: !p.smooth.is_empty(),
             lights: !p.lights.is_empty(),
             secondary,
             refractive: secondary && refractive,
@@ -130,7 +133,7 @@ impl ShaderKey {
         }
     }
 
-    pub(super) fn flags(&self) -> [(&'static str, bool); 12] {
+    pub(super) fn flags(&self) -> [(&'static str, bool); 13] {
         [
             ("RESUMABLE", self.resumable),
             ("BVH", self.bvh.is_some() && self.baked.is_none()),
@@ -140,6 +143,7 @@ impl ShaderKey {
             ("SPHERES", self.spheres),
             ("PLANES", self.planes),
             ("TRIANGLES", self.triangles),
+            ("SMOOTH", self.smooth),
             ("LIGHTS", self.lights),
             ("SECONDARY", self.secondary),
             ("REFRACTIVE", self.refractive),
@@ -166,6 +170,7 @@ impl ShaderKey {
                     spheres: b(0),
                     planes: b(1),
                     triangles: b(2),
+                    smooth: false,
                     lights: b(3),
                     secondary,
                     refractive,
@@ -188,6 +193,11 @@ impl ShaderKey {
         full.bvh = Some(24);
         keys.push(full);
         full.spheres = false;
+        keys.push(full);
+        // Smooth shading, with and without the BVH.
+        full.smooth = true;
+        keys.push(full);
+        full.bvh = None;
         keys.push(full);
         // Every key again as the resumable variant.
         let resumable: Vec<ShaderKey> = keys
