@@ -13,6 +13,8 @@ use std::sync::Mutex;
 pub const MAX_SCENE_BYTES: u64 = 256 << 20;
 /// The largest mesh file read (ten million triangles of OBJ text take about 600 MB).
 pub const MAX_MESH_BYTES: u64 = 1 << 30;
+/// The largest MTL file read (material libraries are kilobytes; this is far past any real one).
+pub const MAX_MTL_BYTES: u64 = 64 << 20;
 /// The largest image read by `compare` (a 16384x16384 RGB float EXR is about 3 GiB; such
 /// images are refused rather than read).
 pub const MAX_IMAGE_BYTES: u64 = 2 << 30;

@@ -2,17 +2,23 @@
 //! meshes generated in code for tests and benchmarks (an icosphere, a torus), so that no large
 //! file has to be shipped.
 
-use std::path::Path;
+mod mtl;
+
+use std::cell::RefCell;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
-use crate::{Error, Result};
+use crate::scene::shape;
+use crate::{Error, Material, Result};
 
 /// A triangle soup: three corners per triangle.
 pub type Triangles = Vec<[DVec3; 3]>;
 
-/// The triangles of every object in an OBJ file, polygons fanned into triangles. An error is
-/// an [`Error::Mesh`] naming the file and what is wrong with it (tobj reports no line numbers).
+/// The triangles of every object in an OBJ file, polygons fanned into triangles, flat (vertex
+/// normals and materials are not read; MTL files are not opened). An error is an
+/// [`Error::Mesh`] naming the file and what is wrong with it (tobj reports no line numbers).
 ///
 /// ```
 /// let mesh = whitted::mesh::load_obj("tests/scenes/bunny.obj")?;
@@ -22,16 +28,77 @@ pub type Triangles = Vec<[DVec3; 3]>;
 /// # Ok::<(), whitted::Error>(())
 /// ```
 pub fn load_obj(path: impl AsRef<Path>) -> Result<Triangles> {
+    let options = ObjOptions {
+        smooth: Some(false),
+        materials: false,
+    };
+    Ok(load_obj_mesh(path, options)?.triangles)
+}
+
+/// What [`load_obj_mesh`] reads besides the corners.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ObjOptions {
+    /// Shading normals, as the scene file's `smooth`: `None` = smooth when some face has
+    /// vertex normals (`vn`), flat otherwise; `Some(true)` = the file's `vn` where a face has
+    /// them on every corner, angle-weighted normals computed from the faces elsewhere;
+    /// `Some(false)` = flat (`vn` not read).
+    pub smooth: Option<bool>,
+    /// Read the MTL files the OBJ names (`mtllib`, relative to the OBJ's folder) and give each
+    /// face the material its `usemtl` names; `false`: MTL files are not opened at all.
+    pub materials: bool,
+}
+
+/// A mesh as an OBJ file gives it ([`load_obj_mesh`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ObjMesh {
+    /// Three corners per triangle, in file order (polygons fanned).
+    pub triangles: Triangles,
+    /// The unit normal at each corner of each triangle, on the side its winding calls
+    /// outside; `None` for a flat mesh.
+    pub normals: Option<Vec<[DVec3; 3]>>,
+    /// For each triangle, the index into `materials` of the material its `usemtl` names, or
+    /// `None` where it names none; empty when materials were not read.
+    pub face_materials: Vec<Option<usize>>,
+    /// The MTL materials the faces use, in order of first use, each named as in its MTL file
+    /// and mapped as README.md ("MTL materials") says.
+    pub materials: Vec<Material>,
+}
+
+/// Loads an OBJ file with what `options` asks for. An error is an [`Error::Mesh`] naming the
+/// OBJ file and what is wrong: with it, with an MTL file it names (that file named too), or
+/// with a value there.
+///
+/// ```
+/// use whitted::mesh::{ObjOptions, load_obj_mesh};
+///
+/// let smooth = ObjOptions { smooth: Some(true), materials: false };
+/// let mesh = load_obj_mesh("tests/scenes/bunny.obj", smooth)?;
+/// assert_eq!(mesh.normals.map(|n| n.len()), Some(8)); // computed: the file has no vn
+/// # Ok::<(), whitted::Error>(())
+/// ```
+pub fn load_obj_mesh(path: impl AsRef<Path>, options: ObjOptions) -> Result<ObjMesh> {
     let path = path.as_ref();
-    obj_triangles(path).map_err(|message| Error::Mesh {
+    obj_mesh(path, options).map_err(|message| Error::Mesh {
         path: path.display().to_string(),
         message,
     })
 }
 
-/// [`load_obj`], with what is wrong as a message that does not name the file.
-fn obj_triangles(path: &Path) -> Result<Triangles, String> {
-    let options = tobj::LoadOptions {
+/// What the loader of MTL files learnt, kept outside tobj, which drops an MTL file's error
+/// once another file gave materials and never says which file failed.
+#[derive(Default)]
+struct MtlLog {
+    /// The first error, in words, naming the MTL file.
+    error: Option<String>,
+    /// Every MTL file read, as opened.
+    files: Vec<PathBuf>,
+    /// Which file each material name came from (the last, as in tobj's own map).
+    source: HashMap<String, PathBuf>,
+}
+
+/// [`load_obj_mesh`], with what is wrong as a message that does not name the OBJ file.
+fn obj_mesh(path: &Path, options: ObjOptions) -> Result<ObjMesh, String> {
+    let tobj_options = tobj::LoadOptions {
         triangulate: true,
         ignore_points: true,
         ignore_lines: true,
@@ -50,46 +117,317 @@ fn obj_triangles(path: &Path) -> Result<Triangles, String> {
         )
         .map_err(|e| e.to_string())?;
     }
-    let bytes =
-        crate::fsio::read_regular(path, crate::fsio::MAX_MESH_BYTES, "mesh file").map_err(|e| {
-            match e {
-                Error::Io { source, .. } => source.to_string(),
-                Error::Output { message, .. } => message,
-                other => other.to_string(),
-            }
-        })?;
-    // Materials (mtllib) are not used, so their files are not opened at all.
-    let (models, _materials) =
-        tobj::load_obj_buf(&mut bytes.as_slice(), &options, |_| Ok(Default::default()))
-            .map_err(|e| format!("malformed OBJ: {e}"))?;
-    let mut out = Triangles::new();
+    let bytes = crate::fsio::read_regular(path, crate::fsio::MAX_MESH_BYTES, "mesh file")
+        .map_err(reason)?;
+    let folder = path.parent().unwrap_or(Path::new(""));
+    let log = RefCell::new(MtlLog::default());
+    let loaded = if options.materials {
+        tobj::load_obj_buf(&mut bytes.as_slice(), &tobj_options, |p| {
+            mtl::load(&folder.join(p), &mut log.borrow_mut())
+        })
+    } else {
+        // Materials come from the scene, so MTL files are not opened at all.
+        tobj::load_obj_buf(&mut bytes.as_slice(), &tobj_options, |_| {
+            Ok(Default::default())
+        })
+    };
+    let (models, tobj_materials) = loaded.map_err(|e| format!("malformed OBJ: {e}"))?;
+    let log = log.into_inner();
+    if let Some(e) = log.error {
+        return Err(e);
+    }
+    // An MTL file's failure is in `log`; what is left here is a list, maybe empty.
+    let tobj_materials = tobj_materials.unwrap_or_default();
+
+    let mut out = ObjMesh {
+        triangles: Triangles::new(),
+        normals: None,
+        face_materials: Vec::new(),
+        materials: Vec::new(),
+    };
+    // Per triangle, its corners' normals where the file gives them (tobj's indices).
+    let mut file_normals: Vec<Option<[DVec3; 3]>> = Vec::new();
+    let mut used: HashMap<usize, usize> = HashMap::new();
     for m in &models {
-        let p = &m.mesh.positions;
-        let vertex = |i: u32| -> Result<DVec3, String> {
+        let mesh = &m.mesh;
+        let at = |list: &[f64], i: u32, what: &str| -> Result<DVec3, String> {
             let i = i as usize * 3;
-            p.get(i..i + 3)
+            list.get(i..i + 3)
                 .map(|v| DVec3::new(v[0], v[1], v[2]))
                 .ok_or_else(|| {
                     format!(
-                        "malformed OBJ: a face refers to vertex {} of {}",
+                        "malformed OBJ: a face refers to {what} {} of {}",
                         i / 3 + 1,
-                        p.len() / 3
+                        list.len() / 3
                     )
                 })
         };
-        for f in m.mesh.indices.chunks(3) {
-            if f.len() == 3 {
-                out.push([vertex(f[0])?, vertex(f[1])?, vertex(f[2])?]);
+        let material = match (options.materials, mesh.material_id) {
+            (true, Some(id)) => {
+                let next = used.len();
+                Some(*used.entry(id).or_insert(next))
+            }
+            _ => None,
+        };
+        let with_normals = mesh.normal_indices.len() == mesh.indices.len();
+        for (k, f) in mesh.indices.chunks(3).enumerate() {
+            if f.len() != 3 {
+                continue;
+            }
+            out.triangles.push([
+                at(&mesh.positions, f[0], "vertex")?,
+                at(&mesh.positions, f[1], "vertex")?,
+                at(&mesh.positions, f[2], "vertex")?,
+            ]);
+            if options.materials {
+                out.face_materials.push(material);
+            }
+            let n = &mesh.normal_indices;
+            file_normals.push(if with_normals {
+                let k = 3 * k;
+                Some([
+                    at(&mesh.normals, n[k], "vertex normal")?,
+                    at(&mesh.normals, n[k + 1], "vertex normal")?,
+                    at(&mesh.normals, n[k + 2], "vertex normal")?,
+                ])
+            } else {
+                None
+            });
+        }
+    }
+    if out.triangles.iter().flatten().any(|v| !v.is_finite()) {
+        return Err("malformed OBJ: a vertex is not a finite number".into());
+    }
+    if out.triangles.is_empty() {
+        return Err("the OBJ file has no faces".into());
+    }
+
+    let want_scan = options.materials || options.smooth != Some(false);
+    let scan = if want_scan {
+        Some(scan(&bytes, out.triangles.len())?)
+    } else {
+        None
+    };
+    if options.materials {
+        let names: std::collections::HashSet<&str> =
+            tobj_materials.iter().map(|m| m.name.as_str()).collect();
+        for name in scan.iter().flat_map(|s| &s.usemtl) {
+            if !names.contains(name.as_str()) {
+                let name = crate::escape(name, 60);
+                return Err(if log.files.is_empty() {
+                    format!(
+                        "usemtl `{name}` names a material, but the OBJ names no MTL file (mtllib)"
+                    )
+                } else {
+                    let files: Vec<String> =
+                        log.files.iter().map(|f| f.display().to_string()).collect();
+                    format!(
+                        "usemtl `{name}` names a material that its MTL files lack ({})",
+                        files.join(", ")
+                    )
+                });
+            }
+        }
+        let mut order: Vec<(usize, usize)> = used.into_iter().collect();
+        order.sort_by_key(|(_, slot)| *slot);
+        for (id, _) in order {
+            let m = tobj_materials
+                .get(id)
+                .ok_or("malformed OBJ: a face's material is not among those loaded")?;
+            let file = log
+                .source
+                .get(&m.name)
+                .map_or_else(String::new, |f| f.display().to_string());
+            out.materials.push(mtl::material(m, &file)?);
+        }
+    }
+
+    if let Some(scan) = scan.filter(|_| options.smooth != Some(false)) {
+        let any_vn = scan.has_vn.iter().any(|&v| v);
+        if options.smooth.unwrap_or(any_vn) {
+            // Sums over shared positions: about 100 bytes per triangle beyond a flat mesh.
+            crate::memory::check(
+                &format!(
+                    "computing the vertex normals of this {}-triangle mesh",
+                    out.triangles.len()
+                ),
+                out.triangles.len() as u64 * 128,
+            )
+            .map_err(|e| e.to_string())?;
+            let mut normals = angle_weighted(&out.triangles, &scan.corners, scan.positions);
+            for ((n, file), has) in normals.iter_mut().zip(&file_normals).zip(&scan.has_vn) {
+                if let (Some(file), true) = (file, has) {
+                    for (to, from) in n.iter_mut().zip(file) {
+                        *to = shape::direction(*from).ok_or_else(|| {
+                            format!(
+                                "a vertex normal (vn) is zero or not finite: [{}, {}, {}]",
+                                from.x, from.y, from.z
+                            )
+                        })?;
+                    }
+                }
+            }
+            for (n, t) in normals.iter_mut().zip(&out.triangles) {
+                to_winding_side(n, t);
+            }
+            out.normals = Some(normals);
+        }
+    }
+    Ok(out)
+}
+
+/// What a read error says, without the path (the caller names the file).
+fn reason(e: Error) -> String {
+    match e {
+        Error::Io { source, .. } => source.to_string(),
+        Error::Output { message, .. } => message,
+        other => other.to_string(),
+    }
+}
+
+/// The faces of an OBJ file as its text has them, one entry per triangle in tobj's order
+/// (file order, polygons fanned from their first corner): what tobj does not keep.
+struct Scan {
+    /// The OBJ position index (0-based) of each corner, shared between the groups tobj
+    /// splits a file into, so that normals are summed across them.
+    corners: Vec<[usize; 3]>,
+    /// Whether the face gives every corner a normal (`f 1//1 2//2 3//3`).
+    has_vn: Vec<bool>,
+    /// How many positions (`v` lines) the file has.
+    positions: usize,
+    /// The name of every `usemtl` line.
+    usemtl: Vec<String>,
+}
+
+/// [`Scan`] of the OBJ text, which tobj has read already (so it is well-formed); `triangles`
+/// is how many tobj made, which the scan must match.
+fn scan(bytes: &[u8], triangles: usize) -> Result<Scan, String> {
+    let mut s = Scan {
+        corners: Vec::with_capacity(triangles),
+        has_vn: Vec::with_capacity(triangles),
+        positions: 0,
+        usemtl: Vec::new(),
+    };
+    let mismatch = || "malformed OBJ: its faces could not be read a second time alike".to_string();
+    let mut corner = Vec::new();
+    for line in bytes.split(|&b| b == b'\n') {
+        let line = String::from_utf8_lossy(line);
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => s.positions += 1,
+            // tobj reads `l` lines as faces too (those of three or more corners).
+            Some("f") | Some("l") => {
+                corner.clear();
+                for w in words {
+                    let mut parts = w.split('/');
+                    let v: isize = parts
+                        .next()
+                        .and_then(|v| v.parse().ok())
+                        .ok_or_else(mismatch)?;
+                    let vn = parts.nth(1).is_some_and(|n| !n.is_empty());
+                    // Negative indices count back from the last position read, as in tobj.
+                    let v = if v < 0 {
+                        s.positions as isize + v
+                    } else {
+                        v - 1
+                    };
+                    corner.push((usize::try_from(v).map_err(|_| mismatch())?, vn));
+                }
+                for k in 2..corner.len() {
+                    let c = [corner[0], corner[k - 1], corner[k]];
+                    if c.iter().any(|(v, _)| *v >= s.positions) {
+                        return Err(mismatch());
+                    }
+                    s.corners.push(c.map(|(v, _)| v));
+                    s.has_vn.push(c.iter().all(|(_, vn)| *vn));
+                }
+            }
+            Some("usemtl") => {
+                let name = line.split_once(' ').map_or("", |(_, n)| n.trim());
+                s.usemtl.push(name.to_string());
+            }
+            _ => {}
+        }
+    }
+    if s.corners.len() != triangles {
+        return Err(mismatch());
+    }
+    Ok(s)
+}
+
+/// Turns a triangle's corner normals to the side its winding calls outside where, summed,
+/// they point to the other: the file's normals and its winding disagree, and the winding
+/// decides outside. A single corner against its face (a crease) is left as it is.
+fn to_winding_side(n: &mut [DVec3; 3], t: &[DVec3; 3]) {
+    let face = (t[1] - t[0]).cross(t[2] - t[0]);
+    if (n[0] + n[1] + n[2]).dot(face) < 0.0 {
+        *n = n.map(|v| -v);
+    }
+}
+
+/// Angle-weighted vertex normals of a triangle soup whose vertices are welded where their
+/// positions are equal bit for bit: at each corner, the normalised sum over the triangles
+/// sharing its position of their unit normal times their angle at it (Thürmer and Wüthrich
+/// 1998, which does not depend on how a surface is cut into triangles). A triangle of no area
+/// adds nothing; a corner whose sum is zero takes its triangle's normal, and a corner of a
+/// triangle of no area with nothing to sum takes +Y (no ray hits such a triangle).
+///
+/// ```
+/// use whitted::mesh::{icosphere, vertex_normals};
+///
+/// let sphere = icosphere(2);
+/// let normals = vertex_normals(&sphere);
+/// assert!((normals[0][0] - sphere[0][0].normalize()).length() < 1e-2);
+/// ```
+pub fn vertex_normals(tris: &[[DVec3; 3]]) -> Vec<[DVec3; 3]> {
+    let mut ids: HashMap<[u64; 3], usize> = HashMap::new();
+    let corners: Vec<[usize; 3]> = tris
+        .iter()
+        .map(|t| {
+            t.map(|p| {
+                let next = ids.len();
+                *ids.entry(p.to_array().map(f64::to_bits)).or_insert(next)
+            })
+        })
+        .collect();
+    angle_weighted(tris, &corners, ids.len())
+}
+
+/// The normals of [`vertex_normals`], with the corners welded by `corners` (ids below `ids`).
+fn angle_weighted(tris: &[[DVec3; 3]], corners: &[[usize; 3]], ids: usize) -> Vec<[DVec3; 3]> {
+    let face = |t: &[DVec3; 3]| {
+        let u = shape::direction(t[1] - t[0])?;
+        let v = shape::direction(t[2] - t[0])?;
+        shape::direction(u.cross(v))
+    };
+    let mut sums = vec![DVec3::ZERO; ids];
+    for (t, c) in tris.iter().zip(corners) {
+        let Some(n) = face(t) else { continue };
+        for k in 0..3 {
+            let (Some(u), Some(v)) = (
+                shape::direction(t[(k + 1) % 3] - t[k]),
+                shape::direction(t[(k + 2) % 3] - t[k]),
+            ) else {
+                continue;
+            };
+            // atan2 of |u x v| and u.v: accurate at every angle, unlike acos near 0 and pi.
+            let angle = u.cross(v).length().atan2(u.dot(v));
+            if let Some(sum) = sums.get_mut(c[k]) {
+                *sum += n * angle;
             }
         }
     }
-    if out.iter().flatten().any(|v| !v.is_finite()) {
-        return Err("malformed OBJ: a vertex is not a finite number".into());
-    }
-    if out.is_empty() {
-        return Err("the OBJ file has no faces".into());
-    }
-    Ok(out)
+    tris.iter()
+        .zip(corners)
+        .map(|(t, c)| {
+            let fallback = face(t).unwrap_or(DVec3::Y);
+            c.map(|id| {
+                sums.get(id)
+                    .and_then(|s| shape::direction(*s))
+                    .unwrap_or(fallback)
+            })
+        })
+        .collect()
 }
 
 /// A unit icosphere with `20 * 4^subdivisions` triangles, wound outwards.
@@ -332,6 +670,206 @@ mod tests {
         assert_eq!(slivers(100).len(), 100);
         assert_eq!(cluster(100).len(), 100);
         assert!((torus_with(10_000).len() as f64 / 10_000.0 - 1.0).abs() < 0.1);
+    }
+
+    #[test]
+    fn icosphere_vertex_normals_point_along_the_radius() {
+        let s = icosphere(3);
+        let normals = vertex_normals(&s);
+        assert_eq!(normals.len(), s.len());
+        let mut worst_face: f64 = 0.0;
+        for (t, n) in s.iter().zip(&normals) {
+            let face = (t[1] - t[0]).cross(t[2] - t[0]).normalize();
+            for k in 0..3 {
+                assert!((n[k].length() - 1.0).abs() < 1e-12);
+                assert!((n[k] - t[k].normalize()).length() < 1e-2, "{:?}", n[k]);
+                worst_face = worst_face.max((face - t[k].normalize()).length());
+            }
+        }
+        // The negative control: the flat normals are off by more, so the bound above can fail.
+        assert!(worst_face > 5e-2, "{worst_face}");
+    }
+
+    #[test]
+    fn vertex_normals_weight_by_angle_and_skip_degenerate_faces() {
+        // A corner shared by a right-angled face in z = 0 and two 45-degree faces in x = 0
+        // (the same 90 degrees in all): the sum is the bisector, whatever the split.
+        let o = DVec3::ZERO;
+        let tris = [
+            [o, DVec3::X, DVec3::Y],
+            [o, DVec3::new(0.0, 1.0, -1.0), DVec3::Y],
+            [o, -DVec3::Z, DVec3::new(0.0, 1.0, -1.0)],
+            [o, o, DVec3::X], // no area: adds nothing, takes its neighbours' sum at `o`
+        ];
+        let n = vertex_normals(&tris);
+        let want = DVec3::new(1.0, 0.0, 1.0).normalize();
+        assert!((n[0][0] - want).length() < 1e-12, "{:?}", n[0][0]);
+        assert!((n[3][0] - want).length() < 1e-12);
+        // A corner of the degenerate face alone (its third) has nothing but +Y.
+        let lone = vertex_normals(&[[o, o, DVec3::X]]);
+        assert_eq!(lone[0], [DVec3::Y; 3]);
+    }
+
+    fn obj_dir() -> tempfile::TempDir {
+        tempfile::Builder::new()
+            .prefix("whitted-obj-")
+            .tempdir()
+            .unwrap()
+    }
+
+    const SQUARE: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n";
+
+    #[test]
+    fn smooth_follows_the_files_vertex_normals() {
+        let dir = obj_dir();
+        let with_vn = dir.path().join("vn.obj");
+        std::fs::write(
+            &with_vn,
+            format!("{SQUARE}vn 0 0 2\nvn 0 1 1\nf 1//1 2//1 3//2\nf 1 3 4\n"),
+        )
+        .unwrap();
+        let auto = load_obj_mesh(&with_vn, ObjOptions::default()).unwrap();
+        let n = auto.normals.expect("smooth by default: the file has vn");
+        // The file's, normalised, where the face has them; computed (flat here) elsewhere.
+        assert_eq!(n[0][0], DVec3::Z);
+        assert!((n[0][2] - DVec3::new(0.0, 1.0, 1.0).normalize()).length() < 1e-15);
+        assert_eq!(n[1], [DVec3::Z; 3]);
+        let flat = ObjOptions {
+            smooth: Some(false),
+            ..Default::default()
+        };
+        assert_eq!(load_obj_mesh(&with_vn, flat).unwrap().normals, None);
+        let plain = dir.path().join("plain.obj");
+        std::fs::write(&plain, format!("{SQUARE}f 1 2 3 4\n")).unwrap();
+        assert_eq!(
+            load_obj_mesh(&plain, ObjOptions::default())
+                .unwrap()
+                .normals,
+            None
+        );
+        let on = ObjOptions {
+            smooth: Some(true),
+            ..Default::default()
+        };
+        assert_eq!(
+            load_obj_mesh(&plain, on).unwrap().normals,
+            Some(vec![[DVec3::Z; 3]; 2])
+        );
+        // Normals against the winding are turned to its side.
+        let inverted = dir.path().join("inverted.obj");
+        std::fs::write(&inverted, format!("{SQUARE}vn 0 0 -1\nf 1//1 2//1 3//1\n")).unwrap();
+        let n = load_obj_mesh(&inverted, ObjOptions::default())
+            .unwrap()
+            .normals;
+        assert_eq!(n, Some(vec![[DVec3::Z; 3]]));
+        // A zero normal is an error, when normals are read.
+        let zero = dir.path().join("zero.obj");
+        std::fs::write(&zero, format!("{SQUARE}vn 0 0 0\nf 1//1 2//1 3//1\n")).unwrap();
+        let e = load_obj_mesh(&zero, ObjOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            format!(
+                "mesh file {}: a vertex normal (vn) is zero or not finite: [0, 0, 0]",
+                zero.display()
+            )
+        );
+        assert!(load_obj_mesh(&zero, flat).is_ok());
+    }
+
+    #[test]
+    fn normals_are_summed_across_usemtl_groups_by_obj_index() {
+        // Two faces of a tent, in two groups; tobj numbers their vertices apart.
+        let dir = obj_dir();
+        std::fs::write(dir.path().join("m.mtl"), "newmtl a\nnewmtl b\n").unwrap();
+        let tent = dir.path().join("tent.obj");
+        std::fs::write(
+            &tent,
+            "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 1\nv 0 1 -1\nusemtl a\nf 1 3 2\nusemtl b\nf 2 4 1\n",
+        )
+        .unwrap();
+        let options = ObjOptions {
+            smooth: Some(true),
+            materials: true,
+        };
+        let m = load_obj_mesh(&tent, options).unwrap();
+        assert_eq!(m.face_materials, vec![Some(0), Some(1)]);
+        let n = m.normals.unwrap();
+        // At the shared edge, both faces' normals summed: the tent's ridge points up (+Y).
+        assert!((n[0][0] - DVec3::Y).length() < 1e-12, "{:?}", n[0][0]);
+        assert!((n[1][0] - DVec3::Y).length() < 1e-12);
+        assert!((n[1][2] - DVec3::Y).length() < 1e-12);
+        // The unshared corners keep their face's normal.
+        assert!((n[0][1] - DVec3::new(0.0, 1.0, -1.0).normalize()).length() < 1e-12);
+        assert!((n[1][1] - DVec3::new(0.0, 1.0, 1.0).normalize()).length() < 1e-12);
+    }
+
+    #[test]
+    fn mtl_files_are_read_beside_the_obj_and_their_faults_named() {
+        let dir = obj_dir();
+        let d = dir.path();
+        let options = ObjOptions {
+            smooth: None,
+            materials: true,
+        };
+        let load = |obj: &str| {
+            let p = d.join("t.obj");
+            std::fs::write(&p, format!("{SQUARE}{obj}")).unwrap();
+            load_obj_mesh(&p, options).map_err(|e| {
+                let e = e.to_string();
+                let prefix = format!("mesh file {}: ", p.display());
+                e.strip_prefix(&prefix).map(str::to_string).unwrap_or(e)
+            })
+        };
+        std::fs::write(d.join("ok.mtl"), "newmtl red\nKd 1 0 0\n").unwrap();
+        let m = load("mtllib ok.mtl\nusemtl red\nf 1 2 3\nf 1 3 4\n").unwrap();
+        assert_eq!(m.materials.len(), 1);
+        assert_eq!(
+            (m.materials[0].name.as_str(), m.materials[0].color),
+            ("red", DVec3::X)
+        );
+        assert_eq!(m.face_materials, vec![Some(0), Some(0)]);
+        // Faces before any usemtl have none; the scene loader refuses them.
+        let m = load("mtllib ok.mtl\nf 1 2 3\nusemtl red\nf 1 3 4\n").unwrap();
+        assert_eq!(m.face_materials, vec![None, Some(0)]);
+        let missing = d.join("gone.mtl");
+        assert_eq!(
+            load("mtllib gone.mtl\nusemtl red\nf 1 2 3\n").unwrap_err(),
+            format!(
+                "MTL file {}: No such file or directory (os error 2)",
+                missing.display()
+            )
+        );
+        assert_eq!(
+            load("mtllib ok.mtl\nusemtl blue\nf 1 2 3\n").unwrap_err(),
+            format!(
+                "usemtl `blue` names a material that its MTL files lack ({})",
+                d.join("ok.mtl").display()
+            )
+        );
+        assert_eq!(
+            load("usemtl blue\nf 1 2 3\n").unwrap_err(),
+            "usemtl `blue` names a material, but the OBJ names no MTL file (mtllib)"
+        );
+        std::fs::write(d.join("bad.mtl"), "newmtl red\nKd 1 0\n").unwrap();
+        assert_eq!(
+            load("mtllib bad.mtl\nusemtl red\nf 1 2 3\n").unwrap_err(),
+            format!(
+                "MTL file {}: line 2: `Kd` needs 1 or 3 numbers, got 2",
+                d.join("bad.mtl").display()
+            )
+        );
+        // An MTL file that fails is named even when another gave materials.
+        let e = load("mtllib ok.mtl\nmtllib bad.mtl\nusemtl red\nf 1 2 3\n").unwrap_err();
+        assert!(
+            e.starts_with(&format!("MTL file {}:", d.join("bad.mtl").display())),
+            "{e}"
+        );
+        // Not asked for: not opened, so nothing of this is seen.
+        let p = d.join("t.obj");
+        std::fs::write(&p, format!("{SQUARE}mtllib gone.mtl\nusemtl x\nf 1 2 3\n")).unwrap();
+        assert!(load_obj_mesh(&p, ObjOptions::default()).is_ok());
     }
 
     #[test]

@@ -174,10 +174,12 @@ fn a_mesh_transform_the_file_refuses_is_refused_in_code() {
     scene
         .add_mesh(&tri, MeshTransform::new(-2.0, DVec3::Z), m)
         .unwrap();
+    // A negative scale mirrors the mesh: corners 1 and 2 swap, so that the winding's outside
+    // stays outside (README, "Scene format").
     let placed = [
         DVec3::Z,
-        DVec3::new(-2.0, 0.0, 1.0),
         DVec3::new(0.0, -2.0, 1.0),
+        DVec3::new(-2.0, 0.0, 1.0),
     ];
     assert_eq!(
         scene.objects[0].shape,

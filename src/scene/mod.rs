@@ -9,7 +9,7 @@ pub mod limits;
 mod load;
 mod material;
 mod settings;
-mod shape;
+pub(crate) mod shape;
 
 use glam::DVec3;
 
@@ -127,9 +127,10 @@ impl Scene {
     }
 
     /// Adds the triangles of `mesh` (from [`crate::mesh::load_obj`], or made in code)
-    /// placed by `transform`, made of `material`: what a `mesh` object of the scene file adds
-    /// with its `scale` and `translate`. A transform the scene file would refuse (a scale of
-    /// zero, a number that is not finite) is an [`Error::Invalid`] and adds nothing.
+    /// placed by `transform`, made of `material`, flat: what a `mesh` object of the scene file
+    /// adds with its `scale`, `rotate` and `translate`. A transform the scene file would
+    /// refuse (a scale of zero, a number that is not finite) is an [`Error::Invalid`] and adds
+    /// nothing.
     pub fn add_mesh(
         &mut self,
         mesh: &[[DVec3; 3]],
@@ -143,9 +144,43 @@ impl Scene {
         Ok(())
     }
 
-    /// Loads the OBJ file at `path` ([`crate::mesh::load_obj`]) and adds it as
-    /// [`Scene::add_mesh`] does: a `mesh` object of the scene file, with `path` taken as it is
-    /// (relative to the working directory, not to a scene file).
+    /// [`Scene::add_mesh`] with `normals[i]`, the normals at the corners of triangle i, for
+    /// smooth shading: [`Shape::SmoothTriangle`]s, their normals transformed by the inverse
+    /// transpose of the transform and normalised (e.g. from
+    /// [`crate::mesh::vertex_normals`]). Lists of different lengths are an
+    /// [`Error::Invalid`] and add nothing.
+    ///
+    /// ```
+    /// use whitted::{Material, MeshTransform, Scene, Shape, mesh};
+    ///
+    /// let mut scene = Scene::new();
+    /// let white = scene.add_material(Material::new("white", whitted::MaterialKind::Diffuse));
+    /// let ball = mesh::icosphere(2);
+    /// scene.add_smooth_mesh(&ball, &mesh::vertex_normals(&ball), MeshTransform::default(), white)?;
+    /// assert!(matches!(scene.objects[0].shape, Shape::SmoothTriangle { .. }));
+    /// # Ok::<(), whitted::Error>(())
+    /// ```
+    pub fn add_smooth_mesh(
+        &mut self,
+        mesh: &[[DVec3; 3]],
+        normals: &[[DVec3; 3]],
+        transform: MeshTransform,
+        material: MaterialId,
+    ) -> Result<()> {
+        check_transform(&transform)?;
+        let shapes = transform
+            .place_smooth(mesh, normals)
+            .map_err(|e| Error::Invalid(format!("mesh: {e}")))?;
+        for shape in shapes {
+            self.add_object(shape, material);
+        }
+        Ok(())
+    }
+
+    /// Loads the OBJ file at `path` and adds it as a `mesh` object of the scene file with
+    /// `material` and no `smooth` key does: smooth where the file has vertex normals
+    /// ([`crate::mesh::load_obj_mesh`]), all of `material` (MTL files are not opened), with
+    /// `path` taken as it is (relative to the working directory, not to a scene file).
     pub fn add_obj(
         &mut self,
         path: impl AsRef<std::path::Path>,
@@ -153,8 +188,11 @@ impl Scene {
         material: MaterialId,
     ) -> Result<()> {
         check_transform(&transform)?;
-        let mesh = crate::mesh::load_obj(path)?;
-        self.add_mesh(&mesh, transform, material)
+        let mesh = crate::mesh::load_obj_mesh(path, crate::mesh::ObjOptions::default())?;
+        match &mesh.normals {
+            Some(normals) => self.add_smooth_mesh(&mesh.triangles, normals, transform, material),
+            None => self.add_mesh(&mesh.triangles, transform, material),
+        }
     }
 
     /// Adds a point light.

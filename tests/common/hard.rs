@@ -103,7 +103,9 @@ pub mod analytic {
                     let t = normal.dot(point - o) / den;
                     (den != 0.0 && t > 1e-9).then_some(t)
                 }
-                Shape::Triangle { .. } => panic!("the analytic renderer has no triangles"),
+                Shape::Triangle { .. } | Shape::SmoothTriangle { .. } => {
+                    panic!("the analytic renderer has no triangles")
+                }
             };
             if let Some(t) = t
                 && t < t_max
@@ -140,7 +142,7 @@ pub mod analytic {
                 let mut n = match obj.shape {
                     Shape::Sphere { center, radius } => (p - center) / radius,
                     Shape::Plane { normal, .. } => normal.normalize(),
-                    Shape::Triangle { .. } => unreachable!(),
+                    Shape::Triangle { .. } | Shape::SmoothTriangle { .. } => unreachable!(),
                 };
                 if n.dot(d) > 0.0 {
                     n = -n;

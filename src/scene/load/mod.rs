@@ -34,8 +34,9 @@ pub(super) fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result
         let material = material(&src, name.get_ref(), m)?;
         scene.materials.push(material);
     }
+    let own = scene.materials.len();
     for o in raw.objects {
-        object::object(&src, &mut scene, o, base_dir)?;
+        object::object(&src, &mut scene, own, o, base_dir)?;
     }
     for l in raw.lights {
         let light = light(&src, l)?;

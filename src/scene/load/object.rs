@@ -6,15 +6,21 @@ use std::path::{Path, PathBuf};
 
 use toml::Spanned;
 
-use super::raw::{RawObject, v3};
+use glam::DVec3;
+
+use super::raw::{RawObject, Scale, v3};
 use super::source::{Source, Spans};
-use crate::scene::{MaterialId, MeshTransform, Scene, Shape};
+use crate::mesh::ObjOptions;
+use crate::scene::{Material, MaterialId, MeshTransform, Scene, Shape};
 use crate::{Error, Result};
 
 /// Adds the shapes of one object table to `scene`, each checked, every error at its key.
+/// `own` is how many materials the scene file defines: the first of `scene.materials`, the
+/// only ones an object may name (those after them came from meshes' MTL files).
 pub(super) fn object(
     src: &Source,
     scene: &mut Scene,
+    own: usize,
     o: Spanned<RawObject>,
     base_dir: Option<&Path>,
 ) -> Result<()> {
@@ -28,12 +34,23 @@ pub(super) fn object(
     };
     let kind_span = kind.span();
     let kind = kind.into_inner();
-    let Some(material_name) = o.material.take() else {
+    let material_name = o.material.take();
+    // A mesh may take its materials from the MTL files its OBJ names.
+    if material_name.is_none() && kind != "mesh" {
+        return Err(src.error(sp.table, format!("{kind} object needs `material`")));
+    }
+    check_keys(src, &o, &kind, kind_span)?;
+    let material = match material_name {
+        Some(name) => Some(material_id(src, scene, own, name)?),
+        None => None,
+    };
+    if kind == "mesh" {
+        return mesh(src, scene, own, &mut sp, o, material, base_dir);
+    }
+    let Some(material) = material else {
         return Err(src.error(sp.table, format!("{kind} object needs `material`")));
     };
-    check_keys(src, &o, &kind, kind_span)?;
-    let material = material_id(src, scene, material_name)?;
-    for shape in shapes(src, &mut sp, o, &kind, base_dir)? {
+    for shape in shapes(src, &mut sp, o, &kind)? {
         shape.validate().map_err(|e| {
             // A quad's triangles are checked as `vertices`; point at the quad's own keys.
             let key = if kind == "quad" && e.key == "vertices" {
@@ -51,7 +68,7 @@ pub(super) fn object(
 /// Refuses an unknown type, and any geometry key present that the type does not take, at its
 /// position.
 fn check_keys(src: &Source, o: &RawObject, kind: &str, kind_span: Range<usize>) -> Result<()> {
-    let present: [(&str, Option<Range<usize>>); 11] = [
+    let present: [(&str, Option<Range<usize>>); 13] = [
         ("center", o.center.as_ref().map(|v| v.span())),
         ("radius", o.radius.as_ref().map(|v| v.span())),
         ("point", o.point.as_ref().map(|v| v.span())),
@@ -62,14 +79,16 @@ fn check_keys(src: &Source, o: &RawObject, kind: &str, kind_span: Range<usize>) 
         ("v", o.v.as_ref().map(|v| v.span())),
         ("file", o.file.as_ref().map(|v| v.span())),
         ("scale", o.scale.as_ref().map(|v| v.span())),
+        ("rotate", o.rotate.as_ref().map(|v| v.span())),
         ("translate", o.translate.as_ref().map(|v| v.span())),
+        ("smooth", o.smooth.as_ref().map(|v| v.span())),
     ];
     let allowed: &[&str] = match kind {
         "sphere" => &["center", "radius"],
         "plane" => &["point", "normal"],
         "triangle" => &["vertices"],
         "quad" => &["corner", "u", "v"],
-        "mesh" => &["file", "scale", "translate"],
+        "mesh" => &["file", "scale", "rotate", "translate", "smooth"],
         other => {
             return Err(src.error(
                 kind_span,
@@ -96,21 +115,26 @@ fn check_keys(src: &Source, o: &RawObject, kind: &str, kind_span: Range<usize>) 
 }
 
 /// The id of the material an object names, or an error listing (some of) those defined.
-fn material_id(src: &Source, scene: &Scene, name: Spanned<String>) -> Result<MaterialId> {
+fn material_id(
+    src: &Source,
+    scene: &Scene,
+    own: usize,
+    name: Spanned<String>,
+) -> Result<MaterialId> {
     let span = name.span();
     let name = name.into_inner();
-    if let Some(id) = scene.material_id(&name) {
-        return Ok(id);
+    let own = &scene.materials[..own.min(scene.materials.len())];
+    if let Some(i) = own.iter().position(|m| m.name == name) {
+        return Ok(MaterialId(i));
     }
     // At most 20 names, each shown escaped and cut short: a scene may define 100k.
-    let mut known: Vec<String> = scene
-        .materials
+    let mut known: Vec<String> = own
         .iter()
         .take(20)
         .map(|m| crate::escape(&m.name, 40))
         .collect();
-    if scene.materials.len() > 20 {
-        known.push(format!("and {} more", scene.materials.len() - 20));
+    if own.len() > 20 {
+        known.push(format!("and {} more", own.len() - 20));
     }
     Err(src.error(
         span,
@@ -127,13 +151,7 @@ fn material_id(src: &Source, scene: &Scene, name: Spanned<String>) -> Result<Mat
 }
 
 /// The shapes of an object of type `kind` (checked by [`check_keys`]), not yet validated.
-fn shapes(
-    src: &Source,
-    sp: &mut Spans,
-    o: RawObject,
-    kind: &str,
-    base_dir: Option<&Path>,
-) -> Result<Vec<Shape>> {
+fn shapes(src: &Source, sp: &mut Spans, o: RawObject, kind: &str) -> Result<Vec<Shape>> {
     let table = sp.table.clone();
     let need = |key: &str| src.error(table.clone(), format!("{kind} object needs `{key}`"));
     Ok(match kind {
@@ -153,37 +171,127 @@ fn shapes(
                 vertices: v.0.map(v3),
             }]
         }
-        "quad" => {
+        _ => {
             let c = v3(sp.take("corner", o.corner).ok_or_else(|| need("corner"))?);
             let u = v3(sp.take("u", o.u).ok_or_else(|| need("u"))?);
             let v = v3(sp.take("v", o.v).ok_or_else(|| need("v"))?);
             Shape::quad(c, u, v).to_vec()
         }
-        _ => mesh(src, sp, o, &need, base_dir)?,
     })
 }
 
-/// A mesh object's triangles: its transform checked, then its file (relative to the scene
-/// file's folder) loaded and placed, as [`Scene::add_mesh`] places them.
+/// A mesh object: its transform checked, then its file (relative to the scene file's folder)
+/// loaded and placed, as [`Scene::add_mesh`] places it, each face made of `material` or, where
+/// that is `None`, of the MTL material its OBJ names.
+#[allow(clippy::too_many_arguments)]
 fn mesh(
     src: &Source,
+    scene: &mut Scene,
+    own: usize,
     sp: &mut Spans,
     o: RawObject,
-    need: &dyn Fn(&str) -> Error,
+    material: Option<MaterialId>,
     base_dir: Option<&Path>,
-) -> Result<Vec<Shape>> {
+) -> Result<()> {
     let file_span = o.file.as_ref().map_or(sp.table.clone(), |f| f.span());
-    let file = sp.take("file", o.file).ok_or_else(|| need("file"))?;
+    let Some(file) = sp.take("file", o.file) else {
+        return Err(src.error(sp.table.clone(), "mesh object needs `file`"));
+    };
     let d = MeshTransform::default();
-    let transform = MeshTransform::new(
-        sp.take("scale", o.scale).unwrap_or(d.scale),
-        sp.take("translate", o.translate).map_or(d.translate, v3),
-    );
+    let scale = match sp.take("scale", o.scale) {
+        None => d.scale,
+        Some(Scale::Uniform(s)) => DVec3::splat(s),
+        Some(Scale::PerAxis(s)) => {
+            let v = DVec3::from_array(s);
+            if !(v.is_finite() && s.iter().all(|c| *c != 0.0)) {
+                return Err(src.error(
+                    sp.of("scale"),
+                    format!(
+                        "scale must hold finite, non-zero numbers, got [{}, {}, {}]",
+                        v.x, v.y, v.z
+                    ),
+                ));
+            }
+            v
+        }
+    };
+    let transform = MeshTransform {
+        scale,
+        rotate: sp.take("rotate", o.rotate).map_or(d.rotate, v3),
+        translate: sp.take("translate", o.translate).map_or(d.translate, v3),
+    };
     transform
         .validate()
         .map_err(|e| src.error(sp.of(e.key), e.message))?;
+    let smooth = sp.take("smooth", o.smooth);
     let path = base_dir.map_or_else(|| PathBuf::from(&file), |d| d.join(&file));
-    let triangles =
-        crate::mesh::load_obj(&path).map_err(|e| src.error(file_span, e.to_string()))?;
-    Ok(transform.place(&triangles))
+    let options = ObjOptions {
+        smooth,
+        materials: material.is_none(),
+    };
+    let at_file = |e: Error| src.error(file_span.clone(), e.to_string());
+    let obj = crate::mesh::load_obj_mesh(&path, options).map_err(at_file)?;
+    let ids: Vec<MaterialId> = match material {
+        Some(id) => vec![id; obj.triangles.len()],
+        None => {
+            let none = obj.face_materials.iter().filter(|m| m.is_none()).count();
+            if none > 0 {
+                return Err(at_file(Error::Mesh {
+                    path: path.display().to_string(),
+                    message: format!(
+                        "the mesh object has no `material`, and {none} of the OBJ's {} faces name none (usemtl)",
+                        obj.triangles.len()
+                    ),
+                }));
+            }
+            let mtl: Vec<MaterialId> = obj
+                .materials
+                .into_iter()
+                .map(|m| add_mtl_material(scene, own, &file, m))
+                .collect();
+            obj.face_materials
+                .iter()
+                .map(|m| m.and_then(|i| mtl.get(i).copied()).unwrap_or(MaterialId(0)))
+                .collect()
+        }
+    };
+    let shapes = match &obj.normals {
+        Some(normals) => transform
+            .place_smooth(&obj.triangles, normals)
+            .map_err(|e| src.error(file_span.clone(), e.message))?,
+        None => transform.place(&obj.triangles),
+    };
+    for (shape, id) in shapes.into_iter().zip(ids) {
+        shape
+            .validate()
+            .map_err(|e| src.error(sp.of(e.key), e.message))?;
+        scene.add_object(shape, id);
+    }
+    Ok(())
+}
+
+/// Adds an MTL material of the mesh file `file` (as the scene file writes it) under the name
+/// `FILE/NAME`, so that it cannot replace one of the scene file's own. The same material of
+/// the same file used by two meshes is added once; a name taken by another material gets
+/// ` (2)`, ` (3)`, ... after it.
+fn add_mtl_material(scene: &mut Scene, own: usize, file: &str, m: Material) -> MaterialId {
+    let base = format!("{file}/{}", m.name);
+    let mut name = base.clone();
+    for k in 2.. {
+        match scene.material_id(&name) {
+            None => break,
+            Some(id)
+                if id.0 >= own
+                    && scene.materials[id.0]
+                        == Material {
+                            name: name.clone(),
+                            ..m.clone()
+                        } =>
+            {
+                return id;
+            }
+            Some(_) => name = format!("{base} ({k})"),
+        }
+    }
+    scene.add_material(Material { name, ..m })
 }

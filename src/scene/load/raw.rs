@@ -90,8 +90,45 @@ pub(super) struct RawObject {
     pub(super) u: S<V3>,
     pub(super) v: S<V3>,
     pub(super) file: S<String>,
-    pub(super) scale: S<f64>,
+    pub(super) scale: S<Scale>,
+    pub(super) rotate: S<V3>,
     pub(super) translate: S<V3>,
+    pub(super) smooth: S<bool>,
+}
+
+/// A mesh's `scale`: one number for all three axes, or one for each.
+#[derive(Clone, Copy, Debug)]
+pub(super) enum Scale {
+    Uniform(f64),
+    PerAxis([f64; 3]),
+}
+
+impl<'de> Deserialize<'de> for Scale {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = Scale;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or an array of 3 numbers")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Scale, E> {
+                Ok(Scale::Uniform(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Scale, E> {
+                Ok(Scale::Uniform(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Scale, E> {
+                Ok(Scale::Uniform(v as f64))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, seq: A) -> Result<Scale, A::Error> {
+                let v = Exact::<f64, 3>::deserialize(
+                    serde::de::value::SeqAccessDeserializer::new(seq),
+                )?;
+                Ok(Scale::PerAxis(v.0))
+            }
+        }
+        d.deserialize_any(Visit)
+    }
 }
 
 #[derive(Deserialize)]
