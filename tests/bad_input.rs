@@ -305,6 +305,142 @@ fn a_missing_or_malformed_obj_file() {
     );
 }
 
+impl Case {
+    /// Renders `text` to the precious output; expects failure with exactly the line `line`
+    /// on stderr after `error: `, where `{scene}` stands for the scene file's path and
+    /// `{dir}` for its folder.
+    fn refuses_with(&self, text: &str, line: &str) {
+        let scene = self.scene(text);
+        let o = self.run(
+            &[
+                "render",
+                scene.to_str().unwrap(),
+                "--backend",
+                "cpu",
+                "-o",
+                self.out.to_str().unwrap(),
+            ],
+            &[],
+        );
+        let err = one_line_failure(&o, &self.out);
+        let want = line
+            .replace("{scene}", &scene.display().to_string())
+            .replace("{dir}", &self.dir.display().to_string());
+        assert_eq!(err.trim_end(), format!("error: {want}"));
+    }
+}
+
+/// A mesh object of `file` with the extra keys `extra`, after `[materials.m]`.
+fn mesh_with(file: &str, extra: &str) -> String {
+    format!("{MAT}[[objects]]\ntype = \"mesh\"\nfile = \"{file}\"\n{extra}\n")
+}
+
+const TRIANGLE: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+
+#[test]
+fn a_bad_rotate_scale_or_smooth_on_a_mesh() {
+    let c = Case::new("transform");
+    std::fs::write(c.dir.join("t.obj"), format!("{TRIANGLE}f 1 2 3\n")).unwrap();
+    let m = "material = \"m\"";
+    for (extra, line) in [
+        (
+            "rotate = [0, 90]",
+            "{scene}:7:10: invalid length 2, expected exactly 3 elements",
+        ),
+        (
+            "rotate = \"y\"",
+            "{scene}:7:10: invalid type: string \"y\", expected a sequence",
+        ),
+        (
+            "scale = [1, 0, 1]",
+            "{scene}:7:9: scale must hold finite, non-zero numbers, got [1, 0, 1]",
+        ),
+        (
+            "scale = 0",
+            "{scene}:7:9: scale must be a finite, non-zero number, got 0",
+        ),
+        (
+            "scale = \"big\"",
+            "{scene}:7:9: invalid type: string \"big\", expected a number or an array of 3 numbers",
+        ),
+        (
+            "smooth = \"yes\"",
+            "{scene}:7:10: invalid type: string \"yes\", expected a boolean",
+        ),
+    ] {
+        c.refuses_with(&mesh_with("t.obj", &format!("{m}\n{extra}")), line);
+    }
+    c.refuses_with(
+        &sphere("radius = 1\nsmooth = true"),
+        "{scene}:8:10: `smooth` is not a key of a sphere object (its keys: type, material, center, radius)",
+    );
+}
+
+#[test]
+fn mtl_materials_that_are_missing_unknown_or_malformed() {
+    let c = Case::new("mtl");
+    let obj = |name: &str, mtl: &str, usemtl: &str| {
+        std::fs::write(
+            c.dir.join(name),
+            format!("mtllib {mtl}\n{TRIANGLE}usemtl {usemtl}\nf 1 2 3\n"),
+        )
+        .unwrap();
+    };
+    std::fs::write(c.dir.join("ok.mtl"), "newmtl red\nKd 1 0 0\n").unwrap();
+    std::fs::write(c.dir.join("bad.mtl"), "newmtl red\nKd 1 0\n").unwrap();
+    std::fs::write(c.dir.join("value.mtl"), "newmtl red\nNs -5\n").unwrap();
+    std::fs::write(c.dir.join("plain.obj"), format!("{TRIANGLE}f 1 2 3\n")).unwrap();
+    obj("nomtl.obj", "none.mtl", "red");
+    obj("gold.obj", "ok.mtl", "gold");
+    obj("bad.obj", "bad.mtl", "red");
+    obj("value.obj", "value.mtl", "red");
+    for (file, line) in [
+        (
+            "nomtl.obj",
+            "{scene}:5:8: mesh file {dir}/nomtl.obj: MTL file {dir}/none.mtl: No such file or directory (os error 2)",
+        ),
+        (
+            "gold.obj",
+            "{scene}:5:8: mesh file {dir}/gold.obj: usemtl `gold` names a material that its MTL files lack ({dir}/ok.mtl)",
+        ),
+        (
+            "plain.obj",
+            "{scene}:5:8: mesh file {dir}/plain.obj: the mesh object has no `material`, and 1 of the OBJ's 1 faces name none (usemtl)",
+        ),
+        (
+            "bad.obj",
+            "{scene}:5:8: mesh file {dir}/bad.obj: MTL file {dir}/bad.mtl: line 2: `Kd` needs 1 or 3 numbers, got 2",
+        ),
+        (
+            "value.obj",
+            "{scene}:5:8: mesh file {dir}/value.obj: material `red` of {dir}/value.mtl, Ns: shininess must be >= 0, got -5",
+        ),
+    ] {
+        c.refuses_with(&mesh_with(file, ""), line);
+    }
+    // The control: with a material in the scene, the same OBJ files render (MTL not read).
+    let scene = c.scene(&format!(
+        "{}[[lights]]\nposition = [0, 0, 3]\n",
+        mesh_with("nomtl.obj", "material = \"m\"")
+    ));
+    let o = c.run(
+        &[
+            "render",
+            scene.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--width",
+            "8",
+            "--height",
+            "8",
+            "-o",
+            c.out.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 /// Renders that succeed with a warning: exit 0, the warning on stderr, the image written.
 fn warns(name: &str, text: &str, warning: &str) {
     let c = Case::new(name);
