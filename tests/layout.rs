@@ -295,8 +295,8 @@ fn keys_follow_the_scene() {
 /// reordering: a flat triangle's entry is its own normal three times.
 #[test]
 fn vertex_normals_are_packed_only_when_some_triangle_is_smooth() {
-    use whitted::glam::DVec3;
     use whitted::MeshTransform;
+    use whitted::glam::DVec3;
     assert_eq!(std::mem::size_of::<layout::SmoothNormals>(), 12);
     let mut s = whitted::bench::mesh_scene(500, 8, 8);
     let flat = layout::pack(&s).unwrap();
