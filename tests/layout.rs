@@ -51,18 +51,24 @@ fn shared_structs_have_the_same_layout_on_both_sides() {
         let module = parse(&shader::trace_source(&key, None));
         layout::check_module(&module).unwrap_or_else(|e| panic!("{key:?}: {e}"));
     }
-    assert_eq!(layout::layouts().len(), 8, "every shared struct is checked");
+    assert_eq!(layout::layouts().len(), 9, "every shared struct is checked");
 }
 
 #[test]
 fn resume_records_have_the_size_the_host_allocates() {
     // The host never reads a record, but sizes the buffer of a tile's records.
     for stack_size in [1, 6, 65] {
-        for bvh in [None, Some(24)] {
+        for (bvh, smooth) in [
+            (None, false),
+            (Some(24), false),
+            (None, true),
+            (Some(24), true),
+        ] {
             let key = ShaderKey {
                 stack_size,
                 fresnel: stack_size > 1,
                 bvh,
+                smooth,
                 resumable: true,
                 ..full_key()
             };
@@ -303,7 +309,7 @@ fn vertex_normals_are_packed_only_when_some_triangle_is_smooth() {
     assert!(flat.smooth.is_empty());
     assert!(!ShaderKey::for_scene(&flat).smooth);
     let ball = whitted::mesh::icosphere(2);
-    let white = s.material_id("white").unwrap();
+    let white = s.objects[0].material;
     s.add_smooth_mesh(
         &ball,
         &ball,

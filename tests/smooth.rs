@@ -79,15 +79,53 @@ fn sphere_box(size: u32) -> Scene {
     s
 }
 
+/// The calibration scene's three forms: `tests/scenes/smooth_glass.toml` (the OBJ's exact
+/// vertex normals, through the loader), the same icosphere with angle-weighted normals computed
+/// from its faces (`mesh::vertex_normals`), and `flat_glass.toml` (`smooth = false`).
+fn glass_models(size: u32) -> Vec<(&'static str, Scene, bool)> {
+    let sized = |mut s: Scene| {
+        (s.render.width, s.render.height) = (size, size);
+        s
+    };
+    let mut computed = Scene::builtin("cornell").unwrap();
+    (computed.render.width, computed.render.height) = (size, size);
+    let at = computed
+        .objects
+        .iter()
+        .position(|o| {
+            matches!(
+                computed.material_of(o).kind,
+                MaterialKind::Refractive { .. }
+            )
+        })
+        .unwrap();
+    let glass = computed.objects.remove(at).material;
+    let ball = whitted::mesh::icosphere(3);
+    let normals = whitted::mesh::vertex_normals(&ball);
+    let place = whitted::MeshTransform::new(0.4, DVec3::new(0.5, -0.6, 0.3));
+    computed
+        .add_smooth_mesh(&ball, &normals, place, glass)
+        .unwrap();
+    vec![
+        ("smooth", sized(common::scene("smooth_glass.toml")), true),
+        ("computed", computed, true),
+        ("flat", sized(common::scene("flat_glass.toml")), false),
+    ]
+}
+
 #[test]
 fn a_smooth_glass_icosphere_renders_like_the_glass_sphere_on_both_backends() {
     with_gpu("smooth_icosphere", |gpu| {
         let size = 256;
         let truth = whitted::cpu::render(&sphere_box(size)).unwrap().image;
-        for smooth in [true, false] {
-            let s = cornell_with_icosphere(size, 3, smooth);
+        for (name, s, smooth) in glass_models(size) {
+            let kind = |o: &whitted::Object| matches!(o.shape, Shape::SmoothTriangle { .. });
+            assert_eq!(
+                s.objects.iter().filter(|o| kind(o)).count(),
+                if smooth { 1280 } else { 0 },
+                "{name}"
+            );
             let (cpu, g) = render_pair(gpu, &s, ShaderChoice::Auto);
-            let name = if smooth { "smooth" } else { "flat" };
             let d = difference(&cpu.image, &g.image).unwrap();
             report(&format!("icosphere_{name}_parity"), &d);
             for (backend, img) in [("cpu", &cpu.image), ("gpu", &g.image)] {
