@@ -8,7 +8,7 @@ mod common;
 
 use common::{Bounds, render_pair, report, verdict_within, with_gpu, write_failure_images};
 use glam::DVec3;
-use whitted::cpu::{BEND, Tracer, bend, reflect, refract};
+use whitted::cpu::{BEND, Tracer, bend, reflect, reflection, refract, refraction};
 use whitted::gpu::ShaderChoice;
 use whitted::image::difference;
 use whitted::scene::{MaterialKind, Shape};
@@ -237,7 +237,8 @@ fn directions_from_smooth_triangles_never_cross_the_surface_they_leave() {
                 );
                 let r = reflect(ray.direction, hit.shading);
                 crossed_reflect += (r.dot(hit.normal) < 0.0) as u32;
-                let bent = bend(r, hit.normal, hit.shading);
+                // The tracer's own direction (the unbent one above is the negative control).
+                let bent = reflection(&hit, ray.direction);
                 assert!(bent.dot(hit.normal) >= BEND - 1e-12, "{r} -> {bent}");
                 let (n1, n2) = if hit.front_face {
                     (1.0, 1.5)
@@ -248,7 +249,7 @@ fn directions_from_smooth_triangles_never_cross_the_surface_they_leave() {
                     break;
                 };
                 crossed_refract += (t.dot(hit.normal) > 0.0) as u32;
-                let bent = bend(t, -hit.normal, hit.shading);
+                let (bent, _) = refraction(&hit, ray.direction, n1, n2).unwrap();
                 assert!(bent.dot(-hit.normal) >= BEND - 1e-12, "{t} -> {bent}");
                 let off = tracer.offset_normal(&hit, ray.direction);
                 ray = whitted::cpu::Ray {
@@ -298,5 +299,56 @@ fn smooth_meshes_agree_between_the_backends_on_every_shader_variant() {
                 }
             }
         }
+    });
+}
+
+/// An OBJ exported with one `vn` per face (every corner's normal its face's, up to the six
+/// digits a file keeps) is smooth by default, and is shaded flat on both backends by one rule
+/// decided in f64 (`cpu::shades_flat`): the CPU uses the geometric normal and the GPU gets the
+/// face's own normal packed three times. The negative control: vertex normals 1 degree off
+/// their faces are smooth.
+#[test]
+fn per_face_normals_shade_flat_on_both_backends() {
+    use whitted::cpu::shades_flat;
+    let ball = whitted::mesh::icosphere(1);
+    let face = |t: &[DVec3; 3]| (t[1] - t[0]).cross(t[2] - t[0]).normalize();
+    // Rounded to 6 decimals, as OBJ writers print.
+    let six = |n: DVec3| (n * 1e6).round() / 1e6;
+    let per_face: Vec<[DVec3; 3]> = ball.iter().map(|t| [six(face(t)); 3]).collect();
+    assert!(ball.iter().zip(&per_face).all(|(t, n)| shades_flat(t, n)));
+    let tilt = |n: DVec3| (n + 0.0175 * n.any_orthonormal_vector()).normalize();
+    let off: Vec<[DVec3; 3]> = ball.iter().map(|t| [tilt(face(t)); 3]).collect();
+    assert!(ball.iter().zip(&off).all(|(t, n)| !shades_flat(t, n)));
+    with_gpu("per_face_normals", |gpu| {
+        let mut flat = Scene::builtin("cornell").unwrap();
+        (flat.render.width, flat.render.height) = (64, 64);
+        let glass = flat.material_id("glass").unwrap();
+        flat.objects
+            .retain(|o| !(matches!(o.shape, Shape::Sphere { .. }) && o.material == glass));
+        let mut smooth = flat.clone();
+        let place = whitted::MeshTransform::new(0.4, DVec3::new(0.5, -0.6, 0.3));
+        flat.add_mesh(&ball, place, glass).unwrap();
+        smooth
+            .add_smooth_mesh(&ball, &per_face, place, glass)
+            .unwrap();
+        let mut tilted = smooth.clone();
+        tilted.objects.truncate(flat.objects.len() - ball.len());
+        tilted.add_smooth_mesh(&ball, &off, place, glass).unwrap();
+        let (cpu_flat, g_flat) = render_pair(gpu, &flat, ShaderChoice::Auto);
+        let (cpu, g) = render_pair(gpu, &smooth, ShaderChoice::Auto);
+        assert!(
+            cpu.image.pixels == cpu_flat.image.pixels,
+            "CPU: per-face normals are flat"
+        );
+        assert!(
+            g.image.pixels == g_flat.image.pixels,
+            "GPU: per-face normals are flat"
+        );
+        let (cpu_tilted, g_tilted) = render_pair(gpu, &tilted, ShaderChoice::Auto);
+        assert!(
+            cpu_tilted.image.pixels != cpu_flat.image.pixels,
+            "the control"
+        );
+        assert!(g_tilted.image.pixels != g_flat.image.pixels, "the control");
     });
 }

@@ -424,7 +424,7 @@ impl<'a> Tracer<'a> {
             }
             let r = Ray {
                 origin: self.spawn_from(&hit, off),
-                direction: bend(reflect(ray.direction, hit.shading), hit.normal, hit.shading),
+                direction: reflection(&hit, ray.direction),
             };
             self.trace_weighted(&r, depth + 1, w, rays)
         };
@@ -438,7 +438,7 @@ impl<'a> Tracer<'a> {
                 } else {
                     (ior, 1.0)
                 };
-                let refracted = refract(ray.direction, hit.shading, n1, n2);
+                let refracted = refraction(&hit, ray.direction, n1, n2);
                 let Some((dir_t, f)) = refracted else {
                     // Total internal reflection: the reflected ray is traced instead (F = 1).
                     return local + m.tint * reflected(rays, w);
@@ -449,7 +449,7 @@ impl<'a> Tracer<'a> {
                     }
                     let r = Ray {
                         origin: self.spawn_from(&hit, -off),
-                        direction: bend(dir_t, -hit.normal, hit.shading),
+                        direction: dir_t,
                     };
                     self.trace_weighted(&r, depth + 1, w, rays)
                 };
@@ -524,8 +524,12 @@ pub fn shading_normal(shape: &crate::Shape, p: DVec3, normal: DVec3) -> DVec3 {
     let crate::Shape::SmoothTriangle { vertices, normals } = shape else {
         return normal;
     };
+    if shades_flat(vertices, normals) {
+        return normal;
+    }
     let b = barycentric(vertices, p);
-    let s = b.x * normals[0] + b.y * normals[1] + b.z * normals[2];
+    let n = normals.map(DVec3::normalize);
+    let s = b.x * n[0] + b.y * n[1] + b.z * n[2];
     // Turned to the side of the facing geometric normal: the vertex normals are on the
     // winding's side, as the outward geometric normal is.
     let outward = intersect::normal_at(shape, p);
@@ -537,11 +541,33 @@ pub fn shading_normal(shape: &crate::Shape, p: DVec3, normal: DVec3) -> DVec3 {
     s / len
 }
 
+/// A smooth triangle whose three vertex normals (normalised) all lie within this distance of
+/// its face normal (2^-10, 0.06 degrees) is shaded flat, with its geometric normal: what an OBJ
+/// exported with one `vn` per face gives. The rule is decided here in f64 and the GPU gets its
+/// answer (such a triangle's packed vertex normals are its own normal), so that both backends
+/// treat it alike; it is wider than the GPU's encoding of a normal (about 1e-4), so that no
+/// triangle the rule calls smooth has vertex normals that encode as its face normal.
+pub const FLAT_NORMAL: f64 = 1.0 / 1024.0;
+
+/// Whether a smooth triangle is shaded flat ([`FLAT_NORMAL`]); a degenerate one (no face
+/// normal) is.
+pub fn shades_flat(vertices: &[DVec3; 3], normals: &[DVec3; 3]) -> bool {
+    let face = (vertices[1] - vertices[0]).cross(vertices[2] - vertices[0]);
+    let len = face.length();
+    if !(len > 0.0 && len.is_finite()) {
+        return true;
+    }
+    let face = face / len;
+    normals
+        .iter()
+        .all(|n| (n.normalize() - face).length() <= FLAT_NORMAL)
+}
+
 /// The barycentric coordinates (weights of v0, v1, v2) of the point of the triangle's plane
 /// nearest `p`, each clamped at 0 and the three scaled to sum to 1 (a hit within the tie
 /// tolerance of an edge lies just outside; its weights are those of the edge). From the areas
 /// of the sub-triangles against the whole, along the triangle's normal: the same formula on
-/// both backends (shading_normal in intersect.wgsl). A degenerate triangle gives the centroid.
+/// both backends (smooth_normal in intersect.wgsl). A degenerate triangle gives the centroid.
 pub fn barycentric(v: &[DVec3; 3], p: DVec3) -> DVec3 {
     let n = (v[1] - v[0]).cross(v[2] - v[0]);
     let nn = n.dot(n);
@@ -581,6 +607,19 @@ pub fn bend(d: DVec3, side: DVec3, shading: DVec3) -> DVec3 {
         return side;
     }
     (1.0 - BEND * BEND).sqrt() / len * along + BEND * side
+}
+
+/// The direction of the ray a hit of a ray of direction `d` reflects: about the shading
+/// normal, kept above the surface ([`bend`]).
+pub fn reflection(hit: &Intersection, d: DVec3) -> DVec3 {
+    bend(reflect(d, hit.shading), hit.normal, hit.shading)
+}
+
+/// The refracted direction of a hit (about the shading normal, from index `n1` into `n2`,
+/// kept below the surface: [`bend`]) and the Fresnel reflectance, or None under total internal
+/// reflection ([`refract`]).
+pub fn refraction(hit: &Intersection, d: DVec3, n1: f64, n2: f64) -> Option<(DVec3, f64)> {
+    refract(d, hit.shading, n1, n2).map(|(t, f)| (bend(t, -hit.normal, hit.shading), f))
 }
 
 /// max(0, x)^n with 0^0 = 1, defined the same way on both backends (the GPU's pow is

@@ -153,15 +153,15 @@ pub(super) fn material(m: &tobj::Material, file: &str) -> Result<Material, Strin
         // "Colour on, ambient on": no highlight.
         1 => (
             m.ambient
-                .map_or(base.ambient, |a| DVec3::from_array(a).max_element()),
+                .map_or(base.ambient, |a| largest(DVec3::from_array(a))),
             1.0,
             0.0,
         ),
         _ => (
             m.ambient
-                .map_or(base.ambient, |a| DVec3::from_array(a).max_element()),
+                .map_or(base.ambient, |a| largest(DVec3::from_array(a))),
             1.0,
-            ks.map_or(0.0, DVec3::max_element),
+            ks.map_or(0.0, largest),
         ),
     };
     let tint = match kind {
@@ -194,6 +194,16 @@ pub(super) fn material(m: &tobj::Material, file: &str) -> Result<Material, Strin
         bad(key, e.message)
     })?;
     Ok(material)
+}
+
+/// The largest component of an MTL colour, or NaN when one is not finite (so that the
+/// material's validation refuses it: `max_element` would skip a NaN).
+fn largest(v: DVec3) -> f64 {
+    if v.is_finite() {
+        v.max_element()
+    } else {
+        f64::NAN
+    }
 }
 
 #[cfg(test)]
@@ -272,6 +282,15 @@ mod tests {
             e("newmtl a\nKd nan 1 1\n"),
             "material `a` of t.mtl, Kd: color must hold finite numbers, got [NaN, 1, 1]"
         );
+        // A NaN beside finite numbers in Ka or Ks (whose largest component is taken).
+        for key in ["Ka", "Ks"] {
+            let got = e(&format!("newmtl a\n{key} nan 0.2 0\n"));
+            assert!(
+                got.starts_with(&format!("material `a` of t.mtl, {key}: ")),
+                "{got}"
+            );
+            assert!(got.contains("NaN"), "{got}");
+        }
         assert_eq!(
             e("newmtl a\nillum 6\nNi 0\n"),
             "material `a` of t.mtl, Ni: ior must be > 0, got 0"

@@ -213,8 +213,12 @@ fn objects(p: &mut Packed, scene: &Scene, eye: DVec3, use_bvh: bool) -> Vec<Opti
                     object,
                 });
                 if smooth {
+                    // Shaded flat (a flat triangle, or a smooth one by the CPU's rule): its
+                    // own normal three times, which the shader reads as "flat".
                     let [n0, n1, n2] = match &o.shape {
-                        Shape::SmoothTriangle { normals, .. } => {
+                        Shape::SmoothTriangle { vertices, normals }
+                            if !crate::cpu::shades_flat(vertices, normals) =>
+                        {
                             normals.map(|n| encode_normal(n.normalize()))
                         }
                         _ => [normal_oct; 3],

@@ -194,10 +194,21 @@ impl ShaderKey {
         keys.push(full);
         full.spheres = false;
         keys.push(full);
-        // Smooth shading, with and without the BVH.
+        // Smooth shading, with and without the BVH, with spheres, and with no secondary rays.
         full.smooth = true;
         keys.push(full);
         full.bvh = None;
+        keys.push(full);
+        full.spheres = true;
+        keys.push(full);
+        (
+            full.secondary,
+            full.refractive,
+            full.fresnel,
+            full.stack_size,
+        ) = (false, false, false, 1);
+        keys.push(full);
+        full.lights = false;
         keys.push(full);
         // Every key again as the resumable variant.
         let resumable: Vec<ShaderKey> = keys
