@@ -68,6 +68,16 @@ impl Image {
             .collect()
     }
 
+    /// The 8-bit encoding of a PNG with the sRGB transfer curve (IEC 61966-2-1) of
+    /// `clamp(v, 0, 1)`, rounded: 12.92 v below 0.0031308, else 1.055 v^(1/2.4) - 0.055
+    /// (NaN becomes 0).
+    pub fn to_srgb8(&self) -> Vec<u8> {
+        self.pixels
+            .iter()
+            .flat_map(|p| p.map(|v| (srgb(v) * 255.0).round() as u8))
+            .collect()
+    }
+
     /// Writes the image as PNG or EXR, chosen by the extension. The file appears whole or not
     /// at all: the bytes go to a temporary file in the same folder, which is then renamed.
     ///
@@ -86,25 +96,78 @@ impl Image {
 
     /// Like [`Image::save`], into an output prepared before the work began.
     pub fn save_to(&self, out: crate::fsio::PendingFile) -> Result<()> {
+        self.save_with(out, Save::default())
+    }
+
+    /// Like [`Image::save_to`], with the choices of [`Save`].
+    pub fn save_with(&self, out: crate::fsio::PendingFile, how: Save) -> Result<()> {
         let path = out.path();
         let format = Format::from_path(path)?;
-        let bytes = self.encode(format).map_err(|message| Error::Output {
+        let bytes = match (format, how) {
+            (Format::Png, Save { srgb: true, .. }) => encode_png(self, self.to_srgb8()),
+            (
+                Format::Exr,
+                Save {
+                    region: Some((at, w, h)),
+                    ..
+                },
+            ) => self.encode_exr_region(at, w, h),
+            _ => self.encode(format),
+        }
+        .map_err(|message| Error::Output {
             path: path.display().to_string(),
             message,
         })?;
         out.commit(&bytes)
     }
 
+    /// An EXR of this image as `at` of a `full_w` x `full_h` image: its data and display
+    /// windows both at (at.x, at.y), so that every reader sees this image's own size, and the
+    /// full image's window in the attribute [`FULL_IMAGE_ATTRIBUTE`].
+    fn encode_exr_region(
+        &self,
+        at: crate::Region,
+        full_w: u32,
+        full_h: u32,
+    ) -> Result<Vec<u8>, String> {
+        use exr::prelude::{
+            AttributeValue, Encoding, IntegerBounds, Layer, LayerAttributes, SpecificChannels,
+            Text, Vec2,
+        };
+        let (w, h) = (self.width as usize, self.height as usize);
+        if self.pixels.len() != w * h || (at.width, at.height) != (self.width, self.height) {
+            return Err("image size does not match its region".into());
+        }
+        let position = |v: u32| i32::try_from(v).map_err(|_| "region offset too large");
+        let attributes = LayerAttributes {
+            layer_position: Vec2(position(at.x)?, position(at.y)?),
+            ..LayerAttributes::default()
+        };
+        let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
+            let [r, g, b] = self.pixels[y * w + x];
+            (r, g, b)
+        });
+        let layer = Layer::new((w, h), attributes, Encoding::FAST_LOSSLESS, channels);
+        let mut img = exr::image::Image::from_layer(layer);
+        img.attributes.other.insert(
+            Text::from(FULL_IMAGE_ATTRIBUTE),
+            AttributeValue::IntegerBounds(IntegerBounds::new(
+                (0, 0),
+                (full_w as usize, full_h as usize),
+            )),
+        );
+        let mut out = std::io::Cursor::new(Vec::new());
+        exr::prelude::WritableImage::write(&img)
+            .to_buffered(&mut out)
+            .map_err(|e| e.to_string())?;
+        Ok(out.into_inner())
+    }
+
     /// The bytes of the image in `format`.
     pub fn encode(&self, format: Format) -> Result<Vec<u8>, String> {
         let mut out = std::io::Cursor::new(Vec::new());
         match format {
-            Format::Png => {
-                let img = image::RgbImage::from_raw(self.width, self.height, self.to_rgb8())
-                    .ok_or("image size does not match its pixel count")?;
-                img.write_to(&mut out, image::ImageFormat::Png)
-                    .map_err(|e| e.to_string())?;
-            }
+            Format::Png => return encode_png(self, self.to_rgb8()),
             Format::Exr => {
                 let data: Vec<f32> = self.pixels.iter().flatten().copied().collect();
                 let img = image::Rgb32FImage::from_raw(self.width, self.height, data)
@@ -155,6 +218,119 @@ impl Image {
             .iter()
             .filter(|p| p.iter().any(|v| !v.is_finite()))
             .count()
+    }
+}
+
+/// The sRGB transfer curve (IEC 61966-2-1) of `clamp(v, 0, 1)`; NaN gives 0.
+pub fn srgb(v: f32) -> f32 {
+    let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+    if v < 0.003_130_8 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+fn encode_png(img: &Image, rgb8: Vec<u8>) -> Result<Vec<u8>, String> {
+    let mut out = std::io::Cursor::new(Vec::new());
+    let png = image::RgbImage::from_raw(img.width, img.height, rgb8)
+        .ok_or("image size does not match its pixel count")?;
+    png.write_to(&mut out, image::ImageFormat::Png)
+        .map_err(|e| e.to_string())?;
+    Ok(out.into_inner())
+}
+
+/// How [`Image::save_with`] writes an image besides its format.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Save {
+    /// PNG only: the sRGB transfer curve ([`Image::to_srgb8`]) instead of the linear value.
+    pub srgb: bool,
+    /// EXR only: the image is this region of a full image of the given width and height,
+    /// recorded in the file ([`Tile`]) so that `whitted stitch` can put it back in place.
+    pub region: Option<(crate::Region, u32, u32)>,
+}
+
+/// The EXR header attribute (a box2i) of a region's file that holds the full image's window.
+pub const FULL_IMAGE_ATTRIBUTE: &str = "whittedFullImage";
+
+/// A region's EXR as read back: its pixels, where they go and the full image's size.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Tile {
+    /// The pixels (the region's size).
+    pub image: Image,
+    /// The region's top-left pixel in the full image.
+    pub x: u32,
+    /// See `x`.
+    pub y: u32,
+    /// The full image's width and height.
+    pub full: (u32, u32),
+}
+
+impl Tile {
+    /// Reads an EXR written for a region (`whitted render --region ... -o TILE.exr`); one
+    /// without the full image's size (not a region's file) is refused, saying so.
+    pub fn open(path: impl AsRef<Path>) -> Result<Tile> {
+        use exr::prelude::{AttributeValue, ReadChannels, ReadLayers, RgbChannels, Vec2, read};
+        let path = path.as_ref();
+        let err = |message: String| Error::Output {
+            path: path.display().to_string(),
+            message,
+        };
+        let bytes = crate::fsio::read_regular(path, crate::fsio::MAX_IMAGE_BYTES, "image")?;
+        let img = read()
+            .no_deep_data()
+            .largest_resolution_level()
+            .rgb_channels(
+                |size: Vec2<usize>, _: &RgbChannels| (size.0, vec![[0f32; 3]; size.area()]),
+                |(w, px): &mut (usize, Vec<[f32; 3]>), Vec2(x, y), (r, g, b): (f32, f32, f32)| {
+                    px[y * *w + x] = [r, g, b];
+                },
+            )
+            .first_valid_layer()
+            .all_attributes()
+            .from_buffered(std::io::Cursor::new(bytes))
+            .map_err(|e| err(format!("not a readable EXR file: {e}")))?;
+        // exr reads an attribute it does not know into the layer's attributes, though it
+        // was written among the image's.
+        let key = FULL_IMAGE_ATTRIBUTE.as_bytes();
+        let found =
+            (img.attributes.other.get(key)).or_else(|| img.layer_data.attributes.other.get(key));
+        let Some(AttributeValue::IntegerBounds(full)) = found else {
+            return Err(err(format!(
+                "not a region's file: it has no {FULL_IMAGE_ATTRIBUTE} attribute (write tiles \
+                 with `whitted render --region X,Y,W,H -o TILE.exr`)"
+            )));
+        };
+        let layer = &img.layer_data;
+        let pos = layer.attributes.layer_position;
+        let (w, h) = (layer.size.0, layer.size.1);
+        let fits = |p: i32, n: usize| u32::try_from(p).ok().zip(u32::try_from(n).ok());
+        let (Some((x, fw)), Some((y, fh)), Ok(w32), Ok(h32)) = (
+            fits(pos.0, full.size.0),
+            fits(pos.1, full.size.1),
+            u32::try_from(w),
+            u32::try_from(h),
+        ) else {
+            return Err(err("its windows are out of range".into()));
+        };
+        if full.position != Vec2(0, 0)
+            || x as u64 + w as u64 > fw as u64
+            || y as u64 + h as u64 > fh as u64
+        {
+            return Err(err(format!(
+                "its region {x},{y},{w},{h} is not inside the full image {fw}x{fh}"
+            )));
+        }
+        Ok(Tile {
+            image: Image {
+                width: w32,
+                height: h32,
+                pixels: layer.channel_data.pixels.1.clone(),
+            },
+            x,
+            y,
+            full: (fw, fh),
+        })
     }
 }
 

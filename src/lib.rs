@@ -71,7 +71,7 @@ pub mod scene;
 
 #[cfg(feature = "gpu")]
 pub use crate::gpu::GpuRenderer;
-pub use crate::render::{Backend, Render, RenderStats};
+pub use crate::render::{Backend, Region, Render, RenderStats};
 
 /// `text` as it may be shown in a one-line message: control characters (ANSI escapes, line
 /// breaks) and the Unicode bidirectional controls written as `\u{..}` escapes, and text past

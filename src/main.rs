@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use cli::{BenchArgs, CompareArgs, RenderArgs};
+use cli::{BenchArgs, CompareArgs, RenderArgs, StitchArgs};
 
 /// Recursive (Whitted-style) ray tracing on the GPU, checked against a CPU reference.
 ///
@@ -32,7 +32,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a scene to a PNG (8-bit, clamped, no gamma) or EXR (linear 32-bit float) file.
+    /// Render scenes to PNG (8-bit, clamped, no gamma unless --srgb) or EXR (linear 32-bit
+    /// float) files: one, or several on one device (-o out/{name}.png), a shard of them, or a
+    /// region of the image.
     Render(RenderArgs),
     /// Render a scene on the GPU and on the CPU reference and print how far apart they are.
     ///
@@ -51,6 +53,10 @@ enum Command {
     /// naive sphere formula, fixed epsilons and world-space f32 coordinates. Prints a table
     /// and writes it as CSV, and an error-against-time plot as PNG or SVG.
     Bench(BenchArgs),
+    /// Put region EXR files (`render --region X,Y,W,H -o TILE.exr`) back into the full image,
+    /// checking that they cover it exactly once. Each tile's file records its place and the
+    /// full image's size.
+    Stitch(StitchArgs),
 }
 
 /// Prints a line on standard output without panicking: when the reader has gone (a closed
@@ -124,29 +130,33 @@ fn main() -> ExitCode {
         Command::Render(args) => cli::render(args).map(|()| ExitCode::SUCCESS),
         Command::Compare(args) => cli::compare(args),
         Command::Bench(args) => cli::bench(args).map(|()| ExitCode::SUCCESS),
+        Command::Stitch(args) => cli::stitch(args).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,
         Err(e) => {
-            // One line: the chain of causes joined, skipping a cause that an outer message
-            // already quotes (the library's errors include their source in their text).
-            let mut msg = String::new();
-            for c in e.chain() {
-                let c = c.to_string();
-                if msg.contains(&c) {
-                    continue;
-                }
-                if !msg.is_empty() {
-                    msg.push_str(": ");
-                }
-                msg.push_str(&c);
-            }
-            // Escaped: names from a scene may hold terminal escapes; one line of at most
-            // 2,000 characters.
-            tell!("error: {}", whitted::escape(&msg.replace('\n', " "), 2000));
+            tell!("error: {}", one_line(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+/// An error as one line: the chain of causes joined, skipping a cause that an outer message
+/// already quotes (the library's errors include their source in their text); escaped, since
+/// names from a scene may hold terminal escapes, and at most 2,000 characters.
+fn one_line(e: &anyhow::Error) -> String {
+    let mut msg = String::new();
+    for c in e.chain() {
+        let c = c.to_string();
+        if msg.contains(&c) {
+            continue;
+        }
+        if !msg.is_empty() {
+            msg.push_str(": ");
+        }
+        msg.push_str(&c);
+    }
+    whitted::escape(&msg.replace('\n', " "), 2000)
 }
 
 /// clap's usage error `text` (several lines) as one line: the error, its `tip:` and
@@ -164,7 +174,7 @@ fn usage_line(text: &str) -> String {
     }
     let sub = std::env::args()
         .nth(1)
-        .filter(|a| ["render", "compare", "bench"].contains(&a.as_str()));
+        .filter(|a| ["render", "compare", "bench", "stitch"].contains(&a.as_str()));
     let help = match sub {
         Some(s) => format!("whitted {s} --help"),
         None => "whitted --help".to_string(),

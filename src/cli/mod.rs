@@ -17,10 +17,12 @@ use whitted::{Numerics, RayOffset, Scene, SphereFormula};
 mod bench;
 mod compare;
 mod render;
+mod stitch;
 
 pub(crate) use bench::{BenchArgs, bench};
 pub(crate) use compare::{CompareArgs, compare};
 pub(crate) use render::{RenderArgs, render};
+pub(crate) use stitch::{StitchArgs, stitch};
 
 /// How the scene reaches the GPU.
 #[derive(Args)]
@@ -124,6 +126,31 @@ fn parse_offset(s: &str) -> Result<RayOffset, String> {
         _ => Err(format!(
             "expected `scaled` or a distance from 0 to {:e}, got `{s}`",
             f32::MAX
+        )),
+    }
+}
+
+/// `--region X,Y,W,H`: four whole numbers; whether it fits the image is checked against each
+/// scene's size ([`whitted::Region::check`]).
+fn parse_region(s: &str) -> Result<whitted::Region, String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let numbers: Option<Vec<u32>> = parts.iter().map(|p| p.parse::<u32>().ok()).collect();
+    match numbers.as_deref() {
+        Some(&[x, y, width, height]) if parts.len() == 4 => {
+            let region = whitted::Region {
+                x,
+                y,
+                width,
+                height,
+            };
+            if width == 0 || height == 0 {
+                return Err(format!("`{s}` is empty: W and H must be at least 1"));
+            }
+            Ok(region)
+        }
+        _ => Err(format!(
+            "expected X,Y,W,H (four whole numbers from 0 to {}, e.g. 0,0,32,32), got `{s}`",
+            u32::MAX
         )),
     }
 }
@@ -236,10 +263,31 @@ struct Progress {
 
 impl Progress {
     fn new() -> Progress {
+        Progress::with_template("{bar:40} {percent:>3}% of the samples, {eta} left")
+    }
+
+    /// A bar over a batch of `scenes` scenes ([`Progress::set_in_batch`]).
+    fn batch(scenes: usize) -> Progress {
+        Progress::with_template(&format!(
+            "{{bar:40}} {{percent:>3}}% of {scenes} scenes, {{eta}} left"
+        ))
+    }
+
+    /// Moves a batch's bar to `done` of `total` camera samples of its scene `index` of
+    /// `scenes`: each scene is an equal share of the bar (the next scene's size is not known
+    /// before it is loaded, and loading them all first would hold every one in memory).
+    fn set_in_batch(&self, index: usize, scenes: usize, done: u64, total: u64) {
+        const SHARE: u64 = 1 << 20;
+        let part = (done as u128 * SHARE as u128 / total.max(1) as u128) as u64;
+        self.set(
+            index as u64 * SHARE + part.min(SHARE),
+            scenes as u64 * SHARE,
+        );
+    }
+
+    fn with_template(template: &str) -> Progress {
         let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
-        if let Ok(style) =
-            ProgressStyle::with_template("{bar:40} {percent:>3}% of the samples, {eta} left")
-        {
+        if let Ok(style) = ProgressStyle::with_template(template) {
             bar.set_style(style);
         }
         Progress {
@@ -259,6 +307,13 @@ impl Progress {
             self.bar.set_length(total);
         }
         self.bar.set_position(done);
+    }
+}
+
+impl Progress {
+    /// Runs `f` (which prints) with the bar out of the way.
+    fn suspend<R>(&self, f: impl FnOnce() -> R) -> R {
+        self.bar.suspend(f)
     }
 }
 

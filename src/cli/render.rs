@@ -1,25 +1,43 @@
-//! `whitted render`: a scene to a PNG or EXR file, on the GPU or the CPU reference.
+//! `whitted render`: scenes to PNG or EXR files, on the GPU or the CPU reference: one scene, or
+//! a batch on one device (`{name}` in the output path), a shard of a batch, a region of the
+//! image.
 
-use std::path::PathBuf;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
-use anyhow::{Context, Result};
+use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 
-use super::{Overrides, Progress, ShaderArgs, load, timing};
-use whitted::Render;
+use super::{Overrides, Progress, ShaderArgs, load, parse_region, timing};
+use whitted::image::Save;
 use whitted::scene::Work;
+use whitted::{Region, Render, RenderStats};
 
 #[derive(Args)]
 pub(crate) struct RenderArgs {
-    /// Scene file (.toml) or built-in scene name.
-    #[arg(default_value = "cornell")]
-    scene: String,
+    /// Scene files (.toml) or built-in scene names, rendered in this order on one device; with
+    /// more than one, OUT must contain `{name}`.
+    #[arg(default_value = "cornell", value_name = "SCENE")]
+    scenes: Vec<String>,
     /// Output file; the extension (.png or .exr) picks the format. Written whole or not at all.
-    #[arg(short, long, default_value = "render.png")]
+    /// `{name}` is replaced by the scene file's name without .toml (or the built-in's name).
+    #[arg(short, long, default_value = "render.png", value_name = "OUT")]
     output: PathBuf,
     /// Which renderer: the WGSL compute shader, or the f64 CPU reference.
     #[arg(long, value_enum, default_value_t = Backend::Gpu)]
     backend: Backend,
+    /// Render only the scenes at positions p (0-based, in the order given) with p mod N = I,
+    /// so that N jobs of a scheduler share a list of scenes.
+    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    shard: Option<Shard>,
+    /// Render only the pixels X <= x < X+W, Y <= y < Y+H of the full image: a W x H image
+    /// equal to that part of the full render. In EXR it records its place (`whitted stitch`).
+    #[arg(long, value_name = "X,Y,W,H", value_parser = parse_region)]
+    region: Option<Region>,
+    /// PNG: store the sRGB transfer curve of the clamped linear value (EXR stays linear).
+    #[arg(long)]
+    srgb: bool,
     #[command(flatten)]
     overrides: Overrides,
     #[command(flatten)]
@@ -34,21 +52,105 @@ enum Backend {
     Cpu,
 }
 
-pub(crate) fn render(args: RenderArgs) -> Result<()> {
-    // Refuse a bad output path before spending time on the render: the output's temporary
-    // file is created now.
-    whitted::image::check_output_path(&args.output)?;
-    let output = whitted::fsio::PendingFile::create(&args.output)?;
-    let exr = args
-        .output
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("exr"));
-    let work = match args.backend {
-        Backend::Cpu => Work::Cpu { exr },
-        Backend::Gpu => Work::Gpu,
+/// `--shard I/N`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Shard {
+    index: usize,
+    count: usize,
+}
+
+fn parse_shard(s: &str) -> Result<Shard, String> {
+    let form = || format!("expected I/N (whole numbers with 0 <= I < N, e.g. 0/4), got `{s}`");
+    let (i, n) = s.split_once('/').ok_or_else(form)?;
+    let (Ok(index), Ok(count)) = (i.trim().parse::<usize>(), n.trim().parse::<usize>()) else {
+        return Err(form());
     };
-    let scene = load(&args.scene, &args.overrides, work)?;
-    let r = &scene.render;
+    if count == 0 {
+        return Err(format!("`{s}`: N must be at least 1"));
+    }
+    if index >= count {
+        return Err(format!(
+            "`{s}`: I must be less than N (the shards of {count} are 0 to {})",
+            count - 1
+        ));
+    }
+    Ok(Shard { index, count })
+}
+
+/// The name `{name}` stands for: the scene file's name without its extension, or the
+/// built-in's name.
+fn scene_name(spec: &str) -> String {
+    if whitted::scene::BUILTIN_NAMES.contains(&spec) {
+        return spec.to_string();
+    }
+    Path::new(spec)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| spec.to_string())
+}
+
+/// Each scene's output path; refused, before anything is rendered, when several scenes have
+/// no `{name}` to tell their files apart or two would write the same file.
+fn outputs(scenes: &[String], output: &Path) -> Result<Vec<PathBuf>> {
+    let template = output.to_string_lossy();
+    if scenes.len() > 1 && !template.contains("{name}") {
+        bail!(
+            "{} scenes need `{{name}}` in the output path, e.g. -o out/{{name}}.png (got `{}`): \
+             otherwise each would overwrite the one before",
+            scenes.len(),
+            whitted::escape(&template, 200)
+        );
+    }
+    if !template.contains("{name}") {
+        return Ok(vec![output.to_path_buf(); scenes.len()]);
+    }
+    let mut seen: HashMap<PathBuf, usize> = HashMap::new();
+    let mut paths = Vec::new();
+    for (p, spec) in scenes.iter().enumerate() {
+        let path = PathBuf::from(template.replace("{name}", &scene_name(spec)));
+        if let Some(&q) = seen.get(&path) {
+            bail!(
+                "scenes {} (`{}`) and {} (`{}`) would both be written to {}: give them different \
+                 file names",
+                q + 1,
+                whitted::escape(&scenes[q], 200),
+                p + 1,
+                whitted::escape(spec, 200),
+                whitted::escape(&path.to_string_lossy(), 200)
+            );
+        }
+        seen.insert(path.clone(), p);
+        paths.push(path);
+    }
+    Ok(paths)
+}
+
+pub(crate) fn render(args: RenderArgs) -> Result<()> {
+    let paths = outputs(&args.scenes, &args.output)?;
+    let chosen: Vec<usize> = (0..args.scenes.len())
+        .filter(|p| args.shard.is_none_or(|s| p % s.count == s.index))
+        .collect();
+    if let (true, Some(s)) = (chosen.is_empty(), args.shard) {
+        tell!(
+            "shard {}/{}: no scenes to render ({} given): nothing to do",
+            s.index,
+            s.count,
+            args.scenes.len()
+        );
+        return Ok(());
+    }
+    // Refuse a bad output path before spending time on any render.
+    for &p in &chosen {
+        whitted::image::check_output_path(&paths[p])?;
+    }
+    if args.srgb
+        && let Some(&p) = chosen.iter().find(|&&p| is_exr(&paths[p]))
+    {
+        tell!(
+            "warning: --srgb applies to PNG files only: {} stays linear",
+            paths[p].display()
+        );
+    }
     let gpu = match args.backend {
         Backend::Gpu => Some(super::open_gpu()?),
         Backend::Cpu => None,
@@ -57,24 +159,124 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
         Some(gpu) => whitted::Backend::Gpu(gpu, args.shader.choice()),
         None => whitted::Backend::Cpu,
     };
-    let bar = Progress::new();
-    let rendered = backend.render(&scene, &|done, total| bar.set(done, total));
-    let Render { image, stats } = match backend {
-        whitted::Backend::Cpu => rendered.context("CPU render failed")?,
-        whitted::Backend::Gpu(..) => rendered?,
-    };
+    let batch = args.scenes.len() > 1;
+    if !batch {
+        // One scene: its error is the command's, as it always was.
+        render_one(
+            &args,
+            &args.scenes[0],
+            &paths[0],
+            &backend,
+            &Progress::new(),
+            None,
+        )?;
+        return Ok(());
+    }
+    let start = Instant::now();
+    let bar = Progress::batch(chosen.len());
+    let (mut rays, mut failed) = (0u64, Vec::new());
+    for (k, &p) in chosen.iter().enumerate() {
+        let spec = &args.scenes[p];
+        match render_one(
+            &args,
+            spec,
+            &paths[p],
+            &backend,
+            &bar,
+            Some((k, chosen.len())),
+        ) {
+            Ok(stats) => rays += stats.rays,
+            Err(e) => {
+                // One line naming the scene (most messages name its file already).
+                let msg = super::super::one_line(&e);
+                let name = whitted::escape(spec, 200);
+                bar.suspend(|| match msg.starts_with(&name) {
+                    true => tell!("error: {msg}"),
+                    false => tell!("error: {name}: {msg}"),
+                });
+                failed.push(name);
+            }
+        }
+    }
     drop(bar);
-    let backend = backend.describe();
-    image.save_to(output)?;
     say!(
-        "{backend} {}x{} {} spp depth {}: {}{} -> {}",
-        r.width,
-        r.height,
+        "total: {} scenes in {:.3} s, {} rays, {} failed",
+        chosen.len(),
+        start.elapsed().as_secs_f64(),
+        rays,
+        failed.len()
+    );
+    if !failed.is_empty() {
+        bail!(
+            "{} of {} scenes failed: {}",
+            failed.len(),
+            chosen.len(),
+            failed.join(", ")
+        );
+    }
+    Ok(())
+}
+
+fn is_exr(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+}
+
+/// Renders one scene to `path` and prints its summary line; `batch` is its place in the
+/// batch and the batch's size, for the progress bar.
+fn render_one(
+    args: &RenderArgs,
+    spec: &str,
+    path: &Path,
+    backend: &whitted::Backend<'_>,
+    bar: &Progress,
+    batch: Option<(usize, usize)>,
+) -> Result<RenderStats> {
+    // The output's temporary file is created before the render, so that a path that cannot
+    // be written is refused before the time is spent.
+    let output = whitted::fsio::PendingFile::create(path)?;
+    let work = match backend {
+        whitted::Backend::Cpu => Work::Cpu { exr: is_exr(path) },
+        _ => Work::Gpu,
+    };
+    let scene = load(spec, &args.overrides, work)?;
+    let r = &scene.render;
+    let full = Region::full(r.width, r.height);
+    let region = args.region.unwrap_or(full);
+    if let Some(problem) = region.problem(r.width, r.height) {
+        bail!("{}: --region {problem}", whitted::escape(spec, 200));
+    }
+    let progress = |done, total| match batch {
+        Some((k, n)) => bar.set_in_batch(k, n, done, total),
+        None => bar.set(done, total),
+    };
+    let rendered = backend.render_region(&scene, region, &progress);
+    let gpu = !matches!(backend, whitted::Backend::Cpu);
+    let Render { image, stats } = match gpu {
+        false => rendered.context("CPU render failed")?,
+        true => rendered?,
+    };
+    let save = Save {
+        srgb: args.srgb,
+        region: args.region.map(|at| (at, r.width, r.height)),
+    };
+    image.save_with(output, save)?;
+    let size = match args.region {
+        Some(at) => format!(
+            "{}x{} at {},{} of {}x{}",
+            at.width, at.height, at.x, at.y, r.width, r.height
+        ),
+        None => format!("{}x{}", r.width, r.height),
+    };
+    let line = format!(
+        "{} {size} {} spp depth {}: {}{} -> {}",
+        backend.describe(),
         r.samples,
         r.max_depth,
-        timing(&stats, args.backend == Backend::Gpu),
+        timing(&stats, gpu),
         whitted::memory::peak_note(),
-        args.output.display()
+        path.display()
     );
-    Ok(())
+    bar.suspend(|| say!("{line}"));
+    Ok(stats)
 }

@@ -132,7 +132,19 @@ pub fn render(scene: &Scene) -> Result<Render> {
 /// Like [`render`], calling `progress(done, total)` as rows finish (from any thread), in camera
 /// samples (pixels times samples per pixel).
 pub fn render_with_progress(scene: &Scene, progress: &(dyn Fn(u64, u64) + Sync)) -> Result<Render> {
+    let full = crate::Region::full(scene.render.width, scene.render.height);
+    render_region(scene, full, progress)
+}
+
+/// Like [`render_with_progress`], for only the pixels of `region` ([`crate::Region`]): the
+/// rows and columns outside it are not traced.
+pub fn render_region(
+    scene: &Scene,
+    region: crate::Region,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<Render> {
     scene.validate()?;
+    region.check(scene.render.width, scene.render.height)?;
     let start = Instant::now();
     let scene = near_camera(scene);
     let scene: &Scene = &scene;
@@ -143,7 +155,7 @@ pub fn render_with_progress(scene: &Scene, progress: &(dyn Fn(u64, u64) + Sync))
     tracer.set_ray_cap(limit.saturating_add(1));
     let tracer = tracer;
     let build = start.elapsed();
-    let (w, h) = (scene.render.width, scene.render.height);
+    let (w, h) = (region.width, region.height);
     let mut image = Image::new(w, h);
     let rays = AtomicU64::new(0);
     let rows_done = AtomicU64::new(0);
@@ -151,13 +163,15 @@ pub fn render_with_progress(scene: &Scene, progress: &(dyn Fn(u64, u64) + Sync))
         .pixels
         .par_chunks_mut(w as usize)
         .enumerate()
-        .try_for_each(|(y, row)| {
+        .try_for_each(|(row_index, row)| {
             if rays.load(Ordering::Relaxed) > limit {
                 return Err(());
             }
             let mut count = 0u64;
-            for (x, px) in row.iter_mut().enumerate() {
-                let c = tracer.pixel(x as u32, y as u32, &mut count);
+            // Each pixel at its place in the full image: its sample positions come from that.
+            let y = region.y + row_index as u32;
+            for (col, px) in row.iter_mut().enumerate() {
+                let c = tracer.pixel(region.x + col as u32, y, &mut count);
                 *px = [c.x as f32, c.y as f32, c.z as f32];
             }
             let total = rays

@@ -23,6 +23,9 @@ pub struct Counts {
 
 /// What the dispatches of a render have produced so far.
 pub struct Accumulator {
+    /// The part of the image rendered: dispatches address pixels by their place in the full
+    /// image, the sums are kept for this region alone.
+    region: crate::Region,
     width: u32,
     height: u32,
     samples: u32,
@@ -37,8 +40,17 @@ pub struct Accumulator {
 impl Accumulator {
     /// An empty accumulation for a `width` x `height` render of `samples` samples a pixel;
     /// `checked` turns the self-checks on (off only for the fault that shows what they catch).
+    #[cfg(test)]
     pub fn new(width: u32, height: u32, samples: u32, checked: bool) -> Accumulator {
+        Accumulator::for_region(crate::Region::full(width, height), samples, checked)
+    }
+
+    /// Like [`Accumulator::new`], for the pixels of `region` only (the image it finishes is
+    /// `region.width` x `region.height`).
+    pub fn for_region(region: crate::Region, samples: u32, checked: bool) -> Accumulator {
+        let (width, height) = (region.width, region.height);
         Accumulator {
+            region,
             width,
             height,
             samples,
@@ -70,7 +82,14 @@ impl Accumulator {
                 if o.suspended == 0 {
                     // The pixel is finished: its sum is final (a suspended pixel carries its
                     // sum on, to be added to in the same order as without suspending).
-                    let s = &mut self.sums[y as usize * self.width as usize + x as usize];
+                    let (rx, ry) = (x.wrapping_sub(self.region.x), y.wrapping_sub(self.region.y));
+                    let index = (rx < self.width && ry < self.height)
+                        .then(|| ry as usize * self.width as usize + rx as usize);
+                    let Some(s) = index.and_then(|i| self.sums.get_mut(i)) else {
+                        return Err(Error::Gpu(format!(
+                            "a dispatch returned pixel ({x}, {y}), outside the region rendered"
+                        )));
+                    };
                     for (acc, v) in s.iter_mut().zip(o.sum) {
                         *acc += v as f64;
                     }

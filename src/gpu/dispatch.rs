@@ -216,13 +216,14 @@ impl GpuRenderer {
         }
     }
 
-    /// Renders every tile of `p` with `pipeline` (made for `key`), reporting progress after
-    /// each dispatch in camera samples.
+    /// Renders every tile of `region` of `p` with `pipeline` (made for `key`), reporting
+    /// progress after each dispatch in camera samples.
     pub(super) fn dispatch_tiles(
         &self,
         pipeline: &wgpu::ComputePipeline,
         p: &Packed,
         key: &ShaderKey,
+        region: crate::Region,
         progress: &(dyn Fn(u64, u64) + Sync),
     ) -> Result<Run> {
         let plan = self.plan_packed(p, key);
@@ -233,10 +234,9 @@ impl GpuRenderer {
         let mut slots = self.slots(pipeline, key, &scene, tile_bytes)?;
         self.check("creating the scene's buffers")?;
         let mut resumable = Resumable::default();
-        let mut acc = Accumulator::new(p.params.width, p.params.height, p.params.samples, checked);
+        let mut acc = Accumulator::for_region(region, p.params.samples, checked);
         let ray_limit = crate::raytree::max_rays()?.unwrap_or(u64::MAX);
-        let mut tiles: VecDeque<Work> =
-            super::plan::tiles(p.params.width, p.params.height, &plan).into();
+        let mut tiles: VecDeque<Work> = super::plan::tiles_of(region, &plan).into();
         // A tile whose pixels are not all done goes on in its slot, whose output and resume
         // records it needs: `resume[slot]` holds it until then.
         let mut resume: Vec<Option<Work>> = vec![None; slots.len()];

@@ -212,7 +212,22 @@ impl GpuRenderer {
         choice: ShaderChoice,
         progress: &(dyn Fn(u64, u64) + Sync),
     ) -> Result<Render> {
+        let full = crate::Region::full(scene.render.width, scene.render.height);
+        self.render_region(scene, choice, full, progress)
+    }
+
+    /// Renders only `region` of the scene's image ([`crate::Region`]): the plan's tiles are
+    /// cut from the region alone, and each pixel keeps its place in the full image (its sample
+    /// positions), so the result is that part of the full render, bit for bit.
+    pub fn render_region(
+        &self,
+        scene: &Scene,
+        choice: ShaderChoice,
+        region: crate::Region,
+        progress: &(dyn Fn(u64, u64) + Sync),
+    ) -> Result<Render> {
         let start = Instant::now();
+        region.check(scene.render.width, scene.render.height)?;
         // The ray tree is judged before the scene is packed: a refused render of a large mesh
         // then costs no packing (2.4 s for 1e6 triangles). pack validates again, in O(objects).
         scene.validate()?;
@@ -223,7 +238,7 @@ impl GpuRenderer {
         let setup_start = Instant::now();
         let pipeline = self.trace_pipeline(&key, &packed)?;
         let setup = setup_start.elapsed();
-        let run = self.dispatch_tiles(&pipeline, &packed, &key, progress)?;
+        let run = self.dispatch_tiles(&pipeline, &packed, &key, region, progress)?;
         Ok(Render {
             image: run.image,
             stats: RenderStats {

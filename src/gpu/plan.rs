@@ -198,16 +198,26 @@ impl Work {
 /// The tiles of a `width` x `height` image under `plan`, row by row, each at its first
 /// dispatch.
 pub fn tiles(width: u32, height: u32, plan: &Plan) -> Vec<Work> {
-    (0..height)
+    tiles_of(crate::Region::full(width, height), plan)
+}
+
+/// The tiles that cover `region` (of an image whose every pixel the shader addresses by its
+/// place in the full image) under `plan`, row by row, each at its first dispatch.
+pub fn tiles_of(region: crate::Region, plan: &Plan) -> Vec<Work> {
+    let (right, bottom) = (
+        region.x.saturating_add(region.width),
+        region.y.saturating_add(region.height),
+    );
+    (region.y..bottom)
         .step_by(plan.tile_h.max(1) as usize)
         .flat_map(|y0| {
-            (0..width)
+            (region.x..right)
                 .step_by(plan.tile_w.max(1) as usize)
                 .map(move |x0| Work {
                     x0,
                     y0,
-                    w: plan.tile_w.min(width - x0),
-                    h: plan.tile_h.min(height - y0),
+                    w: plan.tile_w.min(right - x0),
+                    h: plan.tile_h.min(bottom - y0),
                     resume: Resume::None,
                 })
         })
@@ -263,6 +273,42 @@ mod tests {
                 }
             }
             assert!(seen.iter().all(|&n| n == 1), "{w}x{h} in {tw}x{th}");
+        }
+    }
+
+    #[test]
+    fn tiles_of_a_region_cover_it_once_and_nothing_else() {
+        let (w, h) = (100, 37);
+        let p = packed(w, h, 1);
+        let plan = Plan {
+            tile_w: 16,
+            tile_h: 8,
+            ..plan(
+                &p,
+                &ShaderKey::for_scene(&p),
+                &LAVAPIPE,
+                Overrides::default(),
+            )
+        };
+        let region = crate::Region {
+            x: 7,
+            y: 3,
+            width: 41,
+            height: 30,
+        };
+        let mut seen = vec![0u32; (w * h) as usize];
+        for t in tiles_of(region, &plan) {
+            for y in t.y0..t.y0 + t.h {
+                for x in t.x0..t.x0 + t.w {
+                    seen[(y * w + x) as usize] += 1;
+                }
+            }
+        }
+        for y in 0..h {
+            for x in 0..w {
+                let inside = (7..48).contains(&x) && (3..33).contains(&y);
+                assert_eq!(seen[(y * w + x) as usize], inside as u32, "({x}, {y})");
+            }
         }
     }
 

@@ -1,0 +1,79 @@
+//! `whitted stitch`: region EXR files (`whitted render --region ... -o TILE.exr`) put back
+//! into the full image, checking that they cover it exactly once.
+
+use std::path::PathBuf;
+
+use anyhow::{Result, bail};
+use clap::Args;
+
+use whitted::Image;
+use whitted::image::Tile;
+
+#[derive(Args)]
+pub(crate) struct StitchArgs {
+    /// The full image to write (.exr, linear; or .png).
+    #[arg(value_name = "OUT")]
+    output: PathBuf,
+    /// The regions' EXR files, in any order.
+    #[arg(value_name = "TILE.exr", required = true)]
+    tiles: Vec<PathBuf>,
+}
+
+pub(crate) fn stitch(args: StitchArgs) -> Result<()> {
+    whitted::image::check_output_path(&args.output)?;
+    let output = whitted::fsio::PendingFile::create(&args.output)?;
+    let mut full: Option<(Image, Vec<Option<usize>>)> = None;
+    for (k, path) in args.tiles.iter().enumerate() {
+        let tile = Tile::open(path)?;
+        let (w, h) = tile.full;
+        let (image, owner) =
+            full.get_or_insert_with(|| (Image::new(w, h), vec![None; w as usize * h as usize]));
+        if (image.width, image.height) != (w, h) {
+            bail!(
+                "{}: a tile of a {w}x{h} image, but {} is of a {}x{} one",
+                path.display(),
+                args.tiles[0].display(),
+                image.width,
+                image.height
+            );
+        }
+        for row in 0..tile.image.height {
+            for col in 0..tile.image.width {
+                let (x, y) = (tile.x + col, tile.y + row);
+                let i = y as usize * w as usize + x as usize;
+                if let Some(other) = owner[i] {
+                    bail!(
+                        "{} and {} overlap at pixel ({x}, {y}): each pixel must come from one tile",
+                        args.tiles[other].display(),
+                        path.display()
+                    );
+                }
+                owner[i] = Some(k);
+                image.pixels[i] = tile.image.get(col, row);
+            }
+        }
+    }
+    let Some((image, owner)) = full else {
+        bail!("no tiles given");
+    };
+    let missing = owner.iter().filter(|o| o.is_none()).count();
+    if let Some(i) = owner.iter().position(Option::is_none) {
+        let w = image.width as usize;
+        bail!(
+            "the tiles leave {missing} pixels of the {}x{} image uncovered, the first at ({}, {})",
+            image.width,
+            image.height,
+            i % w,
+            i / w
+        );
+    }
+    image.save_to(output)?;
+    say!(
+        "{} tiles -> {}x{} {}",
+        args.tiles.len(),
+        image.width,
+        image.height,
+        args.output.display()
+    );
+    Ok(())
+}
