@@ -627,3 +627,98 @@ fn tints_that_overflow_f32_along_a_deep_path_give_no_nan() {
         "NaN on the GPU"
     );
 }
+
+/// The rows of "Bad input" for several scenes, shards and regions: each refused before any
+/// render, in one line, with the exact text.
+#[test]
+fn several_scenes_without_name_a_bad_shard_and_a_bad_region() {
+    let c = Case::new("many");
+    let out = c.out.to_str().unwrap();
+    let dup = c.dir.join("cornell.toml");
+    std::fs::write(&dup, "").unwrap();
+    let named = c.dir.join("{name}.png");
+    let named = named.to_str().unwrap();
+    let cpu = ["--backend", "cpu"];
+    let rows: [(Vec<&str>, i32, String); 7] = [
+        (
+            vec!["render", "cornell", "tir_dense", "-o", out],
+            1,
+            format!(
+                "error: 2 scenes need `{{name}}` in the output path, e.g. -o out/{{name}}.png \
+                 (got `{out}`): otherwise each would overwrite the one before"
+            ),
+        ),
+        (
+            vec!["render", "cornell", dup.to_str().unwrap(), "-o", named],
+            1,
+            format!(
+                "error: scenes 1 (`cornell`) and 2 (`{}`) would both be written to {}: give \
+                 them different file names",
+                dup.display(),
+                c.dir.join("cornell.png").display()
+            ),
+        ),
+        (
+            vec!["render", "--shard", "4/4", "-o", out],
+            2,
+            "error: invalid value '4/4' for '--shard <I/N>': `4/4`: I must be less than N (the \
+             shards of 4 are 0 to 3) (see whitted render --help)"
+                .into(),
+        ),
+        (
+            vec!["render", "--shard", "0/0", "-o", out],
+            2,
+            "error: invalid value '0/0' for '--shard <I/N>': `0/0`: N must be at least 1 (see \
+             whitted render --help)"
+                .into(),
+        ),
+        (
+            vec!["render", "--shard", "1:2", "-o", out],
+            2,
+            "error: invalid value '1:2' for '--shard <I/N>': expected I/N (whole numbers with 0 \
+             <= I < N, e.g. 0/4), got `1:2` (see whitted render --help)"
+                .into(),
+        ),
+        (
+            vec!["render", "--region", "1,2,3", "-o", out],
+            2,
+            "error: invalid value '1,2,3' for '--region <X,Y,W,H>': expected X,Y,W,H (four whole \
+             numbers from 0 to 4294967295, e.g. 0,0,32,32), got `1,2,3` (see whitted render \
+             --help)"
+                .into(),
+        ),
+        (
+            [
+                &[
+                    "render",
+                    "--region",
+                    "40,0,32,32",
+                    "--width",
+                    "64",
+                    "--height",
+                    "64",
+                    "-o",
+                    out,
+                ][..],
+                &cpu[..],
+            ]
+            .concat(),
+            1,
+            "error: cornell: --region 40,0,32,32 is outside the 64x64 image: it reaches column \
+             71 and row 31, the image's last are 63 and 63"
+                .into(),
+        ),
+    ];
+    for (args, code, line) in rows {
+        let o = c.run(&args, &[]);
+        let err = one_line_failure(&o, &c.out);
+        assert_eq!(err.trim_end(), line, "{args:?}");
+        assert_eq!(o.status.code(), Some(code), "{args:?}");
+    }
+    let o = c.run(&["render", "--region", "0,0,0,4", "-o", out], &[]);
+    let err = one_line_failure(&o, &c.out);
+    assert!(
+        err.contains("`0,0,0,4` is empty: W and H must be at least 1"),
+        "{err}"
+    );
+}

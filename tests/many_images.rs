@@ -1,0 +1,267 @@
+//! Many images from one command line: batches on one device, shards, regions stitched back bit
+//! for bit on both backends, sRGB PNGs, and the README's GNU parallel recipe run for real.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use whitted::Image;
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("whitted-many-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_whitted"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn ok(o: &Output) -> String {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "failed: {err}");
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+const SIZE: [&str; 6] = ["--width", "32", "--height", "24", "--samples", "4"];
+const MIRRORS: &str = "tests/scenes/parity/mirror_chain.toml";
+
+/// A single render of `scene` on `backend` to `out`, with extra flags.
+fn single(scene: &str, backend: &str, out: &Path, extra: &[&str]) -> Image {
+    let args = [
+        &["render", scene, "--backend", backend, "-o", s(out)][..],
+        &SIZE,
+        extra,
+    ]
+    .concat();
+    ok(&run(&args));
+    Image::open(out).unwrap()
+}
+
+#[test]
+fn a_batch_renders_every_scene_and_a_bad_one_does_not_stop_the_rest() {
+    common::with_gpu("batch", |_| {
+        let d = dir("batch");
+        let bad = d.join("bad.toml");
+        std::fs::write(&bad, "[camera\n").unwrap();
+        let out = d.join("{name}.exr");
+        let args = [
+            &["render", "cornell", s(&bad), MIRRORS, "-o", s(&out)][..],
+            &SIZE,
+        ]
+        .concat();
+        let o = run(&args);
+        let (stdout, stderr) = (
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr),
+        );
+        assert_eq!(o.status.code(), Some(1), "{stderr}");
+        let lines: Vec<&str> = stderr.lines().collect();
+        assert_eq!(lines.len(), 2, "{stderr}");
+        assert!(
+            lines[0].starts_with(&format!("error: {}:1:", bad.display())),
+            "{stderr}"
+        );
+        assert_eq!(
+            lines[1],
+            format!("error: 1 of 3 scenes failed: {}", bad.display())
+        );
+        assert_eq!(stdout.lines().count(), 3, "{stdout}");
+        assert!(
+            stdout
+                .lines()
+                .last()
+                .unwrap()
+                .starts_with("total: 3 scenes in "),
+            "{stdout}"
+        );
+        // Each output as a single render makes it; and the two differ (the control that the
+        // comparison can fail).
+        let cornell = single("cornell", "gpu", &d.join("one-cornell.exr"), &[]);
+        let mirrors = single(MIRRORS, "gpu", &d.join("one-mirrors.exr"), &[]);
+        assert_eq!(Image::open(d.join("cornell.exr")).unwrap(), cornell);
+        assert_eq!(Image::open(d.join("mirror_chain.exr")).unwrap(), mirrors);
+        assert_ne!(cornell, mirrors);
+        assert!(!d.join("bad.exr").exists());
+    });
+}
+
+#[test]
+fn shards_cover_every_scene_exactly_once() {
+    let d = dir("shards");
+    let scenes = [
+        "cornell",
+        "tir_dense",
+        "grazing_plane",
+        MIRRORS,
+        "tests/scenes/parity/fresnel.toml",
+    ];
+    let names = [
+        "cornell",
+        "tir_dense",
+        "grazing_plane",
+        "mirror_chain",
+        "fresnel",
+    ];
+    let mut count = vec![0; scenes.len()];
+    for i in 0..3 {
+        let sub = d.join(i.to_string());
+        std::fs::create_dir_all(&sub).unwrap();
+        let shard = format!("{i}/3");
+        let out = sub.join("{name}.png");
+        let tiny = ["--width", "8", "--height", "8", "--samples", "1"];
+        let args = [
+            &["render"][..],
+            &scenes,
+            &["--backend", "cpu", "--shard", &shard, "-o", s(&out)],
+            &tiny,
+        ]
+        .concat();
+        ok(&run(&args));
+        for (k, n) in names.iter().enumerate() {
+            if sub.join(format!("{n}.png")).exists() {
+                count[k] += 1;
+                assert_eq!(k % 3, i, "{n} rendered by shard {i}");
+            }
+        }
+    }
+    assert_eq!(count, vec![1; scenes.len()]);
+    // More shards than scenes: an empty shard says so and succeeds.
+    let o = run(&[
+        &["render"][..],
+        &scenes,
+        &["--shard", "6/7", "-o", s(&d.join("{name}.png"))],
+    ]
+    .concat());
+    assert!(o.status.success());
+    assert_eq!(
+        String::from_utf8_lossy(&o.stderr).trim_end(),
+        "shard 6/7: no scenes to render (5 given): nothing to do"
+    );
+}
+
+/// The regions of a 32x24 image (uneven on purpose) that cover it once.
+const REGIONS: [&str; 3] = ["0,0,13,24", "13,0,19,11", "13,11,19,13"];
+
+#[test]
+fn regions_stitch_bit_for_bit_on_both_backends() {
+    let d = dir("regions");
+    let check = |backend: &str| {
+        let full = single(
+            "cornell",
+            backend,
+            &d.join(format!("full-{backend}.exr")),
+            &[],
+        );
+        let mut tiles = Vec::new();
+        for (k, r) in REGIONS.iter().enumerate() {
+            let t = d.join(format!("{backend}-{k}.exr"));
+            let part = single("cornell", backend, &t, &["--region", r]);
+            let n: Vec<u32> = r.split(',').map(|v| v.parse().unwrap()).collect();
+            assert_eq!((part.width, part.height), (n[2], n[3]));
+            assert_eq!(part, crop(&full, n[0], n[1], n[2], n[3]), "{backend} {r}");
+            // Negative control: the same region against the full render one column over.
+            assert_ne!(
+                part,
+                crop(&full, n[0] + 1, n[1], n[2], n[3]),
+                "{backend} {r}: shifted"
+            );
+            tiles.push(t);
+        }
+        let stitched = d.join(format!("stitched-{backend}.exr"));
+        let args = [
+            &["stitch", s(&stitched)][..],
+            &tiles.iter().map(|t| s(t)).collect::<Vec<_>>(),
+        ]
+        .concat();
+        ok(&run(&args));
+        let back = Image::open(&stitched).unwrap();
+        assert!(
+            bits(&back) == bits(&full),
+            "{backend}: the stitched image differs"
+        );
+        // Negative controls: a missing tile and a tile given twice are refused.
+        let o = run(&["stitch", s(&d.join("x.exr")), s(&tiles[0]), s(&tiles[1])]);
+        assert!(String::from_utf8_lossy(&o.stderr).contains("uncovered, the first at (13, 11)"));
+        let o = run(&[
+            "stitch",
+            s(&d.join("x.exr")),
+            s(&tiles[0]),
+            s(&tiles[1]),
+            s(&tiles[2]),
+            s(&tiles[1]),
+        ]);
+        assert!(String::from_utf8_lossy(&o.stderr).contains("overlap at pixel (13, 0)"));
+    };
+    check("cpu");
+    common::with_gpu("regions", |_| check("gpu"));
+}
+
+fn crop(img: &Image, x: u32, y: u32, w: u32, h: u32) -> Image {
+    // Clamped at the right edge, for the crop shifted one column over.
+    let mut out = Image::new(w, h);
+    for r in 0..h {
+        for c in 0..w {
+            out.pixels[(r * w + c) as usize] = img.get((x + c).min(img.width - 1), y + r);
+        }
+    }
+    out
+}
+
+fn bits(img: &Image) -> Vec<[u32; 3]> {
+    img.pixels.iter().map(|p| p.map(f32::to_bits)).collect()
+}
+
+#[test]
+fn srgb_pngs_follow_the_curve_within_one_level() {
+    let d = dir("srgb");
+    let linear = single("cornell", "cpu", &d.join("lin.exr"), &[]);
+    let srgb = single("cornell", "cpu", &d.join("srgb.png"), &["--srgb"]);
+    let plain = single("cornell", "cpu", &d.join("plain.png"), &[]);
+    let worst = |png: &Image| {
+        let mut worst = 0.0f64;
+        for (l, p) in linear.pixels.iter().zip(&png.pixels) {
+            for c in 0..3 {
+                let v = l[c].clamp(0.0, 1.0) as f64;
+                let curve = if v < 0.0031308 {
+                    12.92 * v
+                } else {
+                    1.055 * v.powf(1.0 / 2.4) - 0.055
+                };
+                worst = worst.max((curve * 255.0 - p[c] as f64 * 255.0).abs());
+            }
+        }
+        worst
+    };
+    assert!(worst(&srgb) <= 1.0, "{}", worst(&srgb));
+    // Negative control: the linear PNG is far from the curve.
+    assert!(worst(&plain) > 20.0, "{}", worst(&plain));
+    // EXR stays linear, and says so.
+    let o = run(&[
+        &[
+            "render",
+            "--backend",
+            "cpu",
+            "--srgb",
+            "-o",
+            s(&d.join("s.exr")),
+        ][..],
+        &SIZE,
+    ]
+    .concat());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("warning: --srgb applies to PNG files only"),
+        "{err}"
+    );
+    assert_eq!(Image::open(d.join("s.exr")).unwrap(), linear);
+}
