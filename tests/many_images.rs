@@ -265,3 +265,124 @@ fn srgb_pngs_follow_the_curve_within_one_level() {
     );
     assert_eq!(Image::open(d.join("s.exr")).unwrap(), linear);
 }
+
+/// The README's GNU parallel recipes ("Rendering on many machines"), run for real: two shards
+/// of a list of scenes, and regions stitched; each result checked against a single render.
+/// Needs GNU parallel (.ci/run installs it): without it this fails, it does not skip.
+#[test]
+fn the_gnu_parallel_recipe_matches_single_renders() {
+    let found = Command::new("sh")
+        .args(["-c", "command -v parallel"])
+        .output()
+        .unwrap();
+    assert!(
+        found.status.success(),
+        "GNU parallel is not installed (apt-get install -y parallel)"
+    );
+    let d = dir("parallel");
+    let bin = Path::new(env!("CARGO_BIN_EXE_whitted")).parent().unwrap();
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let sh = |script: &str| {
+        let o = Command::new("sh")
+            .args(["-c", script])
+            .current_dir(&d)
+            .env("PATH", &path)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{script}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    };
+    sh(
+        "mkdir -p out && parallel -j 2 whitted render cornell tir_dense grazing_plane --backend cpu \
+        --width 32 --height 24 --samples 4 --shard {}/2 -o 'out/{name}.exr' ::: 0 1",
+    );
+    for name in ["cornell", "tir_dense", "grazing_plane"] {
+        let one = single(name, "cpu", &d.join(format!("{name}-one.exr")), &[]);
+        assert_eq!(
+            Image::open(d.join(format!("out/{name}.exr"))).unwrap(),
+            one,
+            "{name}"
+        );
+    }
+    sh(
+        "mkdir -p tiles && parallel -j 2 whitted render cornell --backend cpu --width 32 --height 24 \
+        --samples 4 --region {} -o tiles/{#}.exr ::: 0,0,32,12 0,12,32,12 && \
+        whitted stitch cornell.exr tiles/*.exr",
+    );
+    let full = single("cornell", "cpu", &d.join("full.exr"), &[]);
+    assert!(bits(&Image::open(d.join("cornell.exr")).unwrap()) == bits(&full));
+}
+
+/// Not a check: the timing of the README ("Rendering on many machines"), printed. The parity
+/// scenes and the built-ins at 64x64, once as 12 scenes in one process and once as 12
+/// processes, both on the GPU, median of 5. Run with
+/// `cargo test --release --test many_images -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn timing_of_one_process_against_many() {
+    let mut scenes: Vec<String> = std::fs::read_dir("tests/scenes/parity")
+        .unwrap()
+        .map(|e| e.unwrap().path().display().to_string())
+        .collect();
+    scenes.sort();
+    for b in ["cornell", "tir_dense", "grazing_plane"] {
+        scenes.push(b.to_string());
+    }
+    scenes.truncate(12);
+    while scenes.len() < 12 {
+        scenes.push(scenes[scenes.len() % 9].clone());
+    }
+    let d = dir("timing");
+    let size = ["--width", "64", "--height", "64"];
+    let median = |f: &dyn Fn()| {
+        let mut t: Vec<f64> = (0..5)
+            .map(|_| {
+                let s = std::time::Instant::now();
+                f();
+                s.elapsed().as_secs_f64()
+            })
+            .collect();
+        t.sort_by(f64::total_cmp);
+        t[2]
+    };
+    // Twelve names (some scenes twice) so that no two outputs collide.
+    let one = median(&|| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_whitted"));
+        c.arg("render");
+        for (k, sc) in scenes.iter().enumerate() {
+            let link = d.join(format!("s{k}.toml"));
+            if !whitted::scene::BUILTIN_NAMES.contains(&sc.as_str()) {
+                let _ = std::fs::copy(sc, &link);
+                c.arg(&link);
+            } else {
+                c.arg(sc);
+            }
+        }
+        let o = c
+            .args(size)
+            .arg("-o")
+            .arg(d.join("{name}.png"))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    });
+    let many = median(&|| {
+        for (k, sc) in scenes.iter().enumerate() {
+            let out = d.join(format!("p{k}.png"));
+            ok(&run(
+                &[&["render", sc.as_str(), "-o", s(&out)][..], &size].concat()
+            ));
+        }
+    });
+    println!(
+        "12 scenes at 64x64 on the GPU: one process {one:.3} s, 12 processes {many:.3} s ({:.2}x)",
+        many / one
+    );
+}
