@@ -40,19 +40,7 @@ impl Case {
     /// Renders `text` to the precious output; expects failure with one line containing
     /// `at` (a "file:line:column:" prefix, or "" for none) and every one of `words`.
     fn refuses(&self, text: &str, at: Option<(usize, usize)>, words: &[&str]) {
-        let scene = self.scene(text);
-        let o = self.run(
-            &[
-                "render",
-                scene.to_str().unwrap(),
-                "--backend",
-                "cpu",
-                "-o",
-                self.out.to_str().unwrap(),
-            ],
-            &[],
-        );
-        let err = one_line_failure(&o, &self.out);
+        let (scene, err) = self.failure(text);
         if let Some((line, col)) = at {
             let prefix = format!("error: {}:{line}:{col}: ", scene.display());
             assert!(err.starts_with(&prefix), "expected {prefix:?} in {err:?}");
@@ -306,10 +294,9 @@ fn a_missing_or_malformed_obj_file() {
 }
 
 impl Case {
-    /// Renders `text` to the precious output; expects failure with exactly the line `line`
-    /// on stderr after `error: `, where `{scene}` stands for the scene file's path and
-    /// `{dir}` for its folder.
-    fn refuses_with(&self, text: &str, line: &str) {
+    /// Renders `text` to the precious output on the CPU; its scene file and the one line of
+    /// its failure (which leaves the output as it was).
+    fn failure(&self, text: &str) -> (PathBuf, String) {
         let scene = self.scene(text);
         let o = self.run(
             &[
@@ -323,6 +310,14 @@ impl Case {
             &[],
         );
         let err = one_line_failure(&o, &self.out);
+        (scene, err)
+    }
+
+    /// Renders `text` to the precious output; expects failure with exactly the line `line`
+    /// on stderr after `error: `, where `{scene}` stands for the scene file's path and
+    /// `{dir}` for its folder.
+    fn refuses_with(&self, text: &str, line: &str) {
+        let (scene, err) = self.failure(text);
         let want = line
             .replace("{scene}", &scene.display().to_string())
             .replace("{dir}", &self.dir.display().to_string());

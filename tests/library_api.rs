@@ -2,6 +2,9 @@
 //! of README.md ("Library") renders bit for bit like the same scene loaded from its TOML file,
 //! and a changed material or mesh transform in the file gives a different image.
 
+mod common;
+
+use common::differing_pixels;
 use whitted::{Image, Scene};
 
 /// The README's example, word for word (`the_readme_example_is_this_code` checks it).
@@ -55,17 +58,6 @@ const TOML_PATH: &str = concat!(
 
 fn render(scene: &Scene) -> Image {
     whitted::cpu::render(scene).unwrap().image
-}
-
-/// Pixels whose bits differ in any channel.
-fn differing_pixels(a: &Image, b: &Image) -> usize {
-    assert_eq!((a.width, a.height), (b.width, b.height));
-    let bits = |p: &[f32; 3]| p.map(f32::to_bits);
-    a.pixels
-        .iter()
-        .zip(&b.pixels)
-        .filter(|(p, q)| bits(p) != bits(q))
-        .count()
 }
 
 #[test]

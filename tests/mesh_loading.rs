@@ -2,6 +2,9 @@
 //! `scale` against the same mesh moved in its OBJ file, normals that follow the inverse
 //! transpose, the `smooth` key, and MTL materials against the scene materials they map to.
 
+mod common;
+
+use common::differing_pixels;
 use whitted::glam::DVec3;
 use whitted::{Image, MeshTransform, Scene, Shape, mesh};
 
@@ -59,15 +62,6 @@ fn load(dir: &std::path::Path, text: &str) -> Scene {
 
 fn render(scene: &Scene) -> Image {
     whitted::cpu::render(scene).unwrap().image
-}
-
-fn differing_pixels(a: &Image, b: &Image) -> usize {
-    let bits = |p: &[f32; 3]| p.map(f32::to_bits);
-    a.pixels
-        .iter()
-        .zip(&b.pixels)
-        .filter(|(p, q)| bits(p) != bits(q))
-        .count()
 }
 
 fn bits(shapes: &[Shape]) -> Vec<[[u64; 3]; 3]> {

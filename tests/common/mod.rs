@@ -260,3 +260,14 @@ pub fn scene(rel: &str) -> Scene {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes/").to_string() + rel;
     Scene::load(&path).unwrap_or_else(|e| panic!("{e}"))
 }
+
+/// Pixels whose bits differ in any channel.
+pub fn differing_pixels(a: &Image, b: &Image) -> usize {
+    assert_eq!((a.width, a.height), (b.width, b.height));
+    let bits = |p: &[f32; 3]| p.map(f32::to_bits);
+    a.pixels
+        .iter()
+        .zip(&b.pixels)
+        .filter(|(p, q)| bits(p) != bits(q))
+        .count()
+}
