@@ -100,7 +100,8 @@ pub fn bounds(shape: &Shape) -> Option<Aabb> {
             min: *center - DVec3::splat(*radius),
             max: *center + DVec3::splat(*radius),
         }),
-        Shape::Triangle { vertices } | Shape::SmoothTriangle { vertices, .. } => {
+        Shape::Triangle { .. } | Shape::SmoothTriangle(..) => {
+            let vertices = shape.triangle()?;
             let mut b = Aabb::EMPTY;
             vertices.iter().for_each(|v| b.grow_point(*v));
             Some(b)

@@ -202,7 +202,17 @@ fn obj_mesh(path: &Path, options: ObjOptions) -> Result<ObjMesh, String> {
         return Err("the OBJ file has no faces".into());
     }
 
-    let want_scan = options.materials || options.smooth != Some(false);
+    // The second pass over the text is needed for MTL materials and for vertex normals: only
+    // when `smooth` asks for them, or when it is not given and the file has `vn` lines (an
+    // old scene's mesh without either costs no more than before).
+    let has_vn_lines = || {
+        bytes
+            .split(|b| *b == b'\n')
+            .any(|l| l.trim_ascii_start().starts_with(b"vn"))
+    };
+    let want_scan = options.materials
+        || options.smooth == Some(true)
+        || (options.smooth.is_none() && has_vn_lines());
     let scan = if want_scan {
         Some(scan(&bytes, out.triangles.len())?)
     } else {

@@ -389,6 +389,8 @@ fn mtl_materials_that_are_missing_unknown_or_malformed() {
     obj("gold.obj", "ok.mtl", "gold");
     obj("bad.obj", "bad.mtl", "red");
     obj("value.obj", "value.mtl", "red");
+    // README, "Hostile and unlucky inputs": an mtllib that is a device is refused unread.
+    obj("device.obj", "/dev/zero", "red");
     for (file, line) in [
         (
             "nomtl.obj",
@@ -410,9 +412,23 @@ fn mtl_materials_that_are_missing_unknown_or_malformed() {
             "value.obj",
             "{scene}:5:8: mesh file {dir}/value.obj: material `red` of {dir}/value.mtl, Ns: shininess must be >= 0, got -5",
         ),
+        (
+            "device.obj",
+            "{scene}:5:8: mesh file {dir}/device.obj: MTL file /dev/zero: the MTL file is a device, not a regular file",
+        ),
     ] {
         c.refuses_with(&mesh_with(file, ""), line);
     }
+    // A zero vertex normal in a smooth mesh (the mesh names its material: no MTL involved).
+    std::fs::write(
+        c.dir.join("zero_vn.obj"),
+        format!("{TRIANGLE}vn 0 0 0\nf 1//1 2//1 3//1\n"),
+    )
+    .unwrap();
+    c.refuses_with(
+        &mesh_with("zero_vn.obj", "material = \"m\""),
+        "{scene}:5:8: mesh file {dir}/zero_vn.obj: a vertex normal (vn) is zero or not finite: [0, 0, 0]",
+    );
     // The control: with a material in the scene, the same OBJ files render (MTL not read).
     let scene = c.scene(&format!(
         "{}[[lights]]\nposition = [0, 0, 3]\n",

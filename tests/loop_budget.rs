@@ -161,10 +161,7 @@ fn a_tiny_budget_changes_nothing() {
         let at = whitted::glam::DVec3::new(0.5, -0.6, 0.3);
         for t in whitted::mesh::icosphere(2) {
             smooth.add_object(
-                whitted::Shape::SmoothTriangle {
-                    vertices: t.map(|p| at + 0.4 * p),
-                    normals: Box::new(t),
-                },
+                whitted::Shape::smooth_triangle(t.map(|p| at + 0.4 * p), t),
                 glass,
             );
         }

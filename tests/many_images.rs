@@ -386,3 +386,37 @@ fn timing_of_one_process_against_many() {
         many / one
     );
 }
+
+/// `compare --region` compares just that part: both backends render it with the full image's
+/// sample positions, and the table says which part it was; a region outside is refused.
+#[test]
+fn compare_takes_a_region_too() {
+    common::with_gpu("compare_region", |_| {
+        let out = ok(&run(&[
+            "compare",
+            "cornell",
+            "--width",
+            "32",
+            "--height",
+            "32",
+            "--region",
+            "8,16,16,8",
+            "--max-over-1-255",
+            "0.01",
+        ]));
+        assert!(out.contains("region 8,16,16,8 of the 32x32 image"), "{out}");
+        let refused = run(&[
+            "compare",
+            "cornell",
+            "--width",
+            "32",
+            "--height",
+            "32",
+            "--region",
+            "24,0,16,8",
+        ]);
+        assert!(!refused.status.success());
+        let err = String::from_utf8_lossy(&refused.stderr);
+        assert!(err.contains("--region") && err.contains("outside"), "{err}");
+    });
+}

@@ -277,13 +277,10 @@ fn normals_of_a_smooth_mesh_go_by_the_inverse_transpose() {
     let turn = |p: DVec3| DVec3::new(-p.y, p.x, p.z);
     let (mut worst, mut worst_wrong): (f64, f64) = (0.0, 0.0);
     for (o, (t, n)) in scene.objects[4..].iter().zip(tris.iter().zip(&normals)) {
-        let Shape::SmoothTriangle {
-            vertices,
-            normals: got,
-        } = &o.shape
-        else {
+        let Shape::SmoothTriangle(smooth) = &o.shape else {
             panic!("not smooth: {:?}", o.shape)
         };
+        let (vertices, got) = (&smooth.vertices, &smooth.normals);
         // Mirrored (one negative component): corners 1 and 2 swapped, normals with them.
         let order = [0, 2, 1];
         for k in 0..3 {
@@ -346,13 +343,10 @@ fn the_smooth_key_and_its_default() {
             &mesh_object("plain.obj", "material = \"m\"\nsmooth = true"),
         ),
     );
-    let Shape::SmoothTriangle {
-        vertices: v,
-        normals: got,
-    } = &s.objects[4].shape
-    else {
+    let Shape::SmoothTriangle(smooth) = &s.objects[4].shape else {
         panic!()
     };
+    let (v, got) = (&smooth.vertices, &smooth.normals);
     let face = (v[1] - v[0]).cross(v[2] - v[0]).normalize();
     assert!((got[0] - face).length() < 1e-12);
 }

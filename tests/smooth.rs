@@ -61,10 +61,7 @@ fn replace_sphere(s: &mut Scene, glass: bool, subdivisions: u32, smooth: bool) {
     for t in whitted::mesh::icosphere(subdivisions) {
         let vertices = t.map(|p| center + radius * p);
         let shape = if smooth {
-            Shape::SmoothTriangle {
-                vertices,
-                normals: Box::new(t.map(|p| p.normalize())),
-            }
+            Shape::smooth_triangle(vertices, t.map(|p| p.normalize()))
         } else {
             Shape::Triangle { vertices }
         };

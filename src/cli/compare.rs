@@ -7,11 +7,11 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::Args;
 
-use super::{Overrides, Progress, ShaderArgs, load, parse_finite, timing};
-use whitted::Render;
+use super::{Overrides, Progress, ShaderArgs, load, parse_finite, parse_region, timing};
 use whitted::metrics::ErrorReport;
 use whitted::scene::Work;
 use whitted::{Backend, RenderStats};
+use whitted::{Region, Render};
 
 #[derive(Args)]
 pub(crate) struct CompareArgs {
@@ -26,6 +26,10 @@ pub(crate) struct CompareArgs {
     overrides: Overrides,
     #[command(flatten)]
     shader: ShaderArgs,
+    /// Compare only the pixels X <= x < X+W, Y <= y < Y+H of the full image (each backend
+    /// renders just that part, with the full image's sample positions).
+    #[arg(long, value_name = "X,Y,W,H", value_parser = parse_region)]
+    region: Option<Region>,
     /// Fail (exit 3) if the largest channel error exceeds this.
     #[arg(long, value_name = "X", value_parser = parse_finite)]
     max_abs: Option<f64>,
@@ -63,17 +67,22 @@ pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
         None => None,
     };
     let scene = load(&args.scene, &args.overrides, Work::Compare)?;
+    let (w, h) = (scene.render.width, scene.render.height);
+    let region = args.region.unwrap_or(Region::full(w, h));
+    if let Some(problem) = region.problem(w, h) {
+        anyhow::bail!("{}: --region {problem}", whitted::escape(&args.scene, 200));
+    }
     let gpu = super::open_gpu()?;
     let bar = Progress::new();
     let progress = |done, total| bar.set(done, total);
     let Render {
         image: gpu_image,
         stats: gpu_stats,
-    } = Backend::Gpu(&gpu, args.shader.choice()).render(&scene, &progress)?;
+    } = Backend::Gpu(&gpu, args.shader.choice()).render_region(&scene, region, &progress)?;
     let Render {
         image: cpu_image,
         stats: cpu_stats,
-    } = Backend::Cpu.render(&scene, &progress)?;
+    } = Backend::Cpu.render_region(&scene, region, &progress)?;
     drop(bar);
     let rep = whitted::metrics::error_report(&cpu_image, &gpu_image)?;
     let stats = [cpu_stats, gpu_stats];
@@ -87,6 +96,17 @@ pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
         r.max_depth,
         gpu.adapter_summary()
     );
+    if let Some(at) = args.region {
+        say!(
+            "region {},{},{},{} of the {}x{} image",
+            at.x,
+            at.y,
+            at.width,
+            at.height,
+            r.width,
+            r.height
+        );
+    }
     if !r.numerics.is_robust() {
         say!("numerics: {:?}", r.numerics);
     }

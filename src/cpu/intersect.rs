@@ -37,9 +37,8 @@ pub fn intersect_with(shape: &Shape, ray: &Ray, t_max: f64, formula: SphereFormu
             SphereFormula::Naive => sphere_naive(*center, *radius, ray, t_max),
         },
         Shape::Plane { point, normal } => plane(*point, *normal, ray, t_max),
-        Shape::Triangle { vertices } | Shape::SmoothTriangle { vertices, .. } => {
-            triangle(vertices, ray, t_max)
-        }
+        Shape::Triangle { vertices } => triangle(vertices, ray, t_max),
+        Shape::SmoothTriangle(t) => triangle(&t.vertices, ray, t_max),
     }
 }
 
@@ -55,9 +54,8 @@ pub fn intersect_shadow(
     formula: SphereFormula,
 ) -> Option<Hit> {
     match shape {
-        Shape::Triangle { vertices } | Shape::SmoothTriangle { vertices, .. } => {
-            triangle_within(vertices, ray, t_max, 0.0)
-        }
+        Shape::Triangle { vertices } => triangle_within(vertices, ray, t_max, 0.0),
+        Shape::SmoothTriangle(t) => triangle_within(&t.vertices, ray, t_max, 0.0),
         _ => intersect_with(shape, ray, t_max, formula),
     }
 }
@@ -67,7 +65,9 @@ pub fn normal_at(shape: &Shape, p: DVec3) -> DVec3 {
     match shape {
         Shape::Sphere { center, radius } => (p - *center) / *radius,
         Shape::Plane { normal, .. } => normal.normalize(),
-        Shape::Triangle { vertices: v } | Shape::SmoothTriangle { vertices: v, .. } => {
+        Shape::Triangle { vertices: v } => (v[1] - v[0]).cross(v[2] - v[0]).normalize(),
+        Shape::SmoothTriangle(t) => {
+            let v = &t.vertices;
             (v[1] - v[0]).cross(v[2] - v[0]).normalize()
         }
     }

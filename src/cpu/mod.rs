@@ -535,9 +535,10 @@ pub const BEND: f64 = 1.0 / 128.0;
 /// interpolated normal lies on the other side of the surface (vertex normals that disagree
 /// with the winding) or is zero, the geometric normal is used.
 pub fn shading_normal(shape: &crate::Shape, p: DVec3, normal: DVec3) -> DVec3 {
-    let crate::Shape::SmoothTriangle { vertices, normals } = shape else {
+    let crate::Shape::SmoothTriangle(t) = shape else {
         return normal;
     };
+    let (vertices, normals) = (&t.vertices, &t.normals);
     if shades_flat(vertices, normals) {
         return normal;
     }

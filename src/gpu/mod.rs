@@ -85,6 +85,12 @@ impl Fault {
 /// let whitted::Render { image, stats } = gpu.render(&scene)?;
 /// image.save("cornell.png")?;
 /// println!("{:.2} Mrays/s", stats.mrays_per_s());
+/// // Many scenes: the same renderer, one after another (what `whitted render A B ...` does);
+/// // pipelines compiled for one scene serve every later scene of the same shader key.
+/// for name in whitted::scene::BUILTIN_NAMES {
+///     let scene = whitted::Scene::builtin(name)?;
+///     gpu.render(&scene)?.image.save(format!("{name}.png"))?;
+/// }
 /// # Ok::<(), whitted::Error>(())
 /// ```
 pub struct GpuRenderer {

@@ -18,7 +18,7 @@ pub use check::FieldError;
 pub use light::Light;
 pub use material::{Material, MaterialId, MaterialKind};
 pub use settings::{Numerics, RayOffset, RenderSettings, SphereFormula};
-pub use shape::{MeshTransform, Object, Shape};
+pub use shape::{MeshTransform, Object, Shape, SmoothTriangle};
 
 use crate::{Error, Result};
 
@@ -264,7 +264,15 @@ impl Scene {
             Work::Compare => (256 * MIB, 128, 640),
         };
         let pixels = self.render.width as u64 * self.render.height as u64;
-        fixed + pixels * per_pixel + self.objects.len() as u64 * per_object
+        // A smooth triangle's vertex normals live in a box of their own (72 bytes and the
+        // allocator's share), copied with the scene where the reference moves it, and 12
+        // bytes more on the GPU: 256 bytes, not measured, as generous as the rest.
+        let smooth = self
+            .objects
+            .iter()
+            .filter(|o| matches!(o.shape, Shape::SmoothTriangle { .. }))
+            .count() as u64;
+        fixed + pixels * per_pixel + self.objects.len() as u64 * per_object + smooth * 256
     }
 
     /// This scene moved by `by`, camera, objects and lights (in f64; the move of two nearby
@@ -277,9 +285,8 @@ impl Scene {
             match &mut o.shape {
                 Shape::Sphere { center, .. } => *center += by,
                 Shape::Plane { point, .. } => *point += by,
-                Shape::Triangle { vertices } | Shape::SmoothTriangle { vertices, .. } => {
-                    vertices.iter_mut().for_each(|v| *v += by)
-                }
+                Shape::Triangle { vertices } => vertices.iter_mut().for_each(|v| *v += by),
+                Shape::SmoothTriangle(t) => t.vertices.iter_mut().for_each(|v| *v += by),
             }
         }
         for l in &mut s.lights {

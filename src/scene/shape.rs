@@ -32,16 +32,27 @@ pub enum Shape {
     /// A triangle shaded with interpolated normals (a `smooth` mesh's): where a ray meets it,
     /// the shading normal is the barycentric interpolation of the three vertex normals, while
     /// its geometry (and the side that is outside, its winding) is the flat triangle's.
-    SmoothTriangle {
-        /// The three corners.
-        vertices: [DVec3; 3],
-        /// The unit normal at each corner, on the winding's side of the surface (boxed, so
-        /// that an object of a scene without smooth triangles stays as small as before).
-        normals: Box<[DVec3; 3]>,
-    },
+    /// Boxed, so that an object of a scene without smooth triangles stays as small as
+    /// before (88 bytes): [`Shape::smooth_triangle`] makes one.
+    SmoothTriangle(Box<SmoothTriangle>),
+}
+
+/// The corners and vertex normals of a [`Shape::SmoothTriangle`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct SmoothTriangle {
+    /// The three corners.
+    pub vertices: [DVec3; 3],
+    /// The normal at each corner (normalised where it is used), on the winding's side of the
+    /// surface.
+    pub normals: [DVec3; 3],
 }
 
 impl Shape {
+    /// A [`Shape::SmoothTriangle`] with these corners and vertex normals.
+    pub fn smooth_triangle(vertices: [DVec3; 3], normals: [DVec3; 3]) -> Shape {
+        Shape::SmoothTriangle(Box::new(SmoothTriangle { vertices, normals }))
+    }
+
     /// The two triangles of the parallelogram `corner`, `corner + u`, `corner + u + v`,
     /// `corner + v`, as a `quad` object of the scene file makes them (both wound like
     /// `u x v`, so that is the side "outside" is on).
@@ -60,7 +71,8 @@ impl Shape {
     /// The corners of a triangle, flat or smooth; `None` for a sphere or a plane.
     pub fn triangle(&self) -> Option<&[DVec3; 3]> {
         match self {
-            Shape::Triangle { vertices } | Shape::SmoothTriangle { vertices, .. } => Some(vertices),
+            Shape::Triangle { vertices } => Some(vertices),
+            Shape::SmoothTriangle(t) => Some(&t.vertices),
             _ => None,
         }
     }
@@ -90,11 +102,11 @@ impl Shape {
                     check_vec("vertices", *v, Kind::Geometry)?;
                 }
             }
-            Shape::SmoothTriangle { vertices, normals } => {
-                for v in vertices {
+            Shape::SmoothTriangle(t) => {
+                for v in &t.vertices {
                     check_vec("vertices", *v, Kind::Geometry)?;
                 }
-                for n in normals.iter() {
+                for n in &t.normals {
                     if !(n.is_finite() && n.length_squared() > 0.0) {
                         return Err(FieldError::new(
                             "normals",
@@ -347,10 +359,7 @@ impl MeshTransform {
                     vertices.swap(1, 2);
                     normals.swap(1, 2);
                 }
-                // `into`: the same code whether the shape holds its normals inline or boxed.
-                #[allow(clippy::useless_conversion)]
-                let normals = normals.into();
-                Shape::SmoothTriangle { vertices, normals }
+                Shape::smooth_triangle(vertices, normals)
             })
             .collect())
     }
@@ -359,6 +368,17 @@ impl MeshTransform {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn smooth_triangles_leave_every_object_its_old_size() {
+        // 88 bytes before SmoothTriangle: its normals are boxed so that a scene of a million
+        // flat triangles does not grow by 64 MB for a variant it never uses.
+        assert!(
+            std::mem::size_of::<Object>() <= 88,
+            "{}",
+            std::mem::size_of::<Object>()
+        );
+    }
 
     fn corners(shapes: &[Shape]) -> Vec<[DVec3; 3]> {
         shapes
@@ -414,13 +434,10 @@ mod tests {
         let m = MeshTransform::default().with_scale3(DVec3::new(-1.0, 2.0, 4.0));
         assert!(m.mirrors());
         let placed = m.place_smooth(&tri, &normals).unwrap();
-        let Shape::SmoothTriangle {
-            vertices,
-            normals: n,
-        } = &placed[0]
-        else {
+        let Shape::SmoothTriangle(t) = &placed[0] else {
             panic!("{placed:?}")
         };
+        let (vertices, n) = (&t.vertices, &t.normals);
         assert_eq!(
             *vertices,
             [DVec3::ZERO, DVec3::new(0.0, 2.0, 0.0), -DVec3::X]

@@ -103,7 +103,7 @@ pub mod analytic {
                     let t = normal.dot(point - o) / den;
                     (den != 0.0 && t > 1e-9).then_some(t)
                 }
-                Shape::Triangle { .. } | Shape::SmoothTriangle { .. } => {
+                Shape::Triangle { .. } | Shape::SmoothTriangle(..) => {
                     panic!("the analytic renderer has no triangles")
                 }
             };
@@ -142,7 +142,7 @@ pub mod analytic {
                 let mut n = match obj.shape {
                     Shape::Sphere { center, radius } => (p - center) / radius,
                     Shape::Plane { normal, .. } => normal.normalize(),
-                    Shape::Triangle { .. } | Shape::SmoothTriangle { .. } => unreachable!(),
+                    Shape::Triangle { .. } | Shape::SmoothTriangle(..) => unreachable!(),
                 };
                 if n.dot(d) > 0.0 {
                     n = -n;

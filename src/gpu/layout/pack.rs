@@ -185,13 +185,10 @@ fn objects(p: &mut Packed, scene: &Scene, eye: DVec3, use_bvh: bool) -> Vec<Opti
                 normal: f3(normal.normalize()),
                 object,
             }),
-            Shape::Triangle {
-                vertices: [a, b, c],
-            }
-            | Shape::SmoothTriangle {
-                vertices: [a, b, c],
-                ..
-            } => {
+            Shape::Triangle { .. } | Shape::SmoothTriangle(..) => {
+                let Some([a, b, c]) = o.shape.triangle() else {
+                    continue;
+                };
                 let n = (*b - *a).cross(*c - *a);
                 let degenerate = n.length_squared() == 0.0 || !n.is_finite();
                 // A flat loop leaves degenerate triangles out; a BVH keeps them so that its
@@ -216,10 +213,10 @@ fn objects(p: &mut Packed, scene: &Scene, eye: DVec3, use_bvh: bool) -> Vec<Opti
                     // Shaded flat (a flat triangle, or a smooth one by the CPU's rule): its
                     // own normal three times, which the shader reads as "flat".
                     let [n0, n1, n2] = match &o.shape {
-                        Shape::SmoothTriangle { vertices, normals }
-                            if !crate::cpu::shades_flat(vertices, normals) =>
+                        Shape::SmoothTriangle(t)
+                            if !crate::cpu::shades_flat(&t.vertices, &t.normals) =>
                         {
-                            normals.map(|n| encode_normal(n.normalize()))
+                            t.normals.map(|n| encode_normal(n.normalize()))
                         }
                         _ => [normal_oct; 3],
                     };

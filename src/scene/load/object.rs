@@ -261,10 +261,20 @@ fn mesh(
             .map_err(|e| src.error(file_span.clone(), e.message))?,
         None => transform.place(&obj.triangles),
     };
-    for (shape, id) in shapes.into_iter().zip(ids) {
-        shape
-            .validate()
-            .map_err(|e| src.error(sp.of(e.key), e.message))?;
+    for (k, (shape, id)) in shapes.into_iter().zip(ids).enumerate() {
+        // A face's own rule broken (a vertex beyond the format's range, a vertex normal the
+        // transform turned to zero): named by the OBJ and the triangle, at the `file` key.
+        shape.validate().map_err(|e| {
+            src.error(
+                file_span.clone(),
+                format!(
+                    "mesh file {}: triangle {}: {}",
+                    path.display(),
+                    k + 1,
+                    e.message
+                ),
+            )
+        })?;
         scene.add_object(shape, id);
     }
     Ok(())
