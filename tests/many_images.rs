@@ -420,3 +420,94 @@ fn compare_takes_a_region_too() {
         assert!(err.contains("--region") && err.contains("outside"), "{err}");
     });
 }
+
+/// A tile whose recorded full image is larger than whitted renders (a corrupt or crafted
+/// file: the size comes from its `whittedFullImage` attribute) is refused in one line before
+/// anything that size is allocated; the untouched tile stitches (the control).
+#[test]
+fn stitch_refuses_a_tile_that_claims_a_huge_image() {
+    let d = dir("huge_tile");
+    let tile = d.join("tile.exr");
+    ok(&run(&[
+        "render",
+        "cornell",
+        "--backend",
+        "cpu",
+        "--width",
+        "16",
+        "--height",
+        "16",
+        "--region",
+        "0,0,16,16",
+        "-o",
+        s(&tile),
+    ]));
+    ok(&run(&["stitch", s(&d.join("good.exr")), s(&tile)]));
+    let mut bytes = std::fs::read(&tile).unwrap();
+    let name = b"whittedFullImage\0box2i\0";
+    let at = bytes
+        .windows(name.len())
+        .position(|w| w == name)
+        .expect("the tile records its full image")
+        + name.len()
+        + 4;
+    // xMax and yMax of the box (after xMin and yMin): a 40000 x 40000 image, which the EXR
+    // reader accepts and whose stitch would need 45 GB.
+    for k in [8, 12] {
+        bytes[at + k..at + k + 4].copy_from_slice(&39_999i32.to_le_bytes());
+    }
+    let crafted = d.join("crafted.exr");
+    std::fs::write(&crafted, &bytes).unwrap();
+    let o = run(&["stitch", s(&d.join("huge.exr")), s(&crafted)]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("larger than the 16384x16384"), "{err}");
+    assert!(!d.join("huge.exr").exists());
+}
+
+/// Regions on the GPU where pixels suspend and resume again and again (a loop budget of 1):
+/// each region, at odd offsets and 5 samples, is bit for bit its part of the full render of
+/// the same renderer, and of the normal renderer's. The control: the region's part one column
+/// over differs.
+#[test]
+fn gpu_regions_hold_through_suspended_pixels() {
+    common::with_gpu("regions_resumed", |gpu| {
+        common::quiet_headless_vulkan();
+        let tiny = whitted::GpuRenderer::new().unwrap().with_loop_budget(1);
+        let mut scene = whitted::Scene::builtin("cornell").unwrap();
+        (
+            scene.render.width,
+            scene.render.height,
+            scene.render.samples,
+        ) = (40, 30, 5);
+        let choice = whitted::gpu::ShaderChoice::Auto;
+        let none = |_: u64, _: u64| {};
+        let full = gpu.render(&scene).unwrap().image;
+        for (x, y, w, h) in [(3, 5, 17, 11), (0, 0, 40, 1), (21, 13, 19, 17)] {
+            let region = whitted::Region {
+                x,
+                y,
+                width: w,
+                height: h,
+            };
+            let r = tiny.render_region(&scene, choice, region, &none).unwrap();
+            let normal = gpu.render_region(&scene, choice, region, &none).unwrap();
+            assert!(
+                r.stats.dispatches > normal.stats.dispatches,
+                "pixels suspended: {:?} against {:?}",
+                r.stats,
+                normal.stats
+            );
+            assert_eq!(bits(&normal.image), bits(&r.image), "{region:?}");
+            assert_eq!(bits(&r.image), bits(&crop(&full, x, y, w, h)), "{region:?}");
+            if x > 0 {
+                assert_ne!(
+                    bits(&r.image),
+                    bits(&crop(&full, x - 1, y, w, h)),
+                    "the control"
+                );
+            }
+        }
+    });
+}

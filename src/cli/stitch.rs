@@ -26,6 +26,22 @@ pub(crate) fn stitch(args: StitchArgs) -> Result<()> {
     for (k, path) in args.tiles.iter().enumerate() {
         let tile = Tile::open(path)?;
         let (w, h) = tile.full;
+        // The full size comes from the file: refused past what whitted renders, and checked
+        // against the memory there is, before anything that size is allocated.
+        let most = whitted::scene::limits::MAX_DIMENSION;
+        if w > most || h > most {
+            bail!(
+                "{}: a tile of a {w}x{h} image, larger than the {most}x{most} whitted renders",
+                path.display()
+            );
+        }
+        if full.is_none() {
+            // 12 bytes a pixel for the image, 16 for which tile holds it.
+            whitted::memory::check(
+                &format!("stitching a {w}x{h} image"),
+                w as u64 * h as u64 * 28,
+            )?;
+        }
         let (image, owner) =
             full.get_or_insert_with(|| (Image::new(w, h), vec![None; w as usize * h as usize]));
         if (image.width, image.height) != (w, h) {
