@@ -441,8 +441,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                 let py = (1.0 - 2.0 * (f32(y) + off.y) / h) * params.tan_half_fov;
                 let d = normalize(px * params.right + py * params.up + params.forward);
                 color = vec3<f32>(0.0);
-                // The camera sits at the origin (params.eye = 0): the host moved the scene,
-                // in f64, to put it there.
+                // The camera relative to the scene's origin, where the host moved the scene in
+                // f64 (rules::origin): uniform data, so a camera move compiles nothing.
                 begin_ray(Pending(params.eye, 0u, d, vec3<f32>(1.0)));
             }
         }

@@ -192,7 +192,7 @@ impl Bvh {
         // the meshes of `bench --meshes` tested 24% more triangles per ray). Every node's box
         // grows by 2 TIE times its own extents, which covers the triangles below it.
         for node in &mut nodes {
-            let pad = 2.0 * crate::cpu::TIE * (node.bounds.max - node.bounds.min);
+            let pad = 2.0 * crate::rules::TIE * (node.bounds.max - node.bounds.min);
             node.bounds.min -= pad;
             node.bounds.max += pad;
         }

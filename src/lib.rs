@@ -65,6 +65,7 @@ pub mod oom;
 pub mod raytree;
 mod render;
 mod report;
+pub mod rules;
 #[doc(hidden)] // for the tests that check the GPU's sample positions against it
 pub mod sample;
 pub mod scene;

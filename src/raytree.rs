@@ -233,7 +233,7 @@ pub fn check(scene: &Scene, tracer: Option<&mut Tracer>) -> Result<()> {
         None => {
             // The scene as the reference traces it (moved to a far camera): in world
             // coordinates a far tree is not the one either backend traces.
-            let moved = crate::cpu::near_camera(scene);
+            let moved = crate::rules::placed(scene);
             let mut t = Tracer::new(&moved)?;
             judge(scene, &mut t, limit)
         }

@@ -169,8 +169,12 @@ pub struct RenderStats {
     /// Wall-clock time of the whole render, preparation included.
     pub elapsed: Duration,
     /// Of `elapsed`, the time spent compiling shaders and creating pipelines (zero on the CPU
-    /// and when the pipeline came from the cache).
+    /// and when the pipeline came from the cache), the driver's own compilation included.
     pub setup: Duration,
+    /// Of `setup`, the driver's compilation of the pipelines' code, measured by a warm-up
+    /// dispatch of each new pipeline (llvmpipe compiles at a pipeline's first dispatch, and
+    /// from its on-disk cache when it has the code already: see `MESA_SHADER_CACHE_DIR`).
+    pub driver_compile: Duration,
     /// Of `elapsed`, the time spent preparing the scene: building its BVH, on the GPU packing
     /// it into buffers, and where the bound of [`crate::raytree`] does not settle it, probing
     /// the size of its ray tree.

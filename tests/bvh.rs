@@ -226,7 +226,10 @@ fn gpu_parity_on_a_mesh_scene() {
         );
         s.add_light(Light::new(DVec3::new(2.0, 4.0, 3.0)));
         assert!(Tracer::new(&s).unwrap().has_bvh());
-        common::assert_parity_within(gpu, "mesh_scene", &s, common::Bounds::EXACT);
+        // 0 pixels over 1/255 placed at the camera; at the scene's own origin (issue 24) 1,
+        // largest error 0.025 (a silhouette pixel): held at 2.
+        let bounds = common::Bounds::at_most(12_416, 2, 0, 0.05);
+        common::assert_parity_within(gpu, "mesh_scene", &s, bounds);
     });
 }
 
@@ -280,8 +283,10 @@ fn a_glass_mesh_with_fresnel_trees_through_the_bvh_matches_the_reference() {
         s.render.max_depth = 6;
         s.render.background = DVec3::new(0.2, 0.3, 0.5);
         assert!(Tracer::new(&s).unwrap().has_bvh());
-        // Measured [3 over 1/255, 0 over 0.1, largest 0.0226]: fresnel weights summed in f32.
-        let bounds = common::Bounds::at_most(7008, 4, 0, 0.05);
+        // Measured [3 over 1/255, 0 over 0.1, largest 0.0226] placed at the camera: fresnel
+        // weights summed in f32; at the scene's own origin (issue 24) [2, 2, 0.113]: two deep
+        // fresnel paths that f32 and f64 send to different sides of a silhouette.
+        let bounds = common::Bounds::at_most(7008, 4, 2, 0.15);
         common::assert_parity_within(gpu, "glass_torus_fresnel", &s, bounds);
     });
 }

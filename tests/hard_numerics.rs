@@ -10,7 +10,7 @@ use common::hard::{analytic, assert_both_match, cornell_128, cpu_image, gpu_imag
 use common::{Bounds, assert_parity_within, parity_verdict, report, with_gpu};
 use glam::DVec3;
 use whitted::image::difference;
-use whitted::{Image, RayOffset, Scene, SphereFormula, cpu};
+use whitted::{Image, RayOffset, Scene, SphereFormula};
 
 #[test]
 fn translated_by_1e5_renders_like_the_untranslated_box() {
@@ -34,10 +34,11 @@ fn far_from_the_origin_both_backends_render_the_box_as_if_moved_near_it() {
         .into_iter()
         .map(|off| {
             let far = near.translated(DVec3::splat(off));
-            // Back by a different amount from the reference's own move to the camera, so
-            // that the expected image comes from a scene the reference traces unmoved.
+            // Back by a different amount from the reference's own move to the scene's origin
+            // (rules::placed), so that the expected image comes from a scene the reference
+            // traces unmoved.
             let back = far.translated(near.camera.position - far.camera.position);
-            assert!(back.camera.position.abs().max_element() < cpu::CAMERA_RELATIVE_FROM);
+            assert!(whitted::rules::origin(&back).abs().max_element() < whitted::rules::PLACE_FROM);
             (format!("box at {off:e}"), far, cpu_image(&back).0)
         })
         .collect();

@@ -4,6 +4,7 @@
 
 use naga::proc::Layouter;
 use naga::valid::{Capabilities, ValidationFlags, Validator};
+use whitted::glam::DVec3;
 use whitted::gpu::layout::{self, GpuStruct, wgsl::WgslValue};
 use whitted::gpu::{ShaderChoice, ShaderKey, shader};
 
@@ -302,7 +303,6 @@ fn keys_follow_the_scene() {
 #[test]
 fn vertex_normals_are_packed_only_when_some_triangle_is_smooth() {
     use whitted::MeshTransform;
-    use whitted::glam::DVec3;
     assert_eq!(std::mem::size_of::<layout::SmoothNormals>(), 12);
     let mut s = whitted::bench::mesh_scene(500, 8, 8);
     let flat = layout::pack(&s).unwrap();
@@ -329,7 +329,7 @@ fn vertex_normals_are_packed_only_when_some_triangle_is_smooth() {
             // A smooth one: its vertex normals point away from the ball's centre, as its
             // corners do (normals follow their triangle through the reordering).
             smooth += 1;
-            let centre = DVec3::new(0.0, 0.5, 0.0) - s.camera.position;
+            let centre = DVec3::new(0.0, 0.5, 0.0) - whitted::rules::origin(&s);
             let corner = DVec3::from_array(t.v0.map(f64::from)) - centre;
             let n0 = layout::decode_normal(n.n0);
             assert!(n0.dot(corner.normalize()) > 0.999, "{n0} at {corner}");
@@ -390,13 +390,51 @@ fn the_wide_tree_holds_every_leaf_of_the_binary_one_once() {
 }
 
 #[test]
-fn packing_is_camera_relative_in_f64() {
+fn packing_is_placed_in_f64() {
     let s = whitted::Scene::builtin("cornell").unwrap();
     let near = layout::pack(&s).unwrap();
     let far = layout::pack(&s.translated(whitted::glam::DVec3::splat(1e5))).unwrap();
-    // Moving by 1e5 and back in f64 changes a coordinate by about 1e-11, far below what f32
-    // resolves, so the camera-relative f32 data are identical.
+    // The origin moves with the scene, by exactly 1e5 (it is snapped to a grid of 2^-8 of the
+    // scene's size); moving by 1e5 and back in f64 changes a coordinate by about 1e-11, far
+    // below what f32 resolves, so the placed f32 data are identical.
+    assert_eq!(
+        whitted::rules::origin(&s.translated(DVec3::splat(1e5))),
+        DVec3::splat(1e5)
+    );
     assert_eq!(near, far);
+}
+
+#[test]
+fn a_camera_move_changes_only_the_uniform_data() {
+    let s = whitted::Scene::builtin("cornell").unwrap();
+    let mut moved = s.clone();
+    moved.camera.position += DVec3::new(0.3, -0.2, 0.7);
+    moved.camera.look_at += DVec3::new(0.1, 0.0, 0.0);
+    moved.camera.fov = 35.0;
+    let (a, b) = (layout::pack(&s).unwrap(), layout::pack(&moved).unwrap());
+    // Everything a baked shader is made of is the same, so is its key (and its pipeline).
+    assert_eq!(
+        (&a.spheres, &a.planes, &a.triangles),
+        (&b.spheres, &b.planes, &b.triangles)
+    );
+    assert_eq!(
+        (&a.lights, &a.materials, &a.wide),
+        (&b.lights, &b.materials, &b.wide)
+    );
+    let key = |p| ShaderKey::choose(p, ShaderChoice::Baked);
+    assert_eq!(key(&a), key(&b));
+    assert_eq!(
+        shader::trace_source(&key(&a), Some(&a)),
+        shader::trace_source(&key(&b), Some(&b))
+    );
+    // Control: the camera itself is in the uniform data, and a moved sphere is another key.
+    assert_ne!(a.params.eye, b.params.eye);
+    let mut sphere = s.clone();
+    if let whitted::Shape::Sphere { center, .. } = &mut sphere.objects.last_mut().unwrap().shape {
+        center.y += 0.25;
+    }
+    let c = layout::pack(&sphere).unwrap();
+    assert_ne!(key(&a), key(&c));
 }
 
 #[test]

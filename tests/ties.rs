@@ -87,11 +87,13 @@ fn cornell_box_edges_have_no_acne_and_both_backends_agree_at_512() {
     with_gpu("cornell_edges", |gpu| {
         let edge = diagonal(512);
         // Issue 14 asked for at most 0.02% over 1/255 (52 of 262,144 pixels) and 2 over 0.1;
-        // measured 0 and 0 at the origin and moved by 1e5, so held at 0.
+        // measured 0 and 0 at the origin and moved by 1e5 with the scene placed relative to
+        // the camera; placed at its own origin (rules::origin, issue 24) 1 pixel over 1/255
+        // at the origin (largest error 0.0048, a shadow-edge pixel) and 0 over 0.1: held at 2.
         for moved in [0.0, 1e5] {
             let s = cornell(512, moved);
             let name = format!("cornell_512+{moved}");
-            assert_clean_edges(gpu, &name, &s, (&edge, Edges::Crossed), 0, 0);
+            assert_clean_edges(gpu, &name, &s, (&edge, Edges::Crossed), 0, 2);
         }
     });
 }

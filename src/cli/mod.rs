@@ -241,7 +241,11 @@ fn timing(stats: &whitted::RenderStats, gpu: bool) -> String {
 fn time_parts(stats: &whitted::RenderStats, gpu: bool) -> String {
     let mut parts = Vec::new();
     if gpu {
-        parts.push(format!("shader compile {:.3} s", stats.setup.as_secs_f64()));
+        parts.push(format!(
+            "shader compile {:.3} s, of which driver {:.3} s",
+            stats.setup.as_secs_f64(),
+            stats.driver_compile.as_secs_f64()
+        ));
     }
     if stats.build.as_secs_f64() >= 0.0005 {
         parts.push(format!("scene build {:.3} s", stats.build.as_secs_f64()));

@@ -158,13 +158,13 @@ pub fn plane(point: DVec3, normal: DVec3, ray: &Ray, t_max: f64) -> Option<Hit> 
 /// from the origin, and the edge functions are evaluated there; a point on a shared edge gets
 /// the same edge function value from both triangles (same operands, same order), so a ray can
 /// never pass between two triangles that share an edge. Degenerate triangles (det = 0) are
-/// never hit. A ray within the tie tolerance of an edge ([`crate::cpu::TIE`] of the
+/// never hit. A ray within the tie tolerance of an edge ([`crate::rules::TIE`] of the
 /// triangle's size, in barycentric terms) hits it.
 pub fn triangle(v: &[DVec3; 3], ray: &Ray, t_max: f64) -> Option<Hit> {
-    triangle_within(v, ray, t_max, crate::cpu::TIE)
+    triangle_within(v, ray, t_max, crate::rules::TIE)
 }
 
-/// [`triangle`] with an edge tolerance of `edge` (barycentric): [`crate::cpu::TIE`] for
+/// [`triangle`] with an edge tolerance of `edge` (barycentric): [`crate::rules::TIE`] for
 /// closest hits, 0 for shadow rays ([`intersect_shadow`]).
 pub fn triangle_within(v: &[DVec3; 3], ray: &Ray, t_max: f64, edge: f64) -> Option<Hit> {
     let d = ray.direction;

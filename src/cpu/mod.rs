@@ -10,6 +10,11 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 pub use intersect::Ray;
+// The shared rules, where the reference's users have always found them.
+pub use crate::rules::{
+    BEND, CAMERA_RELATIVE_FROM, FLAT_NORMAL, Leaving, TIE, barycentric, bend, phong, placed,
+    reflect, refract, shades_flat, tie_limit, wins_tie,
+};
 
 use crate::scene::{CameraBasis, MaterialKind, RayOffset, Scene, SphereFormula};
 use crate::{Image, Render, RenderStats, Result, sample};
@@ -38,82 +43,6 @@ pub struct Intersection {
     /// The object the hit tied with ([`TIE`]): the point lies on both, as on the edge where
     /// two walls meet. New rays leave along both normals ([`Tracer::offset_normal`]).
     pub tied: Option<usize>,
-}
-
-/// A camera at least this far from the origin (in its largest coordinate) makes the
-/// reference trace the scene moved to the camera ([`render_with_progress`]); nearer, moving
-/// would change nothing worth a copy of the scene.
-pub const CAMERA_RELATIVE_FROM: f64 = 1024.0;
-
-/// The scene the reference traces: `scene` itself, or far from the origin the scene moved to
-/// its camera, as the GPU's packing does. f64 keeps 2^-52 of a coordinate's magnitude, so at
-/// 1e12 a hit point is only known to 1e-4 and at 1e14 shadow rays start inside their own
-/// surface, while the scene around the camera is as precise as at the origin.
-pub fn near_camera(scene: &Scene) -> std::borrow::Cow<'_, Scene> {
-    if scene.camera.position.abs().max_element() >= CAMERA_RELATIVE_FROM {
-        std::borrow::Cow::Owned(scene.translated(-scene.camera.position))
-    } else {
-        std::borrow::Cow::Borrowed(scene)
-    }
-}
-
-/// The tie rule's tolerance: two hits of one ray whose distances differ by at most this
-/// fraction of the nearer one are a tie, and the object listed first in the scene wins it
-/// ([`wins_tie`]). Where two surfaces meet (the edges of a box) a ray through the edge hits
-/// both at the same distance, and f32 and f64 round the two distances differently: without a
-/// rule the backends pick different walls. 2^-17 is 64 ulps of f32, well above the rounding
-/// of f32's ray-primitive distances (a few ulps), and at the Cornell box's scale (t ~ 4) it
-/// merges surfaces only when they are within 3e-5 of each other along the ray. Both backends
-/// apply it, in every closest-hit query: flat loops, BVHs and the baked shader.
-pub const TIE: f64 = 1.0 / 131072.0;
-
-/// The farthest distance at which a hit can still win against a best hit at `t` (a tie).
-pub fn tie_limit(t: f64) -> f64 {
-    t + TIE * t
-}
-
-/// Whether a hit at `t` of object `object` replaces the best hit so far (at `best_t`, of
-/// `best_object`), given `t < tie_limit(best_t)`: it is nearer by more than the tolerance, or
-/// tied and listed earlier in the scene.
-pub fn wins_tie(t: f64, object: u32, best_t: f64, best_object: u32) -> bool {
-    t < best_t - TIE * best_t || object < best_object
-}
-
-/// How a shadow ray leaves the surface point it starts from: the rule of
-/// [`Tracer::occluded_leaving`]. A point where two flat surfaces meet lies on both, and its
-/// shadow ray, offset along the normal of the one it was shaded on, starts on (or, at an acute
-/// edge, just behind) the other one: without the rule that wall blocks it at t ~ 0 and the
-/// point gets only its ambient term (acne along every concave edge).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Leaving {
-    /// The direction of the ray whose hit is being shaded.
-    pub incoming: DVec3,
-    /// A plane within this distance of the shadow ray's origin passes through the point:
-    /// twice the offset from the surface point to the origin. So it is each backend's own:
-    /// about 2^-14 of the coordinates on the GPU (f32) and 2^-43 on the CPU (f64); a flat
-    /// surface between the two (a wall 1e-5 thick seen from behind at unit scale) shadows the
-    /// point on the CPU and not on the GPU, as the offset alone already does.
-    pub tolerance: f64,
-}
-
-impl Leaving {
-    /// For a shadow ray from `origin`, the surface point `point` moved off its surface, which
-    /// a ray of direction `incoming` hit.
-    pub fn new(point: DVec3, origin: DVec3, incoming: DVec3) -> Leaving {
-        Leaving {
-            incoming,
-            tolerance: 2.0 * (origin - point).length(),
-        }
-    }
-
-    /// Whether a flat surface of unit normal `n`, met at `t` by a ray of direction `d`, is one
-    /// the point lies on and the ray leaves towards the side it was seen from (so it does not
-    /// block the ray): its plane is within the tolerance of the origin (t |n.d| is the
-    /// origin's distance to it), and `d` and the incoming ray cross it in opposite senses.
-    pub fn leaves(&self, n: DVec3, t: f64, d: DVec3) -> bool {
-        let nd = n.dot(d);
-        t * nd.abs() <= self.tolerance && nd * n.dot(self.incoming) < 0.0
-    }
 }
 
 /// Renders `scene` with the reference renderer.
@@ -146,7 +75,7 @@ pub fn render_region(
     scene.validate()?;
     region.check(scene.render.width, scene.render.height)?;
     let start = Instant::now();
-    let scene = near_camera(scene);
+    let scene = placed(scene);
     let scene: &Scene = &scene;
     let mut tracer = Tracer::new(scene)?;
     crate::raytree::check(scene, Some(&mut tracer))?;
@@ -190,6 +119,7 @@ pub fn render_region(
         rays: rays.into_inner(),
         elapsed: start.elapsed(),
         setup: std::time::Duration::ZERO,
+        driver_compile: std::time::Duration::ZERO,
         build,
         dispatches: 0,
         loops: 0,
@@ -525,10 +455,6 @@ impl<'a> Tracer<'a> {
     }
 }
 
-/// How far above the surface it leaves ([`bend`]) a secondary ray from a smooth triangle is
-/// kept, as the cosine of its angle with the geometric normal: 2^-7 (0.45 degrees).
-pub const BEND: f64 = 1.0 / 128.0;
-
 /// The shading normal at `p` on `shape`, on the side of `normal` (the geometric normal turned
 /// to face the ray): for a smooth triangle the vertex normals interpolated with the point's
 /// barycentric coordinates ([`barycentric`]) and normalised, else `normal`. Where the
@@ -556,74 +482,6 @@ pub fn shading_normal(shape: &crate::Shape, p: DVec3, normal: DVec3) -> DVec3 {
     s / len
 }
 
-/// A smooth triangle whose three vertex normals (normalised) all lie within this distance of
-/// its face normal (2^-10, 0.06 degrees) is shaded flat, with its geometric normal: what an OBJ
-/// exported with one `vn` per face gives. The rule is decided here in f64 and the GPU gets its
-/// answer (such a triangle's packed vertex normals are its own normal), so that both backends
-/// treat it alike; it is wider than the GPU's encoding of a normal (about 1e-4), so that no
-/// triangle the rule calls smooth has vertex normals that encode as its face normal.
-pub const FLAT_NORMAL: f64 = 1.0 / 1024.0;
-
-/// Whether a smooth triangle is shaded flat ([`FLAT_NORMAL`]); a degenerate one (no face
-/// normal) is.
-pub fn shades_flat(vertices: &[DVec3; 3], normals: &[DVec3; 3]) -> bool {
-    let face = (vertices[1] - vertices[0]).cross(vertices[2] - vertices[0]);
-    let len = face.length();
-    if !(len > 0.0 && len.is_finite()) {
-        return true;
-    }
-    let face = face / len;
-    normals
-        .iter()
-        .all(|n| (n.normalize() - face).length() <= FLAT_NORMAL)
-}
-
-/// The barycentric coordinates (weights of v0, v1, v2) of the point of the triangle's plane
-/// nearest `p`, each clamped at 0 and the three scaled to sum to 1 (a hit within the tie
-/// tolerance of an edge lies just outside; its weights are those of the edge). From the areas
-/// of the sub-triangles against the whole, along the triangle's normal: the same formula on
-/// both backends (smooth_normal in intersect.wgsl). A degenerate triangle gives the centroid.
-pub fn barycentric(v: &[DVec3; 3], p: DVec3) -> DVec3 {
-    let n = (v[1] - v[0]).cross(v[2] - v[0]);
-    let nn = n.dot(n);
-    let b0 = n.dot((v[2] - v[1]).cross(p - v[1]));
-    let b1 = n.dot((v[0] - v[2]).cross(p - v[2]));
-    let b2 = n.dot((v[1] - v[0]).cross(p - v[0]));
-    let b = DVec3::new(b0, b1, b2).max(DVec3::ZERO);
-    let sum = b.x + b.y + b.z;
-    if !(nn > 0.0 && sum > 0.0 && sum.is_finite()) {
-        return DVec3::splat(1.0 / 3.0);
-    }
-    b / sum
-}
-
-/// A secondary ray's direction `d` kept on the side of the surface it leaves towards: `side`,
-/// the geometric normal of that side (the facing normal for a reflection, its opposite for a
-/// refraction). Where the shading normal differs from the geometric one (a smooth triangle),
-/// the direction it gives may cross the surface it leaves (near a silhouette, where the two
-/// normals disagree most): followed, such a ray would leak through the surface (a refraction
-/// back out, a reflection into the body) or start inside it and come back black. So a
-/// direction less than [`BEND`] above the surface (d.side < BEND) is turned, about the axis
-/// in the surface across its path, until it is BEND above it (cosine BEND with `side`,
-/// its heading along the surface kept): continuous where the rule starts to act, and a
-/// direction straight into the surface (no heading) leaves along `side`. On flat surfaces (`shading` = the geometric normal) the directions are on
-/// their side by construction and left alone, so the rule changes nothing there.
-pub fn bend(d: DVec3, side: DVec3, shading: DVec3) -> DVec3 {
-    if shading == side || shading == -side {
-        return d;
-    }
-    let above = d.dot(side);
-    if above >= BEND {
-        return d;
-    }
-    let along = d - above * side;
-    let len = along.length();
-    if len == 0.0 {
-        return side;
-    }
-    (1.0 - BEND * BEND).sqrt() / len * along + BEND * side
-}
-
 /// The direction of the ray a hit of a ray of direction `d` reflects: about the shading
 /// normal, kept above the surface ([`bend`]).
 pub fn reflection(hit: &Intersection, d: DVec3) -> DVec3 {
@@ -635,51 +493,4 @@ pub fn reflection(hit: &Intersection, d: DVec3) -> DVec3 {
 /// reflection ([`refract`]).
 pub fn refraction(hit: &Intersection, d: DVec3, n1: f64, n2: f64) -> Option<(DVec3, f64)> {
     refract(d, hit.shading, n1, n2).map(|(t, f)| (bend(t, -hit.normal, hit.shading), f))
-}
-
-/// max(0, x)^n with 0^0 = 1, defined the same way on both backends (the GPU's pow is
-/// exp2(n log2 x), which is NaN or wrong at x = 0).
-pub fn phong(x: f64, n: f64) -> f64 {
-    if n == 0.0 {
-        1.0
-    } else if x <= 0.0 {
-        0.0
-    } else {
-        x.powf(n)
-    }
-}
-
-/// Mirror direction D - 2 (N.D) N.
-pub fn reflect(d: DVec3, n: DVec3) -> DVec3 {
-    d - 2.0 * n.dot(d) * n
-}
-
-/// Snell's law with `n` facing the incoming medium (index n1) and n2 beyond: the refracted
-/// direction and the exact unpolarised Fresnel reflectance, or None under total internal
-/// reflection. 1 - cos^2 is clamped at 0 and TIR is detected before the square root.
-pub fn refract(d: DVec3, n: DVec3, n1: f64, n2: f64) -> Option<(DVec3, f64)> {
-    let eta = n1 / n2;
-    let cos_i = (-n.dot(d)).clamp(0.0, 1.0);
-    let sin2_i = (1.0 - cos_i * cos_i).max(0.0);
-    let sin2_t = eta * eta * sin2_i;
-    if sin2_t >= 1.0 {
-        return None;
-    }
-    let cos_t = (1.0 - sin2_t).sqrt();
-    let t = eta * d + (eta * cos_i - cos_t) * n;
-    let len = t.length();
-    if len == 0.0 || !len.is_finite() {
-        return None;
-    }
-    let rs = (n1 * cos_i - n2 * cos_t) / (n1 * cos_i + n2 * cos_t);
-    let rp = (n1 * cos_t - n2 * cos_i) / (n1 * cos_t + n2 * cos_i);
-    let f = 0.5 * (rs * rs + rp * rp);
-    Some((
-        t / len,
-        if f.is_finite() {
-            f.clamp(0.0, 1.0)
-        } else {
-            1.0
-        },
-    ))
 }

@@ -60,14 +60,17 @@ impl GpuRenderer {
         Ok(pipeline)
     }
 
+    /// The pipeline of `key` from the cache, or compiled for `packed` (and cached), with the
+    /// time compiling it took (zero from the cache).
     pub(super) fn trace_pipeline(
         &self,
         key: &ShaderKey,
         packed: &Packed,
-    ) -> Result<wgpu::ComputePipeline> {
+    ) -> Result<(wgpu::ComputePipeline, Duration)> {
         if let Some(p) = self.pipelines.lock().ok().and_then(|m| m.get(key).cloned()) {
-            return Ok(p);
+            return Ok((p, Duration::ZERO));
         }
+        let start = std::time::Instant::now();
         let composed = shader::compose_trace(key, Some(packed)).map_err(Error::Gpu)?;
         let pipeline = self
             .compile("trace", composed.source.clone())
@@ -78,7 +81,7 @@ impl GpuRenderer {
         if let Ok(mut m) = self.pipelines.lock() {
             m.insert(*key, pipeline.clone());
         }
-        Ok(pipeline)
+        Ok((pipeline, start.elapsed()))
     }
 
     pub(super) fn storage<T: bytemuck::Pod>(
@@ -144,6 +147,59 @@ impl GpuRenderer {
         }
         encoder.copy_buffer_to_buffer(&out.buffer, 0, &out.staging, 0, len);
         self.queue.submit([encoder.finish()])
+    }
+
+    /// The driver's own compilation of `pipeline`, made for `key`, timed: llvmpipe (lavapipe)
+    /// compiles a pipeline's code when it is first dispatched, not when wgpu creates it, so
+    /// the first render's first dispatch would otherwise count seconds of compiling as
+    /// tracing. The first time a pipeline is used, one workgroup is dispatched over an empty
+    /// tile (`params` with tile_w = tile_h = 0: every invocation returns at its first
+    /// statement) and waited for; later renders find it warm and spend nothing.
+    pub(super) fn warm_up(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        key: &ShaderKey,
+        bind_group: &wgpu::BindGroup,
+        params: (&wgpu::Buffer, &super::layout::Params),
+    ) -> Result<Duration> {
+        if self.warmed.lock().map(|w| w.contains(key)).unwrap_or(false) {
+            return Ok(Duration::ZERO);
+        }
+        let start = std::time::Instant::now();
+        let empty = super::layout::Params {
+            tile_w: 0,
+            tile_h: 0,
+            ..*params.1
+        };
+        self.queue
+            .write_buffer(params.0, 0, bytemuck::bytes_of(&empty));
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, bind_group, &[]);
+            pass.dispatch_workgroups(1, 1, 1);
+        }
+        let index = self.queue.submit([encoder.finish()]);
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: Some(index),
+                timeout: None,
+            })
+            .map_err(|e| {
+                self.check("compiling the shader").err().unwrap_or_else(|| {
+                    Error::Gpu(format!(
+                        "the GPU device was lost or stopped answering while compiling the shader: {e}"
+                    ))
+                })
+            })?;
+        self.check("compiling the shader")?;
+        if let Ok(mut w) = self.warmed.lock() {
+            w.insert(*key);
+        }
+        Ok(start.elapsed())
     }
 
     /// Waits for submission `index`, then maps `len` bytes of `buf` and copies them out.

@@ -4,7 +4,7 @@
 
 use std::borrow::Cow;
 use std::collections::VecDeque;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use super::accumulate::{Accumulator, Counts};
 use super::bindings::{self, Resource};
@@ -19,8 +19,10 @@ use crate::{Error, Image, Result};
 pub(super) struct Run {
     pub(super) image: Image,
     pub(super) counts: Counts,
-    /// Time spent compiling the resumable variant.
+    /// Time spent compiling the resumable variant (wgpu and naga).
     pub(super) setup: Duration,
+    /// Time the driver spent compiling the pipelines' code ([`GpuRenderer::warm_up`]).
+    pub(super) driver: Duration,
     pub(super) dispatches: u64,
 }
 
@@ -67,6 +69,7 @@ fn scene_data(resource: Resource, p: &Packed) -> Option<(&'static str, Cow<'_, [
 struct Resumable {
     pipeline: Option<wgpu::ComputePipeline>,
     setup: Duration,
+    driver: Duration,
 }
 
 impl GpuRenderer {
@@ -170,9 +173,9 @@ impl GpuRenderer {
             ..*key
         };
         if resumable.pipeline.is_none() {
-            let t = Instant::now();
-            resumable.pipeline = Some(self.trace_pipeline(&key, p)?);
-            resumable.setup += t.elapsed();
+            let (pipeline, took) = self.trace_pipeline(&key, p)?;
+            resumable.pipeline = Some(pipeline);
+            resumable.setup += took;
         }
         let Some(pipeline) = &resumable.pipeline else {
             return Err(Error::Gpu("no resumable pipeline".into()));
@@ -181,6 +184,7 @@ impl GpuRenderer {
         let buffer = self.records_buffer(tile_pixels * plan.record_bytes);
         let outputs = (&slot.params, &slot.output);
         let group = self.bind_group(pipeline, &key, scene, outputs, Some(&buffer))?;
+        resumable.driver += self.warm_up(pipeline, &key, &group, (&slot.params, &p.params))?;
         slot.records = Some((buffer, group));
         Ok(())
     }
@@ -233,6 +237,12 @@ impl GpuRenderer {
         let scene = self.scene_buffers(p, key)?;
         let mut slots = self.slots(pipeline, key, &scene, tile_bytes)?;
         self.check("creating the scene's buffers")?;
+        let driver = self.warm_up(
+            pipeline,
+            key,
+            &slots[0].first,
+            (&slots[0].params, &p.params),
+        )?;
         let mut resumable = Resumable::default();
         let mut acc = Accumulator::for_region(region, p.params.samples, checked);
         let ray_limit = crate::raytree::max_rays()?.unwrap_or(u64::MAX);
@@ -278,6 +288,7 @@ impl GpuRenderer {
             image,
             counts,
             setup: resumable.setup,
+            driver: driver + resumable.driver,
             dispatches,
         })
     }

@@ -22,7 +22,7 @@ pub mod plan;
 #[doc(hidden)]
 pub mod shader;
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
@@ -98,6 +98,8 @@ pub struct GpuRenderer {
     queue: wgpu::Queue,
     info: wgpu::AdapterInfo,
     pipelines: Mutex<HashMap<ShaderKey, wgpu::ComputePipeline>>,
+    /// The pipelines the driver has compiled already ([`GpuRenderer::warm_up`]).
+    warmed: Mutex<HashSet<ShaderKey>>,
     samples_pipeline: Mutex<Option<wgpu::ComputePipeline>>,
     /// Errors wgpu reports outside an error scope (it would panic by default).
     errors: Arc<Mutex<Vec<String>>>,
@@ -151,6 +153,7 @@ impl GpuRenderer {
             queue,
             info,
             pipelines: Mutex::new(HashMap::new()),
+            warmed: Mutex::new(HashSet::new()),
             samples_pipeline: Mutex::new(None),
             errors,
             lost,
@@ -241,16 +244,15 @@ impl GpuRenderer {
         let packed = layout::pack(scene)?;
         let build = start.elapsed();
         let key = ShaderKey::choose(&packed, choice);
-        let setup_start = Instant::now();
-        let pipeline = self.trace_pipeline(&key, &packed)?;
-        let setup = setup_start.elapsed();
+        let (pipeline, setup) = self.trace_pipeline(&key, &packed)?;
         let run = self.dispatch_tiles(&pipeline, &packed, &key, region, progress)?;
         Ok(Render {
             image: run.image,
             stats: RenderStats {
                 rays: run.counts.rays,
                 elapsed: start.elapsed(),
-                setup: setup + run.setup,
+                setup: setup + run.setup + run.driver,
+                driver_compile: run.driver,
                 build,
                 dispatches: run.dispatches,
                 loops: run.counts.loops,

@@ -2,9 +2,9 @@
 //! from which their WGSL declarations follow, checked against naga's layout by
 //! [`check_module`]), and [`fn@pack`], which turns a [`crate::Scene`] into them.
 //!
-//! Positions are made camera-relative in f64 before they are rounded to f32: a scene far from
-//! the origin keeps the precision of one near it, since what matters to the image is where
-//! things are relative to the eye.
+//! Positions are moved in f64 to the scene's own origin ([`crate::rules::origin`]) before they
+//! are rounded to f32: a scene far from the world's origin keeps the precision of one near it,
+//! and the camera, which does not choose the origin, travels in the uniform `Params` only.
 
 mod normal;
 mod pack;
@@ -38,11 +38,14 @@ pub fn wgsl() -> String {
         s.push_str(&format!("const {name}: u32 = {value:#x}u;\n"));
     }
     // The tie rule's tolerance (a power of two, so exact in f32 and in this decimal form).
-    s.push_str(&format!("const TIE: f32 = {:?};\n", crate::cpu::TIE as f32));
+    s.push_str(&format!(
+        "const TIE: f32 = {:?};\n",
+        crate::rules::TIE as f32
+    ));
     // How far above its surface a secondary ray from a smooth triangle is kept (a power of two).
     s.push_str(&format!(
         "const BEND: f32 = {:?};\n",
-        crate::cpu::BEND as f32
+        crate::rules::BEND as f32
     ));
     s
 }

@@ -62,7 +62,9 @@ fn f3(v: DVec3) -> [f32; 3] {
     v.as_vec3().to_array()
 }
 
-/// Packs a (valid) scene, every position relative to the camera.
+/// Packs a (valid) scene, every position relative to the scene's own origin
+/// ([`crate::rules::origin`]), which the camera does not move: the frames of a camera move
+/// differ only in `params`, so they share one baked shader.
 pub fn pack(scene: &Scene) -> Result<Packed> {
     scene.validate()?;
     let basis = scene
@@ -70,14 +72,14 @@ pub fn pack(scene: &Scene) -> Result<Packed> {
         .basis()
         .map_err(|e| Error::Invalid(format!("camera: {e}")))?;
     let r = &scene.render;
-    // Camera-relative unless asked not to (a measurement of what it buys).
-    let eye = if r.numerics.camera_relative {
-        scene.camera.position
+    // Placed unless asked not to (a measurement of what it buys).
+    let origin = if r.numerics.camera_relative {
+        crate::rules::origin(scene)
     } else {
         DVec3::ZERO
     };
     let mut p = Packed {
-        params: params(scene, &basis, eye),
+        params: params(scene, &basis, origin),
         numerics: r.numerics,
         ..Packed::default()
     };
@@ -86,13 +88,13 @@ pub fn pack(scene: &Scene) -> Result<Packed> {
         .lights
         .iter()
         .map(|l| Light {
-            position: f3(l.position - eye),
+            position: f3(l.position - origin),
             radiance: f3(l.radiance()),
             ..Light::default()
         })
         .collect();
     let use_bvh = crate::bvh::wanted(&scene.objects);
-    let code = objects(&mut p, scene, eye, use_bvh);
+    let code = objects(&mut p, scene, origin, use_bvh);
     p.params.n_spheres = p.spheres.len() as u32;
     p.params.n_planes = p.planes.len() as u32;
     p.params.n_triangles = p.triangles.len() as u32;
@@ -106,13 +108,13 @@ pub fn pack(scene: &Scene) -> Result<Packed> {
         )));
     }
     if use_bvh {
-        attach_bvh(&mut p, scene, eye, &code)?;
+        attach_bvh(&mut p, scene, origin, &code)?;
     }
     Ok(p)
 }
 
-/// The settings and camera frame of `scene`, the eye at `scene.camera.position - eye`.
-fn params(scene: &Scene, basis: &crate::scene::CameraBasis, eye: DVec3) -> Params {
+/// The settings and camera frame of `scene`, the eye at `scene.camera.position - origin`.
+fn params(scene: &Scene, basis: &crate::scene::CameraBasis, origin: DVec3) -> Params {
     let r = &scene.render;
     Params {
         right: f3(basis.right),
@@ -127,7 +129,7 @@ fn params(scene: &Scene, basis: &crate::scene::CameraBasis, eye: DVec3) -> Param
         height: r.height,
         samples: r.samples,
         max_depth: r.max_depth,
-        eye: f3(scene.camera.position - eye),
+        eye: f3(scene.camera.position - origin),
         ..Params::default()
     }
 }
@@ -156,7 +158,7 @@ fn material(m: &crate::scene::Material) -> Material {
 
 /// Packs the objects into `p`'s primitive lists; returns for each object its BVH reference
 /// code (spheres and triangles; planes have none).
-fn objects(p: &mut Packed, scene: &Scene, eye: DVec3, use_bvh: bool) -> Vec<Option<u32>> {
+fn objects(p: &mut Packed, scene: &Scene, origin: DVec3, use_bvh: bool) -> Vec<Option<u32>> {
     // What each object became: its BVH reference code (spheres and triangles).
     let mut code: Vec<Option<u32>> = Vec::with_capacity(scene.objects.len());
     let smooth = scene
@@ -173,14 +175,14 @@ fn objects(p: &mut Packed, scene: &Scene, eye: DVec3, use_bvh: bool) -> Vec<Opti
         });
         match &o.shape {
             Shape::Sphere { center, radius } => p.spheres.push(Sphere {
-                center: f3(*center - eye),
+                center: f3(*center - origin),
                 radius: *radius as f32,
                 material,
                 object,
                 ..Sphere::default()
             }),
             Shape::Plane { point, normal } => p.planes.push(Plane {
-                point: f3(*point - eye),
+                point: f3(*point - origin),
                 material,
                 normal: f3(normal.normalize()),
                 object,
@@ -202,11 +204,11 @@ fn objects(p: &mut Packed, scene: &Scene, eye: DVec3, use_bvh: bool) -> Vec<Opti
                     encode_normal(n.normalize())
                 };
                 p.triangles.push(Triangle {
-                    v0: f3(*a - eye),
+                    v0: f3(*a - origin),
                     material,
-                    v1: f3(*b - eye),
+                    v1: f3(*b - origin),
                     normal_oct,
-                    v2: f3(*c - eye),
+                    v2: f3(*c - origin),
                     object,
                 });
                 if smooth {
@@ -214,7 +216,7 @@ fn objects(p: &mut Packed, scene: &Scene, eye: DVec3, use_bvh: bool) -> Vec<Opti
                     // own normal three times, which the shader reads as "flat".
                     let [n0, n1, n2] = match &o.shape {
                         Shape::SmoothTriangle(t)
-                            if !crate::cpu::shades_flat(&t.vertices, &t.normals) =>
+                            if !crate::rules::shades_flat(&t.vertices, &t.normals) =>
                         {
                             t.normals.map(|n| encode_normal(n.normalize()))
                         }
@@ -231,7 +233,7 @@ fn objects(p: &mut Packed, scene: &Scene, eye: DVec3, use_bvh: bool) -> Vec<Opti
 /// Builds the BVH over `scene`'s spheres and triangles (the CPU reference builds the same
 /// tree from the same objects), reorders them into the order its leaves name them and
 /// collapses it into the wide tree the GPU traverses.
-fn attach_bvh(p: &mut Packed, scene: &Scene, eye: DVec3, code: &[Option<u32>]) -> Result<()> {
+fn attach_bvh(p: &mut Packed, scene: &Scene, origin: DVec3, code: &[Option<u32>]) -> Result<()> {
     // The CPU reference builds the same tree from the same objects.
     let bvh = crate::bvh::Bvh::build(&scene.objects);
     let down = |v: f64| {
@@ -246,7 +248,7 @@ fn attach_bvh(p: &mut Packed, scene: &Scene, eye: DVec3, code: &[Option<u32>]) -
         .nodes
         .iter()
         .map(|n| {
-            let (lo, hi) = (n.bounds.min - eye, n.bounds.max - eye);
+            let (lo, hi) = (n.bounds.min - origin, n.bounds.max - origin);
             BvhNode {
                 min: [down(lo.x), down(lo.y), down(lo.z)],
                 first: n.first,

@@ -1,0 +1,125 @@
+//! Start-up: the driver a run is on (CI runs these tests on Mesa 25 and again on Mesa 22.3),
+//! the driver's compile time measured as such by the warm-up dispatch, and the frames of a
+//! camera move sharing one pipeline (what is baked does not depend on the camera).
+
+mod common;
+
+use whitted::glam::DVec3;
+use whitted::gpu::{GpuRenderer, ShaderChoice};
+use whitted::{Render, Scene};
+
+/// A fresh renderer (its own pipeline cache), or None when WHITTED_SKIP_GPU=1 asks to skip.
+fn fresh(test: &str) -> Option<GpuRenderer> {
+    if std::env::var("WHITTED_SKIP_GPU").as_deref() == Ok("1") {
+        eprintln!("{test}: skipped (WHITTED_SKIP_GPU=1)");
+        return None;
+    }
+    common::quiet_headless_vulkan();
+    Some(GpuRenderer::new().unwrap_or_else(|e| {
+        panic!("no GPU adapter for the GPU tests: {e}\n(set WHITTED_SKIP_GPU=1 to skip them explicitly)")
+    }))
+}
+
+fn small_box() -> Scene {
+    let mut s = Scene::builtin("cornell").unwrap();
+    s.render.width = 48;
+    s.render.height = 40;
+    s
+}
+
+/// The box seen from frame `i` of a small camera move.
+fn frame(i: u32) -> Scene {
+    let mut s = small_box();
+    let a = i as f64 * 0.03;
+    s.camera.position = DVec3::new(3.9 * a.sin(), 0.05 * i as f64, 3.9 * a.cos());
+    s
+}
+
+#[test]
+fn the_driver_is_the_one_asked_for() {
+    common::with_gpu("driver", |gpu| {
+        let summary = gpu.adapter_summary();
+        eprintln!("driver: {summary}");
+        // CI names the Mesa version each pass must run on (.ci/run): a pass that silently
+        // fell back to another driver would test the wrong one.
+        if let Ok(want) = std::env::var("WHITTED_EXPECT_MESA") {
+            assert!(
+                summary.contains(&format!("Mesa {want}")),
+                "WHITTED_EXPECT_MESA={want}, but the adapter is {summary}"
+            );
+        }
+    });
+}
+
+#[test]
+fn the_frames_of_a_camera_move_share_one_pipeline() {
+    let Some(gpu) = fresh("camera_move") else {
+        return;
+    };
+    for choice in [ShaderChoice::Auto, ShaderChoice::Baked] {
+        let renders: Vec<Render> = (0..4)
+            .map(|i| gpu.render_with(&frame(i), choice, &|_, _| {}).unwrap())
+            .collect();
+        // The first frame of the first choice compiles (Auto bakes the box: the two are one
+        // pipeline), and the driver's part of it is measured.
+        if choice == ShaderChoice::Auto {
+            assert!(renders[0].stats.setup > std::time::Duration::ZERO);
+            assert!(renders[0].stats.driver_compile > std::time::Duration::ZERO);
+            assert!(renders[0].stats.driver_compile <= renders[0].stats.setup);
+        }
+        for (i, r) in renders
+            .iter()
+            .enumerate()
+            .skip(usize::from(choice == ShaderChoice::Auto))
+        {
+            assert_eq!(
+                r.stats.setup,
+                std::time::Duration::ZERO,
+                "{choice:?} frame {i} compiled"
+            );
+            assert_eq!(r.stats.driver_compile, std::time::Duration::ZERO);
+        }
+        // The camera did move: every frame's image is another.
+        for i in 1..renders.len() {
+            assert!(common::differing_pixels(&renders[i - 1].image, &renders[i].image) > 100);
+        }
+    }
+    // Negative control: moving an object changes what is baked, and compiles.
+    let mut moved = frame(1);
+    if let whitted::Shape::Sphere { center, .. } = &mut moved.objects.last_mut().unwrap().shape {
+        center.x += 0.01;
+    } else {
+        panic!("the box's last object is the glass sphere");
+    }
+    let r = gpu
+        .render_with(&moved, ShaderChoice::Baked, &|_, _| {})
+        .unwrap();
+    assert!(
+        r.stats.setup > std::time::Duration::ZERO,
+        "a moved sphere compiled nothing"
+    );
+    assert!(r.stats.driver_compile > std::time::Duration::ZERO);
+}
+
+#[test]
+fn a_moved_camera_renders_like_the_reference() {
+    // The camera travels in the uniform data, not in what is baked: frames away from the
+    // first still agree with the CPU, on the baked and the storage-buffer variants.
+    common::with_gpu("moved_camera", |gpu| {
+        for i in [3, 7] {
+            let s = frame(i);
+            for choice in [ShaderChoice::Baked, ShaderChoice::Specialised] {
+                let (c, g) = common::render_pair(gpu, &s, choice);
+                let d = whitted::image::difference(&c.image, &g.image).unwrap();
+                common::report(&format!("frame {i} {choice:?}"), &d);
+                common::verdict_within(&d, &common::Bounds::at_most(48 * 40, 2, 1, 0.5)).unwrap();
+                common::assert_rays_agree(&format!("frame {i}"), c.stats.rays, g.stats.rays);
+            }
+        }
+        // Control: a frame against its neighbour fails the same bounds.
+        let (a, _) = common::render_pair(gpu, &frame(3), ShaderChoice::Baked);
+        let (b, _) = common::render_pair(gpu, &frame(7), ShaderChoice::Baked);
+        let d = whitted::image::difference(&a.image, &b.image).unwrap();
+        assert!(common::verdict_within(&d, &common::Bounds::at_most(48 * 40, 2, 1, 0.5)).is_err());
+    });
+}
