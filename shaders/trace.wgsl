@@ -398,9 +398,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let end = params.sample_start + params.sample_count;
     sample = params.sample_start;
     phase = PHASE_CAMERA;
-//#if RESUMABLE
-    // This variant runs a tile's later dispatches only; its first one is the variant without
-    // records (smaller, and nothing to load or save when no pixel suspends).
+    // The samples this pixel finished in the tile's earlier dispatches.
+    var finished = 0u;
+    // A tile's later dispatches: the variant without records runs them while every suspended
+    // pixel finishes a sample per dispatch (src/gpu/dispatch.rs), the resumable one after.
     if params.resume != RESUME_NONE {
         // A pixel that finished in an earlier dispatch of this tile adds nothing more.
         let before = output[idx];
@@ -408,17 +409,19 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             output[idx] = PixelOut(vec3<f32>(0.0), 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u, 0u);
             return;
         }
+        // The dispatch before had no records: its sample in progress begins again, after
+        // the samples finished (their sum carried on, so that a pixel's samples are added up
+        // in the same order however often it is suspended).
+        finished = before.finished;
+        sample += finished;
+        sum = before.sum;
+//#if RESUMABLE
         if params.resume == RESUME_RECORD {
+            // Where the record says, the sample in progress and the sum included.
             load(idx);
-        } else {
-            // The first dispatch had no records: its sample in progress begins again, after
-            // the samples it finished (their sum carried on, so that a pixel's samples are
-            // added up in the same order however often it is suspended).
-            sample += before.done;
-            sum = before.sum;
         }
-    }
 //#endif
+    }
     let grid = cmj_grid(params.samples);
     // What computing one sample position costs the budget (its two cycle walks).
     let sample_cost = 1u + permute_bound(grid.x) + permute_bound(grid.y);
@@ -478,5 +481,5 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         rays = rays_done;
 //#endif
     }
-    output[idx] = PixelOut(sum, rays, charged, select(0u, 1u, suspended), lost, done, nodes, prims, 0u, 0u);
+    output[idx] = PixelOut(sum, rays, charged, select(0u, 1u, suspended), lost, done, nodes, prims, finished + done, 0u);
 }

@@ -197,6 +197,49 @@ fn a_tiny_budget_changes_nothing() {
     });
 }
 
+/// A budget that a few samples fit in: a tile's later dispatches begin each suspended pixel's
+/// sample in progress again with the variant without records (each of them finishes a sample
+/// or more), so the resumable variant is never compiled, and the image is the same bit for
+/// bit. The least budget (no sample fits) is the control: it needs the resumable variant.
+#[test]
+fn a_budget_of_a_few_samples_restarts_without_records() {
+    with_gpu("few_samples_budget", |gpu| {
+        let mut s = whitted::Scene::builtin("cornell").unwrap();
+        (s.render.width, s.render.height, s.render.samples) = (24, 16, 16);
+        let Render {
+            image: a,
+            stats: sa,
+        } = gpu.render(&s).unwrap();
+        let few = GpuRenderer::new().unwrap().with_loop_budget(60);
+        let Render {
+            image: b,
+            stats: sb,
+        } = few.render(&s).unwrap();
+        eprintln!(
+            "few_samples: {} -> {} dispatches, {} pipeline(s)",
+            sa.dispatches,
+            sb.dispatches,
+            few.pipeline_count()
+        );
+        assert!(sb.dispatches >= 3 * sa.dispatches, "{sa:?} {sb:?}");
+        assert_eq!(
+            few.pipeline_count(),
+            1,
+            "the resumable variant was compiled"
+        );
+        assert_eq!(sa.rays, sb.rays);
+        assert!(
+            a.pixels == b.pixels,
+            "the image changed with the budget; {:?}",
+            write_failure_images("few_samples_budget", &a, &b)
+        );
+        let least = GpuRenderer::new().unwrap().with_loop_budget(1);
+        let Render { image: c, .. } = least.render(&s).unwrap();
+        assert_eq!(least.pipeline_count(), 2, "the least budget needs records");
+        assert!(a.pixels == c.pixels);
+    });
+}
+
 /// The old symptom, as the negative control: the same glass mesh with the loop budget lifted
 /// loses rays under llvmpipe's loop cap, and `compare` says so and fails. On an adapter
 /// without a loop cap nothing is lost, and the check says so.

@@ -15,23 +15,23 @@ use whitted::{GpuRenderer, Scene, bench};
 #[derive(Args)]
 pub(crate) struct BenchArgs {
     /// Scene files or built-in names; default: cornell, tir_dense, grazing_plane.
-    scenes: Vec<String>,
+    pub(crate) scenes: Vec<String>,
     /// Width of every render.
     #[arg(long, default_value_t = 160, value_parser = clap::value_parser!(u32).range(1..=4096))]
-    width: u32,
+    pub(crate) width: u32,
     /// Height of every render (160x135 was chosen when a ray through an edge of the Cornell box
     /// could pick a different wall on each backend; kept so that figures stay comparable).
     #[arg(long, default_value_t = 135, value_parser = clap::value_parser!(u32).range(1..=4096))]
-    height: u32,
+    pub(crate) height: u32,
     /// Timed renders per configuration, after one warm-up.
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=100))]
-    runs: u64,
+    pub(crate) runs: u64,
     /// Samples per pixel of the converged reference for the sample-count family.
     #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_SAMPLES as i64))]
     reference_samples: u32,
     /// Where to write the table as CSV.
     #[arg(long, default_value = "bench.csv")]
-    csv: PathBuf,
+    pub(crate) csv: PathBuf,
     /// Where to write the error-against-time plot: SVG when the name ends in .svg, else PNG.
     #[arg(long, default_value = "bench.png")]
     plot: PathBuf,
@@ -46,11 +46,21 @@ pub(crate) struct BenchArgs {
     /// ray, GPU and CPU render time and their image difference, written to --csv.
     #[arg(long)]
     meshes: bool,
-    /// With --meshes: also write each scene into a folder of this one (an OBJ file per
+    /// Instead of the families: whole-process start-up, each scene rendered in a fresh
+    /// `whitted render` with an empty driver cache (MESA_SHADER_CACHE_DIR, cold) and again
+    /// with that cache (warm), at --width x --height and --samples; default scenes: cornell
+    /// and a glass torus knot of 100,000 triangles in the box. Written to --csv.
+    #[arg(long, conflicts_with_all = ["meshes", "scaling"])]
+    pub(crate) start_up: bool,
+    /// Samples per pixel of the --start-up renders.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_SAMPLES as i64), requires = "start_up")]
+    pub(crate) samples: u32,
+    /// With --start-up: write the glass knot's scene and OBJ into this folder (and render
+    /// them from there). With --meshes: also write each scene into a folder of this one (an OBJ file per
     /// material and scene.json), for another renderer to render the same scenes
     /// (tests/peers/mitsuba_whitted.py).
-    #[arg(long, value_name = "DIR", requires = "meshes")]
-    export: Option<PathBuf>,
+    #[arg(long, value_name = "DIR")]
+    pub(crate) export: Option<PathBuf>,
 }
 
 /// `whitted bench`: the families, or with --scaling or --meshes the mesh runs.
@@ -63,12 +73,18 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
     }
     // Both outputs are prepared before the bench runs and written only at its end.
     let csv_out = PendingFile::create(&args.csv)?;
-    let plot_out = if args.scaling || args.meshes {
+    let plot_out = if args.scaling || args.meshes || args.start_up {
         None
     } else {
         bench::check_plot_path(&args.plot)?;
         Some(PendingFile::create(&args.plot)?)
     };
+    if args.export.is_some() && !(args.meshes || args.start_up) {
+        anyhow::bail!("--export is for --meshes and --start-up");
+    }
+    if args.start_up {
+        return super::startup::start_up(&args, csv_out);
+    }
     let scenes = scenes(&args)?;
     let t = Instant::now();
     let gpu = super::open_gpu()?;

@@ -17,6 +17,7 @@ use whitted::{Numerics, RayOffset, Scene, SphereFormula};
 mod bench;
 mod compare;
 mod render;
+mod startup;
 mod stitch;
 
 pub(crate) use bench::{BenchArgs, bench};

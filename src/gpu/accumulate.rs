@@ -66,9 +66,11 @@ impl Accumulator {
     }
 
     /// Adds the output of one dispatch of `work` (made with a loop budget of `budget`);
-    /// returns whether some pixel suspended, so that the tile must be dispatched again.
-    pub fn add(&mut self, work: &Work, out: &[PixelOut], budget: u32) -> Result<bool> {
-        let mut suspended = false;
+    /// returns None when every pixel of the tile is done, else whether some suspended pixel
+    /// finished no sample in this dispatch (the tile then needs resume records:
+    /// [`Work::resumed`]).
+    pub fn add(&mut self, work: &Work, out: &[PixelOut], budget: u32) -> Result<Option<bool>> {
+        let (mut suspended, mut stuck) = (false, false);
         for row in 0..work.h {
             for col in 0..work.w {
                 let (x, y) = (work.x0 + col, work.y0 + row);
@@ -115,10 +117,20 @@ impl Accumulator {
                         )));
                     }
                     suspended = true;
+                    stuck |= o.done == 0;
                 }
             }
         }
-        Ok(suspended)
+        // More samples finished than the render has: a dispatch began a sample it had
+        // finished (a wrong resume), which could otherwise dispatch the tile for ever.
+        if self.counts.done > self.total() {
+            return Err(Error::Gpu(format!(
+                "the GPU reported {} camera samples finished of {}; no image was written",
+                self.counts.done,
+                self.total()
+            )));
+        }
+        Ok(suspended.then_some(stuck))
     }
 
     /// The image (each pixel's mean) and the counters, once every tile is done.
@@ -154,6 +166,7 @@ mod tests {
             w: 2,
             h: 1,
             resume,
+            records: resume == Resume::Record,
         }
     }
 
@@ -172,10 +185,10 @@ mod tests {
     fn finished_pixels_are_averaged_and_suspended_ones_wait() {
         let mut a = Accumulator::new(2, 1, 2, true);
         let first = [out(2.0, 2, 0, 5), out(0.5, 1, 1, 5)];
-        assert!(a.add(&work(Resume::None), &first, 9).unwrap());
+        assert_eq!(a.add(&work(Resume::None), &first, 9).unwrap(), Some(false));
         // The pixel finished in the first dispatch reports nothing more (0 in its sum).
         let second = [out(0.0, 0, 0, 0), out(3.0, 1, 0, 4)];
-        assert!(!a.add(&work(Resume::Restart), &second, 9).unwrap());
+        assert_eq!(a.add(&work(Resume::Restart), &second, 9).unwrap(), None);
         assert_eq!(a.counts.rays, 12);
         assert_eq!(a.counts.loops, 14);
         let (image, counts) = a.finish().unwrap();
@@ -199,7 +212,7 @@ mod tests {
             "{e}"
         );
         let mut unchecked = Accumulator::new(2, 1, 2, false);
-        assert!(!unchecked.add(&work(Resume::None), &lost, 9).unwrap());
+        assert_eq!(unchecked.add(&work(Resume::None), &lost, 9).unwrap(), None);
         assert!(unchecked.finish().is_ok(), "unchecked");
         let mut short = Accumulator::new(2, 1, 2, true);
         short
@@ -217,11 +230,27 @@ mod tests {
     }
 
     #[test]
+    fn more_samples_than_the_render_has_is_an_error() {
+        // A resume that began finished samples again would report them twice, and the
+        // tile could be dispatched for ever: the count stops it.
+        let mut a = Accumulator::new(2, 1, 2, true);
+        let first = [out(1.0, 2, 1, 5), out(1.0, 1, 1, 5)];
+        assert_eq!(a.add(&work(Resume::None), &first, 9).unwrap(), Some(false));
+        let e = a.add(&work(Resume::Restart), &first, 9).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("reported 6 camera samples finished of 4"),
+            "{e}"
+        );
+    }
+
+    #[test]
     fn a_resumed_pixel_without_progress_is_an_error() {
         let stuck = [out(0.0, 0, 1, 0), out(0.0, 0, 0, 0)];
         let mut a = Accumulator::new(2, 1, 2, true);
         // In a first dispatch a pixel may suspend before its first step.
-        assert!(a.add(&work(Resume::None), &stuck, 9).unwrap());
+        // Suspended without finishing a sample: the tile needs records.
+        assert_eq!(a.add(&work(Resume::None), &stuck, 9).unwrap(), Some(true));
         let e = a.add(&work(Resume::Record), &stuck, 9).unwrap_err();
         assert!(
             e.to_string()

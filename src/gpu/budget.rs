@@ -83,6 +83,27 @@ pub const UNCAPPED_BUDGET: u32 = 1 << 24;
 
 /// SIMD lanes of a llvmpipe vector, from the adapter's name (`llvmpipe (LLVM 15.0.6, 256
 /// bits)`: 256 / 32 = 8); 16 (512 bits, the widest llvmpipe builds) if the name does not say.
+/// The first Mesa major version whose llvmpipe was measured without a loop cap
+/// (examples/loop_cap_probe.rs: 25.0.7 runs loops of 10^6 iterations to their end).
+pub const UNCAPPED_MESA: u32 = 25;
+
+/// The loop cap of an adapter of this name, driver and driver info: llvmpipe's 65535 before
+/// Mesa [`UNCAPPED_MESA`], else none ([`super::GpuRenderer::loop_cap`]).
+pub fn llvmpipe_loop_cap(name: &str, driver: &str, driver_info: &str) -> Option<u32> {
+    let llvmpipe = [name, driver]
+        .iter()
+        .any(|s| s.to_lowercase().contains("llvmpipe"));
+    // "Mesa 25.0.7-2~bpo12+1 (LLVM 15.0.6)": the major version after "Mesa ".
+    let major = driver_info
+        .split("Mesa ")
+        .nth(1)
+        .and_then(|v| v.split(|c: char| !c.is_ascii_digit()).next())
+        .and_then(|m| m.parse::<u32>().ok());
+    // Measured capped on 22.3 and uncapped on 25.0; the versions between are taken as capped,
+    // and so is an llvmpipe whose version cannot be read.
+    (llvmpipe && major.is_none_or(|m| m < UNCAPPED_MESA)).then_some(super::LLVMPIPE_LOOP_CAP)
+}
+
 pub fn llvmpipe_lanes(adapter_name: &str) -> u32 {
     adapter_name
         .split(|c: char| !c.is_ascii_alphanumeric())
@@ -136,6 +157,18 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_loop_cap_follows_the_mesa_version() {
+        let name = "llvmpipe (LLVM 15.0.6, 256 bits)";
+        let cap = |info| llvmpipe_loop_cap(name, "llvmpipe", info);
+        assert_eq!(cap("Mesa 22.3.6 (LLVM 15.0.6)"), Some(65535));
+        assert_eq!(cap("Mesa 24.2.8-1 (LLVM 17.0.6)"), Some(65535));
+        assert_eq!(cap("Mesa 25.0.7-2~bpo12+1 (LLVM 15.0.6)"), None);
+        assert_eq!(cap("Mesa 26.1.0 (LLVM 19.1.7)"), None);
+        assert_eq!(cap("something else"), Some(65535));
+        assert_eq!(llvmpipe_loop_cap("NVIDIA H100", "NVIDIA", "575.57"), None);
     }
 
     #[test]

@@ -10,7 +10,7 @@ use super::accumulate::{Accumulator, Counts};
 use super::bindings::{self, Resource};
 use super::device::Output;
 use super::layout::{Packed, Params, PixelOut};
-use super::plan::{Plan, Resume, WORKGROUP, Work};
+use super::plan::{Plan, WORKGROUP, Work};
 use super::shader::ShaderKey;
 use super::{Fault, GpuRenderer};
 use crate::{Error, Image, Result};
@@ -213,7 +213,7 @@ impl GpuRenderer {
             .write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
         let groups = [work.w.div_ceil(WORKGROUP[0]), work.h.div_ceil(WORKGROUP[1])];
         match (&slot.records, &resumable.pipeline) {
-            (Some((_, group)), Some(second)) if work.resume != Resume::None => {
+            (Some((_, group)), Some(second)) if work.records => {
                 self.submit(second, group, groups, &slot.output, work.bytes())
             }
             _ => self.submit(first, &slot.first, groups, &slot.output, work.bytes()),
@@ -258,7 +258,7 @@ impl GpuRenderer {
                 let Some(work) = resume[s].take().or_else(|| tiles.pop_front()) else {
                     break;
                 };
-                if work.resume != Resume::None && slots[s].records.is_none() {
+                if work.records && slots[s].records.is_none() {
                     self.add_records(&mut slots[s], &mut resumable, (p, key, &plan), &scene)?;
                 }
                 free.pop();
@@ -273,8 +273,8 @@ impl GpuRenderer {
             if self.fault == Some(Fault::DeviceLost) {
                 self.device.destroy();
             }
-            if acc.add(&work, &out, plan.budget)? {
-                resume[s] = Some(work.resumed());
+            if let Some(stuck) = acc.add(&work, &out, plan.budget)? {
+                resume[s] = Some(work.resumed(stuck));
             }
             // The backstop of the ray-tree estimate (raytree::check), between dispatches.
             if acc.counts.rays > ray_limit {

@@ -193,6 +193,12 @@ impl GpuRenderer {
         )
     }
 
+    /// The pipelines this renderer has compiled so far (its cache: one per shader key, the
+    /// resumable variant of a key counted apart).
+    pub fn pipeline_count(&self) -> usize {
+        self.pipelines.lock().map(|m| m.len()).unwrap_or(0)
+    }
+
     /// The device's limits (what [`GpuRenderer::render`] checks a scene against).
     pub fn limits(&self) -> wgpu::Limits {
         self.device.limits()
@@ -291,10 +297,11 @@ impl GpuRenderer {
     /// invocations once all its loops together have run 65535 iterations
     /// (LP_MAX_TGSI_LOOP_ITERATIONS, one counter for every loop of a shader): the image simply
     /// comes out darker. The loop budget (src/gpu/budget.rs) keeps every vector under half of it.
+    /// Mesa 25's llvmpipe has no such cap (examples/loop_cap_probe.rs: loops of 10^6 run to
+    /// their end, where Mesa 22.3 ends them at 65535); see [`budget::llvmpipe_loop_cap`].
     pub fn loop_cap(&self) -> Option<u32> {
         let i = &self.info;
-        (i.driver.to_lowercase().contains("llvmpipe") || i.name.to_lowercase().contains("llvmpipe"))
-            .then_some(LLVMPIPE_LOOP_CAP)
+        budget::llvmpipe_loop_cap(&i.name, &i.driver, &i.driver_info)
     }
 
     /// The sample positions the GPU computes for `samples` samples in each of `pixels`

@@ -173,6 +173,11 @@ pub struct Work {
     pub h: u32,
     /// How the dispatch begins each pixel.
     pub resume: Resume,
+    /// Whether it runs the resumable variant, which saves resume records: only once a
+    /// suspended pixel finished no sample in a dispatch (its sample in progress would not
+    /// finish within one dispatch's budget if begun again), so that most renders never
+    /// compile that larger variant.
+    pub records: bool,
 }
 
 impl Work {
@@ -181,15 +186,22 @@ impl Work {
         self.w as u64 * self.h as u64 * std::mem::size_of::<PixelOut>() as u64
     }
 
-    /// The tile's next dispatch, after one in which some pixels suspended: a first dispatch
-    /// saved no records (the buffer is made only when needed), so its pixels restart the
-    /// sample in progress; later ones go on from their records.
-    pub fn resumed(self) -> Work {
+    /// The tile's next dispatch, after one in which some pixels suspended. A dispatch of the
+    /// variant without records saved none, so its pixels restart the sample in progress; that
+    /// variant runs it again as long as every suspended pixel finished a sample (each such
+    /// dispatch then makes progress), and `stuck` (a suspended pixel that finished none)
+    /// moves the tile to the resumable variant, which restarts once more and then goes on
+    /// from its records.
+    pub fn resumed(self, stuck: bool) -> Work {
+        if self.records {
+            return Work {
+                resume: Resume::Record,
+                ..self
+            };
+        }
         Work {
-            resume: match self.resume {
-                Resume::None => Resume::Restart,
-                Resume::Record | Resume::Restart => Resume::Record,
-            },
+            resume: Resume::Restart,
+            records: stuck,
             ..self
         }
     }
@@ -219,6 +231,7 @@ pub fn tiles_of(region: crate::Region, plan: &Plan) -> Vec<Work> {
                     w: plan.tile_w.min(right - x0),
                     h: plan.tile_h.min(bottom - y0),
                     resume: Resume::None,
+                    records: false,
                 })
         })
         .collect()
@@ -370,18 +383,28 @@ mod tests {
     }
 
     #[test]
-    fn a_suspended_tile_restarts_once_then_goes_on_from_records() {
+    fn a_suspended_tile_restarts_while_it_progresses_then_goes_on_from_records() {
         let first = Work {
             x0: 8,
             y0: 16,
             w: 8,
             h: 4,
             resume: Resume::None,
+            records: false,
         };
-        let second = first.resumed();
-        assert_eq!(second.resume, Resume::Restart);
-        assert_eq!(second.resumed().resume, Resume::Record);
-        assert_eq!(second.resumed().resumed().resume, Resume::Record);
+        // Every suspended pixel finished a sample: the variant without records restarts.
+        let second = first.resumed(false);
+        assert_eq!((second.resume, second.records), (Resume::Restart, false));
+        assert_eq!(second.resumed(false), second);
+        // One finished none: the resumable variant restarts, then reads its records.
+        let third = second.resumed(true);
+        assert_eq!((third.resume, third.records), (Resume::Restart, true));
+        assert_eq!(
+            (third.resumed(false).resume, third.resumed(true).resume),
+            (Resume::Record, Resume::Record)
+        );
+        assert!(third.resumed(false).resumed(false).records);
+        assert!(first.resumed(true).records);
         assert_eq!((second.x0, second.y0, second.w, second.h), (8, 16, 8, 4));
         assert_eq!(first.bytes(), 32 * 48);
     }

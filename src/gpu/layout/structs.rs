@@ -71,10 +71,12 @@ gpu_structs! {
         /// The samples it finished in this dispatch.
         pub done: u32,
         /// BVH nodes visited and primitives tested in this dispatch (work done, so a sample
-        /// begun again after a first dispatch without records counts twice).
+        /// begun again after a dispatch without records counts twice).
         pub nodes: u32,
         pub prims: u32,
-        pub _pad0: u32,
+        /// The samples it finished in all of its tile's dispatches so far (where a dispatch
+        /// without records begins the next one: its sample in progress starts again).
+        pub finished: u32,
         pub _pad1: u32,
     }
 
