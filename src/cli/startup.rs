@@ -106,7 +106,10 @@ pub(crate) fn start_up(args: &BenchArgs, csv_out: PendingFile) -> Result<()> {
             std::fs::create_dir_all(&cache).context("making a driver cache folder")?;
             let (c, cd) = child(spec, args, dir.path(), &cache)?;
             let (w, wd) = child(spec, args, dir.path(), &cache)?;
-            (cold.push(c), cold_d.push(cd), warm.push(w), warm_d.push(wd));
+            cold.push(c);
+            cold_d.push(cd);
+            warm.push(w);
+            warm_d.push(wd);
         }
         let row = Row {
             name: name.clone(),
