@@ -402,6 +402,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var finished = 0u;
     // A tile's later dispatches: the variant without records runs them while every suspended
     // pixel finishes a sample per dispatch (src/gpu/dispatch.rs), the resumable one after.
+    // RESTART: composed in where pixels are expected to suspend (it costs compile time).
+//#if RESTART
     if params.resume != RESUME_NONE {
         // A pixel that finished in an earlier dispatch of this tile adds nothing more.
         let before = output[idx];
@@ -422,6 +424,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         }
 //#endif
     }
+//#endif
     let grid = cmj_grid(params.samples);
     // What computing one sample position costs the budget (its two cycle walks).
     let sample_cost = 1u + permute_bound(grid.x) + permute_bound(grid.y);

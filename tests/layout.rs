@@ -282,6 +282,7 @@ fn keys_follow_the_scene() {
             baked: None,
             bvh: None,
             resumable: false,
+            restart: false,
         }
     );
     cornell.render.max_depth = 0;

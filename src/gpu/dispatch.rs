@@ -274,7 +274,8 @@ impl GpuRenderer {
                 self.device.destroy();
             }
             if let Some(stuck) = acc.add(&work, &out, plan.budget)? {
-                resume[s] = Some(work.resumed(stuck));
+                // Without the restart code the first variant cannot go on: records at once.
+                resume[s] = Some(work.resumed(stuck || !key.restart));
             }
             // The backstop of the ray-tree estimate (raytree::check), between dispatches.
             if acc.counts.rays > ray_limit {

@@ -249,7 +249,11 @@ impl GpuRenderer {
         crate::raytree::check(scene, None)?;
         let packed = layout::pack(scene)?;
         let build = start.elapsed();
-        let key = ShaderKey::choose(&packed, choice);
+        let key = ShaderKey {
+            // Pixels are expected to suspend under a loop cap or a chosen budget.
+            restart: self.loop_cap().is_some() || self.budget_override.is_some(),
+            ..ShaderKey::choose(&packed, choice)
+        };
         let (pipeline, setup) = self.trace_pipeline(&key, &packed)?;
         let run = self.dispatch_tiles(&pipeline, &packed, &key, region, progress)?;
         Ok(Render {

@@ -37,6 +37,13 @@ pub struct ShaderKey {
     /// The variant for a tile's later dispatches: pixels that ran out of loop budget go on
     /// from resume records, and save them again (a tile's first dispatch has none).
     pub resumable: bool,
+    /// The variant without records can run a tile's later dispatches too, beginning each
+    /// suspended pixel's sample in progress again (src/gpu/plan.rs, `Work::resumed`). Set
+    /// where pixels are expected to suspend (an adapter with a loop cap, a chosen budget):
+    /// the code costs compile time (Mesa 25: 0.15 s of the Cornell box's 0.9 s cold start),
+    /// and elsewhere a suspended pixel goes to the resumable variant at once. The resumable
+    /// variant always has it.
+    pub restart: bool,
 }
 
 /// Which shader variant renders a scene.
@@ -95,6 +102,7 @@ impl ShaderKey {
             // The wide tree's traversal stacks up to three children per level.
             bvh: (!p.wide.is_empty()).then_some(3 * p.wide_depth.max(1) + 1),
             resumable: false,
+            restart: false,
         }
     }
 
@@ -133,9 +141,10 @@ impl ShaderKey {
         }
     }
 
-    pub(super) fn flags(&self) -> [(&'static str, bool); 13] {
+    pub(super) fn flags(&self) -> [(&'static str, bool); 14] {
         [
             ("RESUMABLE", self.resumable),
+            ("RESTART", self.restart || self.resumable),
             ("BVH", self.bvh.is_some() && self.baked.is_none()),
             ("BAKED", self.baked.is_some()),
             ("NAIVE_SPHERE", self.naive_sphere),
@@ -181,6 +190,7 @@ impl ShaderKey {
                     baked: None,
                     bvh: None,
                     resumable: false,
+                    restart: false,
                 });
             }
         }
@@ -209,6 +219,11 @@ impl ShaderKey {
         ) = (false, false, false, 1);
         keys.push(full);
         full.lights = false;
+        keys.push(full);
+        // The variant without records that restarts suspended pixels.
+        full.restart = true;
+        keys.push(full);
+        full.bvh = Some(24);
         keys.push(full);
         // Every key again as the resumable variant.
         let resumable: Vec<ShaderKey> = keys
