@@ -132,9 +132,9 @@ fn offset_origin(p: vec3<f32>, n: vec3<f32>, scale: f32) -> vec3<f32> {
 //#if FIXED_OFFSET
     return p + FIXED_OFFSET_DISTANCE * n;
 //#else
-    let of_i = vec3<i32>(256.0 * n);
+    let of_i = vec3<i32>(OFFSET_INT_SCALE * n);
     let p_i = bitcast<vec3<f32>>(bitcast<vec3<i32>>(p) + select(of_i, -of_i, p < vec3<f32>(0.0)));
-    return select(p_i, p + (scale / 65536.0) * n, abs(p) < vec3<f32>(scale / 32.0));
+    return select(p_i, p + (scale * OFFSET_FLOAT_SCALE) * n, abs(p) < vec3<f32>(scale * OFFSET_ORIGIN));
 //#endif
 }
 

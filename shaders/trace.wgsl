@@ -143,7 +143,7 @@ fn begin_ray(r: Pending) {
 fn leave(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     var o = offset_origin(p, n, hit_scale);
     if q_tie != NO_TIE {
-        o += (4.0 * TIE * length(p - ray.origin)) * n;
+        o += (TIE_LEAVE * length(p - ray.origin)) * n;
     }
     return o;
 }

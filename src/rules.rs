@@ -8,7 +8,7 @@
 
 use glam::DVec3;
 
-use crate::scene::{Scene, Shape};
+use crate::scene::{RayOffset, Scene, Shape};
 
 /// An origin at least this far from the world's (in its largest coordinate) makes the
 /// reference trace the scene moved to it ([`placed`]); nearer, moving would change nothing
@@ -264,4 +264,68 @@ pub fn refract(d: DVec3, n: DVec3, n1: f64, n2: f64) -> Option<(DVec3, f64)> {
             1.0
         },
     ))
+}
+
+/// The ulps a new ray's origin is moved along each coordinate ([`offset_origin`]: Wachter &
+/// Binder's int scale, the same on both backends).
+pub const OFFSET_INT_SCALE: f64 = 256.0;
+
+/// Where ulps are too small ([`offset_origin`]): a coordinate below this fraction of the
+/// computation's scale is moved by [`OFFSET_FLOAT_SCALE`] of it instead.
+pub const OFFSET_ORIGIN: f64 = 1.0 / 32.0;
+
+/// The absolute offset near zero, as a fraction of the computation's scale, in f32 (the CPU
+/// shrinks it by 2^-29, the ratio of f64 to f32 ulps: [`offset_origin`]).
+pub const OFFSET_FLOAT_SCALE: f64 = 1.0 / 65536.0;
+
+/// How much further a new ray from a tied hit (a point on two surfaces, [`TIE`]) leaves, as a
+/// fraction of the hit's distance: four times the tie tolerance, so that it clears the other
+/// surface's tie band too (`spawn_from` in src/cpu/mod.rs, `leave` in trace.wgsl).
+pub const TIE_LEAVE: f64 = 4.0 * TIE;
+
+/// Moves a new ray's origin off its surface by the chosen method: [`offset_origin`], or a
+/// fixed distance along `n`. `scale` is the magnitude of the computation that produced `p`
+/// (see [`offset_origin`]).
+pub fn spawn_origin(p: DVec3, n: DVec3, scale: f64, method: RayOffset) -> DVec3 {
+    match method {
+        RayOffset::Scaled => offset_origin(p, n, scale),
+        RayOffset::Fixed(eps) => p + eps * n,
+    }
+}
+
+/// Moves a point off the surface it lies on, along `n` (the side the new ray leaves on), by an
+/// amount that scales with the point's magnitude: Wachter & Binder, "A Fast and Robust Method
+/// for Avoiding Self-Intersection" (Ray Tracing Gems, ch. 6). A fixed epsilon is either too
+/// small far from the origin (acne: the new ray hits its own surface) or too large near it
+/// (detached shadows, light leaking through thin objects). Adding an integer to the float's
+/// bit pattern moves it by a number of ulps, i.e. proportionally to its magnitude; near zero,
+/// where ulps become tiny, a small absolute offset takes over.
+///
+/// The constants are the chapter's f32 ones (origin 1/32, float scale 1/65536, int scale 256)
+/// with the float scale shrunk by 2^-29, the ratio of f64 to f32 ulps: the reference's own
+/// rounding error is that much smaller, so its offset is too.
+///
+/// One change: the chapter's near-origin threshold and absolute offset assume a scene of unit
+/// size. Near zero the error of `p` is set not by `p` but by the numbers it was computed from,
+/// the ray's origin and its length, so both are multiplied by `scale` = max(|origin|, t) of
+/// the ray that found `p`: a 2 mm scene then gets offsets 1000 times smaller than a 2 m one.
+pub fn offset_origin(p: DVec3, n: DVec3, scale: f64) -> DVec3 {
+    let origin = scale * OFFSET_ORIGIN;
+    let float_scale = scale * OFFSET_FLOAT_SCALE / (1u64 << 29) as f64;
+    let mut out = p;
+    for i in 0..3 {
+        let offset = (OFFSET_INT_SCALE * n[i]) as i64;
+        let bits = p[i].to_bits() as i64;
+        let moved = f64::from_bits(if p[i] < 0.0 {
+            bits.wrapping_sub(offset)
+        } else {
+            bits.wrapping_add(offset)
+        } as u64);
+        out[i] = if p[i].abs() < origin {
+            p[i] + float_scale * n[i]
+        } else {
+            moved
+        };
+    }
+    out
 }

@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 
-use crate::scene::{RayOffset, Shape, SphereFormula};
+use crate::scene::{Shape, SphereFormula};
 
 /// A ray `origin + t * direction`, t > 0; `direction` is unit length.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -217,53 +217,8 @@ pub fn triangle_within(v: &[DVec3; 3], ray: &Ray, t_max: f64, edge: f64) -> Opti
     Some(Hit { t, normal: n / len })
 }
 
-/// Moves a new ray's origin off its surface by the chosen method: [`offset_origin`], or a
-/// fixed distance along `n`. `scale` is the magnitude of the computation that produced `p`
-/// (see [`offset_origin`]).
-pub fn spawn_origin(p: DVec3, n: DVec3, scale: f64, method: RayOffset) -> DVec3 {
-    match method {
-        RayOffset::Scaled => offset_origin(p, n, scale),
-        RayOffset::Fixed(eps) => p + eps * n,
-    }
-}
-
-/// Moves a point off the surface it lies on, along `n` (the side the new ray leaves on), by an
-/// amount that scales with the point's magnitude: Wachter & Binder, "A Fast and Robust Method
-/// for Avoiding Self-Intersection" (Ray Tracing Gems, ch. 6). A fixed epsilon is either too
-/// small far from the origin (acne: the new ray hits its own surface) or too large near it
-/// (detached shadows, light leaking through thin objects). Adding an integer to the float's
-/// bit pattern moves it by a number of ulps, i.e. proportionally to its magnitude; near zero,
-/// where ulps become tiny, a small absolute offset takes over.
-///
-/// The constants are the chapter's f32 ones (origin 1/32, float scale 1/65536, int scale 256)
-/// with the float scale shrunk by 2^-29, the ratio of f64 to f32 ulps: the reference's own
-/// rounding error is that much smaller, so its offset is too.
-///
-/// One change: the chapter's near-origin threshold and absolute offset assume a scene of unit
-/// size. Near zero the error of `p` is set not by `p` but by the numbers it was computed from,
-/// the ray's origin and its length, so both are multiplied by `scale` = max(|origin|, t) of
-/// the ray that found `p`: a 2 mm scene then gets offsets 1000 times smaller than a 2 m one.
-pub fn offset_origin(p: DVec3, n: DVec3, scale: f64) -> DVec3 {
-    const INT_SCALE: f64 = 256.0;
-    let origin = scale / 32.0;
-    let float_scale = scale / 65536.0 / (1u64 << 29) as f64;
-    let mut out = p;
-    for i in 0..3 {
-        let offset = (INT_SCALE * n[i]) as i64;
-        let bits = p[i].to_bits() as i64;
-        let moved = f64::from_bits(if p[i] < 0.0 {
-            bits.wrapping_sub(offset)
-        } else {
-            bits.wrapping_add(offset)
-        } as u64);
-        out[i] = if p[i].abs() < origin {
-            p[i] + float_scale * n[i]
-        } else {
-            moved
-        };
-    }
-    out
-}
+// The offsets are shared rules (src/rules.rs); here, where the reference's callers find them.
+pub use crate::rules::{offset_origin, spawn_origin};
 
 #[cfg(test)]
 mod tests {

@@ -280,7 +280,7 @@ impl<'a> Tracer<'a> {
     pub fn spawn_from(&self, hit: &Intersection, n: DVec3) -> DVec3 {
         let o = intersect::spawn_origin(hit.point, n, hit.scale, self.offset);
         if hit.tied.is_some() {
-            o + 4.0 * TIE * hit.distance * n
+            o + crate::rules::TIE_LEAVE * hit.distance * n
         } else {
             o
         }

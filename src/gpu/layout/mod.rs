@@ -37,15 +37,19 @@ pub fn wgsl() -> String {
     for (name, value) in constants {
         s.push_str(&format!("const {name}: u32 = {value:#x}u;\n"));
     }
-    // The tie rule's tolerance (a power of two, so exact in f32 and in this decimal form).
-    s.push_str(&format!(
-        "const TIE: f32 = {:?};\n",
-        crate::rules::TIE as f32
-    ));
-    // How far above its surface a secondary ray from a smooth triangle is kept (a power of two).
-    s.push_str(&format!(
-        "const BEND: f32 = {:?};\n",
-        crate::rules::BEND as f32
-    ));
+    // The rules' constants (src/rules.rs), each a power of two, so exact in f32 and in this
+    // decimal form: the tie rule's tolerance, how much further a tied hit's rays leave, the
+    // ray offset's, and how far above its surface a secondary ray from a smooth triangle is
+    // kept.
+    for (name, value) in [
+        ("TIE", crate::rules::TIE),
+        ("TIE_LEAVE", crate::rules::TIE_LEAVE),
+        ("OFFSET_INT_SCALE", crate::rules::OFFSET_INT_SCALE),
+        ("OFFSET_ORIGIN", crate::rules::OFFSET_ORIGIN),
+        ("OFFSET_FLOAT_SCALE", crate::rules::OFFSET_FLOAT_SCALE),
+        ("BEND", crate::rules::BEND),
+    ] {
+        s.push_str(&format!("const {name}: f32 = {:?};\n", value as f32));
+    }
     s
 }
