@@ -172,49 +172,51 @@ fn shade_begin() {
     phase = PHASE_LIGHTS;
 }
 
-// Diffuse and specular from every light on the normal's side that no shadow-blocking object
-// hides (the rules of src/cpu/mod.rs), one light per iteration; false when the budget ran out.
-fn shade_lights(m: Material) -> bool {
+// The lights of a hit, one shadow query each (the rules of src/cpu/mod.rs): shade_lights opens
+// the query of the next light on the normal's side, skipping the others, and the step loop
+// runs it (main: one call site of the query for both kinds, so that the driver compiles one
+// copy of the traversal, not two; measured on Mesa 25: 3.3 -> 2.0 s for the BVH kernel
+// without its second copy). False when the budget ran out; with light_open false and true
+// returned, every light is done.
+fn shade_lights() -> bool {
 //#if LIGHTS
-    let v = -ray.dir;
     loop {
-        if light >= params.n_lights {
+        if light_open || light >= params.n_lights {
             break;
         }
         if !charge(LIGHT_WEIGHT) {
             return false;
         }
-        let l_i = light_at(light);
-        let to_light = l_i.position - shadow_o;
+        let to_light = light_at(light).position - shadow_o;
         let dist = length(to_light);
-        let l = to_light / dist;
-        let n_dot_l = dot(hit_s, l);
-        if !light_open {
-            if !(dist > 0.0 && dist < T_INF) || n_dot_l <= 0.0 {
-                light += 1u;
-                continue;
-            }
-            rays += 1u;
-            query_begin(shadow_o, l, dist);
-            light_open = true;
-        }
-        // The rule that keeps the surfaces the point lies on from blocking it (leaves).
-        q_din = ray.dir;
-        q_tol = 2.0 * length(shadow_o - hit_p);
-        if !shadow_query() {
-            return false;
-        }
-        light_open = false;
-        light += 1u;
-        if q_best.prim == PRIM_BLOCKED {
+        if !(dist > 0.0 && dist < T_INF) || dot(hit_s, to_light / dist) <= 0.0 {
+            light += 1u;
             continue;
         }
-        let r = 2.0 * n_dot_l * hit_s - l;
-        color += ray.weight * (m.color * m.diffuse * n_dot_l * l_i.radiance
-            + m.specular * phong(dot(r, v), m.shininess) * l_i.radiance);
+        rays += 1u;
+        query_begin(shadow_o, to_light / dist, dist);
+        light_open = true;
     }
 //#endif
     return true;
+}
+
+// After the shadow query of the open light: its diffuse and specular unless it is blocked.
+fn close_light(m: Material) {
+//#if LIGHTS
+    let l_i = light_at(light);
+    let to_light = l_i.position - shadow_o;
+    let dist = length(to_light);
+    let l = to_light / dist;
+    let n_dot_l = dot(hit_s, l);
+    light_open = false;
+    light += 1u;
+    if q_best.prim != PRIM_BLOCKED {
+        let r = 2.0 * n_dot_l * hit_s - l;
+        color += ray.weight * (m.color * m.diffuse * n_dot_l * l_i.radiance
+            + m.specular * phong(dot(r, -ray.dir), m.shininess) * l_i.radiance);
+    }
+//#endif
 }
 
 // The secondary rays of the hit, pushed for later steps.
@@ -452,21 +454,30 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                 begin_ray(Pending(params.eye, 0u, d, vec3<f32>(1.0)));
             }
         }
-        if phase == PHASE_CLOSEST {
-            if closest_query() {
-                if q_best.prim == PRIM_NONE {
+        if phase == PHASE_LIGHTS && !light_open {
+            // After the last light: the secondary rays.
+            if shade_lights() && !light_open {
+                spawn(material_at(hit_mat));
+                ray_done();
+            }
+        }
+        // The step's one query: the current ray's closest hit, or the open light's shadow.
+        let shadow = phase == PHASE_LIGHTS && light_open;
+        if (phase == PHASE_CLOSEST || shadow) && !suspended {
+            if shadow {
+                // The rule that keeps the surfaces the point lies on from blocking it (leaves).
+                q_din = ray.dir;
+                q_tol = 2.0 * length(shadow_o - hit_p);
+            }
+            if query(shadow) {
+                if shadow {
+                    close_light(material_at(hit_mat));
+                } else if q_best.prim == PRIM_NONE {
                     color += ray.weight * params.background;
                     ray_done();
                 } else {
                     shade_begin();
                 }
-            }
-        }
-        if phase == PHASE_LIGHTS {
-            let m = material_at(hit_mat);
-            if shade_lights(m) {
-                spawn(m);
-                ray_done();
             }
         }
     }

@@ -231,8 +231,8 @@ pub fn check(scene: &Scene, tracer: Option<&mut Tracer>) -> Result<()> {
     match tracer {
         Some(t) => judge(scene, t, limit),
         None => {
-            // The scene as the reference traces it (moved to a far camera): in world
-            // coordinates a far tree is not the one either backend traces.
+            // The scene as the reference traces it (moved to its own origin when that is far):
+            // in world coordinates a far tree is not the one either backend traces.
             let moved = crate::rules::placed(scene);
             let mut t = Tracer::new(&moved)?;
             judge(scene, &mut t, limit)

@@ -18,9 +18,14 @@ pub const PLACE_FROM: f64 = 1024.0;
 /// The former name of [`PLACE_FROM`], when the scene was placed relative to its camera.
 pub const CAMERA_RELATIVE_FROM: f64 = PLACE_FROM;
 
+/// How many times the median object's size an object may be and still count in [`origin`]'s
+/// box (a power of two).
+pub const OUTLIER: f64 = 16.0;
+
 /// Where a scene is placed before it is rounded to f32 (the GPU) or traced far from the world's
-/// origin (the CPU): the centre of the box around its bounded objects (spheres and triangles;
-/// if it has none, its planes' points and lights), snapped to a grid of 2^-8 of that box's
+/// origin (the CPU): the centre of the box around its bounded objects (spheres and triangles,
+/// leaving out those more than [`OUTLIER`] times the median one's size; if it has none, its
+/// planes' points and lights), snapped to a grid of 2^-8 of that box's
 /// size. It depends on the scene's geometry only, never on the camera: the frames of a camera
 /// move pack to the same bytes, so a baked shader compiled for one serves them all.
 ///
@@ -32,25 +37,33 @@ pub const CAMERA_RELATIVE_FROM: f64 = PLACE_FROM;
 /// object then D away), so camera rays lose nothing, and secondary rays gain.
 pub fn origin(scene: &Scene) -> DVec3 {
     // The box around the finite points given, or None.
-    fn bounds(points: impl Iterator<Item = DVec3>) -> Option<(DVec3, DVec3)> {
+    fn around(points: impl Iterator<Item = DVec3>) -> Option<(DVec3, DVec3)> {
         points.filter(|p| p.is_finite()).fold(None, |b, p| match b {
             None => Some((p, p)),
             Some((lo, hi)) => Some((lo.min(p), hi.max(p))),
         })
     }
-    let bounded = scene.objects.iter().flat_map(|o| {
-        let points: Vec<DVec3> = match &o.shape {
-            Shape::Sphere { center, radius } => {
-                vec![
-                    *center - DVec3::splat(*radius),
-                    *center + DVec3::splat(*radius),
-                ]
-            }
-            Shape::Plane { .. } => Vec::new(),
-            shape => shape.triangle().map(|t| t.to_vec()).unwrap_or_default(),
-        };
-        points
-    });
+    let boxes: Vec<crate::bvh::Aabb> = scene
+        .objects
+        .iter()
+        .filter_map(|o| crate::bvh::bounds(&o.shape))
+        .filter(|b| b.min.is_finite() && b.max.is_finite())
+        .collect();
+    // An object far larger than the others (a ground sphere of radius 1000 under spheres of
+    // 1) would pull the centre to its own and leave the detail 1000 away, where f32 resolves
+    // 6e-5: objects more than OUTLIER times the median size are left out of the box.
+    let size_of = |b: &crate::bvh::Aabb| (b.max - b.min).max_element();
+    let mut sizes: Vec<f64> = boxes.iter().map(size_of).collect();
+    let mid = sizes.len() / 2;
+    let median = if sizes.is_empty() {
+        0.0
+    } else {
+        *sizes.select_nth_unstable_by(mid, f64::total_cmp).1
+    };
+    let bounded = boxes
+        .iter()
+        .filter(|b| boxes.len() < 2 || size_of(b) <= OUTLIER * median)
+        .flat_map(|b| [b.min, b.max]);
     let unbounded = || {
         let planes = scene.objects.iter().filter_map(|o| match &o.shape {
             Shape::Plane { point, .. } => Some(*point),
@@ -58,7 +71,7 @@ pub fn origin(scene: &Scene) -> DVec3 {
         });
         planes.chain(scene.lights.iter().map(|l| l.position))
     };
-    let Some((lo, hi)) = bounds(bounded).or_else(|| bounds(unbounded())) else {
+    let Some((lo, hi)) = around(bounded).or_else(|| around(unbounded())) else {
         return DVec3::ZERO;
     };
     let centre = 0.5 * lo + 0.5 * hi;
@@ -328,4 +341,67 @@ pub fn offset_origin(p: DVec3, n: DVec3, scale: f64) -> DVec3 {
         };
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Material, MaterialKind};
+
+    #[test]
+    fn the_origin_is_the_scenes_own_and_moves_with_it_exactly() {
+        let cornell = Scene::builtin("cornell").expect("cornell");
+        assert_eq!(origin(&cornell), DVec3::ZERO);
+        let mut moved = cornell.clone();
+        moved.camera.position = DVec3::new(40.0, -3.0, 9.0);
+        assert_eq!(origin(&moved), DVec3::ZERO, "the camera does not move it");
+        for by in [1e5, -3.75e9, 1e12] {
+            assert_eq!(
+                origin(&cornell.translated(DVec3::splat(by))),
+                DVec3::splat(by)
+            );
+        }
+    }
+
+    #[test]
+    fn a_ground_sphere_does_not_pull_the_origin_away_from_the_detail() {
+        // Spheres of radius 0.2-1 on a ground sphere of radius 1000 (the usual way to make a
+        // floor of spheres): the origin stays among the small ones, not 1000 below them.
+        let mut s = Scene::new();
+        let m = s.add_material(Material::new("m", MaterialKind::Diffuse));
+        s.add_object(
+            Shape::Sphere {
+                center: DVec3::new(0.0, -1000.0, 0.0),
+                radius: 1000.0,
+            },
+            m,
+        );
+        for i in 0..5 {
+            let x = i as f64 - 2.0;
+            let r = 0.2 + 0.2 * i as f64;
+            s.add_object(
+                Shape::Sphere {
+                    center: DVec3::new(x, r, 0.5 * x),
+                    radius: r,
+                },
+                m,
+            );
+        }
+        let o = origin(&s);
+        assert!(
+            (o - DVec3::new(0.0, 0.5, 0.0)).abs().max_element() < 2.0,
+            "{o}"
+        );
+        // Control: the ground alone is its own origin.
+        let mut only_ground = Scene::new();
+        let g = only_ground.add_material(Material::new("m", MaterialKind::Diffuse));
+        only_ground.add_object(
+            Shape::Sphere {
+                center: DVec3::new(0.0, -1000.0, 0.0),
+                radius: 1000.0,
+            },
+            g,
+        );
+        assert_eq!(origin(&only_ground), DVec3::new(0.0, -1000.0, 0.0));
+    }
 }

@@ -280,11 +280,13 @@ fn fullest_key() -> ShaderKey {
 
 #[test]
 fn the_charge_check_finds_an_underpaid_loop() {
-    // Negative control: the light loop paying 1 while a shadow query's loops run inside it.
+    // Negative control: the step loop paying 1 while the query's and the light loop's loops
+    // run inside it (the light loop itself holds none since the shadow query moved out of
+    // it, into the step loop's one query).
     let key = fullest_key();
     let src = shader::trace_source(&key, None);
     assert!(check_charges(&key, &src).is_ok());
-    let under = src.replace("charge(LIGHT_WEIGHT)", "charge(1u)");
+    let under = src.replace("charge(STEP_WEIGHT)", "charge(1u)");
     assert_ne!(under, src);
     let e = check_charges(&key, &under).unwrap_err();
     assert!(e.contains("pays 1"), "{e}");

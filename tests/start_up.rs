@@ -35,6 +35,8 @@ fn frame(i: u32) -> Scene {
     s
 }
 
+/// Without WHITTED_EXPECT_MESA it only names the driver (and fails without an adapter); CI sets
+/// it for each of its two passes.
 #[test]
 fn the_driver_is_the_one_asked_for() {
     common::with_gpu("driver", |gpu| {

@@ -153,13 +153,6 @@ pub fn box_with_mesh(
         .retain(|o| !matches!(o.shape, Shape::Sphere { .. }));
     s.render.width = width;
     s.render.height = height;
-    let (lo, hi) = mesh.iter().flatten().fold(
-        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    );
-    let scale = 1.1 / (hi - lo).max_element().max(1e-9);
-    let centre = (lo + hi) * 0.5;
-    let at = DVec3::new(0.0, -1.0 + 0.55 + 0.01, 0.0);
     let mut m = match kind {
         "mirror" => Material::new("mesh", MaterialKind::Mirror),
         "glass" => Material::new(
@@ -175,15 +168,25 @@ pub fn box_with_mesh(
         (m.ambient, m.diffuse, m.specular, m.shininess) = (0.0, 0.0, 0.5, 50.0);
     }
     let id = s.add_material(m);
-    for t in mesh {
-        s.add_object(
-            Shape::Triangle {
-                vertices: t.map(|p| (p - centre) * scale + at),
-            },
-            id,
-        );
+    for vertices in in_the_box(mesh) {
+        s.add_object(Shape::Triangle { vertices }, id);
     }
     Ok(s)
+}
+
+/// `mesh` scaled so that its bounding box's longest side is 1.1 and moved to rest on the
+/// floor of the Cornell box, centred (how [`box_with_mesh`] places it).
+pub fn in_the_box(mesh: &crate::mesh::Triangles) -> crate::mesh::Triangles {
+    let (lo, hi) = mesh.iter().flatten().fold(
+        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
+        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+    );
+    let scale = 1.1 / (hi - lo).max_element().max(1e-9);
+    let centre = (lo + hi) * 0.5;
+    let at = DVec3::new(0.0, -1.0 + 0.55 + 0.01, 0.0);
+    mesh.iter()
+        .map(|t| t.map(|p| (p - centre) * scale + at))
+        .collect()
 }
 
 /// The meshes run: every mesh of [`bench_meshes`] in the box, diffuse, mirror and glass. With

@@ -15,7 +15,7 @@ mod meshes;
 
 pub use crate::report::bench::{check_plot_path, csv, plot, scale_csv};
 pub use export::export;
-pub use meshes::{ScaleRow, bench_meshes, box_with_mesh, mesh_scene, meshes, scaling};
+pub use meshes::{ScaleRow, bench_meshes, box_with_mesh, in_the_box, mesh_scene, meshes, scaling};
 
 /// What to measure.
 #[derive(Clone, Debug)]

@@ -7,7 +7,6 @@ use std::process::Command;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use whitted::glam::DVec3;
 
 use super::bench::BenchArgs;
 use whitted::fsio::PendingFile;
@@ -45,12 +44,14 @@ fn child(scene: &str, args: &BenchArgs, dir: &Path, cache: &Path) -> Result<(f64
     let start = Instant::now();
     let run = Command::new(exe)
         .arg("render")
-        .arg(scene)
         .arg("-o")
         .arg(&out)
         .args(["--width", &args.width.to_string()])
         .args(["--height", &args.height.to_string()])
         .args(["--samples", &args.samples.to_string()])
+        // The scene last, after `--`: a name that begins with `-` is not a flag.
+        .arg("--")
+        .arg(scene)
         .env("MESA_SHADER_CACHE_DIR", cache)
         .output()
         .context("starting a whitted render")?;
@@ -75,6 +76,9 @@ pub(crate) fn start_up(args: &BenchArgs, csv_out: PendingFile) -> Result<()> {
         .prefix("whitted-start-up-")
         .tempdir()
         .context("making the bench's folder")?;
+    if args.export.is_some() && !args.scenes.is_empty() {
+        bail!("--export writes the start-up bench's own scene: name no scenes with it");
+    }
     let scenes: Vec<(String, String)> = if args.scenes.is_empty() {
         let knot_dir = args.export.as_deref().unwrap_or(dir.path());
         std::fs::create_dir_all(knot_dir)
@@ -151,19 +155,11 @@ pub(crate) fn start_up(args: &BenchArgs, csv_out: PendingFile) -> Result<()> {
 /// Writes the glass knot's OBJ and scene file into `dir`.
 fn write_knot(dir: &Path) -> Result<()> {
     use std::fmt::Write;
-    let knot = whitted::mesh::torus_knot(1250, 40);
-    // Scaled and placed as `bench --meshes` places its meshes (bench::box_with_mesh).
-    let (lo, hi) = knot.iter().flatten().fold(
-        (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
-        |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-    );
-    let scale = 1.1 / (hi - lo).max_element().max(1e-9);
-    let centre = (lo + hi) * 0.5;
-    let at = DVec3::new(0.0, -1.0 + 0.55 + 0.01, 0.0);
+    // Placed as `bench --meshes` places its meshes.
+    let knot = whitted::bench::in_the_box(&whitted::mesh::torus_knot(1250, 40));
     let mut obj = String::with_capacity(knot.len() * 100);
     for (i, t) in knot.iter().enumerate() {
         for v in t {
-            let v = (*v - centre) * scale + at;
             let _ = writeln!(obj, "v {} {} {}", v.x, v.y, v.z);
         }
         let k = 3 * i + 1;

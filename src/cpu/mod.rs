@@ -11,6 +11,9 @@ use rayon::prelude::*;
 
 pub use intersect::Ray;
 // The shared rules, where the reference's users have always found them.
+/// The former name of [`placed`], when the scene was placed at its camera.
+#[deprecated(note = "the scene is placed at its own origin now: use whitted::rules::placed")]
+pub use crate::rules::placed as near_camera;
 pub use crate::rules::{
     BEND, CAMERA_RELATIVE_FROM, FLAT_NORMAL, Leaving, TIE, barycentric, bend, phong, placed,
     reflect, refract, shades_flat, tie_limit, wins_tie,

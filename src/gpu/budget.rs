@@ -47,10 +47,11 @@ pub fn query_loops(key: &ShaderKey) -> u32 {
 /// and of the light loop.
 pub fn weights(key: &ShaderKey) -> (u32, u32) {
     let q = query_loops(key);
-    let light = 1 + q;
-    // The step's body: the two cycle walks of the sample position, the closest-hit query,
-    // and the light loop with the shadow query inside it.
-    let step = 1 + 2 + q + if key.lights { 1 + q } else { 0 };
+    // The light loop opens the next light's shadow query; the step loop runs it.
+    let light = 1;
+    // The step's body: the two cycle walks of the sample position, the one query (closest
+    // hit or shadow) and the light loop.
+    let step = 1 + 2 + q + if key.lights { 1 } else { 0 };
     (step, light)
 }
 
@@ -81,8 +82,6 @@ pub fn lane_budget(key: &ShaderKey, cap: u32, lanes: u32) -> u32 {
 /// dispatch is cut only by its tile, yet bounded so that no invocation runs for seconds.
 pub const UNCAPPED_BUDGET: u32 = 1 << 24;
 
-/// SIMD lanes of a llvmpipe vector, from the adapter's name (`llvmpipe (LLVM 15.0.6, 256
-/// bits)`: 256 / 32 = 8); 16 (512 bits, the widest llvmpipe builds) if the name does not say.
 /// The first Mesa major version whose llvmpipe was measured without a loop cap
 /// (examples/loop_cap_probe.rs: 25.0.7 runs loops of 10^6 iterations to their end).
 pub const UNCAPPED_MESA: u32 = 25;
@@ -104,6 +103,8 @@ pub fn llvmpipe_loop_cap(name: &str, driver: &str, driver_info: &str) -> Option<
     (llvmpipe && major.is_none_or(|m| m < UNCAPPED_MESA)).then_some(super::LLVMPIPE_LOOP_CAP)
 }
 
+/// SIMD lanes of a llvmpipe vector, from the adapter's name (`llvmpipe (LLVM 15.0.6, 256
+/// bits)`: 256 / 32 = 8); 16 (512 bits, the widest llvmpipe builds) if the name does not say.
 pub fn llvmpipe_lanes(adapter_name: &str) -> u32 {
     adapter_name
         .split(|c: char| !c.is_ascii_alphanumeric())

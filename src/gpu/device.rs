@@ -183,23 +183,29 @@ impl GpuRenderer {
             pass.dispatch_workgroups(1, 1, 1);
         }
         let index = self.queue.submit([encoder.finish()]);
+        self.wait(index, "compiling the shader")?;
+        if let Ok(mut w) = self.warmed.lock() {
+            w.insert(*key);
+        }
+        Ok(start.elapsed())
+    }
+
+    /// Waits for submission `index`, made for `what` (in the error's words).
+    fn wait(&self, index: wgpu::SubmissionIndex, what: &str) -> Result<()> {
         self.device
             .poll(wgpu::PollType::Wait {
                 submission_index: Some(index),
                 timeout: None,
             })
             .map_err(|e| {
-                self.check("compiling the shader").err().unwrap_or_else(|| {
+                // A lost device shows up here first; say so rather than what wgpu says.
+                self.check(what).err().unwrap_or_else(|| {
                     Error::Gpu(format!(
-                        "the GPU device was lost or stopped answering while compiling the shader: {e}"
+                        "the GPU device was lost or stopped answering during {what}: {e}"
                     ))
                 })
             })?;
-        self.check("compiling the shader")?;
-        if let Ok(mut w) = self.warmed.lock() {
-            w.insert(*key);
-        }
-        Ok(start.elapsed())
+        self.check(what)
     }
 
     /// Waits for submission `index`, then maps `len` bytes of `buf` and copies them out.
@@ -214,20 +220,7 @@ impl GpuRenderer {
         slice.map_async(wgpu::MapMode::Read, move |r| {
             let _ = tx.send(r);
         });
-        self.device
-            .poll(wgpu::PollType::Wait {
-                submission_index: Some(index),
-                timeout: None,
-            })
-            .map_err(|e| {
-                // A lost device shows up here first; say so rather than what wgpu says.
-                self.check("rendering").err().unwrap_or_else(|| {
-                    Error::Gpu(format!(
-                        "the GPU device was lost or stopped answering during rendering: {e}"
-                    ))
-                })
-            })?;
-        self.check("rendering")?;
+        self.wait(index, "rendering")?;
         match rx.recv_timeout(Duration::from_secs(60)) {
             Ok(Ok(())) => {}
             Ok(Err(e)) => return Err(Error::Gpu(format!("reading the image back failed: {e}"))),

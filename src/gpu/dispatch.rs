@@ -168,8 +168,11 @@ impl GpuRenderer {
         (p, key, plan): (&Packed, &ShaderKey, &Plan),
         scene: &SceneBuffers,
     ) -> Result<()> {
+        // (restart too: the resumable variant always has that code, so one key whatever
+        // the first variant's.)
         let key = ShaderKey {
             resumable: true,
+            restart: true,
             ..*key
         };
         if resumable.pipeline.is_none() {

@@ -254,7 +254,7 @@ impl Scene {
         // Measured peaks: CPU 15.2 B/px (PNG), 34.4 (EXR), plus about 10 MB; GPU 36.6 B/px
         // plus 157 MB (lavapipe and LLVM); compare 111 B/px at 4096x4096. Per object: CPU
         // about 200 B, and a copy of the objects (88 B each) where the reference moves the
-        // scene to a far camera; GPU and compare about 410, and the CPU tracer of the
+        // scene to its far origin; GPU and compare about 410, and the CPU tracer of the
         // ray-tree probe where it runs.
         const MIB: u64 = 1 << 20;
         let (fixed, per_pixel, per_object) = match work {

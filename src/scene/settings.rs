@@ -38,9 +38,10 @@ pub struct Numerics {
     pub sphere: SphereFormula,
     /// How a new ray's origin is moved off the surface it leaves.
     pub offset: RayOffset,
-    /// Whether the GPU gets the scene moved (in f64) so that the camera sits at the origin,
-    /// or in world coordinates rounded to f32. The CPU reference works in f64 world
-    /// coordinates either way.
+    /// Whether the GPU gets the scene moved (in f64) to its own origin
+    /// ([`crate::rules::origin`]; the name is from when that was the camera), or in world
+    /// coordinates rounded to f32. The CPU reference works in f64 either way (moved only far
+    /// from the world's origin: [`crate::rules::placed`]).
     pub camera_relative: bool,
 }
 

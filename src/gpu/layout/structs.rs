@@ -59,8 +59,9 @@ gpu_structs! {
         /// The sum of the colours of the samples the pixel finished so far (the host takes it
         /// from the dispatch that finishes the pixel, and divides by the sample count).
         pub sum: [f32; 3],
-        /// The rays it traced in this dispatch (in a first dispatch that suspended, only those
-        /// of the samples it finished: the next one traces the sample in progress again).
+        /// The rays it traced in this dispatch (in a dispatch without records that suspended,
+        /// only those of the samples it finished: the next one traces the sample in progress
+        /// again).
         pub rays: u32,
         /// The loop budget it spent (see charge).
         pub loops: u32,
@@ -80,7 +81,7 @@ gpu_structs! {
         pub _pad1: u32,
     }
 
-    /// A sphere (camera-relative centre).
+    /// A sphere (centre relative to the scene's origin, `rules::origin`).
     #[allow(missing_docs)]
     pub struct Sphere {
         pub center: [f32; 3],
@@ -92,7 +93,7 @@ gpu_structs! {
         pub _pad2: u32,
     }
 
-    /// An infinite plane (camera-relative point, unit normal).
+    /// An infinite plane (point relative to the scene's origin, unit normal).
     #[allow(missing_docs)]
     pub struct Plane {
         pub point: [f32; 3],
@@ -102,7 +103,7 @@ gpu_structs! {
         pub object: u32,
     }
 
-    /// A triangle (camera-relative vertices) and its unit winding normal, computed in f64 and
+    /// A triangle (vertices relative to the scene's origin) and its unit winding normal, computed in f64 and
     /// stored octahedron-encoded in 2 x 16 bits (`normal_oct`, see
     /// [`super::encode_normal`]), which keeps a triangle at 48 bytes. Computing the normal in
     /// the shader from the f32 vertices instead would turn a needle triangle's normal into
@@ -164,7 +165,7 @@ gpu_structs! {
         pub child: [u32; 4],
     }
 
-    /// A point light (camera-relative position) with radiance = color * intensity.
+    /// A point light (position relative to the scene's origin) with radiance = color * intensity.
     #[allow(missing_docs)]
     pub struct Light {
         pub position: [f32; 3],

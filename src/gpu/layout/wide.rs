@@ -8,7 +8,7 @@ use super::WideNode;
 
 /// A node of the flattened binary BVH (see [`crate::bvh`]; the host's, collapsed into
 /// [`WideNode`]s for the GPU): bounds rounded outwards to f32,
-/// camera-relative; `count == 0` for an interior node whose children are `first` and
+/// relative to the scene's origin; `count == 0` for an interior node whose children are `first` and
 /// `first + 1`, else a leaf of `count` entries of `refs` from `first`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]

@@ -298,8 +298,8 @@ mod tests {
         let line = c
             .source
             .lines()
-            .position(|l| l.starts_with("fn closest_query"))
-            .expect("closest_query")
+            .position(|l| l.starts_with("fn query("))
+            .expect("query")
             + 1;
         let origin = c.origin(line).unwrap();
         assert!(origin.starts_with("shaders/intersect.wgsl:"), "{origin}");
@@ -310,7 +310,7 @@ mod tests {
                 .lines()
                 .nth(n - 1)
                 .unwrap()
-                .starts_with("fn closest_query")
+                .starts_with("fn query(")
         );
     }
 
