@@ -172,6 +172,7 @@ fn shade_begin() {
     phase = PHASE_LIGHTS;
 }
 
+//#if ONE_QUERY
 // The lights of a hit, one shadow query each (the rules of src/cpu/mod.rs): shade_lights opens
 // the query of the next light on the normal's side, skipping the others, and the step loop
 // runs it (main: one call site of the query for both kinds, so that the driver compiles one
@@ -218,6 +219,52 @@ fn close_light(m: Material) {
     }
 //#endif
 }
+//#else
+// Diffuse and specular from every light on the normal's side that no shadow-blocking object
+// hides (the rules of src/cpu/mod.rs), one light per iteration; false when the budget ran out.
+fn shade_lights(m: Material) -> bool {
+//#if LIGHTS
+    let v = -ray.dir;
+    loop {
+        if light >= params.n_lights {
+            break;
+        }
+        if !charge(LIGHT_WEIGHT) {
+            return false;
+        }
+        let l_i = light_at(light);
+        let to_light = l_i.position - shadow_o;
+        let dist = length(to_light);
+        let l = to_light / dist;
+        let n_dot_l = dot(hit_s, l);
+        if !light_open {
+            if !(dist > 0.0 && dist < T_INF) || n_dot_l <= 0.0 {
+                light += 1u;
+                continue;
+            }
+            rays += 1u;
+            query_begin(shadow_o, l, dist);
+            light_open = true;
+        }
+        // The rule that keeps the surfaces the point lies on from blocking it (leaves).
+        q_din = ray.dir;
+        q_tol = 2.0 * length(shadow_o - hit_p);
+        if !shadow_query() {
+            return false;
+        }
+        light_open = false;
+        light += 1u;
+        if q_best.prim == PRIM_BLOCKED {
+            continue;
+        }
+        let r = 2.0 * n_dot_l * hit_s - l;
+        color += ray.weight * (m.color * m.diffuse * n_dot_l * l_i.radiance
+            + m.specular * phong(dot(r, v), m.shininess) * l_i.radiance);
+    }
+//#endif
+    return true;
+}
+//#endif
 
 // The secondary rays of the hit, pushed for later steps.
 fn spawn(m: Material) {
@@ -454,6 +501,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                 begin_ray(Pending(params.eye, 0u, d, vec3<f32>(1.0)));
             }
         }
+//#if ONE_QUERY
         if phase == PHASE_LIGHTS && !light_open {
             // After the last light: the secondary rays.
             if shade_lights() && !light_open {
@@ -480,6 +528,25 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                 }
             }
         }
+//#else
+        if phase == PHASE_CLOSEST {
+            if closest_query() {
+                if q_best.prim == PRIM_NONE {
+                    color += ray.weight * params.background;
+                    ray_done();
+                } else {
+                    shade_begin();
+                }
+            }
+        }
+        if phase == PHASE_LIGHTS {
+            let m = material_at(hit_mat);
+            if shade_lights(m) {
+                spawn(m);
+                ray_done();
+            }
+        }
+//#endif
     }
     // Neither finished nor suspended: a driver cut the loop short (llvmpipe's loop limiter,
     // which the budget exists to stay clear of). Reported, so that no image is written.

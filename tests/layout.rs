@@ -283,6 +283,7 @@ fn keys_follow_the_scene() {
             bvh: None,
             resumable: false,
             restart: false,
+            one_query: false,
         }
     );
     cornell.render.max_depth = 0;

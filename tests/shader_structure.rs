@@ -280,16 +280,27 @@ fn fullest_key() -> ShaderKey {
 
 #[test]
 fn the_charge_check_finds_an_underpaid_loop() {
-    // Negative control: the step loop paying 1 while the query's and the light loop's loops
-    // run inside it (the light loop itself holds none since the shadow query moved out of
-    // it, into the step loop's one query).
+    // Negative controls: the light loop paying 1 while a shadow query's loops run inside it,
+    // and the step loop paying 1 while the queries' loops run inside it (with one query call
+    // site too, where the light loop holds no loop and pays 1 by right).
     let key = fullest_key();
-    let src = shader::trace_source(&key, None);
-    assert!(check_charges(&key, &src).is_ok());
-    let under = src.replace("charge(STEP_WEIGHT)", "charge(1u)");
-    assert_ne!(under, src);
-    let e = check_charges(&key, &under).unwrap_err();
-    assert!(e.contains("pays 1"), "{e}");
+    assert!(!key.one_query);
+    let one = ShaderKey {
+        one_query: true,
+        ..key
+    };
+    for (key, weight) in [
+        (key, "LIGHT_WEIGHT"),
+        (key, "STEP_WEIGHT"),
+        (one, "STEP_WEIGHT"),
+    ] {
+        let src = shader::trace_source(&key, None);
+        assert!(check_charges(&key, &src).is_ok());
+        let under = src.replace(&format!("charge({weight})"), "charge(1u)");
+        assert_ne!(under, src);
+        let e = check_charges(&key, &under).unwrap_err();
+        assert!(e.contains("pays 1"), "{weight}: {e}");
+    }
 }
 
 #[test]

@@ -47,11 +47,16 @@ pub fn query_loops(key: &ShaderKey) -> u32 {
 /// and of the light loop.
 pub fn weights(key: &ShaderKey) -> (u32, u32) {
     let q = query_loops(key);
-    // The light loop opens the next light's shadow query; the step loop runs it.
-    let light = 1;
-    // The step's body: the two cycle walks of the sample position, the one query (closest
-    // hit or shadow) and the light loop.
-    let step = 1 + 2 + q + if key.lights { 1 } else { 0 };
+    if key.one_query {
+        // The light loop opens the next light's shadow query; the step loop runs it. The
+        // step's body: the two cycle walks of the sample position, the one query (closest
+        // hit or shadow) and the light loop.
+        return (1 + 2 + q + key.lights as u32, 1);
+    }
+    let light = 1 + q;
+    // The step's body: the two cycle walks of the sample position, the closest-hit query,
+    // and the light loop with the shadow query inside it.
+    let step = 1 + 2 + q + if key.lights { 1 + q } else { 0 };
     (step, light)
 }
 

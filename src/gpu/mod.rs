@@ -249,10 +249,13 @@ impl GpuRenderer {
         crate::raytree::check(scene, None)?;
         let packed = layout::pack(scene)?;
         let build = start.elapsed();
+        let key = ShaderKey::choose(&packed, choice);
         let key = ShaderKey {
             // Pixels are expected to suspend under a loop cap or a chosen budget.
             restart: self.loop_cap().is_some() || self.budget_override.is_some(),
-            ..ShaderKey::choose(&packed, choice)
+            // One copy of the BVH traversal where it pays (ShaderKey::one_query).
+            one_query: key.bvh.is_some() && key.baked.is_none() && self.one_query_pays(),
+            ..key
         };
         let (pipeline, setup) = self.trace_pipeline(&key, &packed)?;
         let run = self.dispatch_tiles(&pipeline, &packed, &key, region, progress)?;
@@ -306,6 +309,17 @@ impl GpuRenderer {
     pub fn loop_cap(&self) -> Option<u32> {
         let i = &self.info;
         budget::llvmpipe_loop_cap(&i.name, &i.driver, &i.driver_info)
+    }
+
+    /// Whether this adapter takes ShaderKey::one_query: measured to pay on Mesa 25's llvmpipe
+    /// (a second of compile time on a 100k-triangle mesh, the same warm speed) and to cost on
+    /// Mesa 22's (25% warm); other adapters keep the two query call sites until measured.
+    fn one_query_pays(&self) -> bool {
+        let i = &self.info;
+        let llvmpipe = [&i.name, &i.driver]
+            .iter()
+            .any(|s| s.to_lowercase().contains("llvmpipe"));
+        llvmpipe && budget::llvmpipe_loop_cap(&i.name, &i.driver, &i.driver_info).is_none()
     }
 
     /// The sample positions the GPU computes for `samples` samples in each of `pixels`

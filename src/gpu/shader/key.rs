@@ -44,6 +44,13 @@ pub struct ShaderKey {
     /// and elsewhere a suspended pixel goes to the resumable variant at once. The resumable
     /// variant always has it.
     pub restart: bool,
+    /// One call site of the query in the step loop for the closest hit and the shadows (the
+    /// light loop only opens the next light's query), so that the driver compiles one copy of
+    /// the traversal instead of two: measured on Mesa 25 with the 100k-triangle glass knot,
+    /// driver compile 3.1 -> 2.1 s and the same warm speed, but on Mesa 22 25% slower warm
+    /// on meshes and 80% on the baked Cornell box. Chosen by the host for BVH variants on
+    /// Mesa 25's llvmpipe ([`crate::gpu::GpuRenderer`]).
+    pub one_query: bool,
 }
 
 /// Which shader variant renders a scene.
@@ -103,6 +110,7 @@ impl ShaderKey {
             bvh: (!p.wide.is_empty()).then_some(3 * p.wide_depth.max(1) + 1),
             resumable: false,
             restart: false,
+            one_query: false,
         }
     }
 
@@ -141,8 +149,9 @@ impl ShaderKey {
         }
     }
 
-    pub(super) fn flags(&self) -> [(&'static str, bool); 14] {
+    pub(super) fn flags(&self) -> [(&'static str, bool); 15] {
         [
+            ("ONE_QUERY", self.one_query),
             ("RESUMABLE", self.resumable),
             ("RESTART", self.restart || self.resumable),
             ("BVH", self.bvh.is_some() && self.baked.is_none()),
@@ -191,6 +200,7 @@ impl ShaderKey {
                     bvh: None,
                     resumable: false,
                     restart: false,
+                    one_query: false,
                 });
             }
         }
@@ -224,6 +234,19 @@ impl ShaderKey {
         full.restart = true;
         keys.push(full);
         full.bvh = Some(24);
+        keys.push(full);
+        // One query call site, with and without the BVH, lights and secondary rays.
+        full.one_query = true;
+        full.lights = true;
+        keys.push(full);
+        full.bvh = None;
+        keys.push(full);
+        (
+            full.secondary,
+            full.refractive,
+            full.fresnel,
+            full.stack_size,
+        ) = (true, true, true, 65);
         keys.push(full);
         // Every key again as the resumable variant.
         let resumable: Vec<ShaderKey> = keys
