@@ -136,6 +136,18 @@ impl GpuRenderer {
         out: &Output,
         len: u64,
     ) -> wgpu::SubmissionIndex {
+        self.submit_copying(pipeline, bind_group, groups, Some((out, len)))
+    }
+
+    /// Submits one dispatch of `groups` workgroups, followed by the copy of `copy`'s first
+    /// bytes to its mappable buffer if given.
+    fn submit_copying(
+        &self,
+        pipeline: &wgpu::ComputePipeline,
+        bind_group: &wgpu::BindGroup,
+        groups: [u32; 2],
+        copy: Option<(&Output, u64)>,
+    ) -> wgpu::SubmissionIndex {
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
@@ -145,7 +157,9 @@ impl GpuRenderer {
             pass.set_bind_group(0, bind_group, &[]);
             pass.dispatch_workgroups(groups[0], groups[1], 1);
         }
-        encoder.copy_buffer_to_buffer(&out.buffer, 0, &out.staging, 0, len);
+        if let Some((out, len)) = copy {
+            encoder.copy_buffer_to_buffer(&out.buffer, 0, &out.staging, 0, len);
+        }
         self.queue.submit([encoder.finish()])
     }
 
@@ -173,16 +187,7 @@ impl GpuRenderer {
         };
         self.queue
             .write_buffer(params.0, 0, bytemuck::bytes_of(&empty));
-        let mut encoder = self
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor::default());
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, bind_group, &[]);
-            pass.dispatch_workgroups(1, 1, 1);
-        }
-        let index = self.queue.submit([encoder.finish()]);
+        let index = self.submit_copying(pipeline, bind_group, [1, 1], None);
         self.wait(index, "compiling the shader")?;
         if let Ok(mut w) = self.warmed.lock() {
             w.insert(*key);
