@@ -249,14 +249,7 @@ impl GpuRenderer {
         crate::raytree::check(scene, None)?;
         let packed = layout::pack(scene)?;
         let build = start.elapsed();
-        let key = ShaderKey::choose(&packed, choice);
-        let key = ShaderKey {
-            // Pixels are expected to suspend under a loop cap or a chosen budget.
-            restart: self.loop_cap().is_some() || self.budget_override.is_some(),
-            // One copy of the BVH traversal where it pays (ShaderKey::one_query).
-            one_query: key.bvh.is_some() && key.baked.is_none() && self.one_query_pays(),
-            ..key
-        };
+        let key = self.key(&packed, choice);
         let (pipeline, setup) = self.trace_pipeline(&key, &packed)?;
         let run = self.dispatch_tiles(&pipeline, &packed, &key, region, progress)?;
         Ok(Render {
@@ -278,7 +271,20 @@ impl GpuRenderer {
     /// How renders of `scene` are cut into dispatches on this adapter.
     pub fn plan(&self, scene: &Scene, choice: ShaderChoice) -> Result<Plan> {
         let packed = layout::pack(scene)?;
-        Ok(self.plan_packed(&packed, &ShaderKey::choose(&packed, choice)))
+        Ok(self.plan_packed(&packed, &self.key(&packed, choice)))
+    }
+
+    /// The shader key a render of `p` with `choice` runs on this adapter: the scene's
+    /// ([`ShaderKey::choose`]) and what this adapter and renderer decide.
+    fn key(&self, p: &Packed, choice: ShaderChoice) -> ShaderKey {
+        let key = ShaderKey::choose(p, choice);
+        ShaderKey {
+            // Pixels are expected to suspend under a loop cap or a chosen budget.
+            restart: self.loop_cap().is_some() || self.budget_override.is_some(),
+            // One copy of the BVH traversal where it pays (ShaderKey::one_query).
+            one_query: key.bvh.is_some() && key.baked.is_none() && self.one_query_pays(),
+            ..key
+        }
     }
 
     fn plan_packed(&self, p: &Packed, key: &ShaderKey) -> Plan {
