@@ -16,6 +16,8 @@ struct Tri { v0: vec3<f32>, material: u32, v1: vec3<f32>, n: u32, v2: vec3<f32>,
 @group(0) @binding(1) var<storage, read> tris: array<Tri>;
 @group(0) @binding(2) var<storage, read> rays: array<vec4<f32>>;
 @group(0) @binding(3) var<storage, read_write> outp: array<vec2<f32>>;
+// The eye relative to the scene's origin (the renderer's placement, rules::origin).
+const EYE: vec3<f32> = vec3<f32>(EYE_X, EYE_Y, EYE_Z);
 const LEAF: u32 = 0x80000000u;
 fn slabs(lo: vec4<f32>, hi: vec4<f32>, o: f32, inv: f32, near: ptr<function, vec4<f32>>, far: ptr<function, vec4<f32>>) {
     let a = (lo - vec4<f32>(o)) * inv;
@@ -55,7 +57,7 @@ const TRAVERSAL: &str = r#"
 fn main(@builtin(global_invocation_id) g: vec3<u32>, @builtin(num_workgroups) nw: vec3<u32>) {
     let w_px = nw.x * 8u;
     let i = g.y * w_px + g.x;
-    let o = vec3<f32>(0.0);
+    let o = EYE;
     let d = rays[i].xyz;
     var best = select(0.0, 1e30, rays[i].w > 0.0);
     let inv = 1.0 / d;
@@ -128,7 +130,7 @@ fn variant(packet: bool, dead: bool, watertight: bool) -> Result<String, &'stati
             .replace("//SHEAR", "let sh = make_shear(d);")
             .replace(
                 "TRI_HIT",
-                "hit_triangle(tris[k].v0, tris[k].v1, tris[k].v2, o, sh, best)",
+                "hit_triangle(tris[k].v0, tris[k].v1, tris[k].v2, o, sh, best, 0.0)",
             );
     } else {
         k = k.replace("TRI_HIT", "tri_hit(tris[k], o, d, best)");
@@ -224,7 +226,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ("dead", variant(false, true, false)?),
         ("wt", variant(false, false, true)?),
     ] {
-        let src = format!("{COMMON}{body}");
+        let [ex, ey, ez] = packed.params.eye;
+        let src = format!("{COMMON}{body}")
+            .replace("EYE_X", &format!("{ex:?}"))
+            .replace("EYE_Y", &format!("{ey:?}"))
+            .replace("EYE_Z", &format!("{ez:?}"));
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: None,
             source: wgpu::ShaderSource::Wgsl(src.into()),

@@ -104,12 +104,6 @@ static ALLOCATOR: whitted::oom::OneLine = whitted::oom::OneLine;
 
 fn main() -> ExitCode {
     quiet_headless_vulkan();
-    // Ctrl-C or SIGTERM: no temporary output file is left behind.
-    let _ = ctrlc::set_handler(|| {
-        whitted::fsio::remove_pending();
-        tell!("interrupted: no output was written");
-        std::process::exit(130);
-    });
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         // --help and --version print as usual.
@@ -126,6 +120,17 @@ fn main() -> ExitCode {
         }
     };
 
+    if let Command::Bench(args) = &cli.command
+        && !args.start_up
+    {
+        cold_driver_cache();
+    }
+    // Ctrl-C or SIGTERM: no temporary output file is left behind.
+    let _ = ctrlc::set_handler(|| {
+        whitted::fsio::remove_pending();
+        tell!("interrupted: no output was written");
+        std::process::exit(130);
+    });
     let result = match cli.command {
         Command::Render(args) => cli::render(args).map(|()| ExitCode::SUCCESS),
         Command::Compare(args) => cli::compare(args),
@@ -180,6 +185,24 @@ fn usage_line(text: &str) -> String {
         None => "whitted --help".to_string(),
     };
     format!("{} (see {help})", parts.join("; "))
+}
+
+/// `whitted bench` times each scene's first render as a new process's with an empty driver
+/// cache would be (cold): Mesa's shader cache is switched off (its documented
+/// MESA_SHADER_CACHE_DISABLE), so that every new renderer compiles its shaders in the driver
+/// again, unless the user has chosen a cache (MESA_SHADER_CACHE_DIR) or set that switch.
+/// (`--start-up` gives each child process a cache of its own instead.)
+fn cold_driver_cache() {
+    if std::env::var_os("MESA_SHADER_CACHE_DIR").is_none()
+        && std::env::var_os("MESA_SHADER_CACHE_DISABLE").is_none()
+    {
+        // SAFETY: called in main after parsing the command line and before the Ctrl-C
+        // handler's thread or any other thread exists.
+        #[allow(unsafe_code)]
+        unsafe {
+            std::env::set_var("MESA_SHADER_CACHE_DISABLE", "true");
+        }
+    }
 }
 
 /// Mesa's implicit Vulkan layer `device_select` probes for a Wayland display while adapters are

@@ -385,6 +385,15 @@ fn bench_writes_the_table_the_csv_and_the_plot() {
     // weight in the box is 1: the family would cut nothing).
     assert_eq!(lines.len() - 1, 29, "{table}");
     assert!(table.contains("cornell,gpu,numerics,world f32 +1e5,"));
+    // The scene's first GPU configuration compiled its pipeline in a renderer of its own.
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let driver = header.iter().position(|c| *c == "driver_ms").unwrap();
+    let first_gpu = lines
+        .iter()
+        .find(|l| l.starts_with("cornell,gpu,"))
+        .unwrap();
+    let d: f64 = first_gpu.split(',').nth(driver).unwrap().parse().unwrap();
+    assert!(d > 0.0, "{first_gpu}");
     // One scene: its two panels (the sweeps, the checks) side by side.
     let plot = whitted::Image::open(&png).unwrap();
     assert_eq!((plot.width, plot.height), (1440, 520));
@@ -446,11 +455,20 @@ fn bench_meshes_writes_a_row_per_mesh_and_material() {
             "{table}"
         );
     }
-    // Every row traced rays and measured traversal work.
+    // Every row traced rays and measured traversal work; and each scene's first render was in
+    // a renderer of its own, so it compiled its pipeline (a pipeline from a renderer's cache
+    // reports a driver compile of exactly 0: scenes of one material share a shader key).
+    let col = |name: &str| lines[0].split(',').position(|c| c == name).unwrap();
+    let (first, driver) = (col("gpu_first_ms"), col("gpu_driver_ms"));
     for l in &lines[1..] {
         let f: Vec<&str> = l.split(',').collect();
         assert!(f[6].parse::<u64>().unwrap() > 0, "{l}");
         assert!(f[8].parse::<f64>().unwrap() > 1.0, "{l}");
+        let (first, driver) = (
+            f[first].parse::<f64>().unwrap(),
+            f[driver].parse::<f64>().unwrap(),
+        );
+        assert!(driver > 0.0 && first >= driver, "{l}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

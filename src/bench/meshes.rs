@@ -22,8 +22,14 @@ pub struct ScaleRow {
     pub build_ms: f64,
     /// Time to pack the scene for the GPU (the BVH build included), in milliseconds.
     pub pack_ms: f64,
-    /// Median GPU render time in milliseconds (compile excluded).
+    /// Median GPU render time in milliseconds (compile excluded): warm.
     pub gpu_ms: f64,
+    /// The scene's first GPU render in a new renderer, in milliseconds: shader composition,
+    /// the driver's compile (cold where its cache is off or empty, as `whitted bench` makes
+    /// it) and the render.
+    pub gpu_first_ms: f64,
+    /// Of the first render, the driver's compile, in milliseconds.
+    pub gpu_driver_ms: f64,
     /// Median CPU render time in milliseconds.
     pub cpu_ms: f64,
     /// Rays of one render.
@@ -77,7 +83,8 @@ pub fn scaling(
 ) -> Result<Vec<ScaleRow>> {
     let mut rows = Vec::new();
     for &n in counts {
-        let s = mesh_scene(n, options.width, options.height);
+        let mut s = mesh_scene(n, options.width, options.height);
+        s.render.samples = options.samples;
         let row = measure_mesh(gpu, "torus", &s, options)?;
         log(&row);
         rows.push(row);
@@ -85,8 +92,9 @@ pub fn scaling(
     Ok(rows)
 }
 
-/// Times one mesh scene on both backends: BVH build and packing, GPU and CPU render, memory
-/// and traversal work per ray, and the difference of the two images.
+/// Times one mesh scene on both backends: BVH build and packing, GPU (first render in a
+/// renderer of its own, then warm) and CPU render, memory and traversal work per ray, and the
+/// difference of the two images.
 fn measure_mesh(gpu: &GpuRenderer, name: &str, s: &Scene, options: &Options) -> Result<ScaleRow> {
     let t = Instant::now();
     let bvh = crate::bvh::Bvh::build(&s.objects);
@@ -105,7 +113,10 @@ fn measure_mesh(gpu: &GpuRenderer, name: &str, s: &Scene, options: &Options) -> 
     let bytes = std::mem::size_of_val(packed.triangles.as_slice())
         + std::mem::size_of_val(packed.wide.as_slice())
         + refs;
-    let g = timed(options.runs, Backend::Gpu(gpu, ShaderChoice::Auto), s)?;
+    // A renderer of its own, so that the first render compiles as a new process's would.
+    let fresh = gpu.fresh()?;
+    let g = timed(options.runs, Backend::Gpu(&fresh, ShaderChoice::Auto), s)?;
+    drop(fresh);
     let c = timed(options.runs.min(3), Backend::Cpu, s)?;
     let d = crate::image::difference(&c.image, &g.image)?;
     Ok(ScaleRow {
@@ -114,6 +125,8 @@ fn measure_mesh(gpu: &GpuRenderer, name: &str, s: &Scene, options: &Options) -> 
         build_ms,
         pack_ms,
         gpu_ms: g.median_ms,
+        gpu_first_ms: g.first_ms,
+        gpu_driver_ms: g.first_driver_ms,
         cpu_ms: c.median_ms,
         rays: g.rays,
         gpu_bytes_per_triangle: bytes as f64 / tris.max(1) as f64,
@@ -201,7 +214,8 @@ pub fn meshes(
     let mut rows = Vec::new();
     for (name, mesh) in bench_meshes() {
         for kind in ["diffuse", "mirror", "glass"] {
-            let s = box_with_mesh(&mesh, kind, options.width, options.height)?;
+            let mut s = box_with_mesh(&mesh, kind, options.width, options.height)?;
+            s.render.samples = options.samples;
             let label = format!("{name} {kind}");
             if let Some(dir) = export {
                 let slug = format!("{}-{}", label.replace(' ', "_"), s.objects.len());

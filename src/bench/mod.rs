@@ -28,6 +28,8 @@ pub struct Options {
     pub runs: usize,
     /// Samples per pixel of the converged reference for the sample-count family.
     pub reference_samples: u32,
+    /// Samples per pixel of the mesh runs ([`meshes`], [`scaling`]).
+    pub samples: u32,
 }
 
 impl Default for Options {
@@ -40,6 +42,7 @@ impl Default for Options {
             height: 135,
             runs: 5,
             reference_samples: 1024,
+            samples: 1,
         }
     }
 }
@@ -60,6 +63,13 @@ pub struct Row {
     /// The warm-up render's extra time over the median: shader compilation and pipeline
     /// creation, in milliseconds (GPU only).
     pub compile_ms: Option<f64>,
+    /// The warm-up render's whole time, in milliseconds (GPU only): the scene's first render
+    /// in a new renderer for the first configuration of each scene, with the driver's cache
+    /// off unless the caller set one (`whitted bench`: cold), else a shader's first use.
+    pub first_ms: Option<f64>,
+    /// Of the warm-up, the driver's compile ([`RenderStats::driver_compile`]), in
+    /// milliseconds (GPU only; 0 where the pipeline was compiled by an earlier configuration).
+    pub driver_ms: Option<f64>,
     /// Rays traced by one render.
     pub rays: u64,
     /// Millions of rays per second at the median time.
@@ -79,6 +89,8 @@ type Tweak = fn(&mut Scene);
 struct Timed {
     image: Image,
     first_ms: f64,
+    /// Of the first render, the driver's compile.
+    first_driver_ms: f64,
     median_ms: f64,
     rays: u64,
     loops: u64,
@@ -94,6 +106,7 @@ fn timed(runs: usize, backend: Backend, scene: &Scene) -> Result<Timed> {
     let ms = |s: &RenderStats| s.elapsed.saturating_sub(s.build).as_secs_f64() * 1e3;
     let Render { image, stats } = render()?;
     let first_ms = ms(&stats);
+    let first_driver_ms = stats.driver_compile.as_secs_f64() * 1e3;
     let mut times = Vec::new();
     for _ in 0..runs {
         let Render { stats: s, .. } = render()?;
@@ -108,6 +121,7 @@ fn timed(runs: usize, backend: Backend, scene: &Scene) -> Result<Timed> {
     Ok(Timed {
         image,
         first_ms,
+        first_driver_ms,
         median_ms,
         rays: stats.rays,
         loops: stats.loops,
@@ -117,26 +131,28 @@ fn timed(runs: usize, backend: Backend, scene: &Scene) -> Result<Timed> {
 }
 
 /// Measures every configuration of every scene, calling `log` with a line as each finishes.
+/// Each scene is rendered by a new renderer of `gpu`'s adapter ([`GpuRenderer::fresh`]), so
+/// that its first configuration's first render compiles as a new process's would.
 pub fn run(
     gpu: &GpuRenderer,
     scenes: &[(String, Scene)],
     options: &Options,
     log: &mut dyn FnMut(&Row),
 ) -> Result<Vec<Row>> {
-    let mut bench = Families {
-        gpu,
-        options,
-        name: "",
-        base: Scene::new(),
-        rows: Vec::new(),
-        log,
-    };
+    let mut rows = Vec::new();
     for (name, scene) in scenes {
-        bench.name = name;
-        bench.base = scene.clone();
-        bench.base.render.width = options.width;
-        bench.base.render.height = options.height;
-        bench.base.render.samples = 1;
+        let mut base = scene.clone();
+        base.render.width = options.width;
+        base.render.height = options.height;
+        base.render.samples = 1;
+        let mut bench = Families {
+            gpu: gpu.fresh()?,
+            options,
+            name,
+            base,
+            rows: std::mem::take(&mut rows),
+            log: &mut *log,
+        };
         let cpu_at_16 = bench.samples()?;
         bench.depths()?;
         bench.min_weights()?;
@@ -147,14 +163,15 @@ pub fn run(
         if name == "cornell" {
             bench.numerics()?;
         }
+        rows = bench.rows;
     }
-    Ok(bench.rows)
+    Ok(rows)
 }
 
-/// The families of one scene, measured in turn: the renderer, the options, the scene at the
-/// bench's size and 1 sample, and the rows so far.
+/// The families of one scene, measured in turn: the scene's own renderer, the options, the
+/// scene at the bench's size and 1 sample, and the rows so far.
 struct Families<'a> {
-    gpu: &'a GpuRenderer,
+    gpu: GpuRenderer,
     options: &'a Options,
     name: &'a str,
     base: Scene,
@@ -165,7 +182,7 @@ struct Families<'a> {
 impl Families<'_> {
     /// Times `s` on the GPU with the shader variant `choice`.
     fn gpu(&self, s: &Scene, choice: ShaderChoice) -> Result<Timed> {
-        timed(self.options.runs, Backend::Gpu(self.gpu, choice), s)
+        timed(self.options.runs, Backend::Gpu(&self.gpu, choice), s)
     }
 
     /// Times `s` on the CPU reference.
@@ -190,6 +207,8 @@ impl Families<'_> {
             config,
             ms: t.median_ms,
             compile_ms: (backend == "gpu").then(|| (t.first_ms - t.median_ms).max(0.0)),
+            first_ms: (backend == "gpu").then_some(t.first_ms),
+            driver_ms: (backend == "gpu").then_some(t.first_driver_ms),
             rays: t.rays,
             mrays_per_s: t.rays as f64 / (t.median_ms * 1e-3).max(1e-9) / 1e6,
             rmse: rep.difference.rmse,

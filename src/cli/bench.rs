@@ -52,8 +52,9 @@ pub(crate) struct BenchArgs {
     /// and a glass torus knot of 100,000 triangles in the box. Written to --csv.
     #[arg(long, conflicts_with_all = ["meshes", "scaling"])]
     pub(crate) start_up: bool,
-    /// Samples per pixel of the --start-up renders.
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_SAMPLES as i64), requires = "start_up")]
+    /// Samples per pixel of the --start-up, --meshes and --scaling renders (the families set
+    /// their own).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_SAMPLES as i64))]
     pub(crate) samples: u32,
     /// With --start-up: write the glass knot's scene and OBJ into this folder (and render
     /// them from there). With --meshes: also write each scene into a folder of this one (an OBJ file per
@@ -81,6 +82,11 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
     };
     if args.export.is_some() && !(args.meshes || args.start_up) {
         anyhow::bail!("--export is for --meshes and --start-up");
+    }
+    if args.samples != 1 && !(args.meshes || args.scaling || args.start_up) {
+        anyhow::bail!(
+            "--samples is for --meshes, --scaling and --start-up (the families choose their own)"
+        );
     }
     if args.start_up {
         return super::startup::start_up(&args, csv_out);
@@ -129,14 +135,17 @@ fn mesh_runs(args: &BenchArgs, gpu: &GpuRenderer, csv_out: PendingFile) -> Resul
         height: args.height,
         runs: args.runs as usize,
         reference_samples: 1,
+        samples: args.samples,
     };
     say!(
-        "{} on gpu [{}]: {}x{}, 1 sample, median of {} runs",
+        "{} on gpu [{}]: {}x{}, {} spp, warm: median of {} runs after the first; cold: the first, in a renderer of its own; {}",
         if args.meshes { "meshes" } else { "scaling" },
         gpu.adapter_summary(),
         args.width,
         args.height,
-        args.runs
+        args.samples,
+        args.runs,
+        super::driver_cache()
     );
     say!("{}", bench::ScaleRow::table_header());
     let mut print = |r: &bench::ScaleRow| say!("{}", r.table_line());
@@ -169,13 +178,15 @@ fn families(
         height: args.height,
         runs: args.runs as usize,
         reference_samples: args.reference_samples,
+        samples: 1,
     };
     say!(
-        "bench on gpu [{}]: device created in {device_ms:.0} ms; {}x{}, median of {} runs after a warm-up",
+        "bench on gpu [{}]: device created in {device_ms:.0} ms; {}x{}, median of {} runs after a warm-up (first ms; each scene in a renderer of its own); {}",
         gpu.adapter_summary(),
         options.width,
         options.height,
-        options.runs
+        options.runs,
+        super::driver_cache()
     );
     say!("{}", bench::Row::table_header());
     let rows = bench::run(gpu, scenes, &options, &mut |r| say!("{}", r.table_line()))?;

@@ -329,6 +329,24 @@ impl Drop for Progress {
 }
 
 /// The GPU renderer, with the fault WHITTED_FAULT asks the tests to inject.
+/// How the driver's shader cache stands for `whitted bench`'s first renders (main's
+/// cold_driver_cache): off, so that they are cold, or what the user chose.
+fn driver_cache() -> String {
+    match (
+        std::env::var("MESA_SHADER_CACHE_DISABLE"),
+        std::env::var_os("MESA_SHADER_CACHE_DIR"),
+    ) {
+        (Ok(v), _) if v == "true" || v == "1" => {
+            "driver cache off (Mesa): first renders cold".into()
+        }
+        (_, Some(dir)) => format!(
+            "driver cache MESA_SHADER_CACHE_DIR={}: first renders cold only if it is empty",
+            dir.to_string_lossy()
+        ),
+        _ => "driver cache as the driver keeps it".into(),
+    }
+}
+
 fn open_gpu() -> Result<whitted::GpuRenderer> {
     let fault = whitted::gpu::Fault::from_env()?;
     Ok(whitted::GpuRenderer::new()?.with_fault(fault))

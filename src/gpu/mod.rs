@@ -162,6 +162,18 @@ impl GpuRenderer {
         })
     }
 
+    /// A new renderer on a new device of the same adapter, with this one's limits, loop budget
+    /// and fault, and none of its pipelines: its first render of a scene compiles the shader
+    /// again (in the driver too, where the driver's own cache is off or empty), as a new
+    /// process would. `whitted bench` times cold first renders with it.
+    pub fn fresh(&self) -> Result<GpuRenderer> {
+        let limits = self.device.limits();
+        let mut g = GpuRenderer::with_limits(|_| limits)?;
+        g.budget_override = self.budget_override;
+        g.fault = self.fault;
+        Ok(g)
+    }
+
     /// This renderer with every invocation's loop budget per dispatch set to `budget` (raised
     /// to the least that lets every state make progress) instead of what the adapter's loop
     /// cap allows: a small one makes every pixel suspend and resume many times, which must not

@@ -13,6 +13,8 @@ impl Table for Row {
         column("config", 18, true),
         column("ms", 9, false),
         column("compile ms", 10, false),
+        column("first ms", 9, false),
+        column("driver ms", 9, false),
         column("Mrays/s", 9, false),
         column("RMSE", 10, false),
         column("FLIP", 9, false),
@@ -30,6 +32,8 @@ impl Table for Row {
         "rmse",
         "mean_flip",
         "share_over_1_255",
+        "first_ms",
+        "driver_ms",
     ];
 
     fn cells(&self) -> Vec<String> {
@@ -40,6 +44,9 @@ impl Table for Row {
             self.config.clone(),
             format!("{:.2}", self.ms),
             self.compile_ms
+                .map_or("-".to_string(), |c| format!("{c:.0}")),
+            self.first_ms.map_or("-".to_string(), |c| format!("{c:.0}")),
+            self.driver_ms
                 .map_or("-".to_string(), |c| format!("{c:.0}")),
             format!("{:.2}", self.mrays_per_s),
             format!("{:.2e}", self.rmse),
@@ -61,6 +68,8 @@ impl Table for Row {
             format!("{:.6e}", self.rmse),
             format!("{:.6e}", self.flip),
             format!("{:.6}", self.over_1_255),
+            self.first_ms.map_or(String::new(), |c| format!("{c:.1}")),
+            self.driver_ms.map_or(String::new(), |c| format!("{c:.1}")),
         ]
     }
 }
@@ -71,6 +80,8 @@ impl Table for ScaleRow {
         column("triangles", 9, false),
         column("build ms", 8, false),
         column("pack ms", 8, false),
+        column("gpu cold ms", 11, false),
+        column("driver ms", 9, false),
         column("gpu ms", 9, false),
         column("cpu ms", 9, false),
         column("speedup", 7, false),
@@ -94,6 +105,8 @@ impl Table for ScaleRow {
         "share_over_1_255",
         "nodes_per_ray",
         "prims_per_ray",
+        "gpu_first_ms",
+        "gpu_driver_ms",
     ];
 
     fn cells(&self) -> Vec<String> {
@@ -102,6 +115,8 @@ impl Table for ScaleRow {
             self.triangles.to_string(),
             format!("{:.1}", self.build_ms),
             format!("{:.1}", self.pack_ms),
+            format!("{:.1}", self.gpu_first_ms),
+            format!("{:.1}", self.gpu_driver_ms),
             format!("{:.1}", self.gpu_ms),
             format!("{:.1}", self.cpu_ms),
             format!("{:.2}", self.cpu_ms / self.gpu_ms.max(1e-9)),
@@ -128,6 +143,8 @@ impl Table for ScaleRow {
             format!("{:.6}", self.over_1_255),
             format!("{:.2}", self.nodes_per_ray),
             format!("{:.2}", self.prims_per_ray),
+            format!("{:.2}", self.gpu_first_ms),
+            format!("{:.2}", self.gpu_driver_ms),
         ]
     }
 }

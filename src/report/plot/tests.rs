@@ -11,6 +11,8 @@ fn row(backend: &'static str, family: &'static str, config: &str, ms: f64, rmse:
         config: config.into(),
         ms,
         compile_ms: None,
+        first_ms: None,
+        driver_ms: None,
         rays: 1,
         mrays_per_s: 1.0,
         rmse,
@@ -187,6 +189,7 @@ fn errors_against_different_references_go_to_different_panels() {
     assert!(checks.y_desc.contains("same settings"));
     let opts = Options {
         reference_samples: 256,
+        samples: 1,
         ..Options::default()
     };
     let [sweeps, _] = panels(&rows(), "cornell", &opts);
