@@ -218,6 +218,32 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         packed.triangles.len(),
         packed.wide.len()
     );
+    // One dispatch of a kernel over every ray, its output read back: wall time (ms) and output.
+    let run_kernel = |pipe: &wgpu::ComputePipeline,
+                      bg: &wgpu::BindGroup|
+     -> Result<(f64, Vec<[f32; 2]>), Box<dyn std::error::Error>> {
+        let t0 = Instant::now();
+        let mut enc = device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_pipeline(pipe);
+            pass.set_bind_group(0, bg, &[]);
+            pass.dispatch_workgroups(size / 8, size / 8, 1);
+        }
+        enc.copy_buffer_to_buffer(&out, 0, &read, 0, bytes);
+        let idx = queue.submit([enc.finish()]);
+        read.slice(..).map_async(wgpu::MapMode::Read, |_| {});
+        device.poll(wgpu::PollType::Wait {
+            submission_index: Some(idx),
+            timeout: None,
+        })?;
+        let ms = t0.elapsed().as_secs_f64() * 1e3;
+        let data =
+            bytemuck::cast_slice::<u8, [f32; 2]>(&read.slice(..).get_mapped_range()?[..]).to_vec();
+        read.unmap();
+        Ok((ms, data))
+    };
+    let mut lane = None;
     let mut results = Vec::new();
     for (label, body) in [
         ("lane", variant(false, false, false)?),
@@ -268,25 +294,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let mut times = Vec::new();
         let mut data: Vec<[f32; 2]> = Vec::new();
         for _ in 0..7 {
-            let t0 = Instant::now();
-            let mut enc = device.create_command_encoder(&Default::default());
-            {
-                let mut pass = enc.begin_compute_pass(&Default::default());
-                pass.set_pipeline(&pipe);
-                pass.set_bind_group(0, &bg, &[]);
-                pass.dispatch_workgroups(size / 8, size / 8, 1);
-            }
-            enc.copy_buffer_to_buffer(&out, 0, &read, 0, bytes);
-            let idx = queue.submit([enc.finish()]);
-            read.slice(..).map_async(wgpu::MapMode::Read, |_| {});
-            device.poll(wgpu::PollType::Wait {
-                submission_index: Some(idx),
-                timeout: None,
-            })?;
-            times.push(t0.elapsed().as_secs_f64() * 1e3);
-            data = bytemuck::cast_slice::<u8, [f32; 2]>(&read.slice(..).get_mapped_range()?[..])
-                .to_vec();
-            read.unmap();
+            let (ms, d) = run_kernel(&pipe, &bg)?;
+            times.push(ms);
+            data = d;
         }
         times.sort_by(|a, b| a.total_cmp(b));
         let visits: f64 = data.iter().map(|v| v[1] as f64).sum::<f64>() / data.len() as f64;
@@ -296,6 +306,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             times[3], times[0]
         );
         results.push(data);
+        if label == "lane" {
+            lane = Some((pipe, bg));
+        }
     }
     // The renderers on the same camera rays: one sample at the pixel centre, no lights, no
     // secondary rays (the image is the ambient term of the first hit).
@@ -305,7 +318,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     plain.render.samples = 1;
     let gpu = whitted::GpuRenderer::new()?;
     let mut runs = Vec::new();
+    // Interleaved, so that the three stand side by side on a noisy machine: the bare per-lane
+    // traversal (what a wavefront's closest-hit kernel would run for these rays, with nothing
+    // else in it), the renderer's whole GPU render and the CPU reference's.
+    let (lane_pipe, lane_bg) = lane.ok_or("no lane kernel")?;
+    let mut bare = Vec::new();
     for _ in 0..5 {
+        bare.push(run_kernel(&lane_pipe, &lane_bg)?.0);
         let Render { stats: g, .. } = gpu.render(&plain)?;
         let Render { stats: c, .. } = whitted::cpu::render(&plain)?;
         runs.push((
@@ -315,6 +334,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             c.rays,
         ));
     }
+    bare.sort_by(|a, b| a.total_cmp(b));
     let median = |f: &dyn Fn(&Run) -> f64| {
         let mut v: Vec<f64> = runs.iter().map(f).collect();
         v.sort_by(|a, b| a.total_cmp(b));
@@ -331,12 +351,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         g.build.as_secs_f64() * 1e3,
         g.elapsed.as_secs_f64() * 1e3
     );
+    let (g_ms, c_ms, b_ms) = (median(&|r| r.0), median(&|r| r.1), bare[bare.len() / 2]);
     println!(
-        "renderer gpu {:7.2} ms  cpu {:7.2} ms  rays {} / {}",
-        median(&|r| r.0),
-        median(&|r| r.1),
-        runs[0].2,
-        runs[0].3
+        "renderer gpu {g_ms:7.2} ms  cpu {c_ms:7.2} ms  rays {} / {}",
+        runs[0].2, runs[0].3
+    );
+    println!(
+        "interleaved: bare {b_ms:7.2} ms  renderer gpu {g_ms:7.2} ms  cpu {c_ms:7.2} ms  speed over cpu: bare {:.2}x  renderer {:.2}x",
+        c_ms / b_ms,
+        c_ms / g_ms
     );
     let diff = results[0]
         .iter()
