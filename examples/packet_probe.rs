@@ -146,6 +146,9 @@ fn main(@builtin(global_invocation_id) g: vec3<u32>, @builtin(num_workgroups) nw
 }
 "#;
 
+/// One kernel dispatch: its wall time (ms) and output.
+type KernelRun = Result<(f64, Vec<[f32; 2]>), Box<dyn std::error::Error>>;
+
 /// GPU and CPU trace times (ms) and rays of one render each.
 type Run = (f64, f64, u64, u64);
 
@@ -219,9 +222,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         packed.wide.len()
     );
     // One dispatch of a kernel over every ray, its output read back: wall time (ms) and output.
-    let run_kernel = |pipe: &wgpu::ComputePipeline,
-                      bg: &wgpu::BindGroup|
-     -> Result<(f64, Vec<[f32; 2]>), Box<dyn std::error::Error>> {
+    let run_kernel = |pipe: &wgpu::ComputePipeline, bg: &wgpu::BindGroup| -> KernelRun {
         let t0 = Instant::now();
         let mut enc = device.create_command_encoder(&Default::default());
         {

@@ -497,7 +497,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
                 let d = normalize(px * params.right + py * params.up + params.forward);
                 color = vec3<f32>(0.0);
                 // The camera relative to the scene's origin, where the host moved the scene in
-                // f64 (rules::origin): uniform data, so a camera move compiles nothing.
+                // f64 (rules::origin): data of the dispatch, so a camera move compiles nothing.
                 begin_ray(Pending(params.eye, 0u, d, vec3<f32>(1.0)));
             }
         }

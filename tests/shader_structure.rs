@@ -470,3 +470,41 @@ fn the_nesting_measure_sees_a_long_switch() {
     let n = nesting(&parse(&src));
     assert!(n > 80, "{n}");
 }
+
+/// The uniform buffers a shader declares (naga's global variables in the uniform space).
+fn uniform_buffers(module: &Module) -> Vec<String> {
+    module
+        .global_variables
+        .iter()
+        .filter(|(_, v)| v.space == naga::AddressSpace::Uniform)
+        .map(|(_, v)| v.name.clone().unwrap_or_default())
+        .collect()
+}
+
+#[test]
+fn no_variant_reads_a_uniform_buffer() {
+    // Mesa 22.3's lavapipe inlines a uniform buffer's values into the shader and compiles it
+    // again at every dispatch (src/gpu/bindings.rs, Resource::Params): 0.6 s a dispatch of the
+    // box with an empty driver cache. The dispatch's parameters are in a storage buffer.
+    let scene = whitted::Scene::builtin("cornell").unwrap();
+    let p = whitted::gpu::layout::pack(&scene).unwrap();
+    let baked = ShaderKey::choose(&p, ShaderChoice::Baked);
+    for key in ShaderKey::all(&[1, 2, 65]) {
+        let found = uniform_buffers(&parse(&shader::trace_source(&key, None)));
+        assert!(found.is_empty(), "{key:?} reads uniform buffers {found:?}");
+    }
+    let found = uniform_buffers(&parse(&shader::trace_source(&baked, Some(&p))));
+    assert!(
+        found.is_empty(),
+        "the baked box reads uniform buffers {found:?}"
+    );
+}
+
+#[test]
+fn the_uniform_check_sees_a_uniform_buffer() {
+    let src = shader::trace_source(&fullest_key(), None).replace(
+        "var<storage, read> params: Params;",
+        "var<uniform> params: Params;",
+    );
+    assert_eq!(uniform_buffers(&parse(&src)), vec!["params".to_string()]);
+}

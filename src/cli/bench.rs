@@ -43,7 +43,9 @@ pub(crate) struct BenchArgs {
     /// Instead of the families: meshes with the statistics of real models (a bumpy sphere of 2e4
     /// and 8e4 triangles, a torus knot of 1e4 and 1e5, 1e4 slivers, a dense cluster of 1e4) in
     /// the Cornell box, diffuse, mirror and glass: BVH build, GPU memory and loop budget per
-    /// ray, GPU and CPU render time and their image difference, written to --csv.
+    /// ray, GPU render time cold (each scene's first render in a renderer of its own, the
+    /// driver's cache off) and warm, CPU render time and their image difference, at
+    /// --samples per pixel, written to --csv.
     #[arg(long)]
     meshes: bool,
     /// Instead of the families: whole-process start-up, each scene rendered in a fresh

@@ -8,7 +8,12 @@ use super::ShaderKey;
 /// What a binding of the trace shader holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Resource {
-    /// The uniform [`super::layout::Params`].
+    /// The dispatch's [`super::layout::Params`], in a read-only storage buffer rather than a
+    /// uniform buffer: Mesa 22.3's lavapipe inlines a uniform buffer's values into the shader
+    /// and compiles it again at every dispatch (`update_inline_shader_state`, no cache of the
+    /// variants but the disk cache), measured at 0.55-0.69 s a dispatch of the box with the
+    /// driver cache off and 20 ms with it warm, against 2 ms from a storage buffer. Loads at
+    /// a constant index are one load for all lanes on llvmpipe either way.
     Params,
     /// The materials.
     Materials,
@@ -50,7 +55,7 @@ pub const TRACE: [Binding; 11] = [
     Binding {
         number: 0,
         resource: Resource::Params,
-        wgsl: "var<uniform> params: Params;",
+        wgsl: "var<storage, read> params: Params;",
         doc: "",
     },
     Binding {

@@ -141,7 +141,8 @@ impl GpuRenderer {
                 let params = self.device.create_buffer(&wgpu::BufferDescriptor {
                     label: Some("params"),
                     size: std::mem::size_of::<Params>() as u64,
-                    usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                    // Storage, not uniform: see bindings::Resource::Params.
+                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
                     mapped_at_creation: false,
                 });
                 let output = Output::new(&self.device, "output", tile_bytes);

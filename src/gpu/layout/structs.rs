@@ -44,8 +44,8 @@ gpu_structs! {
         pub budget: u32,
         /// Where camera rays start: the camera relative to the scene's origin
         /// ([`crate::rules::origin`]; the world's when the scene is packed in world
-        /// coordinates, a measurement of what placing it buys). Uniform data, so that a camera
-        /// move changes no shader.
+        /// coordinates, a measurement of what placing it buys). Data of the dispatch, not of the
+        /// shader, so that a camera move changes no shader.
         pub eye: [f32; 3],
         /// How the dispatch begins each pixel: RESUME_NONE at the first sample, RESUME_RECORD
         /// the suspended ones from their resume records, RESUME_RESTART the suspended ones at
