@@ -328,7 +328,6 @@ impl Drop for Progress {
     }
 }
 
-/// The GPU renderer, with the fault WHITTED_FAULT asks the tests to inject.
 /// How the driver's shader cache stands for `whitted bench`'s first renders (main's
 /// cold_driver_cache): off, so that they are cold, or what the user chose.
 fn driver_cache() -> String {
@@ -347,6 +346,7 @@ fn driver_cache() -> String {
     }
 }
 
+/// The GPU renderer, with the fault WHITTED_FAULT asks the tests to inject.
 fn open_gpu() -> Result<whitted::GpuRenderer> {
     let fault = whitted::gpu::Fault::from_env()?;
     Ok(whitted::GpuRenderer::new()?.with_fault(fault))
