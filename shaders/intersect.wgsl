@@ -236,6 +236,9 @@ fn query_begin(o: vec3<f32>, d: vec3<f32>, t_max: f32) {
 //#if BVH
     bsp = 0u;
 //#endif
+//#if INSTANCES
+    q_inst = NO_INSTANCE;
+//#endif
 }
 
 //#if BAKED
@@ -373,9 +376,25 @@ fn bvh_query(any_hit: bool) -> bool {
     if params.n_nodes == 0u {
         return true;
     }
+    // The ray in the space of the tree being traversed: the scene's, or an instance's mesh's.
+//#if INSTANCES
+    var ro = q_o;
+    var rd = q_d;
+    // Within an instance's mesh (a query resumed there: load in trace.wgsl finds its exit mark
+    // on the stack).
+    if q_inst != NO_INSTANCE {
+        ro = to_mesh(instances[q_inst], q_o);
+        rd = dir_to_mesh(instances[q_inst], q_d);
+    }
+    var inv = 1.0 / rd;
+    var sh = make_shear(rd);
+    var flat = (rd == vec3<f32>(0.0)) | (abs(inv) > vec3<f32>(T_INF));
+//#else
+    let ro = q_o;
     let inv = 1.0 / q_d;
     let sh = make_shear(q_d);
     let flat = (q_d == vec3<f32>(0.0)) | (abs(inv) > vec3<f32>(T_INF));
+//#endif
     // What sorts a missed child last.
     let miss = bitcast<f32>(0x7f800000u);
     // How far a hit may lie: the shadow query's end, or within a tie of the closest so far.
@@ -399,14 +418,58 @@ fn bvh_query(any_hit: bool) -> bool {
         if leaf {
             let first = e & 0x0fffffffu;
             for (var i = first; i < first + count; i++) {
-//#if SPHERES
+//#if REFS
                 let r = bvh_refs[i];
 //#else
                 // Triangles alone are stored in the order the leaves name them (src/gpu/layout/pack.rs):
                 // the reference is the index, and no load is needed.
                 let r = i;
 //#endif
-                let t = hit_ref(r, q_o, q_d, sh, limit, edge);
+//#if INSTANCES
+                if q_inst != NO_INSTANCE {
+                    // A triangle of the mesh of the instance the traversal is in, tested in
+                    // the mesh's space (the same t: the ray's direction is mapped, not
+                    // normalised).
+                    let inst = instances[q_inst];
+                    let tri = triangles[r];
+                    let t = hit_triangle(tri.v0, tri.v1, tri.v2, ro, sh, limit, edge);
+                    if t > 0.0 {
+                        if any_hit {
+                            let n = normal_from_mesh(inst, decode_normal(tri.normal_oct));
+                            if materials[instance_material(inst, tri)].shadow != 0u && !leaves(n, t) {
+                                q_best.prim = PRIM_BLOCKED;
+                                return true;
+                            }
+                        } else {
+                            let v = inst.base + tri.object;
+                            consider(t, PRIM_INSTANCE, v, v);
+                            limit = tie_limit(q_best.t);
+                        }
+                    }
+                    continue;
+                }
+                if (r & REF_INSTANCE) != 0u {
+                    // An instance: the rest of this leaf is stacked, then the mark of the
+                    // way back out, and the traversal goes on at the root of the mesh's tree
+                    // with the ray in the mesh's space.
+                    let end = first + count;
+                    if i + 1u < end {
+                        push_node(WIDE_LEAF | ((end - i - 2u) << 28u) | (i + 1u));
+                    }
+                    q_inst = r & ~REF_INSTANCE;
+                    push_node(MARK_EXIT | q_inst);
+                    let inst = instances[q_inst];
+                    ro = to_mesh(inst, q_o);
+                    rd = dir_to_mesh(inst, q_d);
+                    inv = 1.0 / rd;
+                    sh = make_shear(rd);
+                    flat = (rd == vec3<f32>(0.0)) | (abs(inv) > vec3<f32>(T_INF));
+                    q_node = inst.root;
+                    descend = true;
+                    break;
+                }
+//#endif
+                let t = hit_ref(r, ro, q_d, sh, limit, edge);
                 if t > 0.0 {
                     if any_hit {
                         if materials[ref_material(r)].shadow != 0u && !ref_leaves(r, t) {
@@ -427,7 +490,7 @@ fn bvh_query(any_hit: bool) -> bool {
             }
         } else {
             let w = bvh_wide[e];
-            let t = wide_hit(w, q_o, inv, flat, limit);
+            let t = wide_hit(w, ro, inv, flat, limit);
             var k0 = select(miss, t.x, t.x >= 0.0);
             var k1 = select(miss, t.y, t.y >= 0.0);
             var k2 = select(miss, t.z, t.z >= 0.0);
@@ -462,11 +525,98 @@ fn bvh_query(any_hit: bool) -> bool {
             }
             bsp -= 1u;
             q_node = bstack[bsp];
+//#if INSTANCES
+            if (q_node & 0xe0000000u) == MARK_EXIT {
+                // Out of the instance's mesh: back to the scene's space, and on with what
+                // was stacked before it was entered (or done).
+                q_inst = NO_INSTANCE;
+                ro = q_o;
+                rd = q_d;
+                inv = 1.0 / rd;
+                sh = make_shear(rd);
+                flat = (rd == vec3<f32>(0.0)) | (abs(inv) > vec3<f32>(T_INF));
+                if bsp == 0u {
+                    return true;
+                }
+                bsp -= 1u;
+                q_node = bstack[bsp];
+            }
+//#endif
         }
     }
     // Not reached (the loop only returns); naga wants a value at the end.
     return true;
 }
+
+//#if INSTANCES
+// The instance whose mesh the traversal is in, or NO_INSTANCE in the top-level tree.
+const NO_INSTANCE: u32 = 0xffffffffu;
+var<private> q_inst: u32;
+
+// A point of the scene (relative to its origin) in the mesh space of `inst`.
+fn to_mesh(inst: Instance, p: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(inst.w0.xyz, p) + inst.w0.w, dot(inst.w1.xyz, p) + inst.w1.w, dot(inst.w2.xyz, p) + inst.w2.w);
+}
+
+// A direction of the scene in the mesh space of `inst`.
+fn dir_to_mesh(inst: Instance, d: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(inst.w0.xyz, d), dot(inst.w1.xyz, d), dot(inst.w2.xyz, d));
+}
+
+// A normal of the mesh's space in the scene's, unit: the inverse transpose of the placement
+// (W^T n), as the CPU places a mesh's normals (which keeps a mirrored mesh's outside out).
+fn normal_from_mesh(inst: Instance, n: vec3<f32>) -> vec3<f32> {
+    return normalize(n.x * inst.w0.xyz + n.y * inst.w1.xyz + n.z * inst.w2.xyz);
+}
+
+// The material of a triangle of the mesh `inst` places: the instance's, or the triangle's own.
+fn instance_material(inst: Instance, tri: Triangle) -> u32 {
+    return select(inst.material, tri.material, inst.material == NO_MATERIAL);
+}
+
+// The instance that places primitive v: the last whose base is at most v (instances are in
+// the order of their bases, each mesh has a triangle), by bisection in straight-line code
+// (no loop, so nothing for the loop budget to pay): steps of 2^23 down to 1 reach every index
+// below 2^24, the most instances a scene may have.
+fn instance_of(v: u32) -> u32 {
+    let n = arrayLength(&instances);
+    var lo = 0u;
+    lo = bisect(lo, 8388608u, n, v);
+    lo = bisect(lo, 4194304u, n, v);
+    lo = bisect(lo, 2097152u, n, v);
+    lo = bisect(lo, 1048576u, n, v);
+    lo = bisect(lo, 524288u, n, v);
+    lo = bisect(lo, 262144u, n, v);
+    lo = bisect(lo, 131072u, n, v);
+    lo = bisect(lo, 65536u, n, v);
+    lo = bisect(lo, 32768u, n, v);
+    lo = bisect(lo, 16384u, n, v);
+    lo = bisect(lo, 8192u, n, v);
+    lo = bisect(lo, 4096u, n, v);
+    lo = bisect(lo, 2048u, n, v);
+    lo = bisect(lo, 1024u, n, v);
+    lo = bisect(lo, 512u, n, v);
+    lo = bisect(lo, 256u, n, v);
+    lo = bisect(lo, 128u, n, v);
+    lo = bisect(lo, 64u, n, v);
+    lo = bisect(lo, 32u, n, v);
+    lo = bisect(lo, 16u, n, v);
+    lo = bisect(lo, 8u, n, v);
+    lo = bisect(lo, 4u, n, v);
+    lo = bisect(lo, 2u, n, v);
+    lo = bisect(lo, 1u, n, v);
+    return lo;
+}
+
+// One step of instance_of: lo + step where that instance is still at or before v.
+fn bisect(lo: u32, step: u32, n: u32, v: u32) -> u32 {
+    let mid = lo + step;
+    if mid < n && instances[min(mid, n - 1u)].base <= v {
+        return mid;
+    }
+    return lo;
+}
+//#endif
 
 fn push_node(e: u32) {
     if bsp < BVH_STACK {
@@ -589,6 +739,13 @@ fn surface(h: Hit, p: vec3<f32>) -> Surface {
         return Surface(decode_normal(tri.normal_oct), tri.material);
     }
 //#endif
+//#if INSTANCES
+    if h.prim == PRIM_INSTANCE {
+        let inst = instances[instance_of(h.index)];
+        let tri = triangles[inst.first + h.index - inst.base];
+        return Surface(normal_from_mesh(inst, decode_normal(tri.normal_oct)), instance_material(inst, tri));
+    }
+//#endif
     return Surface(vec3<f32>(0.0, 0.0, 1.0), 0u);
 }
 //#endif
@@ -604,6 +761,13 @@ fn surface(h: Hit, p: vec3<f32>) -> Surface {
 // geometric normal (`outward` is the winding's); n itself where the result is zero or on the
 // other side of the surface.
 fn smooth_normal(p: vec3<f32>, v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, c0: u32, c1: u32, c2: u32, n: vec3<f32>, outward: vec3<f32>) -> vec3<f32> {
+    let b = barycentric(p, v0, v1, v2);
+    let s = b.x * decode_normal(c0) + b.y * decode_normal(c1) + b.z * decode_normal(c2);
+    return oriented(s, n, outward);
+}
+
+// The barycentric weights of p in the triangle (barycentric in src/rules.rs).
+fn barycentric(p: vec3<f32>, v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>) -> vec3<f32> {
     let e = cross(v1 - v0, v2 - v0);
     let b0 = max(dot(e, cross(v2 - v1, p - v1)), 0.0);
     let b1 = max(dot(e, cross(v0 - v2, p - v2)), 0.0);
@@ -613,7 +777,12 @@ fn smooth_normal(p: vec3<f32>, v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, c0: 
     if dot(e, e) > 0.0 && sum > 0.0 && sum < T_INF {
         b = vec3<f32>(b0, b1, b2) / sum;
     }
-    var s = b.x * decode_normal(c0) + b.y * decode_normal(c1) + b.z * decode_normal(c2);
+    return b;
+}
+
+// The interpolated normal s turned to the side of n, unit; n where that fails.
+fn oriented(s_in: vec3<f32>, n: vec3<f32>, outward: vec3<f32>) -> vec3<f32> {
+    var s = s_in;
     if dot(outward, n) < 0.0 {
         s = -s;
     }
@@ -630,6 +799,22 @@ fn smooth_normal(p: vec3<f32>, v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, c0: 
 // normal n: interpolated for a smooth triangle, n for everything else (a flat triangle's
 // three vertex normals are its own normal).
 fn shading_at(h: Hit, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+//#if INSTANCES
+    if h.prim == PRIM_INSTANCE {
+        // In the mesh's space: the point's weights there (affine maps keep them), each
+        // vertex normal placed as the CPU places it, then interpolated.
+        let inst = instances[instance_of(h.index)];
+        let ti = inst.first + h.index - inst.base;
+        let tri = triangles[ti];
+        let c = smooth_normals[ti];
+        if c.n0 == tri.normal_oct && c.n1 == tri.normal_oct && c.n2 == tri.normal_oct {
+            return n;
+        }
+        let b = barycentric(to_mesh(inst, p), tri.v0, tri.v1, tri.v2);
+        let s = b.x * normal_from_mesh(inst, decode_normal(c.n0)) + b.y * normal_from_mesh(inst, decode_normal(c.n1)) + b.z * normal_from_mesh(inst, decode_normal(c.n2));
+        return oriented(s, n, normal_from_mesh(inst, decode_normal(tri.normal_oct)));
+    }
+//#endif
     if h.prim != PRIM_TRIANGLE {
         return n;
     }

@@ -426,8 +426,17 @@ fn load(i: u32) {
 //#endif
 //#if BVH
     bsp = min(resume[i].bsp, BVH_STACK);
+//#if INSTANCES
+    // A query suspended within an instance's mesh: its exit mark is on the stack.
+    q_inst = NO_INSTANCE;
+//#endif
     for (var k = 0u; k < bsp; k++) {
         bstack[k] = resume[i].bvh[k];
+//#if INSTANCES
+        if (bstack[k] & 0xe0000000u) == MARK_EXIT {
+            q_inst = bstack[k] & 0x1fffffffu;
+        }
+//#endif
     }
 //#endif
 }

@@ -31,6 +31,9 @@ const PRIM_PLANE: u32 = 2u;
 const PRIM_TRIANGLE: u32 = 3u;
 // What a shadow query finds when a shadow-blocking primitive lies before its end.
 const PRIM_BLOCKED: u32 = 4u;
+// A triangle an instance places: the hit's index and object are its primitive index (the
+// instance's base plus the triangle's index in its mesh).
+const PRIM_INSTANCE: u32 = 5u;
 
 // The object index of no hit (every object's index is lower: it wins every tie).
 const NO_OBJECT: u32 = 0xffffffffu;

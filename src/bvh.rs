@@ -25,6 +25,41 @@ pub fn wanted(objects: &[Object]) -> bool {
         > MIN_PRIMITIVES
 }
 
+/// The bit that marks an entry of a scene's top-level tree as an instance (its index in
+/// `Scene::instances` below it), not an object.
+pub const INSTANCE: u32 = 1 << 31;
+
+/// Whether a scene gets a tree: [`wanted`] for its objects, or instances (always in one).
+pub fn scene_wanted(scene: &crate::Scene) -> bool {
+    wanted(&scene.objects) || !scene.instances.is_empty()
+}
+
+/// The tree both backends traverse first: over the scene's finite objects and its
+/// instances (each entry [`INSTANCE`] | its index, its box around its placed mesh).
+pub fn top_level(scene: &crate::Scene) -> Bvh {
+    let mesh_bounds: Vec<Aabb> = scene.meshes.iter().map(|m| m.bounds()).collect();
+    let objects = scene.objects.iter().enumerate();
+    let objects = objects.filter_map(|(i, o)| Some((i as u32, bounds(&o.shape)?)));
+    let instances = scene.instances.iter().enumerate().map(|(k, i)| {
+        let b = mesh_bounds
+            .get(i.mesh.0)
+            .map_or(Aabb::EMPTY, |b| i.bounds(b));
+        (INSTANCE | k as u32, b)
+    });
+    Bvh::over(objects.chain(instances).collect())
+}
+
+/// The tree over a mesh's triangles in its own space (entries: the triangles' indices), which
+/// both backends traverse with a ray moved into that space.
+pub fn mesh_tree(mesh: &crate::MeshDef) -> Bvh {
+    let boxes = mesh.triangles.iter().enumerate().map(|(j, t)| {
+        let mut b = Aabb::EMPTY;
+        t.iter().for_each(|v| b.grow_point(*v));
+        (j as u32, b)
+    });
+    Bvh::over(boxes.collect())
+}
+
 const BINS: usize = 16;
 /// The most primitives in a leaf (the GPU prepays a leaf's tests from its loop budget).
 pub const MAX_LEAF: usize = 8;
@@ -134,10 +169,22 @@ impl Bvh {
     /// Builds a tree over every finite object (spheres and triangles); an empty tree when
     /// there are none.
     pub fn build(objects: &[Object]) -> Bvh {
-        let mut items: Vec<(u32, Aabb, DVec3)> = objects
-            .iter()
-            .enumerate()
-            .filter_map(|(i, o)| bounds(&o.shape).map(|b| (i as u32, b, (b.min + b.max) * 0.5)))
+        Bvh::over(
+            objects
+                .iter()
+                .enumerate()
+                .filter_map(|(i, o)| bounds(&o.shape).map(|b| (i as u32, b)))
+                .collect(),
+        )
+    }
+
+    /// Builds a tree over `items`, each an entry of `refs` and its box (the triangles of a
+    /// mesh defined for instances; a scene's objects and instances, [`INSTANCE`] marking the
+    /// latter).
+    pub fn over(items: Vec<(u32, Aabb)>) -> Bvh {
+        let mut items: Vec<(u32, Aabb, DVec3)> = items
+            .into_iter()
+            .map(|(r, b)| (r, b, (b.min + b.max) * 0.5))
             .collect();
         if items.is_empty() {
             return Bvh::default();

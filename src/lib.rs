@@ -96,8 +96,8 @@ pub fn escape(text: &str, max: usize) -> String {
 }
 pub use crate::image::Image;
 pub use crate::scene::{
-    Camera, Light, Material, MaterialId, MaterialKind, MeshTransform, Numerics, Object, RayOffset,
-    RenderSettings, Scene, Shape, SphereFormula,
+    Camera, Instance, Light, Material, MaterialId, MaterialKind, MeshDef, MeshId, MeshTransform,
+    Numerics, Object, RayOffset, RenderSettings, Scene, Shape, SphereFormula,
 };
 
 /// Everything that can go wrong in the library. Each variant says what and where.

@@ -43,10 +43,18 @@ pub fn origin(scene: &Scene) -> DVec3 {
             Some((lo, hi)) => Some((lo.min(p), hi.max(p))),
         })
     }
+    // An instance counts as one box, around its placed mesh.
+    let mesh_bounds: Vec<crate::bvh::Aabb> = scene.meshes.iter().map(|m| m.bounds()).collect();
     let boxes: Vec<crate::bvh::Aabb> = scene
         .objects
         .iter()
         .filter_map(|o| crate::bvh::bounds(&o.shape))
+        .chain(
+            scene
+                .instances
+                .iter()
+                .filter_map(|i| mesh_bounds.get(i.mesh.0).map(|b| i.bounds(b))),
+        )
         .filter(|b| b.min.is_finite() && b.max.is_finite())
         .collect();
     // An object far larger than the others (a ground sphere of radius 1000 under spheres of

@@ -372,6 +372,38 @@ fn a_bad_rotate_scale_or_smooth_on_a_mesh() {
 }
 
 #[test]
+fn instances_of_meshes_that_are_not_defined_or_badly_defined() {
+    let c = Case::new("instances");
+    std::fs::write(c.dir.join("t.obj"), format!("{TRIANGLE}f 1 2 3\n")).unwrap();
+    let def = "[meshes.tri]\nfile = \"t.obj\"\nmaterial = \"m\"\n";
+    let instance = |mesh: &str| format!("[[objects]]\ntype = \"instance\"\nmesh = \"{mesh}\"\n");
+    c.refuses_with(
+        &format!("{MAT}{def}{}", instance("bunny")),
+        "{scene}:8:8: mesh `bunny` is not defined (defined in [meshes.NAME] tables: tri)",
+    );
+    c.refuses_with(
+        &format!("{MAT}{}", instance("bunny")),
+        "{scene}:5:8: mesh `bunny` is not defined (defined in [meshes.NAME] tables: none)",
+    );
+    c.refuses_with(
+        &format!("{MAT}{def}type = \"mesh\"\n"),
+        "{scene}:6:1: unknown field `type`, expected one of `file`, `material`, `smooth`, `scale`, `rotate`, `translate`",
+    );
+    c.refuses_with(
+        &format!("{MAT}[meshes.tri]\nfile = \"none.obj\"\nmaterial = \"m\"\n"),
+        "{scene}:4:8: mesh file {dir}/none.obj: No such file or directory (os error 2)",
+    );
+    c.refuses_with(
+        &format!("{MAT}{def}{}scale = [1, 0, 1]\n", instance("tri")),
+        "{scene}:9:9: scale must hold finite, non-zero numbers, got [1, 0, 1]",
+    );
+    c.refuses_with(
+        &format!("{MAT}{def}{}translate = [-2e15, 0, 0]\n", instance("tri")),
+        "{scene}:6:1: this instance places mesh `tri` 2e15 from the origin, past the limit of 1e15",
+    );
+}
+
+#[test]
 fn mtl_materials_that_are_missing_unknown_or_malformed() {
     let c = Case::new("mtl");
     let obj = |name: &str, mtl: &str, usemtl: &str| {

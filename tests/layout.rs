@@ -48,11 +48,17 @@ fn shared_structs_have_the_same_layout_on_both_sides() {
     // naga's layout of them must be the Rust one, member by member, in every variant.
     let mut bvh = full_key();
     bvh.bvh = Some(8);
-    for key in [full_key(), bvh, ShaderKey::all(&[1]).remove(0)] {
+    let mut instances = bvh;
+    instances.instances = true;
+    for key in [full_key(), bvh, instances, ShaderKey::all(&[1]).remove(0)] {
         let module = parse(&shader::trace_source(&key, None));
         layout::check_module(&module).unwrap_or_else(|e| panic!("{key:?}: {e}"));
     }
-    assert_eq!(layout::layouts().len(), 9, "every shared struct is checked");
+    assert_eq!(
+        layout::layouts().len(),
+        10,
+        "every shared struct is checked"
+    );
 }
 
 #[test]
@@ -272,6 +278,7 @@ fn keys_follow_the_scene() {
             planes: false,
             triangles: true,
             smooth: false,
+            instances: false,
             lights: true,
             secondary: true,
             refractive: true,
@@ -297,6 +304,17 @@ fn keys_follow_the_scene() {
     let key = ShaderKey::for_scene(&layout::pack(&fresnel).unwrap());
     assert!(key.fresnel);
     assert_eq!(key.stack_size, fresnel.render.max_depth + 1);
+    // Instances: the key says so, with a tree, and Auto never bakes them.
+    let shelf = whitted::Scene::load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/scenes/instances/shelf.toml"
+    ))
+    .unwrap();
+    let p = layout::pack(&shelf).unwrap();
+    let key = ShaderKey::for_scene(&p);
+    assert!(key.instances && key.bvh.is_some() && key.smooth, "{key:?}");
+    assert_eq!(p.instances.len(), 8);
+    assert_eq!(ShaderKey::choose(&p, whitted::gpu::ShaderChoice::Auto), key);
 }
 
 /// Vertex normals are packed only for a scene with smooth triangles (12 bytes a triangle

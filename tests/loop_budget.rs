@@ -166,6 +166,11 @@ fn a_tiny_budget_changes_nothing() {
             );
         }
         scenes.push(("smooth_glass", smooth));
+        // Instances: a query suspended inside an instance's mesh goes on there (its exit
+        // mark on the stored traversal stack says which).
+        let mut shelf = common::scene("instances/shelf.toml");
+        (shelf.render.width, shelf.render.height) = (24, 24);
+        scenes.push(("instances", shelf));
         for (name, s) in &scenes {
             let Render {
                 image: a,

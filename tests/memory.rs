@@ -173,3 +173,78 @@ fn a_failed_allocation_is_one_line() {
     );
     assert_eq!(temporaries(&d), Vec::<String>::new());
 }
+
+/// A 100k-triangle torus written as an OBJ, placed 1000 times (a 10 x 10 x 10 grid, each
+/// turned its own way, every other one a mirror): 1e8 triangles placed.
+fn thousand_tori(d: &Path) -> std::path::PathBuf {
+    let mut obj = String::new();
+    let torus = whitted::mesh::torus_with(100_000);
+    for t in &torus {
+        for v in t {
+            obj.push_str(&format!("v {} {} {}\n", v.x, v.y, v.z));
+        }
+    }
+    for k in 0..torus.len() {
+        obj.push_str(&format!("f {} {} {}\n", 3 * k + 1, 3 * k + 2, 3 * k + 3));
+    }
+    std::fs::write(d.join("torus.obj"), obj).unwrap();
+    let mut s = String::from(
+        "[render]\nwidth = 64\nheight = 64\n[camera]\nposition = [0, 0, 14]\nlook_at = [0, 0, 0]\n\
+         [materials.gold]\ncolor = [0.9, 0.6, 0.2]\nspecular = 0.4\n\
+         [materials.mirror]\ntype = \"mirror\"\n\
+         [meshes.torus]\nfile = \"torus.obj\"\nmaterial = \"gold\"\n\
+         [[lights]]\nposition = [5, 10, 20]\n",
+    );
+    for k in 0..1000 {
+        let (x, y, z) = (k % 10, k / 10 % 10, k / 100);
+        s.push_str(&format!(
+            "[[objects]]\ntype = \"instance\"\nmesh = \"torus\"\nscale = 0.3\nrotate = [{}, {}, 0]\n\
+             translate = [{}, {}, {}]\n{}",
+            (k * 37) % 360,
+            (k * 53) % 360,
+            x as f64 - 4.5,
+            y as f64 - 4.5,
+            -(z as f64),
+            if k % 2 == 1 { "material = \"mirror\"\n" } else { "" }
+        ));
+    }
+    let scene = d.join("tori.toml");
+    std::fs::write(&scene, s).unwrap();
+    scene
+}
+
+#[test]
+fn a_thousand_instances_of_a_100k_triangle_mesh_take_under_a_gigabyte() {
+    // Issue 25's target: 1e8 triangles placed, on both backends, in under 1 GB (the mesh is
+    // held once, each instance a record). Measured: CPU render 68.5 MB, compare 266.6 MB.
+    // The images: 18 of 4096 pixels over 1/255 and 6 over 0.1 (0.44%, 0.15%), past the
+    // default bounds (0.02%) - sub-pixel triangles seen in 500 mirrors, which f32 and f64 meet
+    // differently whether instanced or not: the same grid of a 880-triangle torus at 128x128,
+    // which can also be placed as 880,000 separate triangles, gives 29 and 14 pixels
+    // instanced against 25 and 14 as objects (README, "Instances"). So the bounds here are
+    // 1% and 0.5%; the ray counts within the usual 0.1%.
+    let d = dir("instances-memory");
+    let scene = thousand_tori(&d);
+    let (o, peak) = with_peak(cpu_render(&d.join("cpu.png"), 64).arg(&scene));
+    assert!(o.status.success(), "{}", stderr(&o));
+    eprintln!("cpu: peak {peak}: {}", String::from_utf8_lossy(&o.stdout));
+    assert!(peak < 1_000_000_000, "CPU peak {peak}");
+    if std::env::var("WHITTED_SKIP_GPU").as_deref() == Ok("1") {
+        eprintln!("a_thousand_instances: GPU half skipped (WHITTED_SKIP_GPU=1)");
+        return;
+    }
+    let (o, peak) = with_peak(whitted().args([
+        "compare",
+        scene.to_str().unwrap(),
+        "--max-over-1-255",
+        "0.01",
+        "--max-over-0-1",
+        "0.005",
+    ]));
+    eprintln!(
+        "compare: peak {peak}: {}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(peak < 1_000_000_000, "compare peak {peak}");
+}

@@ -15,6 +15,11 @@ pub fn export(s: &Scene, dir: &std::path::Path) -> Result<()> {
         path: dir.display().to_string(),
         source: e,
     };
+    if !s.instances.is_empty() {
+        return Err(crate::Error::Invalid(
+            "a scene with instances cannot be exported (only scenes of triangles)".into(),
+        ));
+    }
     std::fs::create_dir_all(dir).map_err(io)?;
     let mut objs = vec![String::new(); s.materials.len()];
     let mut counts = vec![0usize; s.materials.len()];

@@ -19,7 +19,11 @@ pub use crate::rules::{
     reflect, refract, shades_flat, tie_limit, wins_tie,
 };
 
-use crate::scene::{CameraBasis, MaterialKind, RayOffset, Scene, SphereFormula};
+use std::borrow::Cow;
+
+use crate::scene::{
+    CameraBasis, Material, MaterialId, MaterialKind, Placed, RayOffset, Scene, Shape, SphereFormula,
+};
 use crate::{Image, Render, RenderStats, Result, sample};
 
 /// The closest hit of a ray: where, the normal there, how far, and which object.
@@ -36,7 +40,8 @@ pub struct Intersection {
     pub shading: DVec3,
     /// Distance from the ray's origin.
     pub distance: f64,
-    /// Index of the object in [`Scene::objects`].
+    /// Index of the primitive: of the object in [`Scene::objects`], or past them, of a
+    /// triangle an instance places ([`Tracer::shape_of`]).
     pub object: usize,
     /// Whether the ray arrived on the side the outward normal points to (entering a solid).
     pub front_face: bool,
@@ -136,8 +141,14 @@ pub fn render_region(
 pub struct Tracer<'a> {
     scene: &'a Scene,
     basis: CameraBasis,
-    /// Over the finite objects when there are more than [`crate::bvh::MIN_PRIMITIVES`].
+    /// Over the finite objects when there are more than [`crate::bvh::MIN_PRIMITIVES`], and
+    /// over the instances (entries marked [`crate::bvh::INSTANCE`]) where there are any.
     bvh: Option<crate::bvh::Bvh>,
+    /// The instances, with the first primitive index of each.
+    placed: Vec<Placed>,
+    /// A tree over each mesh's triangles, in its own space (None for a mesh no instance
+    /// places).
+    blas: Vec<Option<crate::bvh::Bvh>>,
     /// Objects the flat loop tests: all of them without a BVH, the planes with one.
     flat: Vec<usize>,
     sphere: SphereFormula,
@@ -156,8 +167,14 @@ impl<'a> Tracer<'a> {
             .basis()
             .map_err(|e| crate::Error::Invalid(format!("camera: {e}")))?;
         let n = scene.render.numerics;
-        let bvh =
-            crate::bvh::wanted(&scene.objects).then(|| crate::bvh::Bvh::build(&scene.objects));
+        let placed = Placed::all(scene);
+        let bvh = crate::bvh::scene_wanted(scene).then(|| crate::bvh::top_level(scene));
+        let mut blas: Vec<Option<crate::bvh::Bvh>> = vec![None; scene.meshes.len()];
+        for p in &placed {
+            if blas[p.mesh].is_none() {
+                blas[p.mesh] = Some(crate::bvh::mesh_tree(&scene.meshes[p.mesh]));
+            }
+        }
         let flat = (0..scene.objects.len())
             .filter(|&i| {
                 bvh.is_none() || matches!(scene.objects[i].shape, crate::Shape::Plane { .. })
@@ -167,6 +184,8 @@ impl<'a> Tracer<'a> {
             scene,
             basis,
             bvh,
+            placed,
+            blas,
             flat,
             sphere: n.sphere,
             offset: n.offset,
@@ -178,6 +197,72 @@ impl<'a> Tracer<'a> {
     /// The scene this tracer traces.
     pub fn scene(&self) -> &'a Scene {
         self.scene
+    }
+
+    /// The instance that places primitive `v`, and which triangle of its mesh it is; None
+    /// for an object.
+    fn instance_of(&self, v: usize) -> Option<(&Placed, usize)> {
+        if v < self.scene.objects.len() {
+            return None;
+        }
+        let k = self
+            .placed
+            .partition_point(|p| p.base <= v)
+            .checked_sub(1)?;
+        let p = &self.placed[k];
+        Some((p, v - p.base))
+    }
+
+    /// The shape of primitive `v` ([`Intersection::object`]): an object's, or a triangle an
+    /// instance places, placed as a mesh object of its transform would place it.
+    pub fn shape_of(&self, v: usize) -> Cow<'a, Shape> {
+        match self.instance_of(v) {
+            None => Cow::Borrowed(&self.scene.objects[v].shape),
+            Some((p, j)) => Cow::Owned(p.shape(&self.scene.meshes[p.mesh], j)),
+        }
+    }
+
+    /// The material of primitive `v`.
+    pub fn material_of(&self, v: usize) -> &'a Material {
+        let id = match self.instance_of(v) {
+            None => self.scene.objects[v].material,
+            Some((p, j)) => p.material(&self.scene.meshes[p.mesh], j),
+        };
+        &self.scene.materials[id.0]
+    }
+
+    /// Calls `visit(v, shape, material)` for every primitive in a leaf of the scene's tree
+    /// the ray reaches (the triangles of an instance it reaches, through the tree of its
+    /// mesh, with the ray moved into the mesh's space for the boxes only: each triangle is
+    /// placed and tested in the scene's space); stops when `visit` returns true.
+    fn visit_tree(
+        &self,
+        ray: &Ray,
+        t_max: &dyn Fn() -> f64,
+        visit: &mut dyn FnMut(usize, &Shape, MaterialId) -> bool,
+    ) {
+        let Some(bvh) = &self.bvh else {
+            return;
+        };
+        bvh.traverse(ray.origin, ray.direction, t_max, |r| {
+            let r = r as u32;
+            if r & crate::bvh::INSTANCE == 0 {
+                let o = &self.scene.objects[r as usize];
+                return visit(r as usize, &o.shape, o.material);
+            }
+            let p = &self.placed[(r & !crate::bvh::INSTANCE) as usize];
+            let (Some(blas), def) = (&self.blas[p.mesh], &self.scene.meshes[p.mesh]) else {
+                return false;
+            };
+            let o = p.inverse * (ray.origin - p.translate);
+            let d = p.inverse * ray.direction;
+            let mut stop = false;
+            blas.traverse(o, d, t_max, |j| {
+                stop = visit(p.base + j, &p.shape(def, j), p.material(def, j));
+                stop
+            });
+            stop
+        });
     }
 
     /// Traces as if the scene's max_depth were `d` (the ray-tree probe of [`crate::raytree`]).
@@ -222,8 +307,7 @@ impl<'a> Tracer<'a> {
         let best = std::cell::Cell::new(None::<(usize, intersect::Hit)>);
         let tied = std::cell::Cell::new(None::<usize>);
         let t_max = || best.get().map_or(f64::INFINITY, |(_, h)| tie_limit(h.t));
-        let test = |i: usize| {
-            let shape = &self.scene.objects[i].shape;
+        let test = |i: usize, shape: &Shape, _: MaterialId| {
             if let Some(hit) = intersect::intersect_with(shape, ray, t_max(), self.sphere) {
                 let previous = best.get();
                 if previous.is_none_or(|(j, b)| wins_tie(hit.t, i as u32, b.t, j as u32)) {
@@ -238,11 +322,10 @@ impl<'a> Tracer<'a> {
             false
         };
         for &i in &self.flat {
-            test(i);
+            let o = &self.scene.objects[i];
+            test(i, &o.shape, o.material);
         }
-        if let Some(bvh) = &self.bvh {
-            bvh.traverse(ray.origin, ray.direction, t_max, test);
-        }
+        self.visit_tree(ray, &t_max, &mut |i, shape, m| test(i, shape, m));
         let best = best.get();
         best.map(|(object, hit)| {
             let front_face = hit.normal.dot(ray.direction) < 0.0;
@@ -251,7 +334,7 @@ impl<'a> Tracer<'a> {
             Intersection {
                 point,
                 normal,
-                shading: shading_normal(&self.scene.objects[object].shape, point, normal),
+                shading: shading_normal(&self.shape_of(object), point, normal),
                 distance: hit.t,
                 object,
                 front_face,
@@ -269,7 +352,7 @@ impl<'a> Tracer<'a> {
         let Some(j) = hit.tied else {
             return hit.normal;
         };
-        let other = intersect::normal_at(&self.scene.objects[j].shape, hit.point);
+        let other = intersect::normal_at(&self.shape_of(j), hit.point);
         let sum = hit.normal + if other.dot(d) > 0.0 { -other } else { other };
         let len = sum.length();
         if len > 1e-3 { sum / len } else { hit.normal }
@@ -300,33 +383,29 @@ impl<'a> Tracer<'a> {
     /// the ray leaves towards the side the shaded ray came from, does not block it (at a
     /// concave edge the point lies on both walls, and the other wall is met at t ~ 0).
     pub fn occluded_leaving(&self, ray: &Ray, distance: f64, leaving: Option<&Leaving>) -> bool {
-        let blocks = |i: usize| {
-            let o = &self.scene.objects[i];
-            if !self.scene.material_of(o).shadow {
+        let blocks = |shape: &Shape, material: MaterialId| {
+            if !self.scene.materials[material.0].shadow {
                 return false;
             }
-            let Some(hit) = intersect::intersect_shadow(&o.shape, ray, distance, self.sphere)
-            else {
+            let Some(hit) = intersect::intersect_shadow(shape, ray, distance, self.sphere) else {
                 return false;
             };
-            let flat = !matches!(o.shape, crate::Shape::Sphere { .. });
+            let flat = !matches!(shape, crate::Shape::Sphere { .. });
             !(flat && leaving.is_some_and(|l| l.leaves(hit.normal, hit.t, ray.direction)))
         };
-        if self.flat.iter().any(|&i| blocks(i)) {
+        let objects = &self.scene.objects;
+        if self
+            .flat
+            .iter()
+            .any(|&i| blocks(&objects[i].shape, objects[i].material))
+        {
             return true;
         }
         let mut found = false;
-        if let Some(bvh) = &self.bvh {
-            bvh.traverse(
-                ray.origin,
-                ray.direction,
-                || distance,
-                |i| {
-                    found = blocks(i);
-                    found
-                },
-            );
-        }
+        self.visit_tree(ray, &|| distance, &mut |_, shape, m| {
+            found = blocks(shape, m);
+            found
+        });
         found
     }
 
@@ -352,8 +431,7 @@ impl<'a> Tracer<'a> {
         let Some(hit) = self.closest_hit(ray) else {
             return self.scene.render.background;
         };
-        let object = &self.scene.objects[hit.object];
-        let m = self.scene.material_of(object);
+        let m = self.material_of(hit.object);
         let local = self.local(&hit, ray.direction, rays);
         // A secondary ray is spawned only from a hit at depth < max_depth; one that cannot be
         // spawned contributes black.
@@ -420,7 +498,7 @@ impl<'a> Tracer<'a> {
     /// the normal's side and not shadowed.
     pub fn local(&self, hit: &Intersection, dir: DVec3, rays: &mut u64) -> DVec3 {
         let scene = self.scene;
-        let m = scene.material_of(&scene.objects[hit.object]);
+        let m = self.material_of(hit.object);
         let n = hit.shading;
         let v = -dir;
         let mut c = m.color * m.ambient * scene.render.ambient;

@@ -35,6 +35,8 @@ pub enum Resource {
     Resume,
     /// The triangles' vertex normals (scenes with smooth triangles).
     SmoothNormals,
+    /// The instances (scenes with instanced meshes).
+    Instances,
 }
 
 /// One binding of group 0.
@@ -51,7 +53,7 @@ pub struct Binding {
 }
 
 /// Every binding of the trace shader; [`bindings`] picks those of a variant.
-pub const TRACE: [Binding; 11] = [
+pub const TRACE: [Binding; 12] = [
     Binding {
         number: 0,
         resource: Resource::Params,
@@ -104,7 +106,7 @@ pub const TRACE: [Binding; 11] = [
         number: 8,
         resource: Resource::BvhRefs,
         wgsl: "var<storage, read> bvh_refs: array<u32>;",
-        doc: "With spheres in the tree a leaf names its primitives here; triangles alone need no list.",
+        doc: "With spheres or instances in the tree a leaf names its primitives here; triangles alone need no list.",
     },
     Binding {
         number: 9,
@@ -117,6 +119,12 @@ pub const TRACE: [Binding; 11] = [
         resource: Resource::SmoothNormals,
         wgsl: "var<storage, read> smooth_normals: array<SmoothNormals>;",
         doc: "The vertex normals of each triangle, in the triangles' order.",
+    },
+    Binding {
+        number: 11,
+        resource: Resource::Instances,
+        wgsl: "var<storage, read> instances: array<Instance>;",
+        doc: "The instances, in the order of their first primitive index.",
     },
 ];
 
@@ -133,9 +141,10 @@ impl Resource {
             Resource::Planes => stored && key.planes,
             Resource::Triangles => stored && key.triangles,
             Resource::BvhNodes => stored && key.bvh.is_some(),
-            Resource::BvhRefs => stored && key.bvh.is_some() && key.spheres,
+            Resource::BvhRefs => stored && key.bvh.is_some() && (key.spheres || key.instances),
             Resource::Resume => key.resumable,
             Resource::SmoothNormals => stored && key.smooth,
+            Resource::Instances => stored && key.bvh.is_some() && key.instances,
         }
     }
 }

@@ -60,6 +60,7 @@ fn scene_data(resource: Resource, p: &Packed) -> Option<(&'static str, Cow<'_, [
         Resource::BvhNodes => ("BVH nodes", bytes_or_one(&p.wide)),
         Resource::BvhRefs => ("BVH references", bytes_or_one(&p.refs)),
         Resource::SmoothNormals => ("vertex normals", bytes_or_one(&p.smooth)),
+        Resource::Instances => ("instances", bytes_or_one(&p.instances)),
         Resource::Params | Resource::Output | Resource::Resume => return None,
     })
 }

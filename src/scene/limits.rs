@@ -13,3 +13,9 @@ pub const MAX_COORDINATE: f64 = 1e15;
 /// Largest magnitude of a colour, coefficient, intensity, tint, shininess or ior: products
 /// of the five or so of them in one shading term stay inside f32's range on the GPU.
 pub const MAX_RADIOMETRIC: f64 = 1e6;
+/// Most primitives a scene may hold, its objects and the triangles its instances place
+/// counted together (each has an index of 29 bits on the GPU, whose top bits mark the kind of
+/// a tree entry).
+pub const MAX_PRIMITIVES: u64 = (1 << 29) - 1;
+/// Most instances a scene may hold.
+pub const MAX_INSTANCES: usize = 1 << 24;

@@ -4,6 +4,7 @@
 
 mod camera;
 mod check;
+mod instance;
 mod light;
 pub mod limits;
 mod load;
@@ -15,6 +16,8 @@ use glam::DVec3;
 
 pub use camera::{Camera, CameraBasis};
 pub use check::FieldError;
+pub(crate) use instance::Placed;
+pub use instance::{Instance, MeshDef, MeshId};
 pub use light::Light;
 pub use material::{Material, MaterialId, MaterialKind};
 pub use settings::{Numerics, RayOffset, RenderSettings, SphereFormula};
@@ -79,6 +82,12 @@ pub struct Scene {
     pub objects: Vec<Object>,
     /// All point lights.
     pub lights: Vec<Light>,
+    /// Meshes defined once (the scene file's `[meshes.NAME]`), placed by `instances`; not
+    /// rendered by themselves.
+    pub meshes: Vec<MeshDef>,
+    /// Placements of `meshes` (objects of type `instance`); their triangles come after
+    /// `objects` in the order that decides ties, instance after instance.
+    pub instances: Vec<Instance>,
 }
 
 /// A mesh transform's rule broken in code, as an error of the library.
@@ -195,6 +204,58 @@ impl Scene {
         }
     }
 
+    /// Defines a mesh for instances to place ([`Scene::add_instance`]); it is not rendered by
+    /// itself. A mesh of the same name is replaced.
+    ///
+    /// ```
+    /// use whitted::glam::DVec3;
+    /// use whitted::{Instance, Material, MeshDef, MeshTransform, Scene, mesh};
+    ///
+    /// let mut scene = Scene::new();
+    /// let white = scene.add_material(Material::diffuse("white", DVec3::splat(0.75)));
+    /// let ball = scene.add_mesh_def(MeshDef::new("ball", mesh::icosphere(2), white));
+    /// for k in 0..3 {
+    ///     let at = MeshTransform::new(0.3, DVec3::new(k as f64 - 1.0, 0.0, 0.0));
+    ///     scene.add_instance(Instance::new(ball, at))?;
+    /// }
+    /// assert_eq!((scene.object_count(), scene.instances.len()), (0, 3));
+    /// scene.validate()?;
+    /// # Ok::<(), whitted::Error>(())
+    /// ```
+    pub fn add_mesh_def(&mut self, mesh: MeshDef) -> MeshId {
+        if let Some(i) = self.meshes.iter().position(|m| m.name == mesh.name) {
+            self.meshes[i] = mesh;
+            return MeshId(i);
+        }
+        self.meshes.push(mesh);
+        MeshId(self.meshes.len() - 1)
+    }
+
+    /// The id of the mesh defined as `name`, if there is one.
+    pub fn mesh_id(&self, name: &str) -> Option<MeshId> {
+        self.meshes.iter().position(|m| m.name == name).map(MeshId)
+    }
+
+    /// Places a defined mesh: what an `instance` object of the scene file adds. A transform
+    /// the scene file would refuse is an [`Error::Invalid`] and adds nothing.
+    pub fn add_instance(&mut self, instance: Instance) -> Result<()> {
+        check_transform(&instance.transform)?;
+        self.instances.push(instance);
+        Ok(())
+    }
+
+    /// How many triangles the instances place (each instance counts its mesh's).
+    pub fn instanced_triangles(&self) -> u64 {
+        self.instances
+            .iter()
+            .map(|i| {
+                self.meshes
+                    .get(i.mesh.0)
+                    .map_or(0, |m| m.triangles.len() as u64)
+            })
+            .sum()
+    }
+
     /// Adds a point light.
     pub fn add_light(&mut self, light: Light) {
         self.lights.push(light);
@@ -240,6 +301,56 @@ impl Scene {
                 )));
             }
         }
+        for m in &self.meshes {
+            m.validate()
+                .map_err(|e| invalid(format!("mesh `{}`: {e}", m.name)))?;
+            if let Some(id) = m.materials.iter().find(|id| id.0 >= self.materials.len()) {
+                return Err(invalid(format!(
+                    "mesh `{}`: material id {} does not exist",
+                    m.name, id.0
+                )));
+            }
+        }
+        let mesh_bounds: Vec<crate::bvh::Aabb> = self.meshes.iter().map(|m| m.bounds()).collect();
+        for (i, inst) in self.instances.iter().enumerate() {
+            if inst.mesh.0 >= self.meshes.len() {
+                return Err(invalid(format!(
+                    "instance {i}: mesh id {} does not exist",
+                    inst.mesh.0
+                )));
+            }
+            inst.transform
+                .validate()
+                .map_err(|e| invalid(format!("instance {i}: {e}")))?;
+            if !inst.offset.is_finite() {
+                return Err(invalid(format!("instance {i}: offset is not finite")));
+            }
+            if inst.material.is_some_and(|m| m.0 >= self.materials.len()) {
+                return Err(invalid(format!("instance {i}: material id does not exist")));
+            }
+            let b = inst.placed_box(&mesh_bounds[inst.mesh.0]);
+            let far = b.min.abs().max(b.max.abs()).max_element();
+            if far.is_nan() || far > limits::MAX_COORDINATE {
+                return Err(invalid(format!(
+                    "instance {i}: its triangles reach {far:e} from the origin, past the limit of {:e}",
+                    limits::MAX_COORDINATE
+                )));
+            }
+        }
+        if self.instances.len() > limits::MAX_INSTANCES {
+            return Err(invalid(format!(
+                "{} instances, past the limit of {}",
+                self.instances.len(),
+                limits::MAX_INSTANCES
+            )));
+        }
+        let prims = self.objects.len() as u64 + self.instanced_triangles();
+        if prims > limits::MAX_PRIMITIVES {
+            return Err(invalid(format!(
+                "{prims} primitives (objects and instanced triangles), past the limit of {}",
+                limits::MAX_PRIMITIVES
+            )));
+        }
         for (i, l) in self.lights.iter().enumerate() {
             l.validate()
                 .map_err(|e| invalid(format!("light {i}: {e}")))?;
@@ -272,7 +383,23 @@ impl Scene {
             .iter()
             .filter(|o| matches!(o.shape, Shape::SmoothTriangle { .. }))
             .count() as u64;
-        fixed + pixels * per_pixel + self.objects.len() as u64 * per_object + smooth * 256
+        // A mesh defined for instances costs what its triangles cost as objects, once (and
+        // a tree of its own); each instance a record and a node of the top-level tree, 256
+        // bytes generous.
+        let defined: u64 = self
+            .meshes
+            .iter()
+            .map(|m| {
+                let n = m.triangles.len() as u64;
+                n * per_object + if m.normals.is_some() { n * 256 } else { 0 }
+            })
+            .sum();
+        fixed
+            + pixels * per_pixel
+            + self.objects.len() as u64 * per_object
+            + smooth * 256
+            + defined
+            + self.instances.len() as u64 * 256
     }
 
     /// This scene moved by `by`, camera, objects and lights (in f64; the move of two nearby
@@ -288,6 +415,9 @@ impl Scene {
                 Shape::Triangle { vertices } => vertices.iter_mut().for_each(|v| *v += by),
                 Shape::SmoothTriangle(t) => t.vertices.iter_mut().for_each(|v| *v += by),
             }
+        }
+        for i in &mut s.instances {
+            i.offset += by;
         }
         for l in &mut s.lights {
             l.position += by;
@@ -310,7 +440,7 @@ impl Scene {
     /// Things that are legal but probably not what the author meant (no objects, no lights).
     pub fn warnings(&self) -> Vec<String> {
         let mut w = Vec::new();
-        if self.objects.is_empty() {
+        if self.objects.is_empty() && self.instances.is_empty() {
             w.push("the scene has no objects: every pixel is the background".to_string());
         }
         if self.lights.is_empty() {

@@ -315,15 +315,10 @@ impl MeshTransform {
     /// The triangles of `mesh` moved into place, as shapes (not checked: see
     /// [`MeshTransform::validate`] and [`Shape::validate`]).
     pub fn place(&self, mesh: &[[DVec3; 3]]) -> Vec<Shape> {
-        let m = self.matrix();
-        let mirrors = self.mirrors();
+        let p = Placement::new(self);
         mesh.iter()
-            .map(|t| {
-                let mut vertices = t.map(|p| self.apply_with(&m, p));
-                if mirrors {
-                    vertices.swap(1, 2);
-                }
-                Shape::Triangle { vertices }
+            .map(|t| Shape::Triangle {
+                vertices: p.vertices(t),
             })
             .collect()
     }
@@ -347,21 +342,75 @@ impl MeshTransform {
                 ),
             ));
         }
-        let (m, r) = (self.matrix(), self.rotation());
-        let mirrors = self.mirrors();
+        let p = Placement::new(self);
         Ok(mesh
             .iter()
             .zip(normals)
-            .map(|(t, n)| {
-                let mut vertices = t.map(|p| self.apply_with(&m, p));
-                let mut normals = n.map(|n| self.apply_normal_with(&r, n).unwrap_or(DVec3::ZERO));
-                if mirrors {
-                    vertices.swap(1, 2);
-                    normals.swap(1, 2);
-                }
-                Shape::smooth_triangle(vertices, normals)
-            })
+            .map(|(t, n)| Shape::smooth_triangle(p.vertices(t), p.normals(n)))
             .collect())
+    }
+}
+
+/// A [`MeshTransform`] with its matrices worked out, which places one triangle at a time the
+/// way [`MeshTransform::place`] and [`MeshTransform::place_smooth`] place a list (they call
+/// it): an instance's triangles, placed where a ray meets them, are then bit for bit those of
+/// the same mesh placed as objects. `offset` is added after the transform (a scene moved by
+/// [`crate::Scene::translated`]), as it is added to placed objects.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Placement {
+    transform: MeshTransform,
+    m: DMat3,
+    r: DMat3,
+    mirrors: bool,
+    pub(crate) offset: DVec3,
+}
+
+impl Placement {
+    pub(crate) fn new(t: &MeshTransform) -> Placement {
+        Placement {
+            transform: *t,
+            m: t.matrix(),
+            r: t.rotation(),
+            mirrors: t.mirrors(),
+            offset: DVec3::ZERO,
+        }
+    }
+
+    /// The linear part `R S` (see [`MeshTransform::matrix`]).
+    pub(crate) fn matrix(&self) -> DMat3 {
+        self.m
+    }
+
+    /// Where a point goes, `offset` included.
+    pub(crate) fn point(&self, p: DVec3) -> DVec3 {
+        let q = self.transform.apply_with(&self.m, p);
+        if self.offset == DVec3::ZERO {
+            q
+        } else {
+            q + self.offset
+        }
+    }
+
+    /// The corners of a triangle placed, corners 1 and 2 swapped where the transform mirrors.
+    pub(crate) fn vertices(&self, t: &[DVec3; 3]) -> [DVec3; 3] {
+        let mut v = t.map(|p| self.point(p));
+        if self.mirrors {
+            v.swap(1, 2);
+        }
+        v
+    }
+
+    /// A triangle's vertex normals placed (zero where that fails), swapped with the corners.
+    pub(crate) fn normals(&self, n: &[DVec3; 3]) -> [DVec3; 3] {
+        let mut n = n.map(|n| {
+            self.transform
+                .apply_normal_with(&self.r, n)
+                .unwrap_or(DVec3::ZERO)
+        });
+        if self.mirrors {
+            n.swap(1, 2);
+        }
+        n
     }
 }
 

@@ -13,7 +13,7 @@ pub mod wgsl;
 mod wide;
 
 pub use normal::{decode_normal, encode_normal};
-pub use pack::{Packed, REF_SPHERE, kind, pack};
+pub use pack::{MARK_EXIT, NO_MATERIAL, Packed, REF_INSTANCE, REF_SPHERE, kind, pack};
 pub use structs::*;
 pub use wgsl::{GpuStruct, check_module};
 pub use wide::{BvhNode, WIDE_LEAF, collapse};
@@ -26,6 +26,9 @@ pub fn wgsl() -> String {
     let constants = [
         ("WIDE_LEAF", WIDE_LEAF),
         ("REF_SPHERE", REF_SPHERE),
+        ("REF_INSTANCE", REF_INSTANCE),
+        ("MARK_EXIT", MARK_EXIT),
+        ("NO_MATERIAL", NO_MATERIAL),
         ("KIND_DIFFUSE", kind::DIFFUSE),
         ("KIND_MIRROR", kind::MIRROR),
         ("KIND_REFRACTIVE", kind::REFRACTIVE),

@@ -3,8 +3,8 @@
 use glam::DVec3;
 
 use super::{
-    BvhNode, Light, Material, Params, Plane, SmoothNormals, Sphere, Triangle, WideNode, collapse,
-    encode_normal,
+    BvhNode, Instance, Light, Material, Params, Plane, SmoothNormals, Sphere, Triangle, WideNode,
+    collapse, encode_normal,
 };
 use crate::scene::{MaterialKind, Numerics, Scene, Shape};
 use crate::{Error, Result};
@@ -12,6 +12,17 @@ use crate::{Error, Result};
 /// The top bit of a BVH reference: set for a sphere, clear for a triangle; the other bits
 /// index `spheres` or `triangles`.
 pub const REF_SPHERE: u32 = 1 << 31;
+
+/// The bit of a top-level BVH reference that names an instance (its index below it).
+pub const REF_INSTANCE: u32 = 1 << 30;
+
+/// An entry of the shader's traversal stack that marks where the traversal of an instance's
+/// mesh ends (the instance's index below it): node indices are below 2^29, leaf codes have
+/// the top bit set, so the top three bits 011 name nothing else.
+pub const MARK_EXIT: u32 = 0x6000_0000;
+
+/// An [`Instance`]'s `material` when its triangles keep their mesh's.
+pub const NO_MATERIAL: u32 = u32::MAX;
 
 /// Material kind codes shared with the shader (`KIND_*` in the shaders, composed from these values).
 pub mod kind {
@@ -54,8 +65,12 @@ pub struct Packed {
     pub bvh_depth: u32,
     /// The 4-wide tree the GPU traverses ([`collapse`] of `nodes`), and its depth.
     pub wide: Vec<WideNode>,
-    /// Depth of `wide`.
+    /// Depth of `wide`: with instances, of the top-level tree and the deepest mesh's tree
+    /// together, and one more (the entries an instance's entry and exit push).
     pub wide_depth: u32,
+    /// The instances (empty without): the top-level tree names them, their meshes' trees
+    /// follow it in `wide` and their triangles follow the objects' in `triangles`.
+    pub instances: Vec<Instance>,
 }
 
 fn f3(v: DVec3) -> [f32; 3] {
@@ -93,8 +108,8 @@ pub fn pack(scene: &Scene) -> Result<Packed> {
             ..Light::default()
         })
         .collect();
-    let use_bvh = crate::bvh::wanted(&scene.objects);
-    let code = objects(&mut p, scene, origin, use_bvh);
+    let use_bvh = crate::bvh::scene_wanted(scene);
+    let code = objects(&mut p, scene, origin, use_bvh, any_smooth(scene));
     p.params.n_spheres = p.spheres.len() as u32;
     p.params.n_planes = p.planes.len() as u32;
     p.params.n_triangles = p.triangles.len() as u32;
@@ -158,13 +173,15 @@ fn material(m: &crate::scene::Material) -> Material {
 
 /// Packs the objects into `p`'s primitive lists; returns for each object its BVH reference
 /// code (spheres and triangles; planes have none).
-fn objects(p: &mut Packed, scene: &Scene, origin: DVec3, use_bvh: bool) -> Vec<Option<u32>> {
+fn objects(
+    p: &mut Packed,
+    scene: &Scene,
+    origin: DVec3,
+    use_bvh: bool,
+    smooth: bool,
+) -> Vec<Option<u32>> {
     // What each object became: its BVH reference code (spheres and triangles).
     let mut code: Vec<Option<u32>> = Vec::with_capacity(scene.objects.len());
-    let smooth = scene
-        .objects
-        .iter()
-        .any(|o| matches!(o.shape, Shape::SmoothTriangle { .. }));
     for (object, o) in scene.objects.iter().enumerate() {
         let material = o.material.0 as u32;
         let object = object as u32;
@@ -191,18 +208,12 @@ fn objects(p: &mut Packed, scene: &Scene, origin: DVec3, use_bvh: bool) -> Vec<O
                 let Some([a, b, c]) = o.shape.triangle() else {
                     continue;
                 };
-                let n = (*b - *a).cross(*c - *a);
-                let degenerate = n.length_squared() == 0.0 || !n.is_finite();
+                let (degenerate, normal_oct) = winding_normal(&[*a, *b, *c]);
                 // A flat loop leaves degenerate triangles out; a BVH keeps them so that its
                 // references stay those of the CPU's tree (they are never hit either way).
                 if degenerate && !use_bvh {
                     continue;
                 }
-                let normal_oct = if degenerate {
-                    encode_normal(DVec3::Z)
-                } else {
-                    encode_normal(n.normalize())
-                };
                 p.triangles.push(Triangle {
                     v0: f3(*a - origin),
                     material,
@@ -230,12 +241,38 @@ fn objects(p: &mut Packed, scene: &Scene, origin: DVec3, use_bvh: bool) -> Vec<O
     code
 }
 
-/// Builds the BVH over `scene`'s spheres and triangles (the CPU reference builds the same
-/// tree from the same objects), reorders them into the order its leaves name them and
-/// collapses it into the wide tree the GPU traverses.
-fn attach_bvh(p: &mut Packed, scene: &Scene, origin: DVec3, code: &[Option<u32>]) -> Result<()> {
-    // The CPU reference builds the same tree from the same objects.
-    let bvh = crate::bvh::Bvh::build(&scene.objects);
+/// Whether the triangle is degenerate, and its unit winding normal (+Z for a degenerate one),
+/// computed in f64 and encoded.
+fn winding_normal(t: &[DVec3; 3]) -> (bool, u32) {
+    let n = (t[1] - t[0]).cross(t[2] - t[0]);
+    let degenerate = n.length_squared() == 0.0 || !n.is_finite();
+    let normal = if degenerate { DVec3::Z } else { n.normalize() };
+    (degenerate, encode_normal(normal))
+}
+
+/// Whether some triangle, an object or one an instance places, is smooth: then every
+/// triangle gets vertex normals.
+fn any_smooth(scene: &Scene) -> bool {
+    scene
+        .objects
+        .iter()
+        .any(|o| matches!(o.shape, Shape::SmoothTriangle { .. }))
+        || placed_meshes(scene)
+            .iter()
+            .any(|&m| scene.meshes[m].normals.is_some())
+}
+
+/// The meshes some instance places, in the order of their ids.
+fn placed_meshes(scene: &Scene) -> Vec<usize> {
+    let mut used = vec![false; scene.meshes.len()];
+    for i in &scene.instances {
+        used[i.mesh.0] = true;
+    }
+    (0..used.len()).filter(|&m| used[m]).collect()
+}
+
+/// The nodes of a host tree with f32 boxes rounded outwards, relative to `origin`.
+fn f32_nodes(bvh: &crate::bvh::Bvh, origin: DVec3) -> Vec<BvhNode> {
     let down = |v: f64| {
         let f = v as f32;
         if f as f64 > v { f.next_down() } else { f }
@@ -244,8 +281,7 @@ fn attach_bvh(p: &mut Packed, scene: &Scene, origin: DVec3, code: &[Option<u32>]
         let f = v as f32;
         if (f as f64) < v { f.next_up() } else { f }
     };
-    p.nodes = bvh
-        .nodes
+    bvh.nodes
         .iter()
         .map(|n| {
             let (lo, hi) = (n.bounds.min - origin, n.bounds.max - origin);
@@ -256,7 +292,17 @@ fn attach_bvh(p: &mut Packed, scene: &Scene, origin: DVec3, code: &[Option<u32>]
                 count: n.count,
             }
         })
-        .collect();
+        .collect()
+}
+
+/// Builds the BVH over `scene`'s spheres, triangles and instances (the CPU reference builds
+/// the same tree from the same objects), reorders them into the order its leaves name them and
+/// collapses it into the wide tree the GPU traverses; with instances, appends each placed
+/// mesh's triangles and tree ([`attach_meshes`]).
+fn attach_bvh(p: &mut Packed, scene: &Scene, origin: DVec3, code: &[Option<u32>]) -> Result<()> {
+    // The CPU reference builds the same tree from the same objects.
+    let bvh = crate::bvh::top_level(scene);
+    p.nodes = f32_nodes(&bvh, origin);
     // Spheres and triangles are stored in the order the leaves name them, so that a leaf's
     // primitives lie side by side in memory (at a million triangles the scene is far larger
     // than the caches of a CPU running lavapipe).
@@ -264,7 +310,8 @@ fn attach_bvh(p: &mut Packed, scene: &Scene, origin: DVec3, code: &[Option<u32>]
     p.refs = bvh
         .refs
         .iter()
-        .map(|&i| match code[i as usize] {
+        .map(|&i| match code.get(i as usize).copied().flatten() {
+            _ if i & crate::bvh::INSTANCE != 0 => REF_INSTANCE | (i & !crate::bvh::INSTANCE),
             Some(c) if c & REF_SPHERE != 0 => {
                 spheres.push(p.spheres[(c & !REF_SPHERE) as usize]);
                 REF_SPHERE | (spheres.len() as u32 - 1)
@@ -290,9 +337,117 @@ fn attach_bvh(p: &mut Packed, scene: &Scene, origin: DVec3, code: &[Option<u32>]
         )));
     }
     (p.wide, p.wide_depth) = collapse(&p.nodes);
+    if !scene.instances.is_empty() {
+        attach_meshes(p, scene, origin)?;
+    }
     p.params.n_nodes = p.wide.len() as u32;
     // The flat loops skip what the tree holds.
     p.params.n_spheres = 0;
     p.params.n_triangles = 0;
+    Ok(())
+}
+
+/// Appends the triangles of every mesh an instance places (each relative to the centre of its
+/// box, in the order of the mesh) and its tree (the CPU reference's, [`crate::bvh::mesh_tree`])
+/// after the top-level one, and packs the instances: each the map from the scene's space
+/// into its mesh's, in f64 then rounded.
+fn attach_meshes(p: &mut Packed, scene: &Scene, origin: DVec3) -> Result<()> {
+    // (Not `!p.smooth.is_empty()`: a scene whose only triangles are instanced has none yet.)
+    let smooth = any_smooth(scene);
+    // For each mesh: where its triangles begin, the centre they are stored relative to, and
+    // the node its tree starts at.
+    let mut at: Vec<Option<(u32, DVec3, u32)>> = vec![None; scene.meshes.len()];
+    let mut deepest = 0;
+    for m in placed_meshes(scene) {
+        let def = &scene.meshes[m];
+        let b = def.bounds();
+        let centre = if b.min.x <= b.max.x {
+            0.5 * b.min + 0.5 * b.max
+        } else {
+            DVec3::ZERO
+        };
+        let first = p.triangles.len() as u32;
+        for (j, t) in def.triangles.iter().enumerate() {
+            let (_, normal_oct) = winding_normal(t);
+            p.triangles.push(Triangle {
+                v0: f3(t[0] - centre),
+                material: def.materials[j].0 as u32,
+                v1: f3(t[1] - centre),
+                normal_oct,
+                v2: f3(t[2] - centre),
+                object: j as u32,
+            });
+            if smooth {
+                let [n0, n1, n2] = match &def.normals {
+                    Some(n) if !crate::rules::shades_flat(t, &n[j]) => {
+                        n[j].map(|n| encode_normal(n.normalize()))
+                    }
+                    _ => [normal_oct; 3],
+                };
+                p.smooth.push(SmoothNormals { n0, n1, n2 });
+            }
+        }
+        let tree = crate::bvh::mesh_tree(def);
+        let nodes = f32_nodes(&tree, centre);
+        let refs_base = p.refs.len() as u32;
+        p.refs.extend(tree.refs.iter().map(|&j| first + j));
+        let (wide, depth) = collapse(&nodes);
+        deepest = deepest.max(depth);
+        let root = p.wide.len() as u32;
+        for mut w in wide {
+            for c in &mut w.child {
+                *c = if *c & super::WIDE_LEAF != 0 {
+                    *c + refs_base
+                } else {
+                    *c + root
+                };
+            }
+            p.wide.push(w);
+        }
+        at[m] = Some((first, centre, root));
+    }
+    if p.refs.len() >= 1 << 28 || p.wide.len() >= 1 << 29 || p.triangles.len() >= 1 << 29 {
+        return Err(Error::Limits(format!(
+            "the scene's meshes and instances make {} tree entries, {} nodes and {} triangles; \
+             the GPU's BVH holds at most {} entries and {} nodes",
+            p.refs.len(),
+            p.wide.len(),
+            p.triangles.len(),
+            (1u32 << 28) - 1,
+            (1u32 << 29) - 1
+        )));
+    }
+    // The traversal stack holds the top-level tree's path, the rest of the leaf an instance
+    // was met in and its exit mark, and the mesh tree's path.
+    p.wide_depth += deepest + 1;
+    for (k, (i, placed)) in scene
+        .instances
+        .iter()
+        .zip(crate::scene::Placed::all(scene))
+        .enumerate()
+    {
+        let Some((first, centre, root)) = at[i.mesh.0] else {
+            return Err(Error::Invalid(format!(
+                "instance {k}: its mesh was not packed"
+            )));
+        };
+        let w = placed.inverse;
+        // mesh = W (x + origin - translate) - centre, for x relative to the origin.
+        let shift = w * (origin - placed.translate) - centre;
+        let row = |r: usize| {
+            let v = w.row(r);
+            [v.x as f32, v.y as f32, v.z as f32, shift[r] as f32]
+        };
+        debug_assert_eq!(k, p.instances.len());
+        p.instances.push(Instance {
+            w0: row(0),
+            w1: row(1),
+            w2: row(2),
+            first,
+            base: placed.base as u32,
+            material: i.material.map_or(NO_MATERIAL, |m| m.0 as u32),
+            root,
+        });
+    }
     Ok(())
 }

@@ -165,6 +165,24 @@ gpu_structs! {
         pub child: [u32; 4],
     }
 
+    /// One placement of a mesh defined for instances (src/scene/instance.rs): the affine map
+    /// from the scene's space (relative to its origin) into the mesh's (whose triangles are
+    /// stored relative to the centre of their box), as three rows `w0`..`w2` (xyz the linear
+    /// part, the inverse of the placement's; w the translation), worked out in f64; where the
+    /// mesh's triangles begin in `triangles` (`first`), the primitive index of its triangle 0
+    /// (`base`: the order that decides ties), the material of all its triangles or
+    /// NO_MATERIAL for the mesh's own, and the node its mesh's tree starts at (`root`).
+    #[allow(missing_docs)]
+    pub struct Instance {
+        pub w0: [f32; 4],
+        pub w1: [f32; 4],
+        pub w2: [f32; 4],
+        pub first: u32,
+        pub base: u32,
+        pub material: u32,
+        pub root: u32,
+    }
+
     /// A point light (position relative to the scene's origin) with radiance = color * intensity.
     #[allow(missing_docs)]
     pub struct Light {

@@ -15,6 +15,9 @@ pub struct ShaderKey {
     pub triangles: bool,
     /// Some triangle is smooth: shading normals are interpolated from vertex normals.
     pub smooth: bool,
+    /// The scene has instanced meshes: the BVH's leaves may name an instance, whose mesh's
+    /// tree the traversal enters with the ray moved into the mesh's space (never baked).
+    pub instances: bool,
     /// The scene has lights.
     pub lights: bool,
     /// Some object is a mirror or refractive and max_depth > 0: secondary rays exist.
@@ -81,6 +84,8 @@ impl ShaderKey {
             .map(|s| s.material)
             .chain(p.planes.iter().map(|s| s.material))
             .chain(p.triangles.iter().map(|s| s.material))
+            // An instance's material replaces its mesh's (NO_MATERIAL, none, is no index).
+            .chain(p.instances.iter().map(|i| i.material))
             .filter_map(|m| p.materials.get(m as usize));
         let (mut mirror, mut refractive, mut fresnel) = (false, false, false);
         for m in used {
@@ -95,6 +100,7 @@ impl ShaderKey {
             planes: !p.planes.is_empty(),
             triangles: !p.triangles.is_empty(),
             smooth: !p.smooth.is_empty(),
+            instances: !p.instances.is_empty(),
             lights: !p.lights.is_empty(),
             secondary,
             refractive: secondary && refractive,
@@ -140,6 +146,8 @@ impl ShaderKey {
                 ..ShaderKey::full(crate::scene::limits::MAX_DEPTH + 1, specialised)
             },
             ShaderChoice::Specialised => specialised,
+            // Instances are found through their trees: a baked shader has none.
+            ShaderChoice::Auto | ShaderChoice::Baked if specialised.instances => specialised,
             ShaderChoice::Auto if primitives > BAKE_LIMIT => specialised,
             ShaderChoice::Auto | ShaderChoice::Baked => ShaderKey {
                 baked: Some(crate::gpu::bake::fingerprint(p)),
@@ -149,12 +157,16 @@ impl ShaderKey {
         }
     }
 
-    pub(super) fn flags(&self) -> [(&'static str, bool); 15] {
+    pub(super) fn flags(&self) -> [(&'static str, bool); 17] {
+        let bvh = self.bvh.is_some() && self.baked.is_none();
         [
+            ("INSTANCES", bvh && self.instances),
+            // Leaves name their entries in bvh_refs (triangles alone are stored in leaf order).
+            ("REFS", bvh && (self.spheres || self.instances)),
             ("ONE_QUERY", self.one_query),
             ("RESUMABLE", self.resumable),
             ("RESTART", self.restart || self.resumable),
-            ("BVH", self.bvh.is_some() && self.baked.is_none()),
+            ("BVH", bvh),
             ("BAKED", self.baked.is_some()),
             ("NAIVE_SPHERE", self.naive_sphere),
             ("FIXED_OFFSET", self.fixed_offset.is_some()),
@@ -189,6 +201,7 @@ impl ShaderKey {
                     planes: b(1),
                     triangles: b(2),
                     smooth: false,
+                    instances: false,
                     lights: b(3),
                     secondary,
                     refractive,
@@ -248,6 +261,27 @@ impl ShaderKey {
             full.stack_size,
         ) = (true, true, true, 65);
         keys.push(full);
+        // Instances: with and without spheres, smooth, lights and secondary rays.
+        let mut inst = full;
+        inst.instances = true;
+        inst.bvh = Some(24);
+        inst.one_query = false;
+        keys.push(inst);
+        inst.spheres = false;
+        inst.smooth = true;
+        keys.push(inst);
+        inst.lights = false;
+        (
+            inst.secondary,
+            inst.refractive,
+            inst.fresnel,
+            inst.stack_size,
+        ) = (false, false, false, 1);
+        keys.push(inst);
+        inst.one_query = true;
+        inst.lights = true;
+        inst.spheres = true;
+        keys.push(inst);
         // Every key again as the resumable variant.
         let resumable: Vec<ShaderKey> = keys
             .iter()

@@ -8,10 +8,11 @@ use toml::Spanned;
 
 use glam::DVec3;
 
-use super::raw::{RawObject, Scale, v3};
+use super::raw::{RawMesh, RawObject, S, Scale, V3, v3};
 use super::source::{Source, Spans};
+use crate::bvh::Aabb;
 use crate::mesh::ObjOptions;
-use crate::scene::{Material, MaterialId, MeshTransform, Scene, Shape};
+use crate::scene::{Instance, Material, MaterialId, MeshDef, MeshTransform, Scene, Shape};
 use crate::{Error, Result};
 
 /// Adds the shapes of one object table to `scene`, each checked, every error at its key.
@@ -23,20 +24,21 @@ pub(super) fn object(
     own: usize,
     o: Spanned<RawObject>,
     base_dir: Option<&Path>,
+    mesh_bounds: &[Aabb],
 ) -> Result<()> {
     let mut sp = Spans::new(o.span());
     let mut o = o.into_inner();
     let Some(kind) = o.kind.take() else {
         return Err(src.error(
             sp.table,
-            "an object needs `type` (sphere, plane, triangle, quad or mesh)",
+            "an object needs `type` (sphere, plane, triangle, quad, mesh or instance)",
         ));
     };
     let kind_span = kind.span();
     let kind = kind.into_inner();
     let material_name = o.material.take();
-    // A mesh may take its materials from the MTL files its OBJ names.
-    if material_name.is_none() && kind != "mesh" {
+    // A mesh may take its materials from the MTL files its OBJ names, an instance its mesh's.
+    if material_name.is_none() && kind != "mesh" && kind != "instance" {
         return Err(src.error(sp.table, format!("{kind} object needs `material`")));
     }
     check_keys(src, &o, &kind, kind_span)?;
@@ -46,6 +48,9 @@ pub(super) fn object(
     };
     if kind == "mesh" {
         return mesh(src, scene, own, &mut sp, o, material, base_dir);
+    }
+    if kind == "instance" {
+        return instance(src, scene, &mut sp, o, material, mesh_bounds);
     }
     let Some(material) = material else {
         return Err(src.error(sp.table, format!("{kind} object needs `material`")));
@@ -68,7 +73,7 @@ pub(super) fn object(
 /// Refuses an unknown type, and any geometry key present that the type does not take, at its
 /// position.
 fn check_keys(src: &Source, o: &RawObject, kind: &str, kind_span: Range<usize>) -> Result<()> {
-    let present: [(&str, Option<Range<usize>>); 13] = [
+    let present: [(&str, Option<Range<usize>>); 14] = [
         ("center", o.center.as_ref().map(|v| v.span())),
         ("radius", o.radius.as_ref().map(|v| v.span())),
         ("point", o.point.as_ref().map(|v| v.span())),
@@ -82,6 +87,7 @@ fn check_keys(src: &Source, o: &RawObject, kind: &str, kind_span: Range<usize>) 
         ("rotate", o.rotate.as_ref().map(|v| v.span())),
         ("translate", o.translate.as_ref().map(|v| v.span())),
         ("smooth", o.smooth.as_ref().map(|v| v.span())),
+        ("mesh", o.mesh.as_ref().map(|v| v.span())),
     ];
     let allowed: &[&str] = match kind {
         "sphere" => &["center", "radius"],
@@ -89,11 +95,12 @@ fn check_keys(src: &Source, o: &RawObject, kind: &str, kind_span: Range<usize>) 
         "triangle" => &["vertices"],
         "quad" => &["corner", "u", "v"],
         "mesh" => &["file", "scale", "rotate", "translate", "smooth"],
+        "instance" => &["mesh", "scale", "rotate", "translate"],
         other => {
             return Err(src.error(
                 kind_span,
                 format!(
-                    "unknown object type `{other}` (expected sphere, plane, triangle, quad or mesh)"
+                    "unknown object type `{other}` (expected sphere, plane, triangle, quad, mesh or instance)"
                 ),
             ));
         }
@@ -105,7 +112,8 @@ fn check_keys(src: &Source, o: &RawObject, kind: &str, kind_span: Range<usize>) 
             return Err(src.error(
                 span.clone(),
                 format!(
-                    "`{key}` is not a key of a {kind} object (its keys: type, material, {})",
+                    "`{key}` is not a key of {} {kind} object (its keys: type, material, {})",
+                    if kind == "instance" { "an" } else { "a" },
                     allowed.join(", ")
                 ),
             ));
@@ -115,7 +123,7 @@ fn check_keys(src: &Source, o: &RawObject, kind: &str, kind_span: Range<usize>) 
 }
 
 /// The id of the material an object names, or an error listing (some of) those defined.
-fn material_id(
+pub(super) fn material_id(
     src: &Source,
     scene: &Scene,
     own: usize,
@@ -127,27 +135,28 @@ fn material_id(
     if let Some(i) = own.iter().position(|m| m.name == name) {
         return Ok(MaterialId(i));
     }
-    // At most 20 names, each shown escaped and cut short: a scene may define 100k.
-    let mut known: Vec<String> = own
-        .iter()
-        .take(20)
-        .map(|m| crate::escape(&m.name, 40))
-        .collect();
-    if own.len() > 20 {
-        known.push(format!("and {} more", own.len() - 20));
-    }
     Err(src.error(
         span,
         format!(
             "material `{}` is not defined (defined: {})",
             crate::escape(&name, 40),
-            if known.is_empty() {
-                "none".to_string()
-            } else {
-                known.join(", ")
-            }
+            some_names(own.iter().map(|m| m.name.as_str()), own.len())
         ),
     ))
+}
+
+/// At most 20 of `count` names, each shown escaped and cut short (a scene may define 100k),
+/// or `none`.
+fn some_names<'a>(names: impl Iterator<Item = &'a str>, count: usize) -> String {
+    let mut known: Vec<String> = names.take(20).map(|n| crate::escape(n, 40)).collect();
+    if count > 20 {
+        known.push(format!("and {} more", count - 20));
+    }
+    if known.is_empty() {
+        "none".to_string()
+    } else {
+        known.join(", ")
+    }
 }
 
 /// The shapes of an object of type `kind` (checked by [`check_keys`]), not yet validated.
@@ -193,12 +202,142 @@ fn mesh(
     material: Option<MaterialId>,
     base_dir: Option<&Path>,
 ) -> Result<()> {
-    let file_span = o.file.as_ref().map_or(sp.table.clone(), |f| f.span());
-    let Some(file) = sp.take("file", o.file) else {
-        return Err(src.error(sp.table.clone(), "mesh object needs `file`"));
+    let transform = transform(src, sp, o.scale, o.rotate, o.translate)?;
+    let file = MeshFile {
+        file: o.file,
+        smooth: o.smooth,
+        material,
     };
+    let loaded = file.load(src, scene, own, sp, "mesh object", base_dir)?;
+    let shapes = match &loaded.normals {
+        Some(normals) => transform
+            .place_smooth(&loaded.triangles, normals)
+            .map_err(|e| src.error(loaded.file_span.clone(), e.message))?,
+        None => transform.place(&loaded.triangles),
+    };
+    for (k, (shape, id)) in shapes.into_iter().zip(&loaded.ids).enumerate() {
+        loaded.check(src, k, &shape)?;
+        scene.add_object(shape, *id);
+    }
+    Ok(())
+}
+
+/// A `[meshes.NAME]` table: its file loaded as a mesh object's is, placed by its own
+/// transform (where it has one) and kept for instances to place ([`Scene::add_mesh_def`]).
+pub(super) fn mesh_def(
+    src: &Source,
+    scene: &mut Scene,
+    own: usize,
+    name: &str,
+    m: Spanned<RawMesh>,
+    base_dir: Option<&Path>,
+) -> Result<()> {
+    let mut sp = Spans::new(m.span());
+    let m = m.into_inner();
+    let material = match m.material {
+        Some(name) => Some(material_id(src, scene, own, name)?),
+        None => None,
+    };
+    let transform = transform(src, &mut sp, m.scale, m.rotate, m.translate)?;
+    let file = MeshFile {
+        file: m.file,
+        smooth: m.smooth,
+        material,
+    };
+    let what = format!("mesh `{}`", crate::escape(name, 40));
+    let loaded = file.load(src, scene, own, &mut sp, &what, base_dir)?;
+    // Without a transform of its own the file's corners are kept as they are, so that an
+    // instance places them exactly as a mesh object of its transform would.
+    let (triangles, normals) = if transform == MeshTransform::default() {
+        (loaded.triangles.clone(), loaded.normals.clone())
+    } else {
+        let p = crate::scene::shape::Placement::new(&transform);
+        let t = loaded.triangles.iter().map(|t| p.vertices(t)).collect();
+        let n = loaded
+            .normals
+            .as_ref()
+            .map(|n| n.iter().map(|n| p.normals(n)).collect());
+        (t, n)
+    };
+    for k in 0..triangles.len() {
+        let shape = match &normals {
+            Some(n) => Shape::smooth_triangle(triangles[k], n[k]),
+            None => Shape::Triangle {
+                vertices: triangles[k],
+            },
+        };
+        loaded.check(src, k, &shape)?;
+    }
+    let mut def = MeshDef::new(name, triangles, MaterialId(0));
+    def.normals = normals;
+    def.materials = loaded.ids;
+    scene.add_mesh_def(def);
+    Ok(())
+}
+
+/// An `instance` object: the mesh it names, placed by its transform, of `material` or of the
+/// mesh's own materials. Its placed corners must stay within the format's range.
+fn instance(
+    src: &Source,
+    scene: &mut Scene,
+    sp: &mut Spans,
+    o: RawObject,
+    material: Option<MaterialId>,
+    mesh_bounds: &[Aabb],
+) -> Result<()> {
+    let mesh_span = o.mesh.as_ref().map_or(sp.table.clone(), |m| m.span());
+    let Some(name) = sp.take("mesh", o.mesh) else {
+        return Err(src.error(sp.table.clone(), "instance object needs `mesh`"));
+    };
+    let Some(mesh) = scene.mesh_id(&name) else {
+        let names = scene.meshes.iter().map(|m| m.name.as_str());
+        return Err(src.error(
+            mesh_span,
+            format!(
+                "mesh `{}` is not defined (defined in [meshes.NAME] tables: {})",
+                crate::escape(&name, 40),
+                some_names(names, scene.meshes.len())
+            ),
+        ));
+    };
+    let transform = transform(src, sp, o.scale, o.rotate, o.translate)?;
+    if scene.instances.len() >= crate::scene::limits::MAX_INSTANCES {
+        return Err(src.error(
+            sp.table.clone(),
+            format!(
+                "more than {} instances, past the limit",
+                crate::scene::limits::MAX_INSTANCES
+            ),
+        ));
+    }
+    let mut instance = Instance::new(mesh, transform);
+    instance.material = material;
+    let b = instance.placed_box(&mesh_bounds[mesh.0]);
+    let far = b.min.abs().max(b.max.abs()).max_element();
+    if far.is_nan() || far > crate::scene::limits::MAX_COORDINATE {
+        return Err(src.error(
+            sp.table.clone(),
+            format!(
+                "this instance places mesh `{}` {far:e} from the origin, past the limit of {:e}",
+                crate::escape(&name, 40),
+                crate::scene::limits::MAX_COORDINATE
+            ),
+        ));
+    }
+    scene.instances.push(instance);
+    Ok(())
+}
+
+/// A mesh's `scale`, `rotate` and `translate`, checked.
+fn transform(
+    src: &Source,
+    sp: &mut Spans,
+    scale: S<Scale>,
+    rotate: S<V3>,
+    translate: S<V3>,
+) -> Result<MeshTransform> {
     let d = MeshTransform::default();
-    let scale = match sp.take("scale", o.scale) {
+    let scale = match sp.take("scale", scale) {
         None => d.scale,
         Some(Scale::Uniform(s)) => DVec3::splat(s),
         Some(Scale::PerAxis(s)) => {
@@ -217,67 +356,105 @@ fn mesh(
     };
     let transform = MeshTransform {
         scale,
-        rotate: sp.take("rotate", o.rotate).map_or(d.rotate, v3),
-        translate: sp.take("translate", o.translate).map_or(d.translate, v3),
+        rotate: sp.take("rotate", rotate).map_or(d.rotate, v3),
+        translate: sp.take("translate", translate).map_or(d.translate, v3),
     };
     transform
         .validate()
         .map_err(|e| src.error(sp.of(e.key), e.message))?;
-    let smooth = sp.take("smooth", o.smooth);
-    let path = base_dir.map_or_else(|| PathBuf::from(&file), |d| d.join(&file));
-    let options = ObjOptions {
-        smooth,
-        materials: material.is_none(),
-    };
-    let at_file = |e: Error| src.error(file_span.clone(), e.to_string());
-    let obj = crate::mesh::load_obj_mesh(&path, options).map_err(at_file)?;
-    let ids: Vec<MaterialId> = match material {
-        Some(id) => vec![id; obj.triangles.len()],
-        None => {
-            let none = obj.face_materials.iter().filter(|m| m.is_none()).count();
-            if none > 0 {
-                return Err(at_file(Error::Mesh {
-                    path: path.display().to_string(),
-                    message: format!(
-                        "the mesh object has no `material`, and {none} of the OBJ's {} faces name none (usemtl)",
-                        obj.triangles.len()
-                    ),
-                }));
+    Ok(transform)
+}
+
+/// The keys that name a mesh file, of a mesh object or a `[meshes.NAME]` table.
+struct MeshFile {
+    file: S<String>,
+    smooth: S<bool>,
+    material: Option<MaterialId>,
+}
+
+/// A mesh file loaded, in its own space: each face with its material.
+struct Loaded {
+    path: PathBuf,
+    file_span: Range<usize>,
+    triangles: Vec<[DVec3; 3]>,
+    normals: Option<Vec<[DVec3; 3]>>,
+    ids: Vec<MaterialId>,
+}
+
+impl MeshFile {
+    /// Loads the file (relative to the scene file's folder), each face made of `material` or,
+    /// where that is `None`, of the MTL material its OBJ names. `what` names the table.
+    fn load(
+        self,
+        src: &Source,
+        scene: &mut Scene,
+        own: usize,
+        sp: &mut Spans,
+        what: &str,
+        base_dir: Option<&Path>,
+    ) -> Result<Loaded> {
+        let file_span = self.file.as_ref().map_or(sp.table.clone(), |f| f.span());
+        let Some(file) = sp.take("file", self.file) else {
+            return Err(src.error(sp.table.clone(), format!("{what} needs `file`")));
+        };
+        let smooth = sp.take("smooth", self.smooth);
+        let path = base_dir.map_or_else(|| PathBuf::from(&file), |d| d.join(&file));
+        let options = ObjOptions {
+            smooth,
+            materials: self.material.is_none(),
+        };
+        let at_file = |e: Error| src.error(file_span.clone(), e.to_string());
+        let obj = crate::mesh::load_obj_mesh(&path, options).map_err(at_file)?;
+        let ids: Vec<MaterialId> = match self.material {
+            Some(id) => vec![id; obj.triangles.len()],
+            None => {
+                let none = obj.face_materials.iter().filter(|m| m.is_none()).count();
+                if none > 0 {
+                    return Err(at_file(Error::Mesh {
+                        path: path.display().to_string(),
+                        message: format!(
+                            "the {what} has no `material`, and {none} of the OBJ's {} faces name none (usemtl)",
+                            obj.triangles.len()
+                        ),
+                    }));
+                }
+                let mtl: Vec<MaterialId> = obj
+                    .materials
+                    .into_iter()
+                    .map(|m| add_mtl_material(scene, own, &file, m))
+                    .collect();
+                obj.face_materials
+                    .iter()
+                    .map(|m| m.and_then(|i| mtl.get(i).copied()).unwrap_or(MaterialId(0)))
+                    .collect()
             }
-            let mtl: Vec<MaterialId> = obj
-                .materials
-                .into_iter()
-                .map(|m| add_mtl_material(scene, own, &file, m))
-                .collect();
-            obj.face_materials
-                .iter()
-                .map(|m| m.and_then(|i| mtl.get(i).copied()).unwrap_or(MaterialId(0)))
-                .collect()
-        }
-    };
-    let shapes = match &obj.normals {
-        Some(normals) => transform
-            .place_smooth(&obj.triangles, normals)
-            .map_err(|e| src.error(file_span.clone(), e.message))?,
-        None => transform.place(&obj.triangles),
-    };
-    for (k, (shape, id)) in shapes.into_iter().zip(ids).enumerate() {
-        // A face's own rule broken (a vertex beyond the format's range, a vertex normal the
-        // transform turned to zero): named by the OBJ and the triangle, at the `file` key.
+        };
+        Ok(Loaded {
+            path,
+            file_span,
+            triangles: obj.triangles,
+            normals: obj.normals,
+            ids,
+        })
+    }
+}
+
+impl Loaded {
+    /// A placed face's own rule broken (a vertex beyond the format's range, a vertex normal
+    /// the transform turned to zero): named by the OBJ and the triangle, at the `file` key.
+    fn check(&self, src: &Source, k: usize, shape: &Shape) -> Result<()> {
         shape.validate().map_err(|e| {
             src.error(
-                file_span.clone(),
+                self.file_span.clone(),
                 format!(
                     "mesh file {}: triangle {}: {}",
-                    path.display(),
+                    self.path.display(),
                     k + 1,
                     e.message
                 ),
             )
-        })?;
-        scene.add_object(shape, id);
+        })
     }
-    Ok(())
 }
 
 /// Adds an MTL material of the mesh file `file` (as the scene file writes it) under the name

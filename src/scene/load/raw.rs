@@ -33,6 +33,8 @@ pub(super) struct RawScene {
     #[serde(default)]
     pub(super) materials: BTreeMap<Spanned<String>, Spanned<RawMaterial>>,
     #[serde(default)]
+    pub(super) meshes: BTreeMap<Spanned<String>, Spanned<RawMesh>>,
+    #[serde(default)]
     pub(super) objects: Vec<Spanned<RawObject>>,
     #[serde(default)]
     pub(super) lights: Vec<Spanned<RawLight>>,
@@ -94,6 +96,19 @@ pub(super) struct RawObject {
     pub(super) rotate: S<V3>,
     pub(super) translate: S<V3>,
     pub(super) smooth: S<bool>,
+    pub(super) mesh: S<String>,
+}
+
+/// A `[meshes.NAME]` table: a mesh object's keys but `type`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawMesh {
+    pub(super) file: S<String>,
+    pub(super) material: S<String>,
+    pub(super) smooth: S<bool>,
+    pub(super) scale: S<Scale>,
+    pub(super) rotate: S<V3>,
+    pub(super) translate: S<V3>,
 }
 
 /// A mesh's `scale`: one number for all three axes, or one for each.

@@ -83,7 +83,7 @@ const TABLE_KEYS: [(&str, &[&str]); 5] = [
     (
         "[[objects]]",
         &[
-            "center", "radius", "point", "normal", "vertices", "corner", "u", "v", "file",
+            "center", "radius", "point", "normal", "vertices", "corner", "u", "v", "file", "mesh",
         ],
     ),
     ("[[lights]]", &["position", "color", "intensity"]),
