@@ -266,53 +266,9 @@ fn query(any_hit: bool) -> bool {
     return closest_query();
 }
 //#else
-//#if BVH
-// The BVH of src/bvh.rs collapsed into a 4-wide tree (src/gpu/layout/wide.rs collapse), with the boxes
-// the CPU reference tests (rounded outwards to f32): children tested against the current
-// closest distance, the nearest entered first, the others stacked; leaves' references tested
-// in order. BVH_STACK (three entries per level of the wide tree) is composed in by the host.
-// (Measured against the binary tree, side by side: x0.94 of the GPU time on bench --meshes.)
-
-// 1 + 2 gamma(3) in f32: pbrt's bound on the rounding error of the slab test, rounded up.
-const BOX_WIDEN: f32 = 1.0000004;
-
-// The slabs of one axis for four boxes at once: narrows near and far, or, for a ray parallel
-// to the axis (`flat`), keeps the boxes whose slab holds the origin.
-fn slabs(lo: vec4<f32>, hi: vec4<f32>, o: f32, inv: f32, flat: bool, near: ptr<function, vec4<f32>>, far: ptr<function, vec4<f32>>, inside: ptr<function, vec4<bool>>) {
-    if flat {
-        *inside = *inside & (vec4<f32>(o) >= lo) & (vec4<f32>(o) <= hi);
-        return;
-    }
-    let a = (lo - vec4<f32>(o)) * inv;
-    let b = (hi - vec4<f32>(o)) * inv;
-    *near = max(*near, min(a, b));
-    *far = min(*far, max(a, b) * BOX_WIDEN);
-}
-
-// Entry distances of the ray into a wide node's four boxes within (0, t_max), or -1.
-fn wide_hit(w: WideNode, o: vec3<f32>, inv: vec3<f32>, flat: vec3<bool>, t_max: f32) -> vec4<f32> {
-    var near = vec4<f32>(0.0);
-    var far = vec4<f32>(t_max);
-    // An unused slot's empty box is never entered.
-    var inside = (w.lo_x <= w.hi_x) & (w.lo_y <= w.hi_y) & (w.lo_z <= w.hi_z);
-    slabs(w.lo_x, w.hi_x, o.x, inv.x, flat.x, &near, &far, &inside);
-    slabs(w.lo_y, w.hi_y, o.y, inv.y, flat.y, &near, &far, &inside);
-    slabs(w.lo_z, w.hi_z, o.z, inv.z, flat.z, &near, &far, &inside);
-    return select(vec4<f32>(-1.0), near, inside & (near <= far));
-}
-
-// One compare-exchange of the sort of a node's children by entry distance.
-fn order(ka: ptr<function, f32>, va: ptr<function, u32>, kb: ptr<function, f32>, vb: ptr<function, u32>) {
-    if *kb < *ka {
-        let k = *ka;
-        let v = *va;
-        *ka = *kb;
-        *va = *vb;
-        *kb = k;
-        *vb = v;
-    }
-}
-
+//#if TREE
+// The references of the tree both traversals use (the BVH's leaves, or the primitives
+// of the ray queries' structure): REF_SPHERE | a sphere's index, or a triangle's index.
 // Tests one reference: returns its distance (or -1).
 fn hit_ref(r: u32, o: vec3<f32>, d: vec3<f32>, sh: Shear, t_max: f32, edge: f32) -> f32 {
 //#if SPHERES
@@ -368,6 +324,124 @@ fn ref_material(r: u32) -> u32 {
 //#else
     return 0u;
 //#endif
+}
+
+//#endif
+//#if INSTANCES
+// The instance whose mesh the traversal is in, or NO_INSTANCE in the top-level tree.
+const NO_INSTANCE: u32 = 0xffffffffu;
+var<private> q_inst: u32;
+
+// A point of the scene (relative to its origin) in the mesh space of `inst`.
+fn to_mesh(inst: Instance, p: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(inst.w0.xyz, p) + inst.w0.w, dot(inst.w1.xyz, p) + inst.w1.w, dot(inst.w2.xyz, p) + inst.w2.w);
+}
+
+// A direction of the scene in the mesh space of `inst`.
+fn dir_to_mesh(inst: Instance, d: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(inst.w0.xyz, d), dot(inst.w1.xyz, d), dot(inst.w2.xyz, d));
+}
+
+// A normal of the mesh's space in the scene's, unit: the inverse transpose of the placement
+// (W^T n), as the CPU places a mesh's normals (which keeps a mirrored mesh's outside out).
+fn normal_from_mesh(inst: Instance, n: vec3<f32>) -> vec3<f32> {
+    return normalize(n.x * inst.w0.xyz + n.y * inst.w1.xyz + n.z * inst.w2.xyz);
+}
+
+// The material of a triangle of the mesh `inst` places: the instance's, or the triangle's own.
+fn instance_material(inst: Instance, tri: Triangle) -> u32 {
+    return select(inst.material, tri.material, inst.material == NO_MATERIAL);
+}
+
+// The instance that places primitive v: the last whose base is at most v (instances are in
+// the order of their bases, each mesh has a triangle), by bisection in straight-line code
+// (no loop, so nothing for the loop budget to pay): steps of 2^23 down to 1 reach every index
+// below 2^24, the most instances a scene may have.
+fn instance_of(v: u32) -> u32 {
+    let n = arrayLength(&instances);
+    var lo = 0u;
+    lo = bisect(lo, 8388608u, n, v);
+    lo = bisect(lo, 4194304u, n, v);
+    lo = bisect(lo, 2097152u, n, v);
+    lo = bisect(lo, 1048576u, n, v);
+    lo = bisect(lo, 524288u, n, v);
+    lo = bisect(lo, 262144u, n, v);
+    lo = bisect(lo, 131072u, n, v);
+    lo = bisect(lo, 65536u, n, v);
+    lo = bisect(lo, 32768u, n, v);
+    lo = bisect(lo, 16384u, n, v);
+    lo = bisect(lo, 8192u, n, v);
+    lo = bisect(lo, 4096u, n, v);
+    lo = bisect(lo, 2048u, n, v);
+    lo = bisect(lo, 1024u, n, v);
+    lo = bisect(lo, 512u, n, v);
+    lo = bisect(lo, 256u, n, v);
+    lo = bisect(lo, 128u, n, v);
+    lo = bisect(lo, 64u, n, v);
+    lo = bisect(lo, 32u, n, v);
+    lo = bisect(lo, 16u, n, v);
+    lo = bisect(lo, 8u, n, v);
+    lo = bisect(lo, 4u, n, v);
+    lo = bisect(lo, 2u, n, v);
+    lo = bisect(lo, 1u, n, v);
+    return lo;
+}
+
+// One step of instance_of: lo + step where that instance is still at or before v.
+fn bisect(lo: u32, step: u32, n: u32, v: u32) -> u32 {
+    let mid = lo + step;
+    if mid < n && instances[min(mid, n - 1u)].base <= v {
+        return mid;
+    }
+    return lo;
+}
+//#endif
+
+//#if BVH
+// The BVH of src/bvh.rs collapsed into a 4-wide tree (src/gpu/layout/wide.rs collapse), with the boxes
+// the CPU reference tests (rounded outwards to f32): children tested against the current
+// closest distance, the nearest entered first, the others stacked; leaves' references tested
+// in order. BVH_STACK (three entries per level of the wide tree) is composed in by the host.
+// (Measured against the binary tree, side by side: x0.94 of the GPU time on bench --meshes.)
+
+// 1 + 2 gamma(3) in f32: pbrt's bound on the rounding error of the slab test, rounded up.
+const BOX_WIDEN: f32 = 1.0000004;
+
+// The slabs of one axis for four boxes at once: narrows near and far, or, for a ray parallel
+// to the axis (`flat`), keeps the boxes whose slab holds the origin.
+fn slabs(lo: vec4<f32>, hi: vec4<f32>, o: f32, inv: f32, flat: bool, near: ptr<function, vec4<f32>>, far: ptr<function, vec4<f32>>, inside: ptr<function, vec4<bool>>) {
+    if flat {
+        *inside = *inside & (vec4<f32>(o) >= lo) & (vec4<f32>(o) <= hi);
+        return;
+    }
+    let a = (lo - vec4<f32>(o)) * inv;
+    let b = (hi - vec4<f32>(o)) * inv;
+    *near = max(*near, min(a, b));
+    *far = min(*far, max(a, b) * BOX_WIDEN);
+}
+
+// Entry distances of the ray into a wide node's four boxes within (0, t_max), or -1.
+fn wide_hit(w: WideNode, o: vec3<f32>, inv: vec3<f32>, flat: vec3<bool>, t_max: f32) -> vec4<f32> {
+    var near = vec4<f32>(0.0);
+    var far = vec4<f32>(t_max);
+    // An unused slot's empty box is never entered.
+    var inside = (w.lo_x <= w.hi_x) & (w.lo_y <= w.hi_y) & (w.lo_z <= w.hi_z);
+    slabs(w.lo_x, w.hi_x, o.x, inv.x, flat.x, &near, &far, &inside);
+    slabs(w.lo_y, w.hi_y, o.y, inv.y, flat.y, &near, &far, &inside);
+    slabs(w.lo_z, w.hi_z, o.z, inv.z, flat.z, &near, &far, &inside);
+    return select(vec4<f32>(-1.0), near, inside & (near <= far));
+}
+
+// One compare-exchange of the sort of a node's children by entry distance.
+fn order(ka: ptr<function, f32>, va: ptr<function, u32>, kb: ptr<function, f32>, vb: ptr<function, u32>) {
+    if *kb < *ka {
+        let k = *ka;
+        let v = *va;
+        *ka = *kb;
+        *va = *vb;
+        *kb = k;
+        *vb = v;
+    }
 }
 
 // Advances the query through the wide tree from q_node (a node, or a leaf's code); true when
@@ -548,76 +622,6 @@ fn bvh_query(any_hit: bool) -> bool {
     return true;
 }
 
-//#if INSTANCES
-// The instance whose mesh the traversal is in, or NO_INSTANCE in the top-level tree.
-const NO_INSTANCE: u32 = 0xffffffffu;
-var<private> q_inst: u32;
-
-// A point of the scene (relative to its origin) in the mesh space of `inst`.
-fn to_mesh(inst: Instance, p: vec3<f32>) -> vec3<f32> {
-    return vec3<f32>(dot(inst.w0.xyz, p) + inst.w0.w, dot(inst.w1.xyz, p) + inst.w1.w, dot(inst.w2.xyz, p) + inst.w2.w);
-}
-
-// A direction of the scene in the mesh space of `inst`.
-fn dir_to_mesh(inst: Instance, d: vec3<f32>) -> vec3<f32> {
-    return vec3<f32>(dot(inst.w0.xyz, d), dot(inst.w1.xyz, d), dot(inst.w2.xyz, d));
-}
-
-// A normal of the mesh's space in the scene's, unit: the inverse transpose of the placement
-// (W^T n), as the CPU places a mesh's normals (which keeps a mirrored mesh's outside out).
-fn normal_from_mesh(inst: Instance, n: vec3<f32>) -> vec3<f32> {
-    return normalize(n.x * inst.w0.xyz + n.y * inst.w1.xyz + n.z * inst.w2.xyz);
-}
-
-// The material of a triangle of the mesh `inst` places: the instance's, or the triangle's own.
-fn instance_material(inst: Instance, tri: Triangle) -> u32 {
-    return select(inst.material, tri.material, inst.material == NO_MATERIAL);
-}
-
-// The instance that places primitive v: the last whose base is at most v (instances are in
-// the order of their bases, each mesh has a triangle), by bisection in straight-line code
-// (no loop, so nothing for the loop budget to pay): steps of 2^23 down to 1 reach every index
-// below 2^24, the most instances a scene may have.
-fn instance_of(v: u32) -> u32 {
-    let n = arrayLength(&instances);
-    var lo = 0u;
-    lo = bisect(lo, 8388608u, n, v);
-    lo = bisect(lo, 4194304u, n, v);
-    lo = bisect(lo, 2097152u, n, v);
-    lo = bisect(lo, 1048576u, n, v);
-    lo = bisect(lo, 524288u, n, v);
-    lo = bisect(lo, 262144u, n, v);
-    lo = bisect(lo, 131072u, n, v);
-    lo = bisect(lo, 65536u, n, v);
-    lo = bisect(lo, 32768u, n, v);
-    lo = bisect(lo, 16384u, n, v);
-    lo = bisect(lo, 8192u, n, v);
-    lo = bisect(lo, 4096u, n, v);
-    lo = bisect(lo, 2048u, n, v);
-    lo = bisect(lo, 1024u, n, v);
-    lo = bisect(lo, 512u, n, v);
-    lo = bisect(lo, 256u, n, v);
-    lo = bisect(lo, 128u, n, v);
-    lo = bisect(lo, 64u, n, v);
-    lo = bisect(lo, 32u, n, v);
-    lo = bisect(lo, 16u, n, v);
-    lo = bisect(lo, 8u, n, v);
-    lo = bisect(lo, 4u, n, v);
-    lo = bisect(lo, 2u, n, v);
-    lo = bisect(lo, 1u, n, v);
-    return lo;
-}
-
-// One step of instance_of: lo + step where that instance is still at or before v.
-fn bisect(lo: u32, step: u32, n: u32, v: u32) -> u32 {
-    let mid = lo + step;
-    if mid < n && instances[min(mid, n - 1u)].base <= v {
-        return mid;
-    }
-    return lo;
-}
-//#endif
-
 fn push_node(e: u32) {
     if bsp < BVH_STACK {
         bstack[bsp] = e;
@@ -626,6 +630,99 @@ fn push_node(e: u32) {
         // The stack holds three entries per level of the tree: unreachable, reported if not.
         lost += 1u;
     }
+}
+//#endif
+
+//#if RAY_QUERY
+// The hardware traversal: the adapter's acceleration structures (src/gpu/accel.rs) find the
+// candidates, the project's own tests decide. Every sphere and triangle enters its structure
+// as a box (procedural geometry), padded outwards, so that the hardware only culls: each
+// candidate is tested here with the same stable sphere test and watertight triangle test, the
+// same edge tolerance and tie rule and the same shadow rule as the software traversal, and a
+// hit is committed at its tie limit, so that the structure still reports every primitive
+// that could tie with it. Instances: the structure of their mesh, placed by the top level;
+// the candidate is tested with the ray moved by the instance's own record, as the software
+// traversal moves it. A query is answered in one call: it cannot be suspended (the structure's
+// traversal state is the driver's), so its candidates are charged as they come and the step
+// loop suspends after it; only adapters without a loop cap take this path.
+fn rq_query(any_hit: bool) -> bool {
+    // How far a hit may lie: the shadow query's end, or within a tie of the closest so far.
+    var limit = q_best.t;
+    var edge = 0.0;
+    if !any_hit {
+        limit = tie_limit(q_best.t);
+        edge = TIE;
+    }
+    let sh = make_shear(q_d);
+    var rq: ray_query;
+    rayQueryInitialize(&rq, scene_tlas, RayDesc(RAY_FLAG_NONE, 0xffu, 0.0, limit, q_o, q_d));
+    // The distance the structure was last told of (it skips boxes beyond it).
+    var committed = limit;
+    loop {
+        _ = charge(1u);
+        let more = rayQueryProceed(&rq);
+        if !more {
+            break;
+        }
+        let c = rayQueryGetCandidateIntersection(&rq);
+        prims += 1u;
+//#if INSTANCES
+        if c.instance_index < arrayLength(&instances) {
+            let inst = instances[c.instance_index];
+            let tri = triangles[inst.first + c.primitive_index];
+            let rd = dir_to_mesh(inst, q_d);
+            let t = hit_triangle(tri.v0, tri.v1, tri.v2, to_mesh(inst, q_o), make_shear(rd), limit, edge);
+            if t > 0.0 {
+                if any_hit {
+                    let n = normal_from_mesh(inst, decode_normal(tri.normal_oct));
+                    if materials[instance_material(inst, tri)].shadow != 0u && !leaves(n, t) {
+                        q_best.prim = PRIM_BLOCKED;
+                        break;
+                    }
+                } else {
+                    let v = inst.base + tri.object;
+                    consider(t, PRIM_INSTANCE, v, v);
+                    limit = tie_limit(q_best.t);
+                }
+            }
+        } else {
+//#endif
+        // The scene's own primitives: spheres first, then triangles.
+        var r = c.primitive_index;
+//#if SPHERES
+        let n_spheres = arrayLength(&spheres);
+        r = select(r - n_spheres, REF_SPHERE | r, r < n_spheres);
+//#endif
+        let t = hit_ref(r, q_o, q_d, sh, limit, edge);
+        if t > 0.0 {
+            if any_hit {
+                if materials[ref_material(r)].shadow != 0u && !ref_leaves(r, t) {
+                    q_best.prim = PRIM_BLOCKED;
+                    break;
+                }
+            } else {
+                var prim = PRIM_TRIANGLE;
+                var index = r;
+                if (r & REF_SPHERE) != 0u {
+                    prim = PRIM_SPHERE;
+                    index = r & ~REF_SPHERE;
+                }
+                consider(t, prim, index, ref_object(r));
+                limit = tie_limit(q_best.t);
+            }
+        }
+//#if INSTANCES
+        }
+//#endif
+        if limit < committed {
+            // (The store first: naga 30 emits the distance's load only at the next statement
+            // that flushes its emitter, which rayQueryGenerateIntersection is not.)
+            let at = limit;
+            committed = at;
+            rayQueryGenerateIntersection(&rq, at);
+        }
+    }
+    return true;
 }
 //#endif
 
@@ -706,7 +803,11 @@ fn query(any_hit: bool) -> bool {
 //#if BVH
     return bvh_query(any_hit);
 //#else
+//#if RAY_QUERY
+    return rq_query(any_hit);
+//#else
     return true;
+//#endif
 //#endif
 }
 

@@ -72,7 +72,7 @@ pub mod scene;
 
 #[cfg(feature = "gpu")]
 pub use crate::gpu::GpuRenderer;
-pub use crate::render::{Backend, Region, Render, RenderStats};
+pub use crate::render::{Backend, Region, Render, RenderStats, Traversal};
 
 /// `text` as it may be shown in a one-line message: control characters (ANSI escapes, line
 /// breaks) and the Unicode bidirectional controls written as `\u{..}` escapes, and text past
@@ -96,8 +96,8 @@ pub fn escape(text: &str, max: usize) -> String {
 }
 pub use crate::image::Image;
 pub use crate::scene::{
-    Camera, Instance, Light, Material, MaterialId, MaterialKind, MeshDef, MeshId, MeshTransform,
-    Numerics, Object, RayOffset, RenderSettings, Scene, Shape, SphereFormula,
+    Accel, Camera, Instance, Light, Material, MaterialId, MaterialKind, MeshDef, MeshId,
+    MeshTransform, Numerics, Object, RayOffset, RenderSettings, Scene, Shape, SphereFormula,
 };
 
 /// Everything that can go wrong in the library. Each variant says what and where.

@@ -192,6 +192,29 @@ pub struct RenderStats {
     /// Primitives the GPU tested for an intersection, in BVH leaves, flat loops and baked code
     /// (0 on the CPU).
     pub prims: u64,
+    /// How the closest hits and shadows were found: the software BVH (the CPU reference's
+    /// and the GPU's own traversal) or the GPU's ray queries ([`crate::Accel`]).
+    pub traversal: Traversal,
+}
+
+/// The traversal a render used ([`RenderStats::traversal`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Traversal {
+    /// The project's own BVH (and flat loops), traversed by the renderer's own code.
+    #[default]
+    Software,
+    /// The GPU adapter's acceleration structures, through ray queries.
+    Hardware,
+}
+
+impl Traversal {
+    /// Its name in the summary line and the bench tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Traversal::Software => "software",
+            Traversal::Hardware => "hardware",
+        }
+    }
 }
 
 impl RenderStats {

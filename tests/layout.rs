@@ -13,7 +13,13 @@ fn parse(src: &str) -> naga::Module {
 }
 
 fn validate(module: &naga::Module, src: &str) {
-    Validator::new(ValidationFlags::all(), Capabilities::empty())
+    // Ray queries only for the variants of the hardware traversal, which enable them.
+    let caps = if src.starts_with("enable wgpu_ray_query;") {
+        Capabilities::RAY_QUERY
+    } else {
+        Capabilities::empty()
+    };
+    Validator::new(ValidationFlags::all(), caps)
         .validate(module)
         .unwrap_or_else(|e| panic!("{}", e.emit_to_string(src)));
 }
@@ -246,6 +252,13 @@ fn every_shader_variant_parses_and_validates() {
         let src = shader::trace_source(&key, None);
         let module = parse(&src);
         validate(&module, &src);
+        // The hardware traversal's variants alone bind a structure, and no BVH of their own.
+        assert_eq!(
+            src.contains("acceleration_structure;"),
+            key.ray_query,
+            "{key:?}"
+        );
+        assert!(!(key.ray_query && src.contains("bvh_wide")), "{key:?}");
         // Code for a missing primitive kind is left out, bindings and all.
         assert_eq!(
             src.contains("var<storage, read> spheres"),
@@ -291,6 +304,7 @@ fn keys_follow_the_scene() {
             resumable: false,
             restart: false,
             one_query: false,
+            ray_query: false,
         }
     );
     cornell.render.max_depth = 0;

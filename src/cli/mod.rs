@@ -12,7 +12,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use whitted::gpu::ShaderChoice;
 use whitted::scene::{Work, limits};
-use whitted::{Numerics, RayOffset, Scene, SphereFormula};
+use whitted::{Accel, Numerics, RayOffset, Scene, SphereFormula};
 
 mod bench;
 mod compare;
@@ -81,6 +81,21 @@ struct Overrides {
     /// hit point's magnitude) or a fixed distance such as 1e-4.
     #[arg(long, default_value = "scaled", value_parser = parse_offset)]
     ray_offset: RayOffset,
+    /// The GPU's traversal: `auto` (ray queries on an adapter with ray-tracing support that
+    /// is not a CPU, else software), `software` (the shader's own BVH) or `hardware` (ray
+    /// queries; an error where the adapter has none). Overrides the scene's `[render] accel`.
+    #[arg(long, value_enum)]
+    accel: Option<AccelArg>,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum AccelArg {
+    /// Hardware where it pays (never on a CPU adapter such as lavapipe), else software.
+    Auto,
+    /// The shader's own BVH traversal.
+    Software,
+    /// The adapter's ray queries and acceleration structures.
+    Hardware,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -200,6 +215,12 @@ fn load(spec: &str, overrides: &Overrides, work: Work) -> Result<Scene> {
     r.samples = overrides.samples.unwrap_or(r.samples);
     r.max_depth = overrides.max_depth.unwrap_or(r.max_depth);
     r.min_weight = overrides.min_weight.unwrap_or(r.min_weight);
+    r.accel = match overrides.accel {
+        None => r.accel,
+        Some(AccelArg::Auto) => Accel::Auto,
+        Some(AccelArg::Software) => Accel::Software,
+        Some(AccelArg::Hardware) => Accel::Hardware,
+    };
     r.numerics = Numerics {
         sphere: match overrides.sphere_formula {
             SphereArg::Stable => SphereFormula::Stable,
@@ -247,6 +268,7 @@ fn time_parts(stats: &whitted::RenderStats, gpu: bool) -> String {
             stats.setup.as_secs_f64(),
             stats.driver_compile.as_secs_f64()
         ));
+        parts.push(format!("{} traversal", stats.traversal.name()));
     }
     if stats.build.as_secs_f64() >= 0.0005 {
         parts.push(format!("scene build {:.3} s", stats.build.as_secs_f64()));

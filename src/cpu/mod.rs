@@ -133,6 +133,7 @@ pub fn render_region(
         loops: 0,
         nodes: 0,
         prims: 0,
+        traversal: crate::Traversal::Software,
     };
     Ok(Render { image, stats })
 }

@@ -37,6 +37,8 @@ pub enum Resource {
     SmoothNormals,
     /// The instances (scenes with instanced meshes).
     Instances,
+    /// The top-level acceleration structure (the hardware traversal).
+    Tlas,
 }
 
 /// One binding of group 0.
@@ -53,7 +55,7 @@ pub struct Binding {
 }
 
 /// Every binding of the trace shader; [`bindings`] picks those of a variant.
-pub const TRACE: [Binding; 12] = [
+pub const TRACE: [Binding; 13] = [
     Binding {
         number: 0,
         resource: Resource::Params,
@@ -126,6 +128,12 @@ pub const TRACE: [Binding; 12] = [
         wgsl: "var<storage, read> instances: array<Instance>;",
         doc: "The instances, in the order of their first primitive index.",
     },
+    Binding {
+        number: 12,
+        resource: Resource::Tlas,
+        wgsl: "var scene_tlas: acceleration_structure;",
+        doc: "The hardware traversal's top level: each instance's mesh, and the scene's own spheres and triangles last.",
+    },
 ];
 
 impl Resource {
@@ -140,11 +148,14 @@ impl Resource {
             Resource::Spheres => stored && key.spheres,
             Resource::Planes => stored && key.planes,
             Resource::Triangles => stored && key.triangles,
-            Resource::BvhNodes => stored && key.bvh.is_some(),
-            Resource::BvhRefs => stored && key.bvh.is_some() && (key.spheres || key.instances),
+            Resource::BvhNodes => stored && key.bvh.is_some() && !key.ray_query,
+            Resource::BvhRefs => {
+                stored && key.bvh.is_some() && !key.ray_query && (key.spheres || key.instances)
+            }
             Resource::Resume => key.resumable,
             Resource::SmoothNormals => stored && key.smooth,
-            Resource::Instances => stored && key.bvh.is_some() && key.instances,
+            Resource::Instances => key.tree() && key.instances,
+            Resource::Tlas => stored && key.ray_query,
         }
     }
 }

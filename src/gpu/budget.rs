@@ -40,7 +40,14 @@ pub fn query_loops(key: &ShaderKey) -> u32 {
     key.spheres as u32
         + key.planes as u32
         + key.triangles as u32
-        + if key.bvh.is_some() { 2 } else { 0 }
+        + if key.ray_query {
+            // The candidate loop.
+            1
+        } else if key.bvh.is_some() {
+            2
+        } else {
+            0
+        }
 }
 
 /// The weights the shader pays: (STEP_WEIGHT, LIGHT_WEIGHT), for an iteration of the step loop

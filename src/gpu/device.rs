@@ -196,7 +196,7 @@ impl GpuRenderer {
     }
 
     /// Waits for submission `index`, made for `what` (in the error's words).
-    fn wait(&self, index: wgpu::SubmissionIndex, what: &str) -> Result<()> {
+    pub(super) fn wait(&self, index: wgpu::SubmissionIndex, what: &str) -> Result<()> {
         self.device
             .poll(wgpu::PollType::Wait {
                 submission_index: Some(index),

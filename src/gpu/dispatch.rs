@@ -37,7 +37,11 @@ struct Slot {
 }
 
 /// The scene's storage buffers, by what they hold.
-type SceneBuffers = Vec<(Resource, wgpu::Buffer)>;
+/// The scene's buffers, and its top-level acceleration structure on the hardware traversal.
+struct SceneBuffers<'a> {
+    buffers: Vec<(Resource, wgpu::Buffer)>,
+    tlas: Option<&'a wgpu::Tlas>,
+}
 
 /// The bytes of `v`, or of one zeroed element when it is empty (a binding may not be empty;
 /// the counts in `params` keep it unread).
@@ -61,7 +65,7 @@ fn scene_data(resource: Resource, p: &Packed) -> Option<(&'static str, Cow<'_, [
         Resource::BvhRefs => ("BVH references", bytes_or_one(&p.refs)),
         Resource::SmoothNormals => ("vertex normals", bytes_or_one(&p.smooth)),
         Resource::Instances => ("instances", bytes_or_one(&p.instances)),
-        Resource::Params | Resource::Output | Resource::Resume => return None,
+        Resource::Params | Resource::Output | Resource::Resume | Resource::Tlas => return None,
     })
 }
 
@@ -75,14 +79,19 @@ struct Resumable {
 
 impl GpuRenderer {
     /// The storage buffers of the scene bindings that `key` declares.
-    fn scene_buffers(&self, p: &Packed, key: &ShaderKey) -> Result<SceneBuffers> {
+    fn scene_buffers<'a>(
+        &self,
+        p: &Packed,
+        key: &ShaderKey,
+        tlas: Option<&'a wgpu::Tlas>,
+    ) -> Result<SceneBuffers<'a>> {
         let mut buffers = Vec::new();
         for b in bindings::bindings(key) {
             if let Some((label, bytes)) = scene_data(b.resource, p) {
                 buffers.push((b.resource, self.storage_bytes(label, &bytes)?));
             }
         }
-        Ok(buffers)
+        Ok(SceneBuffers { buffers, tlas })
     }
 
     /// The bind group of `pipeline` (made for `key`) for a dispatch in `slot`, every entry
@@ -97,11 +106,28 @@ impl GpuRenderer {
     ) -> Result<wgpu::BindGroup> {
         let mut entries = Vec::new();
         for b in bindings::bindings(key) {
+            if b.resource == Resource::Tlas {
+                let tlas = scene.tlas.ok_or_else(|| {
+                    Error::Gpu(format!(
+                        "no acceleration structure for binding {}",
+                        b.number
+                    ))
+                })?;
+                entries.push(wgpu::BindGroupEntry {
+                    binding: b.number,
+                    resource: tlas.as_binding(),
+                });
+                continue;
+            }
             let buffer = match b.resource {
                 Resource::Params => Some(params),
                 Resource::Output => Some(&output.buffer),
                 Resource::Resume => records,
-                r => scene.iter().find(|(s, _)| *s == r).map(|(_, buf)| buf),
+                r => scene
+                    .buffers
+                    .iter()
+                    .find(|(s, _)| *s == r)
+                    .map(|(_, buf)| buf),
             };
             let buffer = buffer.ok_or_else(|| {
                 Error::Gpu(format!(
@@ -233,13 +259,14 @@ impl GpuRenderer {
         p: &Packed,
         key: &ShaderKey,
         region: crate::Region,
+        tlas: Option<&wgpu::Tlas>,
         progress: &(dyn Fn(u64, u64) + Sync),
     ) -> Result<Run> {
         let plan = self.plan_packed(p, key);
         let checked = self.fault != Some(Fault::UnboundedLoops { checked: false });
         let tile_bytes =
             plan.tile_w as u64 * plan.tile_h as u64 * std::mem::size_of::<PixelOut>() as u64;
-        let scene = self.scene_buffers(p, key)?;
+        let scene = self.scene_buffers(p, key, tlas)?;
         let mut slots = self.slots(pipeline, key, &scene, tile_bytes)?;
         self.check("creating the scene's buffers")?;
         let driver = self.warm_up(

@@ -6,6 +6,8 @@
 
 // The host's parts are public for the tests (layout, composition, planning), not part of the
 // library's API: they are hidden from its documentation.
+#[doc(hidden)]
+pub mod accel;
 mod accumulate;
 #[doc(hidden)]
 pub mod bake;
@@ -109,6 +111,9 @@ pub struct GpuRenderer {
     budget_override: Option<u32>,
     /// The fault [`GpuRenderer::with_fault`] asks to inject.
     fault: Option<Fault>,
+    /// The device was opened with ray queries (the adapter has them): the hardware traversal
+    /// is available.
+    ray_queries: bool,
 }
 
 impl GpuRenderer {
@@ -126,11 +131,32 @@ impl GpuRenderer {
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = pollster::block_on(device::pick_adapter(&instance))?;
         let info = adapter.get_info();
+        // Ray queries where the adapter has them (wgpu marks them experimental): the hardware
+        // traversal's, asked for only by scenes that choose it.
+        let ray_queries = adapter
+            .features()
+            .contains(wgpu::Features::EXPERIMENTAL_RAY_QUERY);
+        let (required_features, experimental_features) = if ray_queries {
+            // SAFETY: wgpu asks the caller to accept that its experimental ray-query API may
+            // have bugs. The project uses it only through src/gpu/accel.rs (structures built
+            // from validated, finite boxes) and rq_query in intersect.wgsl, and every hardware
+            // render is checked like any other (ray counts, lost rays, parity tests).
+            #[allow(unsafe_code)]
+            let token = unsafe { wgpu::ExperimentalFeatures::enabled() };
+            (wgpu::Features::EXPERIMENTAL_RAY_QUERY, token)
+        } else {
+            (
+                wgpu::Features::empty(),
+                wgpu::ExperimentalFeatures::disabled(),
+            )
+        };
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("whitted"),
-            required_features: wgpu::Features::empty(),
-            // Everything the adapter offers: large scenes need its full storage-buffer size.
+            required_features,
+            // Everything the adapter offers: large scenes need its full storage-buffer size,
+            // and the hardware traversal its acceleration-structure limits (0 by default).
             required_limits: adjust(adapter.limits()),
+            experimental_features,
             ..Default::default()
         }))
         .map_err(|e| Error::Gpu(format!("could not open the device of {}: {e}", info.name)))?;
@@ -159,6 +185,7 @@ impl GpuRenderer {
             lost,
             budget_override: None,
             fault: None,
+            ray_queries,
         })
     }
 
@@ -259,11 +286,18 @@ impl GpuRenderer {
         // then costs no packing (2.4 s for 1e6 triangles). pack validates again, in O(objects).
         scene.validate()?;
         crate::raytree::check(scene, None)?;
-        let packed = layout::pack(scene)?;
+        let hardware = self.hardware(scene.render.accel)?;
+        let packed = layout::pack_tree(scene, hardware)?;
+        let structures = if hardware {
+            Some(self.build_structures(&packed)?)
+        } else {
+            None
+        };
         let build = start.elapsed();
-        let key = self.key(&packed, choice);
+        let key = self.key(&packed, choice, hardware);
         let (pipeline, setup) = self.trace_pipeline(&key, &packed)?;
-        let run = self.dispatch_tiles(&pipeline, &packed, &key, region, progress)?;
+        let tlas = structures.as_ref().map(|s| &s.tlas);
+        let run = self.dispatch_tiles(&pipeline, &packed, &key, region, tlas, progress)?;
         Ok(Render {
             image: run.image,
             stats: RenderStats {
@@ -276,20 +310,64 @@ impl GpuRenderer {
                 loops: run.counts.loops,
                 nodes: run.counts.nodes,
                 prims: run.counts.prims,
+                traversal: if hardware {
+                    crate::Traversal::Hardware
+                } else {
+                    crate::Traversal::Software
+                },
             },
         })
     }
 
     /// How renders of `scene` are cut into dispatches on this adapter.
     pub fn plan(&self, scene: &Scene, choice: ShaderChoice) -> Result<Plan> {
-        let packed = layout::pack(scene)?;
-        Ok(self.plan_packed(&packed, &self.key(&packed, choice)))
+        let hardware = self.hardware(scene.render.accel)?;
+        let packed = layout::pack_tree(scene, hardware)?;
+        Ok(self.plan_packed(&packed, &self.key(&packed, choice, hardware)))
+    }
+
+    /// Whether this adapter has ray queries (the hardware traversal can run here).
+    pub fn has_ray_queries(&self) -> bool {
+        self.ray_queries
+    }
+
+    /// Whether a render with `accel` takes the hardware traversal here: `Hardware` where the
+    /// adapter has ray queries (an error where it has none, or where its driver caps loops:
+    /// a hardware query cannot be suspended), `Auto` where it has them and is not a CPU
+    /// (lavapipe's ray queries run slower than the software traversal: README, "Traversals").
+    pub fn hardware(&self, accel: crate::Accel) -> Result<bool> {
+        match accel {
+            crate::Accel::Software => Ok(false),
+            crate::Accel::Auto => Ok(self.ray_queries
+                && self.loop_cap().is_none()
+                && self.info.device_type != wgpu::DeviceType::Cpu),
+            crate::Accel::Hardware if !self.ray_queries => Err(Error::Limits(format!(
+                "accel = \"hardware\" needs ray queries, which this adapter does not offer \
+                 ({}: no VK_KHR_ray_query / VK_KHR_acceleration_structure through wgpu); \
+                 use accel = \"software\" or \"auto\" (on lavapipe, Mesa 25 has them and \
+                 Mesa 22 does not)",
+                self.adapter_summary()
+            ))),
+            crate::Accel::Hardware if self.loop_cap().is_some() => Err(Error::Limits(format!(
+                "accel = \"hardware\" cannot run under this driver's loop cap ({}): a \
+                     ray query cannot be suspended; use accel = \"software\"",
+                self.adapter_summary()
+            ))),
+            crate::Accel::Hardware => Ok(true),
+        }
     }
 
     /// The shader key a render of `p` with `choice` runs on this adapter: the scene's
-    /// ([`ShaderKey::choose`]) and what this adapter and renderer decide.
-    fn key(&self, p: &Packed, choice: ShaderChoice) -> ShaderKey {
+    /// ([`ShaderKey::choose`]) and what this adapter and renderer decide, on the hardware
+    /// traversal where `hardware` is set.
+    fn key(&self, p: &Packed, choice: ShaderChoice, hardware: bool) -> ShaderKey {
         let key = ShaderKey::choose(p, choice);
+        if hardware {
+            return ShaderKey {
+                restart: self.loop_cap().is_some() || self.budget_override.is_some(),
+                ..key.with_ray_query()
+            };
+        }
         ShaderKey {
             // Pixels are expected to suspend under a loop cap or a chosen budget.
             restart: self.loop_cap().is_some() || self.budget_override.is_some(),

@@ -20,7 +20,7 @@ pub(crate) use instance::Placed;
 pub use instance::{Instance, MeshDef, MeshId};
 pub use light::Light;
 pub use material::{Material, MaterialId, MaterialKind};
-pub use settings::{Numerics, RayOffset, RenderSettings, SphereFormula};
+pub use settings::{Accel, Numerics, RayOffset, RenderSettings, SphereFormula};
 pub use shape::{MeshTransform, Object, Shape, SmoothTriangle};
 
 use crate::{Error, Result};

@@ -29,6 +29,39 @@ pub struct RenderSettings {
     /// robust default is what the format means; the naive variants exist to measure what the
     /// care buys (`whitted compare` and `whitted bench` take them as flags).
     pub numerics: Numerics,
+    /// How the GPU backend finds the closest hit and shadows: its own BVH in the shader, or
+    /// the adapter's ray queries (`[render] accel`). The CPU reference ignores it.
+    pub accel: Accel,
+}
+
+/// The GPU's traversal (`[render] accel`, `--accel`): where the closest-hit and shadow queries
+/// go. Both follow the same rules and agree with the CPU reference within the parity bounds.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Accel {
+    /// The hardware traversal where it pays: an adapter with ray queries that is not a CPU
+    /// (lavapipe has them, but runs them slower than the software traversal); else software.
+    #[default]
+    Auto,
+    /// The shader's own traversal of the project's BVH, on every adapter.
+    Software,
+    /// Ray queries through the adapter's acceleration structures; an adapter without them is
+    /// an error.
+    Hardware,
+}
+
+impl Accel {
+    /// The scene file's and command line's names, in order.
+    pub const NAMES: [&'static str; 3] = ["auto", "software", "hardware"];
+
+    /// The setting a name means.
+    pub fn from_name(name: &str) -> Option<Accel> {
+        match name {
+            "auto" => Some(Accel::Auto),
+            "software" => Some(Accel::Software),
+            "hardware" => Some(Accel::Hardware),
+            _ => None,
+        }
+    }
 }
 
 /// Numerical methods of intersection and ray spawning, on both backends.
@@ -94,6 +127,7 @@ impl Default for RenderSettings {
             ambient: DVec3::ONE,
             min_weight: 0.0,
             numerics: Numerics::default(),
+            accel: Accel::Auto,
         }
     }
 }

@@ -13,7 +13,7 @@ pub mod wgsl;
 mod wide;
 
 pub use normal::{decode_normal, encode_normal};
-pub use pack::{MARK_EXIT, NO_MATERIAL, Packed, REF_INSTANCE, REF_SPHERE, kind, pack};
+pub use pack::{MARK_EXIT, NO_MATERIAL, Packed, REF_INSTANCE, REF_SPHERE, kind, pack, pack_tree};
 pub use structs::*;
 pub use wgsl::{GpuStruct, check_module};
 pub use wide::{BvhNode, WIDE_LEAF, collapse};

@@ -71,6 +71,13 @@ pub struct Packed {
     /// The instances (empty without): the top-level tree names them, their meshes' trees
     /// follow it in `wide` and their triangles follow the objects' in `triangles`.
     pub instances: Vec<Instance>,
+    /// For each instance, the map from its mesh's stored space into the scene's (relative to
+    /// its origin), as the 3x4 row-major matrix of a top-level acceleration structure: the
+    /// hardware traversal's placement (its own tests use the inverse in `instances`).
+    pub placements: Vec<[f32; 12]>,
+    /// The triangles of the scene's own objects: the first `loose_triangles` of `triangles`
+    /// (the instanced meshes' follow).
+    pub loose_triangles: u32,
 }
 
 fn f3(v: DVec3) -> [f32; 3] {
@@ -81,6 +88,12 @@ fn f3(v: DVec3) -> [f32; 3] {
 /// ([`crate::rules::origin`]), which the camera does not move: the frames of a camera move
 /// differ only in `params`, so they share one baked shader.
 pub fn pack(scene: &Scene) -> Result<Packed> {
+    pack_tree(scene, false)
+}
+
+/// [`fn@pack`], with the BVH's order and references made whatever the scene's size where
+/// `tree` is set: the hardware traversal's structures are built from them.
+pub fn pack_tree(scene: &Scene, tree: bool) -> Result<Packed> {
     scene.validate()?;
     let basis = scene
         .camera
@@ -108,11 +121,12 @@ pub fn pack(scene: &Scene) -> Result<Packed> {
             ..Light::default()
         })
         .collect();
-    let use_bvh = crate::bvh::scene_wanted(scene);
+    let use_bvh = tree || crate::bvh::scene_wanted(scene);
     let code = objects(&mut p, scene, origin, use_bvh, any_smooth(scene));
     p.params.n_spheres = p.spheres.len() as u32;
     p.params.n_planes = p.planes.len() as u32;
     p.params.n_triangles = p.triangles.len() as u32;
+    p.loose_triangles = p.triangles.len() as u32;
     p.params.n_lights = p.lights.len() as u32;
     // The shader remembers a tied primitive as its kind in the top 3 bits and its index in
     // the other 29 (tie_code in intersect.wgsl); no device's buffers hold that many anyway.
@@ -432,6 +446,20 @@ fn attach_meshes(p: &mut Packed, scene: &Scene, origin: DVec3) -> Result<()> {
             )));
         };
         let w = placed.inverse;
+        // x = M (mesh + centre) + translate - origin, M the placement's linear part.
+        let m = placed.placement.matrix();
+        let at = m * centre + placed.translate - origin;
+        let mut placement = [0f32; 12];
+        for r in 0..3 {
+            let v = m.row(r);
+            placement[4 * r..4 * r + 4].copy_from_slice(&[
+                v.x as f32,
+                v.y as f32,
+                v.z as f32,
+                at[r] as f32,
+            ]);
+        }
+        p.placements.push(placement);
         // mesh = W (x + origin - translate) - centre, for x relative to the origin.
         let shift = w * (origin - placed.translate) - centre;
         let row = |r: usize| {

@@ -54,6 +54,11 @@ pub struct ShaderKey {
     /// on meshes and 80% on the baked Cornell box. Chosen by the host for BVH variants on
     /// Mesa 25's llvmpipe ([`crate::gpu::GpuRenderer`]).
     pub one_query: bool,
+    /// Closest hits and shadows through the adapter's ray queries (`[render] accel`,
+    /// [`crate::Accel`]): spheres and triangles, and each instanced mesh, in acceleration
+    /// structures whose candidates the shader tests with the project's own tests; planes in
+    /// their flat loop. Never baked, no BVH of the shader's own.
+    pub ray_query: bool,
 }
 
 /// Which shader variant renders a scene.
@@ -117,7 +122,25 @@ impl ShaderKey {
             resumable: false,
             restart: false,
             one_query: false,
+            ray_query: false,
         }
+    }
+
+    /// This key on the hardware traversal: no baked scene and no BVH of its own, which the
+    /// acceleration structures replace.
+    pub fn with_ray_query(self) -> ShaderKey {
+        ShaderKey {
+            ray_query: true,
+            baked: None,
+            bvh: None,
+            one_query: false,
+            ..self
+        }
+    }
+
+    /// Whether spheres and triangles are found through a tree: the BVH or the structures.
+    pub fn tree(&self) -> bool {
+        self.baked.is_none() && (self.bvh.is_some() || self.ray_query)
     }
 
     /// `base` with every primitive kind and material feature on and a stack of `stack_size`.
@@ -157,10 +180,12 @@ impl ShaderKey {
         }
     }
 
-    pub(super) fn flags(&self) -> [(&'static str, bool); 17] {
-        let bvh = self.bvh.is_some() && self.baked.is_none();
+    pub(super) fn flags(&self) -> [(&'static str, bool); 19] {
+        let bvh = self.bvh.is_some() && self.baked.is_none() && !self.ray_query;
         [
-            ("INSTANCES", bvh && self.instances),
+            ("INSTANCES", self.tree() && self.instances),
+            ("TREE", self.tree()),
+            ("RAY_QUERY", self.ray_query && self.baked.is_none()),
             // Leaves name their entries in bvh_refs (triangles alone are stored in leaf order).
             ("REFS", bvh && (self.spheres || self.instances)),
             ("ONE_QUERY", self.one_query),
@@ -214,6 +239,7 @@ impl ShaderKey {
                     resumable: false,
                     restart: false,
                     one_query: false,
+                    ray_query: false,
                 });
             }
         }
@@ -282,6 +308,23 @@ impl ShaderKey {
         inst.lights = true;
         inst.spheres = true;
         keys.push(inst);
+        // The hardware traversal: with and without instances, spheres, planes, smooth,
+        // lights and secondary rays.
+        let mut rq = inst.with_ray_query();
+        keys.push(rq);
+        rq.instances = false;
+        keys.push(rq);
+        rq.spheres = false;
+        rq.planes = false;
+        keys.push(rq);
+        rq.instances = true;
+        rq.smooth = false;
+        rq.lights = false;
+        keys.push(rq);
+        rq.spheres = true;
+        rq.lights = true;
+        (rq.secondary, rq.refractive, rq.fresnel, rq.stack_size) = (true, true, true, 65);
+        keys.push(rq);
         // Every key again as the resumable variant.
         let resumable: Vec<ShaderKey> = keys
             .iter()

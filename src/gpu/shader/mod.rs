@@ -60,8 +60,14 @@ impl Composed {
 /// of a malformed directive.
 pub fn compose_trace(key: &ShaderKey, scene: Option<&Packed>) -> Result<Composed, String> {
     let mut c = Composed::default();
+    // An enable directive comes before every declaration.
+    let enable = if key.ray_query {
+        "enable wgpu_ray_query;\n"
+    } else {
+        ""
+    };
     let mut head = format!(
-        "// Composed by whitted for {key:?}\nconst STACK_SIZE: u32 = {}u;\n",
+        "{enable}// Composed by whitted for {key:?}\nconst STACK_SIZE: u32 = {}u;\n",
         key.stack_size
     );
     head.push_str(&format!(

@@ -66,6 +66,20 @@ fn render(src: &Source, render: Spanned<RawRender>) -> Result<RenderSettings> {
             }),
         }
     };
+    let accel_span = r.accel.as_ref().map(|v| v.span());
+    let accel = match sp.take("accel", r.accel) {
+        None => d.accel,
+        Some(name) => crate::scene::Accel::from_name(&name).ok_or_else(|| {
+            src.error(
+                accel_span.unwrap_or(0..0),
+                format!(
+                    "accel must be one of {}, got `{}`",
+                    crate::scene::Accel::NAMES.join(", "),
+                    crate::escape(&name, 40)
+                ),
+            )
+        })?,
+    };
     let settings = RenderSettings {
         width: int(&mut sp, "width", r.width, d.width)?,
         height: int(&mut sp, "height", r.height, d.height)?,
@@ -75,6 +89,7 @@ fn render(src: &Source, render: Spanned<RawRender>) -> Result<RenderSettings> {
         ambient: sp.take("ambient", r.ambient).map_or(d.ambient, v3),
         min_weight: sp.take("min_weight", r.min_weight).unwrap_or(d.min_weight),
         numerics: d.numerics,
+        accel,
     };
     settings
         .validate()

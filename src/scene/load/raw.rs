@@ -50,6 +50,7 @@ pub(super) struct RawRender {
     pub(super) background: S<V3>,
     pub(super) ambient: S<V3>,
     pub(super) min_weight: S<f64>,
+    pub(super) accel: S<String>,
 }
 
 #[derive(Deserialize)]

@@ -78,6 +78,7 @@ const TABLE_KEYS: [(&str, &[&str]); 5] = [
             "background",
             "ambient",
             "min_weight",
+            "accel",
         ],
     ),
     (
