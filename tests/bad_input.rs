@@ -765,3 +765,13 @@ fn several_scenes_without_name_a_bad_shard_and_a_bad_region() {
         "{err}"
     );
 }
+
+#[test]
+fn accel_that_is_not_a_traversal() {
+    let c = Case::new("accel");
+    c.refuses(
+        "[render]\naccel = \"gpu\"\n[camera]\n",
+        Some((2, 9)),
+        &["accel must be one of auto, software, hardware, got `gpu`"],
+    );
+}

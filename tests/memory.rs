@@ -216,7 +216,8 @@ fn thousand_tori(d: &Path) -> std::path::PathBuf {
 #[test]
 fn a_thousand_instances_of_a_100k_triangle_mesh_take_under_a_gigabyte() {
     // Issue 25's target: 1e8 triangles placed, on both backends, in under 1 GB (the mesh is
-    // held once, each instance a record). Measured: CPU render 68.5 MB, compare 266.6 MB.
+    // held once, each instance a record). Measured: CPU render 68.5 MB, compare 266.6 MB
+    // (software traversal), 302.9 MB (hardware).
     // The images: 18 of 4096 pixels over 1/255 and 6 over 0.1 (0.44%, 0.15%), past the
     // default bounds (0.02%) - sub-pixel triangles seen in 500 mirrors, which f32 and f64 meet
     // differently whether instanced or not: the same grid of a 880-triangle torus at 128x128,
@@ -247,4 +248,23 @@ fn a_thousand_instances_of_a_100k_triangle_mesh_take_under_a_gigabyte() {
     );
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(peak < 1_000_000_000, "compare peak {peak}");
+    // The hardware traversal: one bottom-level structure of the mesh's 100k boxes, a top
+    // level of 1001 instances (tests/hardware.rs fails where the adapter has no ray queries).
+    // Measured: peak 302.9 MB, the same 18 / 6 pixels and 9615 rays as the software traversal.
+    let (o, peak) = with_peak(whitted().args([
+        "compare",
+        scene.to_str().unwrap(),
+        "--accel",
+        "hardware",
+        "--max-over-1-255",
+        "0.01",
+        "--max-over-0-1",
+        "0.005",
+    ]));
+    eprintln!(
+        "compare --accel hardware: peak {peak}: {}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(peak < 1_000_000_000, "compare --accel hardware peak {peak}");
 }

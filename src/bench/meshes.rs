@@ -16,6 +16,8 @@ use crate::{Backend, Result, Scene};
 pub struct ScaleRow {
     /// The mesh and its material.
     pub name: String,
+    /// The GPU's traversal ([`crate::Traversal::name`]).
+    pub accel: String,
     /// Triangles in the mesh.
     pub triangles: usize,
     /// Time to build the BVH, in milliseconds.
@@ -85,9 +87,12 @@ pub fn scaling(
     for &n in counts {
         let mut s = mesh_scene(n, options.width, options.height);
         s.render.samples = options.samples;
-        let row = measure_mesh(gpu, "torus", &s, options)?;
-        log(&row);
-        rows.push(row);
+        for &accel in &options.accels {
+            s.render.accel = accel;
+            let row = measure_mesh(gpu, "torus", &s, options)?;
+            log(&row);
+            rows.push(row);
+        }
     }
     Ok(rows)
 }
@@ -100,8 +105,9 @@ fn measure_mesh(gpu: &GpuRenderer, name: &str, s: &Scene, options: &Options) -> 
     let bvh = crate::bvh::Bvh::build(&s.objects);
     let build_ms = t.elapsed().as_secs_f64() * 1e3;
     drop(bvh);
+    let hardware = gpu.hardware(s.render.accel)?;
     let t = Instant::now();
-    let packed = crate::gpu::layout::pack(s)?;
+    let packed = crate::gpu::layout::pack_tree(s, hardware)?;
     let pack_ms = t.elapsed().as_secs_f64() * 1e3;
     let tris = packed.triangles.len();
     // A tree of triangles alone binds no reference list (the leaf slot is the triangle).
@@ -110,9 +116,15 @@ fn measure_mesh(gpu: &GpuRenderer, name: &str, s: &Scene, options: &Options) -> 
     } else {
         std::mem::size_of_val(packed.refs.as_slice())
     };
-    let bytes = std::mem::size_of_val(packed.triangles.as_slice())
-        + std::mem::size_of_val(packed.wide.as_slice())
-        + refs;
+    // The hardware traversal binds no tree of its own, and builds its structures from a box
+    // per primitive (the driver's structures themselves are not counted: wgpu does not say).
+    let tree = if hardware {
+        let boxes = packed.spheres.len() + packed.triangles.len();
+        boxes * std::mem::size_of::<crate::gpu::accel::Aabb>()
+    } else {
+        std::mem::size_of_val(packed.wide.as_slice()) + refs
+    };
+    let bytes = std::mem::size_of_val(packed.triangles.as_slice()) + tree;
     // A renderer of its own, so that the first render compiles as a new process's would.
     let fresh = gpu.fresh()?;
     let g = timed(options.runs, Backend::Gpu(&fresh, ShaderChoice::Auto), s)?;
@@ -121,6 +133,7 @@ fn measure_mesh(gpu: &GpuRenderer, name: &str, s: &Scene, options: &Options) -> 
     let d = crate::image::difference(&c.image, &g.image)?;
     Ok(ScaleRow {
         name: name.to_string(),
+        accel: g.traversal.name().to_string(),
         triangles: tris,
         build_ms,
         pack_ms,
@@ -221,9 +234,12 @@ pub fn meshes(
                 let slug = format!("{}-{}", label.replace(' ', "_"), s.objects.len());
                 super::export(&s, &dir.join(slug))?;
             }
-            let row = measure_mesh(gpu, &label, &s, options)?;
-            log(&row);
-            rows.push(row);
+            for &accel in &options.accels {
+                s.render.accel = accel;
+                let row = measure_mesh(gpu, &label, &s, options)?;
+                log(&row);
+                rows.push(row);
+            }
         }
     }
     Ok(rows)

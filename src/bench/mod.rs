@@ -30,6 +30,8 @@ pub struct Options {
     pub reference_samples: u32,
     /// Samples per pixel of the mesh runs ([`meshes`], [`scaling`]).
     pub samples: u32,
+    /// The GPU traversals each mesh scene of the mesh runs is timed with, one row each.
+    pub accels: Vec<crate::Accel>,
 }
 
 impl Default for Options {
@@ -43,6 +45,7 @@ impl Default for Options {
             runs: 5,
             reference_samples: 1024,
             samples: 1,
+            accels: vec![crate::Accel::Software],
         }
     }
 }
@@ -96,6 +99,7 @@ struct Timed {
     loops: u64,
     nodes: u64,
     prims: u64,
+    traversal: crate::Traversal,
 }
 
 /// Times renders: the warm-up and the median, each without the scene's preparation (BVH build
@@ -127,6 +131,7 @@ fn timed(runs: usize, backend: Backend, scene: &Scene) -> Result<Timed> {
         loops: stats.loops,
         nodes: stats.nodes,
         prims: stats.prims,
+        traversal: stats.traversal,
     })
 }
 

@@ -64,6 +64,10 @@ pub(crate) struct BenchArgs {
     /// (tests/peers/mitsuba_whitted.py).
     #[arg(long, value_name = "DIR")]
     pub(crate) export: Option<PathBuf>,
+    /// With --meshes or --scaling: the GPU traversals to time each mesh scene with, one row
+    /// each, e.g. `--accel software,hardware` (hardware needs an adapter with ray queries).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "software")]
+    pub(crate) accel: Vec<super::AccelArg>,
 }
 
 /// `whitted bench`: the families, or with --scaling or --meshes the mesh runs.
@@ -138,6 +142,7 @@ fn mesh_runs(args: &BenchArgs, gpu: &GpuRenderer, csv_out: PendingFile) -> Resul
         runs: args.runs as usize,
         reference_samples: 1,
         samples: args.samples,
+        accels: args.accel.iter().map(|&a| a.into()).collect(),
     };
     say!(
         "{} on gpu [{}]: {}x{}, {} spp, warm: median of {} runs after the first; cold: the first, in a renderer of its own; {}",
@@ -181,6 +186,7 @@ fn families(
         runs: args.runs as usize,
         reference_samples: args.reference_samples,
         samples: 1,
+        ..bench::Options::default()
     };
     say!(
         "bench on gpu [{}]: device created in {device_ms:.0} ms; {}x{}, median of {} runs after a warm-up (first ms; each scene in a renderer of its own); {}",

@@ -88,8 +88,8 @@ struct Overrides {
     accel: Option<AccelArg>,
 }
 
-#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum AccelArg {
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub(crate) enum AccelArg {
     /// Hardware where it pays (never on a CPU adapter such as lavapipe), else software.
     Auto,
     /// The shader's own BVH traversal.
@@ -104,6 +104,16 @@ enum SphereArg {
     Stable,
     /// (-b +- sqrt(b^2 - 4ac)) / 2a.
     Naive,
+}
+
+impl From<AccelArg> for Accel {
+    fn from(a: AccelArg) -> Accel {
+        match a {
+            AccelArg::Auto => Accel::Auto,
+            AccelArg::Software => Accel::Software,
+            AccelArg::Hardware => Accel::Hardware,
+        }
+    }
 }
 
 fn parse_min_weight(s: &str) -> Result<f64, String> {
@@ -215,12 +225,7 @@ fn load(spec: &str, overrides: &Overrides, work: Work) -> Result<Scene> {
     r.samples = overrides.samples.unwrap_or(r.samples);
     r.max_depth = overrides.max_depth.unwrap_or(r.max_depth);
     r.min_weight = overrides.min_weight.unwrap_or(r.min_weight);
-    r.accel = match overrides.accel {
-        None => r.accel,
-        Some(AccelArg::Auto) => Accel::Auto,
-        Some(AccelArg::Software) => Accel::Software,
-        Some(AccelArg::Hardware) => Accel::Hardware,
-    };
+    r.accel = overrides.accel.map_or(r.accel, Accel::from);
     r.numerics = Numerics {
         sphere: match overrides.sphere_formula {
             SphereArg::Stable => SphereFormula::Stable,

@@ -77,6 +77,7 @@ impl Table for Row {
 impl Table for ScaleRow {
     const COLUMNS: &'static [Column] = &[
         column("mesh", 22, true),
+        column("accel", 8, true),
         column("triangles", 9, false),
         column("build ms", 8, false),
         column("pack ms", 8, false),
@@ -107,11 +108,13 @@ impl Table for ScaleRow {
         "prims_per_ray",
         "gpu_first_ms",
         "gpu_driver_ms",
+        "accel",
     ];
 
     fn cells(&self) -> Vec<String> {
         vec![
             self.name.clone(),
+            self.accel.clone(),
             self.triangles.to_string(),
             format!("{:.1}", self.build_ms),
             format!("{:.1}", self.pack_ms),
@@ -145,6 +148,7 @@ impl Table for ScaleRow {
             format!("{:.2}", self.prims_per_ray),
             format!("{:.2}", self.gpu_first_ms),
             format!("{:.2}", self.gpu_driver_ms),
+            self.accel.clone(),
         ]
     }
 }

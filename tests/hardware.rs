@@ -1,0 +1,281 @@
+//! The hardware traversal (`[render] accel = "hardware"`, README "Traversals"): ray queries
+//! through acceleration structures of padded boxes, every candidate tested with the project's
+//! own tests. On lavapipe (Mesa 25, which has ray queries) it must agree with the CPU reference
+//! within each parity scene's bounds, with the same ray counts, and with the software
+//! traversal's image (the same f32 tests in another order); the scenes are small, since
+//! lavapipe's ray queries are slower than the software traversal. An adapter without ray
+//! queries fails these tests unless WHITTED_SKIP_HARDWARE=1 asks to skip them, or
+//! WHITTED_EXPECT_MESA=22.3 says the driver is Mesa 22.3, which has none: there each test checks
+//! instead that the hardware traversal is refused in one clear line (CI's older-driver pass).
+
+mod common;
+
+use common::{Bounds, assert_parity_within, differing_pixels, scene, verdict_within, with_gpu};
+use whitted::gpu::GpuRenderer;
+use whitted::{Accel, Scene, Traversal};
+
+fn on(mut s: Scene, accel: Accel) -> Scene {
+    s.render.accel = accel;
+    s
+}
+
+/// Runs `body` with a GPU that has ray queries; without them the test fails (it would prove
+/// nothing) unless WHITTED_SKIP_HARDWARE=1 asks to skip, and then says so.
+fn with_hardware(test: &str, body: impl FnOnce(&GpuRenderer)) {
+    with_gpu(test, |gpu| {
+        let old = std::env::var("WHITTED_EXPECT_MESA").is_ok_and(|v| v.starts_with("22."));
+        if gpu.has_ray_queries() {
+            body(gpu);
+        } else if old {
+            refused_without_ray_queries(gpu);
+            eprintln!(
+                "{test}: Mesa 22 has no ray queries: checked that accel = \"hardware\" is refused"
+            );
+        } else if std::env::var("WHITTED_SKIP_HARDWARE").as_deref() == Ok("1") {
+            eprintln!("{test}: skipped (no ray queries on this adapter, WHITTED_SKIP_HARDWARE=1)");
+        } else {
+            panic!(
+                "{test}: the adapter ({}) has no ray queries, so the hardware traversal cannot \
+                 be tested (Mesa 25's lavapipe has them; set WHITTED_SKIP_HARDWARE=1 to skip)",
+                gpu.adapter_summary()
+            );
+        }
+    });
+}
+
+/// On an adapter without ray queries: `accel = "hardware"` fails before anything is rendered,
+/// in the library and in the binary (one line, naming the adapter and what to use instead);
+/// `auto` renders on the software traversal.
+fn refused_without_ray_queries(gpu: &GpuRenderer) {
+    let s = on(cornell(16), Accel::Hardware);
+    let e = gpu.render(&s).unwrap_err().to_string();
+    assert!(
+        e.contains("needs ray queries") && e.contains("accel = \"software\"") && !e.contains('\n'),
+        "{e}"
+    );
+    let auto = gpu.render(&on(cornell(16), Accel::Auto)).unwrap();
+    assert_eq!(auto.stats.traversal, Traversal::Software);
+    let out = std::env::temp_dir().join(format!("whitted-hw-{}.png", std::process::id()));
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_whitted"))
+        .args([
+            "render", "cornell", "--width", "16", "--height", "16", "--accel", "hardware", "-o",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && !out.exists(), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("needs ray queries"), "{err}");
+}
+
+fn cornell(size: u32) -> Scene {
+    let mut s = Scene::builtin("cornell").unwrap();
+    s.render.width = size;
+    s.render.height = size;
+    s
+}
+
+fn small(mut s: Scene, size: u32) -> Scene {
+    s.render.width = size;
+    s.render.height = size;
+    s
+}
+
+/// The parity scenes with triangles, the tie scenes and the instanced shelf, each with the
+/// bounds its software-traversal test holds (tests/parity.rs, tests/ties.rs, tests/instances.rs).
+fn scenes() -> Vec<(&'static str, Scene, Bounds)> {
+    vec![
+        ("cornell_128", cornell(128), Bounds::EXACT),
+        (
+            "cornell_256",
+            cornell(256),
+            Bounds::at_most(256 * 256, 3, 1, 0.4),
+        ),
+        (
+            "mirror_chain",
+            scene("parity/mirror_chain.toml"),
+            Bounds::at_most(96 * 96, 2, 0, 0.05),
+        ),
+        (
+            "glass_in_out",
+            scene("parity/glass_in_out.toml"),
+            Bounds::EXACT,
+        ),
+        (
+            "total_internal",
+            scene("parity/total_internal.toml"),
+            Bounds::EXACT,
+        ),
+        (
+            "fresnel",
+            scene("parity/fresnel.toml"),
+            Bounds::at_most(96 * 96, 8, 0, 0.05),
+        ),
+        (
+            "triangles_planes",
+            scene("parity/triangles_planes.toml"),
+            Bounds::EXACT,
+        ),
+        (
+            "supersampled",
+            scene("parity/supersampled.toml"),
+            Bounds::EXACT,
+        ),
+        (
+            "box_corners",
+            small(scene("hard/box_corners.toml"), 96),
+            Bounds::DEFAULT,
+        ),
+        (
+            "wedge_60",
+            small(scene("hard/wedge_60.toml"), 96),
+            Bounds::DEFAULT,
+        ),
+        (
+            "closed_box_inside",
+            small(scene("hard/closed_box_inside.toml"), 96),
+            Bounds::DEFAULT,
+        ),
+        (
+            "flat_glass",
+            small(scene("flat_glass.toml"), 96),
+            Bounds::DEFAULT,
+        ),
+        (
+            "shelf",
+            small(scene("instances/shelf.toml"), 128),
+            Bounds::DEFAULT,
+        ),
+    ]
+}
+
+#[test]
+fn the_hardware_traversal_agrees_with_the_reference_and_the_software_traversal() {
+    with_hardware("hardware_parity", |gpu| {
+        for (name, s, bounds) in scenes() {
+            let hw = on(s.clone(), Accel::Hardware);
+            let d = assert_parity_within(gpu, &format!("{name} (hardware)"), &hw, bounds);
+            let h = gpu.render(&hw).unwrap();
+            assert_eq!(h.stats.traversal, Traversal::Hardware, "{name}");
+            // No node of the project's own tree is visited: the structures found the candidates.
+            assert_eq!(h.stats.nodes, 0, "{name}");
+            let sw = gpu.render(&on(s, Accel::Software)).unwrap();
+            assert_eq!(sw.stats.traversal, Traversal::Software, "{name}");
+            let apart = differing_pixels(&h.image, &sw.image);
+            eprintln!(
+                "{name}: hardware against software traversal: {apart} px apart, rays {} / {}; \
+                 against the CPU: {} over 1/255",
+                h.stats.rays, sw.stats.rays, d.over_1_255
+            );
+            // The same tests in f32 on both traversals: only the order candidates come in can
+            // part them (a tie chain), and here it does not.
+            assert_eq!(apart, 0, "{name}: hardware and software traversals differ");
+            assert_eq!(h.stats.rays, sw.stats.rays, "{name}");
+        }
+    });
+}
+
+#[test]
+fn degenerate_triangles_on_the_hardware_traversal() {
+    // Needles and zero-area triangles (tests/hard_geometry.rs): the software traversal tests
+    // this scene of 8 primitives in its flat loop, in the objects' order, the hardware one in
+    // its tree's order, so the tie chains along the needles can end apart. Measured at 64x64:
+    // 3 pixels over 1/255 against the CPU in software, 2 in hardware, the same rays; the
+    // hardware traversal is held to no more than the software one's.
+    with_hardware("hardware_degenerate", |gpu| {
+        let s = scene("hard/degenerate_triangles.toml");
+        let cpu = whitted::cpu::render(&s).unwrap();
+        let apart = |accel| {
+            let g = gpu.render(&on(s.clone(), accel)).unwrap();
+            let d = whitted::image::difference(&cpu.image, &g.image).unwrap();
+            (d.over_1_255, g.stats.rays)
+        };
+        let (sw, sw_rays) = apart(Accel::Software);
+        let (hw, hw_rays) = apart(Accel::Hardware);
+        eprintln!("degenerate_triangles: over 1/255 software {sw}, hardware {hw}");
+        assert!(hw <= sw && sw <= 3, "software {sw}, hardware {hw}");
+        assert_eq!((sw_rays, hw_rays), (cpu.stats.rays, cpu.stats.rays));
+    });
+}
+
+#[test]
+fn a_wrong_placement_on_the_hardware_traversal_is_seen() {
+    // The negative control: the shelf with one instance moved by 1e-3 against the reference of
+    // the unmoved shelf fails the same bounds the test above holds.
+    with_hardware("hardware_negative_control", |gpu| {
+        let s = small(scene("instances/shelf.toml"), 128);
+        let mut moved = on(s.clone(), Accel::Hardware);
+        moved.instances[2].transform.translate.x += 1e-3;
+        let cpu = whitted::cpu::render(&s).unwrap();
+        let g = gpu.render(&moved).unwrap();
+        let d = whitted::image::difference(&cpu.image, &g.image).unwrap();
+        assert!(
+            verdict_within(&d, &Bounds::DEFAULT).is_err(),
+            "a moved instance passed: {d:?}"
+        );
+    });
+}
+
+#[test]
+fn a_tiny_loop_budget_changes_nothing_on_the_hardware_traversal() {
+    // A query is answered in one call; the step loop suspends around it.
+    with_hardware("hardware_loop_budget", |gpu| {
+        let s = on(small(scene("instances/shelf.toml"), 48), Accel::Hardware);
+        let whole = gpu.render(&s).unwrap();
+        // (Raised to the least that lets every state make progress.)
+        let tiny = GpuRenderer::new().unwrap().with_loop_budget(1);
+        let cut = tiny.render(&s).unwrap();
+        eprintln!(
+            "tiny budget: {} -> {} dispatches, budget {} -> {}",
+            whole.stats.dispatches,
+            cut.stats.dispatches,
+            gpu.plan(&s, Default::default()).unwrap().budget,
+            tiny.plan(&s, Default::default()).unwrap().budget
+        );
+        // Measured: 2 -> 5 dispatches, a budget of 16777216 -> 64.
+        assert!(tiny.plan(&s, Default::default()).unwrap().budget < 300);
+        assert!(
+            cut.stats.dispatches >= 2 * whole.stats.dispatches,
+            "{:?}",
+            cut.stats
+        );
+        assert_eq!(differing_pixels(&whole.image, &cut.image), 0);
+        assert_eq!(whole.stats.rays, cut.stats.rays);
+    });
+}
+
+#[test]
+fn auto_takes_the_software_traversal_on_a_cpu_adapter() {
+    with_gpu("accel_auto", |gpu| {
+        let r = gpu.render(&on(cornell(32), Accel::Auto)).unwrap();
+        if gpu.adapter_info().device_type == wgpu::DeviceType::Cpu {
+            assert_eq!(r.stats.traversal, Traversal::Software);
+        }
+        assert!(!gpu.hardware(Accel::Software).unwrap());
+    });
+}
+
+#[test]
+fn adapter_limits_refuse_a_scene_in_one_line_before_anything_is_built() {
+    with_hardware("hardware_limits", |_| {
+        let s = on(small(scene("instances/shelf.toml"), 16), Accel::Hardware);
+        let few = GpuRenderer::with_limits(|mut l| {
+            l.max_tlas_instance_count = 4;
+            l
+        })
+        .unwrap();
+        let e = few.render(&s).unwrap_err().to_string();
+        assert!(
+            e.contains("8 instances") && e.contains("at most 4") && !e.contains('\n'),
+            "{e}"
+        );
+        let small_blas = GpuRenderer::with_limits(|mut l| {
+            l.max_blas_primitive_count = 100;
+            l
+        })
+        .unwrap();
+        let e = small_blas.render(&s).unwrap_err().to_string();
+        assert!(e.contains("1280 boxes") && e.contains("at most 100"), "{e}");
+    });
+}
