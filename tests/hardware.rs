@@ -176,6 +176,83 @@ fn the_hardware_traversal_agrees_with_the_reference_and_the_software_traversal()
     });
 }
 
+/// A mesh of whitted::mesh in the Cornell box (bench::box_with_mesh), 64x64; `smooth` shades
+/// it with normals from the box's centre (the meshes are sphere-like), `fresnel` makes the
+/// glass's fresnel split.
+fn mesh_in_box(mesh: &whitted::mesh::Triangles, kind: &str, smooth: bool, fresnel: bool) -> Scene {
+    let mut s = whitted::bench::box_with_mesh(mesh, kind, 64, 64).unwrap();
+    let id = s.material_id("mesh").unwrap();
+    if fresnel {
+        s.materials[id.0].kind = whitted::MaterialKind::Refractive {
+            ior: 1.5,
+            fresnel: true,
+        };
+    }
+    if smooth {
+        let placed = whitted::bench::in_the_box(mesh);
+        let centre = whitted::glam::DVec3::new(0.0, -1.0 + 0.56, 0.0);
+        s.objects.retain(|o| o.material != id);
+        for t in placed {
+            let normals = t.map(|p| (p - centre).normalize());
+            s.add_object(whitted::Shape::smooth_triangle(t, normals), id);
+        }
+    }
+    s
+}
+
+#[test]
+fn real_meshes_on_the_hardware_traversal() {
+    // Meshes with the statistics of real models (bench --meshes), 10k-100k triangles: glass
+    // with and without fresnel, mirror and matte, smooth and flat. The hardware traversal
+    // renders them bit for bit like the software one, with the same rays; against the CPU
+    // both are off where f32 and f64 part on sub-pixel triangles seen through glass (measured
+    // at most 4 pixels of 4096 over 1/255 in bench --meshes at 64x64).
+    with_hardware("hardware_meshes", |gpu| {
+        use whitted::mesh::{bumpy_sphere, cluster, torus_knot};
+        let scenes = [
+            (
+                "bumpy sphere 20k smooth fresnel glass",
+                mesh_in_box(&bumpy_sphere(5), "glass", true, true),
+            ),
+            (
+                "torus knot 100k flat glass",
+                mesh_in_box(&torus_knot(1250, 40), "glass", false, false),
+            ),
+            (
+                "bumpy sphere 80k smooth mirror",
+                mesh_in_box(&bumpy_sphere(6), "mirror", true, false),
+            ),
+            (
+                "cluster 10k flat matte",
+                mesh_in_box(&cluster(10_000), "diffuse", false, false),
+            ),
+        ];
+        for (name, s) in scenes {
+            let cpu = whitted::cpu::render(&s).unwrap();
+            let h = gpu.render(&on(s.clone(), Accel::Hardware)).unwrap();
+            let sw = gpu.render(&on(s, Accel::Software)).unwrap();
+            let d = whitted::image::difference(&cpu.image, &h.image).unwrap();
+            let apart = differing_pixels(&h.image, &sw.image);
+            let file = format!("hardware {name}.png").replace(' ', "_");
+            h.image.save(common::artifacts_dir().join(file)).unwrap();
+            eprintln!(
+                "{name}: hardware against software {apart} px apart, rays {} / {} / cpu {}; \
+                 against the CPU {} over 1/255, {} over 0.1",
+                h.stats.rays, sw.stats.rays, cpu.stats.rays, d.over_1_255, d.over_0_1
+            );
+            assert_eq!(h.stats.traversal, Traversal::Hardware);
+            assert_eq!(apart, 0, "{name}");
+            assert_eq!(h.stats.rays, sw.stats.rays, "{name}");
+            // Secondary rays fresnel spawns on either side of a silhouette: measured 0.096%
+            // apart on the smooth fresnel sphere, on both traversals alike.
+            let rel = (h.stats.rays as f64 - cpu.stats.rays as f64).abs() / cpu.stats.rays as f64;
+            assert!(rel <= 0.002, "{name}: rays {rel}");
+            verdict_within(&d, &Bounds::at_most(64 * 64, 8, 2, 1.0))
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+        }
+    });
+}
+
 #[test]
 fn degenerate_triangles_on_the_hardware_traversal() {
     // Needles and zero-area triangles (tests/hard_geometry.rs): the software traversal tests
