@@ -326,6 +326,23 @@ fn ref_material(r: u32) -> u32 {
 //#endif
 }
 
+
+// A closest-hit query's hit at t of reference r (consider, with its kind and index).
+fn consider_ref(t: f32, r: u32) {
+    var prim = PRIM_TRIANGLE;
+    var index = r;
+    if (r & REF_SPHERE) != 0u {
+        prim = PRIM_SPHERE;
+        index = r & ~REF_SPHERE;
+    }
+    consider(t, prim, index, ref_object(r));
+}
+
+// Whether reference r, met at t by a shadow ray, blocks it (its material casts shadows and
+// the ray does not leave it: leaves).
+fn ref_blocks(r: u32, t: f32) -> bool {
+    return materials[ref_material(r)].shadow != 0u && !ref_leaves(r, t);
+}
 //#endif
 //#if INSTANCES
 // The instance whose mesh the traversal is in, or NO_INSTANCE in the top-level tree.
@@ -351,6 +368,12 @@ fn normal_from_mesh(inst: Instance, n: vec3<f32>) -> vec3<f32> {
 // The material of a triangle of the mesh `inst` places: the instance's, or the triangle's own.
 fn instance_material(inst: Instance, tri: Triangle) -> u32 {
     return select(inst.material, tri.material, inst.material == NO_MATERIAL);
+}
+
+// Whether triangle tri of the mesh `inst` places, met at t by a shadow ray, blocks it.
+fn instance_blocks(inst: Instance, tri: Triangle, t: f32) -> bool {
+    let n = normal_from_mesh(inst, decode_normal(tri.normal_oct));
+    return materials[instance_material(inst, tri)].shadow != 0u && !leaves(n, t);
 }
 
 // The instance that places primitive v: the last whose base is at most v (instances are in
@@ -509,8 +532,7 @@ fn bvh_query(any_hit: bool) -> bool {
                     let t = hit_triangle(tri.v0, tri.v1, tri.v2, ro, sh, limit, edge);
                     if t > 0.0 {
                         if any_hit {
-                            let n = normal_from_mesh(inst, decode_normal(tri.normal_oct));
-                            if materials[instance_material(inst, tri)].shadow != 0u && !leaves(n, t) {
+                            if instance_blocks(inst, tri, t) {
                                 q_best.prim = PRIM_BLOCKED;
                                 return true;
                             }
@@ -546,18 +568,12 @@ fn bvh_query(any_hit: bool) -> bool {
                 let t = hit_ref(r, ro, q_d, sh, limit, edge);
                 if t > 0.0 {
                     if any_hit {
-                        if materials[ref_material(r)].shadow != 0u && !ref_leaves(r, t) {
+                        if ref_blocks(r, t) {
                             q_best.prim = PRIM_BLOCKED;
                             return true;
                         }
                     } else {
-                        var prim = PRIM_TRIANGLE;
-                        var index = r;
-                        if (r & REF_SPHERE) != 0u {
-                            prim = PRIM_SPHERE;
-                            index = r & ~REF_SPHERE;
-                        }
-                        consider(t, prim, index, ref_object(r));
+                        consider_ref(t, r);
                         limit = tie_limit(q_best.t);
                     }
                 }
@@ -674,8 +690,7 @@ fn rq_query(any_hit: bool) -> bool {
             let t = hit_triangle(tri.v0, tri.v1, tri.v2, to_mesh(inst, q_o), make_shear(rd), limit, edge);
             if t > 0.0 {
                 if any_hit {
-                    let n = normal_from_mesh(inst, decode_normal(tri.normal_oct));
-                    if materials[instance_material(inst, tri)].shadow != 0u && !leaves(n, t) {
+                    if instance_blocks(inst, tri, t) {
                         q_best.prim = PRIM_BLOCKED;
                         break;
                     }
@@ -696,18 +711,12 @@ fn rq_query(any_hit: bool) -> bool {
         let t = hit_ref(r, q_o, q_d, sh, limit, edge);
         if t > 0.0 {
             if any_hit {
-                if materials[ref_material(r)].shadow != 0u && !ref_leaves(r, t) {
+                if ref_blocks(r, t) {
                     q_best.prim = PRIM_BLOCKED;
                     break;
                 }
             } else {
-                var prim = PRIM_TRIANGLE;
-                var index = r;
-                if (r & REF_SPHERE) != 0u {
-                    prim = PRIM_SPHERE;
-                    index = r & ~REF_SPHERE;
-                }
-                consider(t, prim, index, ref_object(r));
+                consider_ref(t, r);
                 limit = tie_limit(q_best.t);
             }
         }

@@ -234,37 +234,26 @@ fn a_thousand_instances_of_a_100k_triangle_mesh_take_under_a_gigabyte() {
         eprintln!("a_thousand_instances: GPU half skipped (WHITTED_SKIP_GPU=1)");
         return;
     }
-    let (o, peak) = with_peak(whitted().args([
-        "compare",
-        scene.to_str().unwrap(),
-        "--max-over-1-255",
-        "0.01",
-        "--max-over-0-1",
-        "0.005",
-    ]));
-    eprintln!(
-        "compare: peak {peak}: {}",
-        String::from_utf8_lossy(&o.stdout)
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert!(peak < 1_000_000_000, "compare peak {peak}");
-    // The hardware traversal: one bottom-level structure of the mesh's 100k boxes, a top
-    // level of 1001 instances (tests/hardware.rs fails where the adapter has no ray queries).
-    // Measured: peak 302.9 MB, the same 18 / 6 pixels and 9615 rays as the software traversal.
-    let (o, peak) = with_peak(whitted().args([
-        "compare",
-        scene.to_str().unwrap(),
-        "--accel",
-        "hardware",
-        "--max-over-1-255",
-        "0.01",
-        "--max-over-0-1",
-        "0.005",
-    ]));
-    eprintln!(
-        "compare --accel hardware: peak {peak}: {}",
-        String::from_utf8_lossy(&o.stdout)
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert!(peak < 1_000_000_000, "compare --accel hardware peak {peak}");
+    // Both GPU traversals; the hardware one builds one bottom-level structure of the mesh's
+    // 100k boxes and a top level of 1001 instances (tests/hardware.rs fails where the adapter
+    // has no ray queries). Measured: peak 302.9 MB on the hardware traversal, the same 18 / 6
+    // pixels and 9615 rays as the software one.
+    for accel in ["software", "hardware"] {
+        let (o, peak) = with_peak(whitted().args([
+            "compare",
+            scene.to_str().unwrap(),
+            "--accel",
+            accel,
+            "--max-over-1-255",
+            "0.01",
+            "--max-over-0-1",
+            "0.005",
+        ]));
+        eprintln!(
+            "compare --accel {accel}: peak {peak}: {}",
+            String::from_utf8_lossy(&o.stdout)
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(peak < 1_000_000_000, "compare --accel {accel} peak {peak}");
+    }
 }

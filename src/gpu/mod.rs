@@ -131,8 +131,8 @@ impl GpuRenderer {
             wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = pollster::block_on(device::pick_adapter(&instance))?;
         let info = adapter.get_info();
-        // Ray queries where the adapter has them (wgpu marks them experimental): the hardware
-        // traversal's, asked for only by scenes that choose it.
+        // Ray queries wherever the adapter has them (wgpu marks them experimental); only the
+        // renders that take the hardware traversal use them.
         let ray_queries = adapter
             .features()
             .contains(wgpu::Features::EXPERIMENTAL_RAY_QUERY);
