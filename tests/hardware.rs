@@ -11,7 +11,8 @@
 mod common;
 
 use common::{Bounds, assert_parity_within, differing_pixels, scene, verdict_within, with_gpu};
-use whitted::gpu::GpuRenderer;
+use whitted::glam::DVec3;
+use whitted::gpu::{GpuRenderer, ShaderChoice};
 use whitted::{Accel, Scene, Traversal};
 
 fn on(mut s: Scene, accel: Accel) -> Scene {
@@ -125,6 +126,18 @@ fn scenes() -> Vec<(&'static str, Scene, Bounds)> {
         (
             "box_corners",
             small(scene("hard/box_corners.toml"), 96),
+            Bounds::DEFAULT,
+        ),
+        // The tie test's corners through pixel centres (tests/ties.rs) far from the world's
+        // origin: the boxes' margin follows the scene's extent from its own origin.
+        (
+            "box_corners_65+1e5",
+            small(scene("hard/box_corners.toml"), 65).translated(DVec3::splat(1e5)),
+            Bounds::EXACT,
+        ),
+        (
+            "cornell_128+1e5",
+            cornell(128).translated(DVec3::splat(1e5)),
             Bounds::DEFAULT,
         ),
         (
@@ -291,6 +304,84 @@ fn a_wrong_placement_on_the_hardware_traversal_is_seen() {
             verdict_within(&d, &Bounds::DEFAULT).is_err(),
             "a moved instance passed: {d:?}"
         );
+    });
+}
+
+#[test]
+fn structures_placed_apart_from_the_instance_records_are_seen() {
+    // The negative control of the structures themselves: the fault shifted-placements moves
+    // each instance's entry in the top level a tenth of the scene's extent off where the
+    // instance record (which the shader's own tests use) puts it; the hardware then culls
+    // triangles the tests would hit, and the shelf fails its bounds.
+    with_hardware("hardware_shifted_placements", |_| {
+        let s = on(small(scene("instances/shelf.toml"), 64), Accel::Hardware);
+        let cpu = whitted::cpu::render(&s).unwrap();
+        let faulty = GpuRenderer::new()
+            .unwrap()
+            .with_fault(Some(whitted::gpu::Fault::ShiftedPlacements));
+        let g = faulty.render(&s).unwrap();
+        let d = whitted::image::difference(&cpu.image, &g.image).unwrap();
+        eprintln!("shifted placements: {} px over 1/255", d.over_1_255);
+        assert!(
+            verdict_within(&d, &Bounds::DEFAULT).is_err(),
+            "shifted placements passed: {d:?}"
+        );
+    });
+}
+
+#[test]
+fn every_shader_variant_and_primitive_kind_on_the_hardware_traversal() {
+    // The generic variant (every kind compiled in, empty kinds bound to one zeroed element)
+    // and scenes of one kind: spheres alone, planes alone (a top level that names nothing),
+    // triangles alone; each bit for bit like the software traversal.
+    with_hardware("hardware_variants", |gpu| {
+        let spheres = small(scene("parity/glass_in_out.toml"), 48);
+        let mut only_spheres = spheres.clone();
+        only_spheres
+            .objects
+            .retain(|o| matches!(o.shape, whitted::Shape::Sphere { .. }));
+        let mut only_planes = spheres.clone();
+        only_planes
+            .objects
+            .retain(|o| matches!(o.shape, whitted::Shape::Plane { .. }));
+        let mut only_triangles = small(scene("parity/triangles_planes.toml"), 48);
+        only_triangles
+            .objects
+            .retain(|o| !matches!(o.shape, whitted::Shape::Plane { .. }));
+        assert!(!only_spheres.objects.is_empty() && !only_planes.objects.is_empty());
+        assert!(!only_triangles.objects.is_empty());
+        for (name, s) in [
+            ("spheres", &only_spheres),
+            ("planes", &only_planes),
+            ("triangles", &only_triangles),
+        ] {
+            for choice in [ShaderChoice::Auto, ShaderChoice::Generic] {
+                let render = |accel| {
+                    whitted::Backend::Gpu(gpu, choice)
+                        .render(&on(s.clone(), accel), &|_, _| {})
+                        .unwrap()
+                };
+                let (h, sw) = (render(Accel::Hardware), render(Accel::Software));
+                assert_eq!(h.stats.traversal, Traversal::Hardware);
+                assert_eq!(
+                    differing_pixels(&h.image, &sw.image),
+                    0,
+                    "{name} {choice:?}"
+                );
+                assert_eq!(h.stats.rays, sw.stats.rays, "{name} {choice:?}");
+            }
+        }
+        // A baked shader has no hardware traversal: an error with hardware, software with auto.
+        let baked = whitted::Backend::Gpu(gpu, ShaderChoice::Baked);
+        let e = baked
+            .render(&on(only_spheres.clone(), Accel::Hardware), &|_, _| {})
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cannot run a baked shader"), "{e}");
+        let auto = baked
+            .render(&on(only_spheres, Accel::Auto), &|_, _| {})
+            .unwrap();
+        assert_eq!(auto.stats.traversal, Traversal::Software);
     });
 }
 

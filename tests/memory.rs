@@ -235,10 +235,14 @@ fn a_thousand_instances_of_a_100k_triangle_mesh_take_under_a_gigabyte() {
         return;
     }
     // Both GPU traversals; the hardware one builds one bottom-level structure of the mesh's
-    // 100k boxes and a top level of 1001 instances (tests/hardware.rs fails where the adapter
-    // has no ray queries). Measured: peak 302.9 MB on the hardware traversal, the same 18 / 6
+    // 100k boxes and a top level of 1001 instances (it fails where the adapter has no ray
+    // queries, unless WHITTED_SKIP_HARDWARE=1 asks to skip it, as tests/hardware.rs does). Measured: peak 302.9 MB on the hardware traversal, the same 18 / 6
     // pixels and 9615 rays as the software one.
     for accel in ["software", "hardware"] {
+        if accel == "hardware" && std::env::var("WHITTED_SKIP_HARDWARE").as_deref() == Ok("1") {
+            eprintln!("a_thousand_instances: hardware traversal skipped (WHITTED_SKIP_HARDWARE=1)");
+            continue;
+        }
         let (o, peak) = with_peak(whitted().args([
             "compare",
             scene.to_str().unwrap(),

@@ -81,16 +81,18 @@ struct Overrides {
     /// hit point's magnitude) or a fixed distance such as 1e-4.
     #[arg(long, default_value = "scaled", value_parser = parse_offset)]
     ray_offset: RayOffset,
-    /// The GPU's traversal: `auto` (ray queries on an adapter with ray-tracing support that
-    /// is not a CPU, else software), `software` (the shader's own BVH) or `hardware` (ray
-    /// queries; an error where the adapter has none). Overrides the scene's `[render] accel`.
+    /// The GPU's traversal: `auto` (ray queries on an adapter that has them, is not a CPU
+    /// and has no loop cap, else software), `software` (the shader's own BVH) or `hardware`
+    /// (ray queries; an error where the adapter has none). Overrides the scene's
+    /// `[render] accel`.
     #[arg(long, value_enum)]
     accel: Option<AccelArg>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub(crate) enum AccelArg {
-    /// Hardware where it pays (never on a CPU adapter such as lavapipe), else software.
+    /// Hardware where it is expected to pay (never on a CPU adapter such as lavapipe), else
+    /// software.
     Auto,
     /// The shader's own BVH traversal.
     Software,

@@ -23,6 +23,17 @@ use crate::{Error, Result};
 /// f32's rounding of a coordinate of that size.
 pub const PAD: f64 = 1.0 / 32768.0;
 
+/// The kind of a top-level entry, in its custom data (RQ_MESH, RQ_SPHERES, RQ_TRIANGLES and
+/// RQ_NOTHING in the shader): an instance's mesh (the entry's index is the instance's), the
+/// scene's own spheres or triangles (the candidate's primitive index is theirs), or nothing.
+pub const KIND_MESH: u32 = 0;
+/// See [`KIND_MESH`].
+pub const KIND_SPHERES: u32 = 1;
+/// See [`KIND_MESH`].
+pub const KIND_TRIANGLES: u32 = 2;
+/// See [`KIND_MESH`].
+pub const KIND_NOTHING: u32 = 3;
+
 /// One box of AABB geometry, as the structures read it (24 bytes: min, then max).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
@@ -160,14 +171,27 @@ pub fn loose_boxes(p: &Packed, extent: f64) -> Vec<Aabb> {
 /// The boxes of the mesh whose triangles are `first .. first + count`, in its own space,
 /// widened by PAD of the scene's extent as seen from that space through the instances that
 /// place it: the largest coordinate a ray there can have is bounded by the inverse map's row
-/// norms times the scene's extent, plus its translation.
+/// norms times the scene's extent, plus its translation; times the placement's condition
+/// number, which scales the rounding of the hardware's own inverse.
 pub fn mesh_boxes(p: &Packed, (first, count): (u32, u32), extent: f64) -> Vec<Aabb> {
     let mut seen = 0f64;
-    for i in p.instances.iter().filter(|i| i.first == first) {
-        for w in [i.w0, i.w1, i.w2] {
-            let norm = (w[0].abs() + w[1].abs() + w[2].abs()) as f64;
-            seen = seen.max(norm * extent + (w[3] as f64).abs());
+    for (i, m) in p.instances.iter().zip(&p.placements) {
+        if i.first != first {
+            continue;
         }
+        // The hardware inverts the f32 placement itself: its rounding grows with the
+        // placement's condition number (at most the product of the two maps' norms).
+        let norm = |rows: [[f32; 3]; 3]| {
+            rows.iter()
+                .map(|r| r.iter().map(|x| x.abs() as f64).sum::<f64>())
+                .fold(0.0, f64::max)
+        };
+        let w = [i.w0, i.w1, i.w2].map(|r| [r[0], r[1], r[2]]);
+        let placed = [0, 4, 8].map(|k| [m[k], m[k + 1], m[k + 2]]);
+        let condition = (norm(w) * norm(placed)).max(1.0);
+        let shift = [i.w0[3], i.w1[3], i.w2[3]].map(|x| (x as f64).abs());
+        let reach = norm(w) * extent + shift.into_iter().fold(0.0, f64::max);
+        seen = seen.max(reach * condition);
     }
     let range = first as usize..(first + count) as usize;
     for i in range.clone() {
@@ -202,17 +226,28 @@ impl GpuRenderer {
         let loose = loose_boxes(p, extent);
         let mut geometry: Vec<Vec<Aabb>> =
             ranges.iter().map(|&r| mesh_boxes(p, r, extent)).collect();
-        let scene_index = geometry.len();
-        // (A scene of planes alone still binds a top level: one instance of one empty box.)
-        geometry.push(if loose.is_empty() {
-            vec![Aabb {
+        // The scene's own spheres and triangles, each in a structure of its own, told apart
+        // by the kind in the top level's custom data (RQ_* in intersect.wgsl); a scene of
+        // planes alone still binds a top level: one box that names nothing.
+        let mut own: Vec<(usize, u32)> = Vec::new();
+        let spheres = p.spheres.len();
+        for (kind, boxes) in [
+            (KIND_SPHERES, loose[..spheres].to_vec()),
+            (KIND_TRIANGLES, loose[spheres..].to_vec()),
+        ] {
+            if !boxes.is_empty() {
+                own.push((geometry.len(), kind));
+                geometry.push(boxes);
+            }
+        }
+        if geometry.is_empty() {
+            own.push((geometry.len(), KIND_NOTHING));
+            geometry.push(vec![Aabb {
                 min: [0.0; 3],
                 max: [0.0; 3],
-            }]
-        } else {
-            loose
-        });
-        let instances = p.instances.len() as u64 + 1;
+            }]);
+        }
+        let instances = (p.instances.len() + own.len()) as u64;
         if instances > limits.max_tlas_instance_count as u64 {
             return Err(Error::Limits(format!(
                 "the scene's {} instances and its own primitives need {instances} entries in a \
@@ -278,18 +313,25 @@ impl GpuRenderer {
             let mesh = ranges
                 .binary_search_by_key(&inst.first, |r| r.0)
                 .map_err(|_| Error::Gpu(format!("instance {k}: its mesh has no structure")))?;
-            let placement = p.placements.get(k).copied().unwrap_or(identity);
+            let mut placement = p.placements.get(k).copied().unwrap_or(identity);
+            if self.fault == Some(super::Fault::ShiftedPlacements) {
+                // The negative control: the structure's boxes moved off the triangles the
+                // shader tests (by a tenth of the scene's extent along x).
+                placement[3] += (0.1 * extent) as f32;
+            }
             if let Some(slot) = tlas.get_mut_single(k) {
-                *slot = Some(wgpu::TlasInstance::new(&blas[mesh], placement, 0, 0xff));
+                *slot = Some(wgpu::TlasInstance::new(
+                    &blas[mesh],
+                    placement,
+                    KIND_MESH,
+                    0xff,
+                ));
             }
         }
-        if let Some(slot) = tlas.get_mut_single(p.instances.len()) {
-            *slot = Some(wgpu::TlasInstance::new(
-                &blas[scene_index],
-                identity,
-                0,
-                0xff,
-            ));
+        for (k, &(g, kind)) in own.iter().enumerate() {
+            if let Some(slot) = tlas.get_mut_single(p.instances.len() + k) {
+                *slot = Some(wgpu::TlasInstance::new(&blas[g], identity, kind, 0xff));
+            }
         }
         let entries: Vec<wgpu::BlasBuildEntry> = blas
             .iter()
@@ -314,7 +356,8 @@ impl GpuRenderer {
         let index = self.queue.submit([encoder.finish()]);
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(Error::Gpu(format!(
-                "building the acceleration structures failed: {e}"
+                "building the acceleration structures failed: {}",
+                e.to_string().lines().collect::<Vec<_>>().join(" ")
             )));
         }
         self.wait(index, "building the acceleration structures")?;

@@ -54,6 +54,10 @@ pub enum Fault {
         /// The self-check stays on.
         checked: bool,
     },
+    /// `shifted-placements`: the hardware traversal's top level places every instance's
+    /// structure a tenth of the scene's extent off where its instance record (which the
+    /// shader's own tests use) puts it: the negative control of the hardware parity tests.
+    ShiftedPlacements,
 }
 
 impl Fault {
@@ -68,8 +72,9 @@ impl Fault {
             Some("device-lost") => Ok(Some(Fault::DeviceLost)),
             Some("unbounded-loops") => Ok(Some(Fault::UnboundedLoops { checked: true })),
             Some("unbounded-loops-unchecked") => Ok(Some(Fault::UnboundedLoops { checked: false })),
+            Some("shifted-placements") => Ok(Some(Fault::ShiftedPlacements)),
             _ => Err(Error::Environment(format!(
-                "WHITTED_FAULT={}: expected device-lost, unbounded-loops or unbounded-loops-unchecked",
+                "WHITTED_FAULT={}: expected device-lost, unbounded-loops, unbounded-loops-unchecked or shifted-placements",
                 crate::escape(&v.to_string_lossy(), 60)
             ))),
         }
@@ -286,10 +291,20 @@ impl GpuRenderer {
         // then costs no packing (2.4 s for 1e6 triangles). pack validates again, in O(objects).
         scene.validate()?;
         crate::raytree::check(scene, None)?;
-        let hardware = self.hardware(scene.render.accel)?;
-        let packed = layout::pack_tree(scene, hardware)?;
+        let mut hardware = self.takes_hardware(scene, choice)?;
+        let mut packed = layout::pack_tree(scene, hardware)?;
         let structures = if hardware {
-            Some(self.build_structures(&packed)?)
+            match self.build_structures(&packed) {
+                Ok(s) => Some(s),
+                // Auto takes the software traversal where the adapter's limits refuse the
+                // structures (checked before anything is built).
+                Err(Error::Limits(_)) if scene.render.accel == crate::Accel::Auto => {
+                    hardware = false;
+                    packed = layout::pack(scene)?;
+                    None
+                }
+                Err(e) => return Err(e),
+            }
         } else {
             None
         };
@@ -321,7 +336,7 @@ impl GpuRenderer {
 
     /// How renders of `scene` are cut into dispatches on this adapter.
     pub fn plan(&self, scene: &Scene, choice: ShaderChoice) -> Result<Plan> {
-        let hardware = self.hardware(scene.render.accel)?;
+        let hardware = self.takes_hardware(scene, choice)?;
         let packed = layout::pack_tree(scene, hardware)?;
         Ok(self.plan_packed(&packed, &self.key(&packed, choice, hardware)))
     }
@@ -355,6 +370,25 @@ impl GpuRenderer {
             ))),
             crate::Accel::Hardware => Ok(true),
         }
+    }
+
+    /// Whether a render of `scene` with `choice` takes the hardware traversal ([`Self::hardware`]
+    /// of its `accel`): never with a baked shader, whose scene is written into its code (an
+    /// error where the scene asks for hardware).
+    fn takes_hardware(&self, scene: &Scene, choice: ShaderChoice) -> Result<bool> {
+        let accel = scene.render.accel;
+        if choice == ShaderChoice::Baked {
+            if accel == crate::Accel::Hardware {
+                return Err(Error::Limits(
+                    "accel = \"hardware\" cannot run a baked shader (its scene is written into \
+                     its code, with no acceleration structures): choose another shader variant \
+                     or accel = \"software\""
+                        .into(),
+                ));
+            }
+            return Ok(false);
+        }
+        self.hardware(accel)
     }
 
     /// The shader key a render of `p` with `choice` runs on this adapter: the scene's

@@ -38,8 +38,10 @@ pub struct RenderSettings {
 /// go. Both follow the same rules and agree with the CPU reference within the parity bounds.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Accel {
-    /// The hardware traversal where it pays: an adapter with ray queries that is not a CPU
-    /// (lavapipe has them, but runs them slower than the software traversal); else software.
+    /// The hardware traversal where it is expected to pay: an adapter with ray queries that
+    /// is not a CPU and has no loop cap (lavapipe has them, but runs them slower than the
+    /// software traversal); else, and where the adapter's limits refuse the scene's
+    /// structures, software.
     #[default]
     Auto,
     /// The shader's own traversal of the project's BVH, on every adapter.

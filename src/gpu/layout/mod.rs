@@ -35,6 +35,10 @@ pub fn wgsl() -> String {
         ("RESUME_NONE", Resume::None as u32),
         ("RESUME_RECORD", Resume::Record as u32),
         ("RESUME_RESTART", Resume::Restart as u32),
+        ("RQ_MESH", crate::gpu::accel::KIND_MESH),
+        ("RQ_SPHERES", crate::gpu::accel::KIND_SPHERES),
+        ("RQ_TRIANGLES", crate::gpu::accel::KIND_TRIANGLES),
+        ("RQ_NOTHING", crate::gpu::accel::KIND_NOTHING),
     ];
     let mut s = declarations();
     for (name, value) in constants {

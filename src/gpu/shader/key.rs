@@ -325,6 +325,11 @@ impl ShaderKey {
         rq.lights = true;
         (rq.secondary, rq.refractive, rq.fresnel, rq.stack_size) = (true, true, true, 65);
         keys.push(rq);
+        // Spheres alone, and planes alone (the top level then names nothing).
+        (rq.instances, rq.triangles) = (false, false);
+        keys.push(rq);
+        (rq.spheres, rq.planes) = (false, true);
+        keys.push(rq);
         // Every key again as the resumable variant.
         let resumable: Vec<ShaderKey> = keys
             .iter()
