@@ -117,13 +117,26 @@ fn obj_mesh(path: &Path, options: ObjOptions) -> Result<ObjMesh, String> {
         )
         .map_err(|e| e.to_string())?;
     }
-    let bytes = crate::fsio::read_regular(path, crate::fsio::MAX_MESH_BYTES, "mesh file")
+    let mut bytes = crate::fsio::read_regular(path, crate::fsio::MAX_MESH_BYTES, "mesh file")
         .map_err(reason)?;
+    // A byte-order mark (some Windows exporters write one) is not part of the first line.
+    if bytes.starts_with(b"\xef\xbb\xbf") {
+        bytes.drain(..3);
+    }
     let folder = path.parent().unwrap_or(Path::new(""));
     let log = RefCell::new(MtlLog::default());
     let loaded = if options.materials {
         tobj::load_obj_buf(&mut bytes.as_slice(), &tobj_options, |p| {
-            mtl::load(&folder.join(p), &mut log.borrow_mut())
+            let mut log = log.borrow_mut();
+            match mtl::confined(folder, p) {
+                Ok(file) => mtl::load(&file, &mut log),
+                Err(why) => {
+                    if log.error.is_none() {
+                        log.error = Some(why);
+                    }
+                    Err(tobj::LoadError::OpenFileFailed)
+                }
+            }
         })
     } else {
         // Materials come from the scene, so MTL files are not opened at all.

@@ -337,3 +337,126 @@ fn a_file_named_like_a_built_in_scene_does_not_take_its_place() {
     );
     fails_with(&o, &["./cornell:1:"]);
 }
+
+/// A scene of one mesh `obj` (written into `d` as t.obj) whose materials come from its MTL
+/// files, at 16x16.
+fn mesh_scene(d: &Path, obj: &[u8]) -> std::path::PathBuf {
+    std::fs::write(d.join("t.obj"), obj).unwrap();
+    let scene = d.join("s.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\nposition = [0, 0, 3]\n[[objects]]\ntype = \"mesh\"\nfile = \"t.obj\"\n\
+         [[lights]]\nposition = [0, 0, 3]\n",
+    )
+    .unwrap();
+    scene
+}
+
+const TRIANGLE: &str = "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nusemtl red\nf 1 2 3\n";
+
+#[test]
+fn an_mtllib_that_is_not_mtl_is_never_quoted() {
+    // Issue 26 (1): the parser quoted the offending value of any line starting with an MTL
+    // keyword, so an OBJ could make the renderer print lines of any readable file.
+    let d = dir("mtl-echo");
+    for (secret, keyword) in [
+        ("Kd hunter2-SECRET-TOKEN\n", "Kd"),
+        ("d /run/postgresql 2775 postgres postgres -\n", "d"),
+        ("illum root:x:0:0:root:/root:/bin/bash\n", "illum"),
+        ("newmtl red\nNs 12 34 secret-digits\n", "Ns"),
+    ] {
+        std::fs::write(d.join("secret.txt"), secret).unwrap();
+        let obj = format!("mtllib secret.txt\n{TRIANGLE}");
+        let scene = mesh_scene(&d, obj.as_bytes());
+        let o = within(cpu_render(&d.join("out.png"), 16).arg(&scene), 60);
+        fails_with(&o, &["secret.txt", "line", keyword]);
+        let err = stderr(&o);
+        for word in ["hunter2", "postgres", "root:x", "secret-digits", "12 34"] {
+            assert!(!err.contains(word), "{word} echoed: {err}");
+        }
+    }
+}
+
+#[test]
+fn an_mtllib_outside_the_objs_folder_is_refused_unless_allowed() {
+    // Issue 26 (1): an mtllib may name any readable file; it is now confined to the OBJ's
+    // folder and below (links resolved), WHITTED_MTL_ANYWHERE=1 lifting the rule.
+    let d = dir("mtl-outside");
+    let inner = d.join("mesh");
+    std::fs::create_dir_all(&inner).unwrap();
+    std::fs::write(d.join("red.mtl"), "newmtl red\nKd 1 0 0\n").unwrap();
+    std::os::unix::fs::symlink(d.join("red.mtl"), inner.join("link.mtl")).unwrap();
+    for mtllib in ["../red.mtl", "/etc/passwd", "link.mtl"] {
+        let obj = format!("mtllib {mtllib}\n{TRIANGLE}");
+        let scene = mesh_scene(&inner, obj.as_bytes());
+        let o = within(cpu_render(&inner.join("out.png"), 16).arg(&scene), 60);
+        fails_with(&o, &["outside the OBJ's folder", "WHITTED_MTL_ANYWHERE"]);
+        assert!(!inner.join("out.png").exists());
+    }
+    let obj = format!("mtllib ../red.mtl\n{TRIANGLE}");
+    let scene = mesh_scene(&inner, obj.as_bytes());
+    let o = within(
+        cpu_render(&inner.join("out.png"), 16)
+            .arg(&scene)
+            .env("WHITTED_MTL_ANYWHERE", "1"),
+        60,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    // In the folder, and in a folder below it: read as before.
+    std::fs::create_dir_all(inner.join("mtl")).unwrap();
+    std::fs::write(inner.join("mtl/red.mtl"), "newmtl red\nKd 1 0 0\n").unwrap();
+    let obj = format!("mtllib mtl/red.mtl\n{TRIANGLE}");
+    let scene = mesh_scene(&inner, obj.as_bytes());
+    let o = within(cpu_render(&inner.join("in.png"), 16).arg(&scene), 60);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn a_byte_order_mark_never_drops_a_line() {
+    // Issue 26 (3): a UTF-8 BOM before an OBJ's first line made it unreadable, and the mesh
+    // rendered another triangle with exit 0; before `newmtl` or `mtllib` it misled.
+    let d = dir("bom");
+    let bom = "\u{feff}";
+    std::fs::write(d.join("red.mtl"), "newmtl red\nKd 1 0 0\n").unwrap();
+    let plain = format!("mtllib red.mtl\n{TRIANGLE}");
+    let scene = mesh_scene(&d, plain.as_bytes());
+    let o = within(cpu_render(&d.join("plain.png"), 16).arg(&scene), 60);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let want = std::fs::read(d.join("plain.png")).unwrap();
+    // A BOM before the OBJ's first vertex, before its mtllib, and before the MTL's newmtl.
+    for (name, obj, mtl) in [
+        (
+            "vertex",
+            format!("{bom}v -1 -1 0\nv 1 -1 0\nv 0 1 0\nmtllib red.mtl\nusemtl red\nf 1 2 3\n"),
+            "newmtl red\nKd 1 0 0\n".to_string(),
+        ),
+        (
+            "mtllib",
+            format!("{bom}{plain}"),
+            "newmtl red\nKd 1 0 0\n".to_string(),
+        ),
+        (
+            "newmtl",
+            plain.clone(),
+            format!("{bom}newmtl red\nKd 1 0 0\n"),
+        ),
+    ] {
+        std::fs::write(d.join("red.mtl"), mtl).unwrap();
+        let scene = mesh_scene(&d, obj.as_bytes());
+        let out = d.join(format!("{name}.png"));
+        let o = within(cpu_render(&out, 16).arg(&scene), 60);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        assert_eq!(std::fs::read(&out).unwrap(), want, "{name}: another image");
+    }
+    // The scene file itself.
+    let text = std::fs::read_to_string(&scene).unwrap();
+    std::fs::write(&scene, format!("{bom}{text}")).unwrap();
+    let out = d.join("toml.png");
+    let o = within(cpu_render(&out, 16).arg(&scene), 60);
+    assert!(
+        o.status.success(),
+        "a scene file with a BOM: {}",
+        stderr(&o)
+    );
+    assert_eq!(std::fs::read(&out).unwrap(), want);
+}

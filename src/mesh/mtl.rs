@@ -10,9 +10,53 @@ use glam::DVec3;
 use super::MtlLog;
 use crate::{Material, MaterialKind};
 
+/// The MTL file an OBJ in `folder` names as `name` (its `mtllib`), if it lies in that folder
+/// or below it, links resolved: an OBJ from elsewhere (an uploaded scene) must not make the
+/// renderer read, and report on, any file the process can read. WHITTED_MTL_ANYWHERE=1 lifts
+/// the rule (README, "Hostile and unlucky inputs").
+pub(super) fn confined(folder: &Path, name: &Path) -> Result<std::path::PathBuf, String> {
+    let file = folder.join(name);
+    if std::env::var("WHITTED_MTL_ANYWHERE").as_deref() == Ok("1") {
+        return Ok(file);
+    }
+    let shown = crate::escape(&name.to_string_lossy(), 120);
+    let outside = || {
+        format!(
+            "mtllib `{shown}` is outside the OBJ's folder: MTL files are read only from the \
+             OBJ's folder and below (set WHITTED_MTL_ANYWHERE=1 to allow others)"
+        )
+    };
+    if name.is_absolute() {
+        return Err(outside());
+    }
+    let base = folder
+        .canonicalize()
+        .or_else(|_| Path::new(".").canonicalize())
+        .map_err(|e| format!("the OBJ's folder: {e}"))?;
+    match file.canonicalize() {
+        Ok(real) if real.starts_with(&base) => Ok(file),
+        Ok(_) => Err(outside()),
+        // A file that is not there is refused by the read, which says so; a name that climbs
+        // out of the folder is refused here first.
+        Err(_)
+            if name
+                .components()
+                .any(|c| c == std::path::Component::ParentDir) =>
+        {
+            Err(outside())
+        }
+        Err(_) => Ok(file),
+    }
+}
+
 /// Reads the MTL file at `path` for tobj's material loader, noting in `log` the first error
 /// (naming the file), the file, and which materials it defines.
 pub(super) fn load(path: &Path, log: &mut MtlLog) -> tobj::MTLLoadResult {
+    // An MTL file named again (by a second `mtllib` line) is not read again: its materials
+    // are already known (tobj keeps them across its calls).
+    if log.files.iter().any(|f| f == path) {
+        return Ok((Vec::new(), HashMap::new()));
+    }
     log.files.push(path.to_path_buf());
     let parsed = read(path);
     match parsed {
@@ -38,7 +82,20 @@ fn read(path: &Path) -> Result<(Vec<tobj::Material>, HashMap<String, usize>), St
         .map_err(super::reason)?;
     let text =
         String::from_utf8(bytes).map_err(|_| "the MTL file is not UTF-8 text".to_string())?;
-    let text = checked(&text)?;
+    // A byte-order mark (some Windows editors write one) is not part of the first line.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
+    // Refused before it is parsed if its materials would not fit (each takes far more than
+    // its line: tobj's record, its name twice and the maps').
+    let materials = text
+        .lines()
+        .filter(|l| l.split_whitespace().next() == Some("newmtl"))
+        .count() as u64;
+    crate::memory::check(
+        &format!("reading this MTL file of {materials} materials"),
+        materials.saturating_mul(crate::memory::MTL_BYTES_PER_MATERIAL) + 4 * text.len() as u64,
+    )
+    .map_err(|e| e.to_string())?;
+    let text = checked(text)?;
     tobj::load_mtl_buf(&mut text.as_bytes()).map_err(|e| format!("malformed MTL: {e}"))
 }
 
@@ -70,10 +127,10 @@ fn checked(text: &str) -> Result<String, String> {
                         values.len()
                     )));
                 }
-                if let Some(w) = values.iter().find(|w| number(w).is_none()) {
+                if let Some(k) = values.iter().position(|w| number(w).is_none()) {
                     return Err(at(format!(
-                        "`{key}` needs numbers, got `{}`",
-                        crate::escape(w, 40)
+                        "`{key}` needs numbers; its value {} is not one",
+                        k + 1
                     )));
                 }
                 let rgb = if values.len() == 1 {
@@ -85,18 +142,20 @@ fn checked(text: &str) -> Result<String, String> {
                 continue;
             }
             "Ns" | "Ni" | "d" if values.len() != 1 || number(values[0]).is_none() => {
-                return Err(at(format!(
-                    "`{key}` needs one number, got `{}`",
-                    crate::escape(&values.join(" "), 40)
-                )));
+                let got = match values.len() {
+                    0 => "none".to_string(),
+                    1 => "a value that is not a number".to_string(),
+                    n => format!("{n} values"),
+                };
+                return Err(at(format!("`{key}` needs one number, got {got}")));
             }
             "illum" => {
                 let model = values.first().and_then(|w| w.parse::<u8>().ok());
                 if values.len() != 1 || model.is_none_or(|m| m > 10) {
-                    return Err(at(format!(
-                        "illum must be an MTL illumination model, 0 to 10, got `{}`",
-                        crate::escape(&values.join(" "), 40)
-                    )));
+                    return Err(at(
+                        "illum must be an MTL illumination model, a whole number from 0 to 10"
+                            .to_string(),
+                    ));
                 }
             }
             _ => {}
@@ -267,12 +326,19 @@ mod tests {
         );
         assert_eq!(
             e("newmtl a\nKd 1 x 1\n"),
-            "line 2: `Kd` needs numbers, got `x`"
+            "line 2: `Kd` needs numbers; its value 2 is not one"
         );
-        assert_eq!(e("newmtl a\nNs\n"), "line 2: `Ns` needs one number, got ``");
+        // No value of the file is quoted (a file that is not MTL must not be echoed).
+        assert!(!e("Kd hunter2-SECRET-TOKEN\n").contains("hunter2"));
+        assert!(!e("d /run/postgresql 2775 postgres\n").contains("postgres"));
+        assert!(!e("illum root:x:0:0\n").contains("root"));
+        assert_eq!(
+            e("newmtl a\nNs\n"),
+            "line 2: `Ns` needs one number, got none"
+        );
         assert_eq!(
             e("newmtl a\nillum 11\n"),
-            "line 2: illum must be an MTL illumination model, 0 to 10, got `11`"
+            "line 2: illum must be an MTL illumination model, a whole number from 0 to 10"
         );
         assert_eq!(
             e("newmtl a\nNs -1\n"),
