@@ -9,9 +9,9 @@ use crate::{Error, Result};
 pub const MESH_BYTES_PER_BYTE: u64 = 8;
 
 /// Bytes one material of an MTL file takes while it is read (tobj's record with its maps,
-/// its name in two maps, the scene material made from it): measured about 690 (an MTL of 4.5
-/// million `newmtl` lines peaked at 3.1 GB), so 800.
-pub const MTL_BYTES_PER_MATERIAL: u64 = 800;
+/// its name in two maps, the scene material made from it): measured 1,240 with the whole
+/// process's peak (300k materials of one `Kd` each: 373 MB, tests/memory.rs), so 1,400.
+pub const MTL_BYTES_PER_MATERIAL: u64 = 1400;
 
 /// The memory a command may plan to use: WHITTED_MAX_MEMORY (bytes, or with a K, M or G
 /// suffix) if set, else what the kernel reports as available (MemAvailable); None where

@@ -261,3 +261,56 @@ fn a_thousand_instances_of_a_100k_triangle_mesh_take_under_a_gigabyte() {
         assert!(peak < 1_000_000_000, "compare --accel {accel} peak {peak}");
     }
 }
+
+/// A mesh scene in `d` whose OBJ (a triangle) takes its material from `mtl`, named by
+/// `mtllib` on `lines` lines.
+fn mtl_scene(d: &Path, mtl: &str, lines: usize) -> std::path::PathBuf {
+    std::fs::write(d.join("many.mtl"), mtl).unwrap();
+    let mut obj = "mtllib many.mtl\n".repeat(lines);
+    obj.push_str("v -1 -1 0\nv 1 -1 0\nv 0 1 0\nusemtl m0\nf 1 2 3\n");
+    std::fs::write(d.join("t.obj"), obj).unwrap();
+    let scene = d.join("s.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\nposition = [0, 0, 3]\n[[objects]]\ntype = \"mesh\"\nfile = \"t.obj\"\n\
+         [[lights]]\nposition = [0, 0, 3]\n",
+    )
+    .unwrap();
+    scene
+}
+
+#[test]
+fn an_mtl_is_counted_before_it_is_parsed_and_read_once() {
+    // Issue 26 (2): an MTL of 4.5 M `newmtl` lines (62 MB, under its 64 MiB cap) reached 3.1 GB
+    // under a 1 GB limit before failing, and an OBJ naming one MTL on 100 lines read it 100
+    // times (+43 MB a line). Now each material is counted (MTL_BYTES_PER_MATERIAL) before
+    // the file is parsed, and a file named again is not read again.
+    let d = dir("mtl-memory");
+    let n = 300_000;
+    let mut mtl = String::new();
+    for i in 0..n {
+        mtl.push_str(&format!("newmtl m{i}\nKd 0.5 0.5 0.5\n"));
+    }
+    // Under a limit it does not fit: refused before it is parsed, well below the limit.
+    let scene = mtl_scene(&d, &mtl, 1);
+    let (o, peak) = with_peak(
+        cpu_render(&d.join("out.png"), 8)
+            .arg(&scene)
+            .env("WHITTED_MAX_MEMORY", "150M"),
+    );
+    fails_with(&o, &["MTL file", "300000 materials", "WHITTED_MAX_MEMORY"]);
+    assert_eq!(peak, 0, "no render, no summary");
+    // Without one: the peak stays under the estimate, and naming the file 50 times costs
+    // nothing more (within 10%).
+    let estimate = n as u64 * whitted::memory::MTL_BYTES_PER_MATERIAL;
+    let mut peaks = Vec::new();
+    for lines in [1, 50] {
+        let scene = mtl_scene(&d, &mtl, lines);
+        let (o, peak) = with_peak(cpu_render(&d.join("out.png"), 8).arg(&scene));
+        assert!(o.status.success(), "{}", stderr(&o));
+        eprintln!("{n} materials named on {lines} lines: peak {peak}, estimate {estimate}");
+        assert!(peak <= estimate, "peak {peak} > estimate {estimate}");
+        peaks.push(peak);
+    }
+    assert!(peaks[1] * 10 <= peaks[0] * 11, "{peaks:?}");
+}
