@@ -167,15 +167,27 @@ fn one_line(e: &anyhow::Error) -> String {
 /// clap's usage error `text` (several lines) as one line: the error, its `tip:` and
 /// `[possible values: ...]` lines, and where to look (`whitted render --help`).
 fn usage_line(text: &str) -> String {
-    let mut parts: Vec<&str> = Vec::new();
-    for line in text.lines().map(str::trim) {
+    let mut parts: Vec<String> = Vec::new();
+    let mut lines = text.lines().map(str::trim).peekable();
+    while let Some(line) = lines.next() {
         let first = parts.is_empty() && !line.is_empty();
         if first || line.starts_with("tip:") || line.starts_with("[possible values:") {
-            parts.push(line);
+            let mut part = line.to_string();
+            // A line that ends in a colon lists what it is about on the lines below it (the
+            // missing arguments): they join it.
+            if line.ends_with(':') {
+                let mut listed = Vec::new();
+                while let Some(next) = lines.peek().filter(|l| !l.is_empty()) {
+                    listed.push(next.to_string());
+                    lines.next();
+                }
+                part = format!("{part} {}", listed.join(", "));
+            }
+            parts.push(part);
         }
     }
     if parts.is_empty() {
-        parts.push("error: invalid arguments");
+        parts.push("error: invalid arguments".to_string());
     }
     let sub = std::env::args()
         .nth(1)

@@ -60,15 +60,25 @@ pub fn gib(bytes: u64) -> f64 {
     bytes as f64 / (1u64 << 30) as f64
 }
 
+/// Bytes for messages: in GiB from 1 GiB up (one decimal), in MiB below (so that a limit of
+/// 10M does not read "0.0 GiB").
+pub fn amount(bytes: u64) -> String {
+    if bytes >= 1 << 30 {
+        format!("{:.1} GiB", gib(bytes))
+    } else {
+        format!("{:.1} MiB", bytes as f64 / (1u64 << 20) as f64)
+    }
+}
+
 /// `Err` with a line naming `what`, when `need` bytes are more than [`available`].
 pub fn check(what: &str, need: u64) -> Result<()> {
     if let Some(have) = available()?
         && need > have
     {
         return Err(Error::Limits(format!(
-            "{what} needs about {:.1} GiB of memory, more than the {:.1} GiB available (set WHITTED_MAX_MEMORY to change the limit)",
-            gib(need),
-            gib(have)
+            "{what} needs about {} of memory, more than the {} available (set WHITTED_MAX_MEMORY to change the limit)",
+            amount(need),
+            amount(have)
         )));
     }
     Ok(())

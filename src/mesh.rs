@@ -123,6 +123,18 @@ fn obj_mesh(path: &Path, options: ObjOptions) -> Result<ObjMesh, String> {
     if bytes.starts_with(b"\xef\xbb\xbf") {
         bytes.drain(..3);
     }
+    // tobj reads text and says only "read error" of a byte that is not UTF-8 (a Latin-1
+    // letter in a comment): the line is named here.
+    if let Err(e) = std::str::from_utf8(&bytes) {
+        let line = 1 + bytes[..e.valid_up_to()]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count();
+        return Err(format!(
+            "line {line} is not UTF-8 text (a byte of another encoding, such as Latin-1): \
+             save the OBJ file as UTF-8 or ASCII"
+        ));
+    }
     let folder = path.parent().unwrap_or(Path::new(""));
     let log = RefCell::new(MtlLog::default());
     let loaded = if options.materials {
@@ -357,10 +369,9 @@ fn scan(bytes: &[u8], triangles: usize) -> Result<Scan, String> {
                     corner.push((usize::try_from(v).map_err(|_| mismatch())?, vn));
                 }
                 for k in 2..corner.len() {
+                    // (A positive index may name a position written further down, as tobj
+                    // allows: every index is checked once the file is read.)
                     let c = [corner[0], corner[k - 1], corner[k]];
-                    if c.iter().any(|(v, _)| *v >= s.positions) {
-                        return Err(mismatch());
-                    }
                     s.corners.push(c.map(|(v, _)| v));
                     s.has_vn.push(c.iter().all(|(_, vn)| *vn));
                 }
@@ -372,7 +383,7 @@ fn scan(bytes: &[u8], triangles: usize) -> Result<Scan, String> {
             _ => {}
         }
     }
-    if s.corners.len() != triangles {
+    if s.corners.len() != triangles || s.corners.iter().flatten().any(|&v| v >= s.positions) {
         return Err(mismatch());
     }
     Ok(s)

@@ -421,7 +421,8 @@ fn mtl_materials_that_are_missing_unknown_or_malformed() {
     obj("gold.obj", "ok.mtl", "gold");
     obj("bad.obj", "bad.mtl", "red");
     obj("value.obj", "value.mtl", "red");
-    // README, "Hostile and unlucky inputs": an mtllib that is a device is refused unread.
+    // README, "Hostile and unlucky inputs": an mtllib that is a device is refused unread (as
+    // outside the OBJ's folder; tests/hostile.rs has one inside it).
     obj("device.obj", "/dev/zero", "red");
     for (file, line) in [
         (
@@ -446,7 +447,7 @@ fn mtl_materials_that_are_missing_unknown_or_malformed() {
         ),
         (
             "device.obj",
-            "{scene}:5:8: mesh file {dir}/device.obj: MTL file /dev/zero: the MTL file is a device, not a regular file",
+            "{scene}:5:8: mesh file {dir}/device.obj: mtllib `/dev/zero` is outside the OBJ's folder: MTL files are read only from the OBJ's folder and below (set WHITTED_MTL_ANYWHERE=1 to allow others)",
         ),
     ] {
         c.refuses_with(&mesh_with(file, ""), line);

@@ -409,6 +409,12 @@ fn an_mtllib_outside_the_objs_folder_is_refused_unless_allowed() {
     let scene = mesh_scene(&inner, obj.as_bytes());
     let o = within(cpu_render(&inner.join("in.png"), 16).arg(&scene), 60);
     assert!(o.status.success(), "{}", stderr(&o));
+    // A FIFO in the folder is refused unread, as before (nothing blocks).
+    mkfifo(&inner.join("fifo.mtl"));
+    let obj = format!("mtllib fifo.mtl\n{TRIANGLE}");
+    let scene = mesh_scene(&inner, obj.as_bytes());
+    let o = within(cpu_render(&inner.join("f.png"), 16).arg(&scene), 10);
+    fails_with(&o, &["fifo.mtl", "a FIFO, not a regular file"]);
 }
 
 #[test]
@@ -459,4 +465,104 @@ fn a_byte_order_mark_never_drops_a_line() {
         stderr(&o)
     );
     assert_eq!(std::fs::read(&out).unwrap(), want);
+}
+
+#[test]
+fn small_ones_of_the_second_round() {
+    // Issue 26 (8), each failing on the code before.
+    let d = dir("small-ones");
+    // A scene named `...toml`: {name} would be `..`, out/{name}/img.png out/../img.png.
+    let dots = d.join("...toml");
+    std::fs::write(&dots, "[camera]\n").unwrap();
+    std::fs::create_dir_all(d.join("out")).unwrap();
+    let o = within(
+        whitted()
+            .args([
+                "render",
+                "--backend",
+                "cpu",
+                "--width",
+                "8",
+                "--height",
+                "8",
+                "-o",
+            ])
+            .arg(d.join("out/{name}/img.png"))
+            .arg(&dots),
+        60,
+    );
+    fails_with(&o, &["cannot stand for {name}", "`..`"]);
+    assert!(!d.join("img.png").exists());
+    // The summary line escapes an output path's control characters, as the errors do.
+    let out = d.join("o\u{1b}[31m.png");
+    let o = within(&mut cpu_render(&out, 8), 60);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        !stdout.contains('\u{1b}') && stdout.contains("\\u{1b}"),
+        "{stdout:?}"
+    );
+    // A width past u32 says the range, not "non-negative".
+    let wide = d.join("wide.toml");
+    std::fs::write(&wide, "[render]\nwidth = 4294967296\n[camera]\n").unwrap();
+    let o = within(cpu_render(&d.join("w.png"), 8).arg(&wide), 60);
+    fails_with(
+        &o,
+        &["wide.toml:2:9: width must be in 1..=16384, got 4294967296"],
+    );
+    // A small memory limit is written in MiB, not as "0.0 GiB".
+    let o = within(
+        whitted()
+            .args(["render", "cornell", "--backend", "cpu", "-o"])
+            .arg(d.join("m.png"))
+            .env("WHITTED_MAX_MEMORY", "10M"),
+        60,
+    );
+    fails_with(&o, &["more than the 10.0 MiB available"]);
+    // `stitch OUT` alone names the missing argument.
+    let o = within(whitted().args(["stitch", "OUT.exr"]), 60);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("<TILE.exr>"), "{}", stderr(&o));
+    // A Latin-1 byte in an OBJ comment: the line is named.
+    let latin = b"v -1 -1 0\n# caf\xe9\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n";
+    let scene = mesh_scene(&d, latin);
+    let text = std::fs::read_to_string(&scene).unwrap();
+    std::fs::write(
+        &scene,
+        text.replace("type = \"mesh\"", "type = \"mesh\"\nmaterial = \"m\"")
+            .replace("[[objects]]", "[materials.m]\n[[objects]]"),
+    )
+    .unwrap();
+    let o = within(cpu_render(&d.join("l.png"), 8).arg(&scene), 60);
+    fails_with(&o, &["t.obj", "line 2 is not UTF-8 text"]);
+    // Faces before the positions they name (tobj allows it) render with smooth = true as
+    // they do flat, and as the same mesh written in order.
+    let smooth_text = std::fs::read_to_string(&scene)
+        .unwrap()
+        .replace("material = \"m\"", "material = \"m\"\nsmooth = true");
+    std::fs::write(&scene, &smooth_text).unwrap();
+    let mut images = Vec::new();
+    for (name, obj) in [
+        ("forward", "f 1 2 3\nv -1 -1 0\nv 1 -1 0\nv 0 1 0\n"),
+        ("in_order", "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n"),
+    ] {
+        std::fs::write(d.join("t.obj"), obj).unwrap();
+        let out = d.join(format!("{name}.png"));
+        let o = within(cpu_render(&out, 16).arg(&scene), 60);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        images.push(std::fs::read(&out).unwrap());
+    }
+    assert_eq!(images[0], images[1]);
+    // A dangling link as the scene is a file that is missing, not an unknown built-in.
+    let link = d.join("dangling");
+    std::os::unix::fs::symlink(d.join("nowhere.toml"), &link).unwrap();
+    let o = within(
+        whitted()
+            .args(["render", "--backend", "cpu", "-o"])
+            .arg(d.join("x.png"))
+            .arg(&link),
+        60,
+    );
+    fails_with(&o, &["dangling", "No such file"]);
+    assert!(!stderr(&o).contains("built-in"), "{}", stderr(&o));
 }

@@ -258,8 +258,9 @@ fn out_of_range_settings() {
         ),
         (
             "width = 99999999999",
-            "width must be a non-negative integer",
+            "width must be in 1..=16384, got 99999999999",
         ),
+        ("width = -3", "width must be a non-negative integer, got -3"),
     ];
     for (line_text, expected) in cases {
         let (line, col, msg) = error_of(&format!("[camera]\n[render]\n{line_text}\n"));

@@ -167,7 +167,10 @@ fn mesh_runs(args: &BenchArgs, gpu: &GpuRenderer, csv_out: PendingFile) -> Resul
         )?
     };
     csv_out.commit(bench::scale_csv(&rows).as_bytes())?;
-    say!("wrote {}", args.csv.display());
+    say!(
+        "wrote {}",
+        whitted::escape(&args.csv.to_string_lossy(), 2000)
+    );
     Ok(())
 }
 
@@ -202,6 +205,10 @@ fn families(
     let plot_bytes = bench::plot(&rows, &options, &args.plot)?;
     csv_out.commit(bench::csv(&rows).as_bytes())?;
     plot_out.commit(&plot_bytes)?;
-    say!("wrote {} and {}", args.csv.display(), args.plot.display());
+    say!(
+        "wrote {} and {}",
+        whitted::escape(&args.csv.to_string_lossy(), 2000),
+        whitted::escape(&args.plot.to_string_lossy(), 2000)
+    );
     Ok(())
 }

@@ -127,7 +127,7 @@ pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
         say!(
             "  {:<28} {} (cpu | gpu | error heat map, log scale 1e-4 .. 1)",
             "difference image",
-            path.display()
+            whitted::escape(&path.to_string_lossy(), 2000)
         );
     }
     let failed = missed_thresholds(&args, &rep, &stats);

@@ -107,7 +107,19 @@ fn outputs(scenes: &[String], output: &Path) -> Result<Vec<PathBuf>> {
     let mut seen: HashMap<PathBuf, usize> = HashMap::new();
     let mut paths = Vec::new();
     for (p, spec) in scenes.iter().enumerate() {
-        let path = PathBuf::from(template.replace("{name}", &scene_name(spec)));
+        let name = scene_name(spec);
+        // `{name}` is one file name: never a step up or a way into another folder (a scene
+        // named `...toml` has the name `..`).
+        if name.is_empty() || name == "." || name == ".." || name.contains(['/', '\\']) {
+            bail!(
+                "scene {} (`{}`): its name `{}` cannot stand for {{name}} in the output path \
+                 (it is empty, `.` or `..`, or holds a separator); rename the file",
+                p + 1,
+                whitted::escape(spec, 200),
+                whitted::escape(&name, 200)
+            );
+        }
+        let path = PathBuf::from(template.replace("{name}", &name));
         if let Some(&q) = seen.get(&path) {
             bail!(
                 "scenes {} (`{}`) and {} (`{}`) would both be written to {}: give them different \
@@ -275,7 +287,8 @@ fn render_one(
         r.max_depth,
         timing(&stats, gpu),
         whitted::memory::peak_note(),
-        path.display()
+        // Escaped as in the error lines: a name may hold terminal escapes.
+        whitted::escape(&path.to_string_lossy(), 2000)
     );
     bar.suspend(|| say!("{line}"));
     Ok(stats)

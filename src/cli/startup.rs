@@ -148,7 +148,10 @@ pub(crate) fn start_up(args: &BenchArgs, csv_out: PendingFile) -> Result<()> {
         ));
     }
     csv_out.commit(csv.as_bytes())?;
-    say!("wrote {}", args.csv.display());
+    say!(
+        "wrote {}",
+        whitted::escape(&args.csv.to_string_lossy(), 2000)
+    );
     Ok(())
 }
 

@@ -89,7 +89,7 @@ pub(crate) fn stitch(args: StitchArgs) -> Result<()> {
         args.tiles.len(),
         image.width,
         image.height,
-        args.output.display()
+        whitted::escape(&args.output.to_string_lossy(), 2000)
     );
     Ok(())
 }

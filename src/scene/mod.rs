@@ -500,7 +500,9 @@ impl Scene {
             return Scene::builtin(spec);
         }
         let path = std::path::Path::new(spec);
-        if path.exists() || spec.ends_with(".toml") || spec.contains(std::path::MAIN_SEPARATOR) {
+        // A link counts as a file even when what it names is missing (the load then says so).
+        let there = path.exists() || std::fs::symlink_metadata(path).is_ok();
+        if there || spec.ends_with(".toml") || spec.contains(std::path::MAIN_SEPARATOR) {
             Scene::load(path)
         } else {
             Scene::builtin(spec)

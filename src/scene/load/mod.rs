@@ -59,10 +59,18 @@ fn render(src: &Source, render: Spanned<RawRender>) -> Result<RenderSettings> {
         match sp.take(key, v) {
             None => Ok(default),
             Some(n) => u32::try_from(n).map_err(|_| {
-                src.error(
-                    span.unwrap_or(0..0),
-                    format!("{key} must be a non-negative integer, got {n}"),
-                )
+                let what = if n < 0 {
+                    "must be a non-negative integer".to_string()
+                } else {
+                    use crate::scene::limits::*;
+                    let (lo, hi) = match key {
+                        "samples" => (1, MAX_SAMPLES),
+                        "max_depth" => (0, MAX_DEPTH),
+                        _ => (1, MAX_DIMENSION),
+                    };
+                    format!("must be in {lo}..={hi}")
+                };
+                src.error(span.unwrap_or(0..0), format!("{key} {what}, got {n}"))
             }),
         }
     };
