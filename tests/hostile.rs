@@ -566,3 +566,51 @@ fn small_ones_of_the_second_round() {
     fails_with(&o, &["dangling", "No such file"]);
     assert!(!stderr(&o).contains("built-in"), "{}", stderr(&o));
 }
+
+#[test]
+fn baking_a_large_scene_is_refused_at_once() {
+    // Issue 26 (6): `--shader baked` on a 968-triangle mesh was still compiling after 90 s at
+    // 2.15 GB. Past MAX_BAKED primitives and lights it is refused before any compile.
+    if std::env::var("WHITTED_SKIP_GPU").as_deref() == Ok("1") {
+        eprintln!("baking_a_large_scene_is_refused_at_once: skipped (WHITTED_SKIP_GPU=1)");
+        return;
+    }
+    let d = dir("bake-limit");
+    let mut s = String::from(
+        "[render]\nwidth = 16\nheight = 16\n[camera]\nposition = [0, 0, 4]\n[materials.m]\n",
+    );
+    for i in 0..968 {
+        let x = (i % 44) as f64 * 0.05 - 1.1;
+        let y = (i / 44) as f64 * 0.1 - 1.1;
+        s.push_str(&format!(
+            "[[objects]]\ntype = \"triangle\"\nvertices = [[{x}, {y}, 0], [{}, {y}, 0], [{x}, {}, 0]]\nmaterial = \"m\"\n",
+            x + 0.04,
+            y + 0.08
+        ));
+    }
+    s.push_str("[[lights]]\nposition = [0, 0, 4]\n");
+    let scene = d.join("mesh.toml");
+    std::fs::write(&scene, s).unwrap();
+    let start = Instant::now();
+    let o = within(
+        whitted()
+            .args(["render", "--shader", "baked", "-o"])
+            .arg(d.join("o.png"))
+            .arg(&scene),
+        60,
+    );
+    fails_with(
+        &o,
+        &[
+            "--shader baked",
+            "969 primitives and lights",
+            "past the 256",
+        ],
+    );
+    assert!(
+        start.elapsed() < Duration::from_secs(30),
+        "{:?}",
+        start.elapsed()
+    );
+    assert!(!d.join("o.png").exists());
+}

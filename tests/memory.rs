@@ -314,3 +314,54 @@ fn an_mtl_is_counted_before_it_is_parsed_and_read_once() {
     }
     assert!(peaks[1] * 10 <= peaks[0] * 11, "{peaks:?}");
 }
+
+#[test]
+fn memory_running_out_in_a_batch_names_the_scene_and_keeps_what_was_written() {
+    // Issue 26 (7): an allocation failure inside a batch ended it with "no output was written",
+    // though the scenes before it had been. Now the line names the scene and what is kept.
+    let d = dir("oom-batch");
+    let small = d.join("small.toml");
+    std::fs::write(
+        &small,
+        "[camera]\n[materials.m]\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\n\
+         radius = 0.5\nmaterial = \"m\"\n[[lights]]\nposition = [0, 2, 3]\n",
+    )
+    .unwrap();
+    let heavy = d.join("many.toml");
+    many_spheres(&heavy, 100_000);
+    let after = d.join("after.toml");
+    std::fs::copy(&small, &after).unwrap();
+    let o = within(
+        Command::new("sh")
+            .arg("-c")
+            .arg(
+                "ulimit -v 250000 && exec \"$0\" render --backend cpu --width 8 --height 8 \
+                 -o \"$1\" \"$2\" \"$3\" \"$4\"",
+            )
+            .arg(env!("CARGO_BIN_EXE_whitted"))
+            .arg(d.join("{name}.png"))
+            .arg(&small)
+            .arg(&heavy)
+            .arg(&after)
+            .env("WHITTED_MAX_MEMORY", "10G"),
+        60,
+    );
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    let last = err.lines().last().unwrap_or("");
+    for words in [
+        "out of memory while rendering scene 2 of 3",
+        "many.toml",
+        "the 1 written before it are kept",
+        "the scenes after it were not rendered",
+    ] {
+        assert!(last.contains(words), "{words:?} in {err:?}");
+    }
+    assert!(!err.contains("no output was written"), "{err}");
+    assert!(
+        d.join("small.png").exists(),
+        "the first scene's output is kept"
+    );
+    assert!(!d.join("many.png").exists() && !d.join("after.png").exists());
+    assert_eq!(temporaries(&d), Vec::<String>::new());
+}

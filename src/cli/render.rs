@@ -189,6 +189,13 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
     let (mut rays, mut failed) = (0u64, Vec::new());
     for (k, &p) in chosen.iter().enumerate() {
         let spec = &args.scenes[p];
+        // Should memory run out in this scene: its name, and the outputs kept before it.
+        whitted::oom::set_task(
+            &whitted::escape(spec, 150),
+            k + 1,
+            chosen.len(),
+            k - failed.len(),
+        );
         match render_one(
             &args,
             spec,

@@ -308,6 +308,9 @@ impl GpuRenderer {
         } else {
             None
         };
+        if choice == ShaderChoice::Baked {
+            shader::bakeable(&packed).map_err(Error::Limits)?;
+        }
         let build = start.elapsed();
         let key = self.key(&packed, choice, hardware);
         let (pipeline, setup) = self.trace_pipeline(&key, &packed)?;

@@ -80,6 +80,27 @@ pub enum ShaderChoice {
 /// The largest scene (spheres + planes + triangles) that [`ShaderChoice::Auto`] bakes.
 pub const BAKE_LIMIT: usize = 64;
 
+/// The largest scene (spheres + planes + triangles + lights) that [`ShaderChoice::Baked`]
+/// bakes when asked to: the driver's compile grows faster than the scene (measured on
+/// lavapipe with a cold cache, Mesa 25: 64 triangles 3.7 s and 227 MB at the peak, 128 8.6 s
+/// and 361 MB, 256 30 s and 670 MB, 512 101 s and 1.5 GB; Mesa 22: 2.1, 4.9, 11.8 and 44 s),
+/// so past this it is refused rather than left compiling for minutes.
+pub const MAX_BAKED: usize = 256;
+
+/// Whether `p` may be baked ([`MAX_BAKED`]); the refusal in words.
+pub fn bakeable(p: &Packed) -> Result<(), String> {
+    let n = p.spheres.len() + p.planes.len() + p.triangles.len() + p.lights.len();
+    if n > MAX_BAKED {
+        return Err(format!(
+            "--shader baked writes the scene into the shader's code, and this one has {n} \
+             primitives and lights, past the {MAX_BAKED} that compile in bounded time and memory \
+             (512 took 101 s and 1.5 GB of driver compile on lavapipe); use --shader auto or \
+             specialised"
+        ));
+    }
+    Ok(())
+}
+
 impl ShaderKey {
     /// The key for a packed scene: only materials that some object uses count.
     pub fn for_scene(p: &Packed) -> ShaderKey {

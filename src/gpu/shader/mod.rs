@@ -6,7 +6,7 @@
 mod key;
 
 use crate::gpu::layout::Packed;
-pub use key::{BAKE_LIMIT, ShaderChoice, ShaderKey};
+pub use key::{BAKE_LIMIT, MAX_BAKED, ShaderChoice, ShaderKey, bakeable};
 
 const TYPES: &str = include_str!("../../../shaders/types.wgsl");
 const BINDINGS: &str = include_str!("../../../shaders/bindings.wgsl");
