@@ -277,7 +277,28 @@ impl Tile {
             message,
         };
         let bytes = crate::fsio::read_regular(path, crate::fsio::MAX_IMAGE_BYTES, "image")?;
-        let img = read()
+        // The header first: a compressed file of a few MB may decode to gigabytes, so the
+        // layers' sizes are checked against the format's largest image and the memory there
+        // is before anything is decoded (12 bytes a pixel decoded, as much again while exr
+        // decompresses, measured 2.65 GB for 8192x8192 before: so 32 a pixel).
+        let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(&bytes), false)
+            .map_err(|e| err(format!("not a readable EXR file: {e}")))?;
+        let most = crate::scene::limits::MAX_DIMENSION as usize;
+        let mut pixels = 0u64;
+        for h in &meta.headers {
+            let (w, hh) = (h.layer_size.0, h.layer_size.1);
+            if w > most || hh > most {
+                return Err(err(format!(
+                    "a {w}x{hh} layer, larger than the {most}x{most} images whitted renders"
+                )));
+            }
+            pixels = pixels.saturating_add(w as u64 * hh as u64);
+        }
+        crate::memory::check(
+            &format!("decoding {} ({pixels} pixels)", path.display()),
+            pixels.saturating_mul(32),
+        )?;
+        let mut img = read()
             .no_deep_data()
             .largest_resolution_level()
             .rgb_channels(
@@ -325,7 +346,7 @@ impl Tile {
             image: Image {
                 width: w32,
                 height: h32,
-                pixels: layer.channel_data.pixels.1.clone(),
+                pixels: std::mem::take(&mut img.layer_data.channel_data.pixels.1),
             },
             x,
             y,

@@ -8,6 +8,15 @@ use crate::{Error, Result};
 /// 1e6 triangles: 206 MB at the peak of a CPU render of it), so 8.
 pub const MESH_BYTES_PER_BYTE: u64 = 8;
 
+/// Peak memory of loading an OBJ file per triangle its faces make (polygons fanned), flat
+/// and smooth: measured 280 and 510 B (a face of 1e6 references to 1,000 positions, 3.9 MB:
+/// 279 and 511 MB), 330 and 530 B (2e5 pentagons), so 360 and 560. With
+/// [`MESH_BYTES_PER_BYTE`], the larger of the two estimates counts: a file of few positions
+/// and long faces is light in bytes and heavy in triangles.
+pub const MESH_BYTES_PER_TRIANGLE: u64 = 360;
+/// See [`MESH_BYTES_PER_TRIANGLE`].
+pub const SMOOTH_MESH_BYTES_PER_TRIANGLE: u64 = 560;
+
 /// Bytes one material of an MTL file takes while it is read (tobj's record with its maps,
 /// its name in two maps, the scene material made from it): measured 1,240 with the whole
 /// process's peak (300k materials of one `Kd` each: 373 MB, tests/memory.rs), so 1,400.

@@ -135,6 +135,34 @@ fn obj_mesh(path: &Path, options: ObjOptions) -> Result<ObjMesh, String> {
              save the OBJ file as UTF-8 or ASCII"
         ));
     }
+    // The faces' triangles, counted before tobj makes them (the estimate by size above does
+    // not see a file of few positions and long faces).
+    let triangles: u64 = bytes
+        .split(|&b| b == b'\n')
+        .filter(|l| l.starts_with(b"f ") || l.starts_with(b"l ") || l.starts_with(b"f\t"))
+        .map(|l| {
+            let refs = l
+                .split(|b| b.is_ascii_whitespace())
+                .filter(|w| !w.is_empty())
+                .count();
+            refs.saturating_sub(3) as u64
+        })
+        .sum();
+    let smooth = options.smooth.unwrap_or_else(|| {
+        bytes
+            .split(|&b| b == b'\n')
+            .any(|l| l.starts_with(b"vn ") || l.starts_with(b"vn\t"))
+    });
+    let per = if smooth {
+        crate::memory::SMOOTH_MESH_BYTES_PER_TRIANGLE
+    } else {
+        crate::memory::MESH_BYTES_PER_TRIANGLE
+    };
+    crate::memory::check(
+        &format!("loading this mesh file's {triangles} triangles"),
+        triangles.saturating_mul(per),
+    )
+    .map_err(|e| e.to_string())?;
     let folder = path.parent().unwrap_or(Path::new(""));
     let log = RefCell::new(MtlLog::default());
     let loaded = if options.materials {

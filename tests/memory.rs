@@ -365,3 +365,134 @@ fn memory_running_out_in_a_batch_names_the_scene_and_keeps_what_was_written() {
     assert!(!d.join("many.png").exists() && !d.join("after.png").exists());
     assert_eq!(temporaries(&d), Vec::<String>::new());
 }
+
+#[test]
+fn a_tile_is_measured_by_its_header_before_it_is_decoded() {
+    // Issue 26 (2): `stitch` decoded and cloned a tile before any check: a ZIP-compressed
+    // 8192x8192 EXR of 800 KB peaked at 2.65 GB under a 2 GB limit. The header's sizes are
+    // checked against the memory there is first (32 bytes a pixel), and nothing is cloned.
+    use exr::prelude::{
+        AttributeValue, Encoding, IntegerBounds, Layer, LayerAttributes, SpecificChannels, Text,
+        Vec2, WritableImage,
+    };
+    let d = dir("stitch-memory");
+    let n = 8192usize;
+    let layer = Layer::new(
+        (n, n),
+        LayerAttributes::default(),
+        Encoding::SMALL_LOSSLESS,
+        SpecificChannels::rgb(|_: Vec2<usize>| (0.25f32, 0.5f32, 0.75f32)),
+    );
+    let mut img = exr::image::Image::from_layer(layer);
+    img.attributes.other.insert(
+        Text::from(whitted::image::FULL_IMAGE_ATTRIBUTE),
+        AttributeValue::IntegerBounds(IntegerBounds::new((0, 0), (n, n))),
+    );
+    let tile = d.join("tile.exr");
+    img.write().to_file(&tile).unwrap();
+    let bytes = std::fs::metadata(&tile).unwrap().len();
+    eprintln!("tile: {bytes} bytes for {n}x{n}");
+    assert!(bytes < 20_000_000, "{bytes}");
+    let start = std::time::Instant::now();
+    let o = within(
+        whitted()
+            .args(["stitch"])
+            .arg(d.join("out.exr"))
+            .arg(&tile)
+            .env("WHITTED_MAX_MEMORY", "1G"),
+        60,
+    );
+    fails_with(&o, &["tile.exr", "67108864 pixels", "WHITTED_MAX_MEMORY"]);
+    assert!(start.elapsed().as_secs() < 10, "{:?}", start.elapsed());
+    assert!(!d.join("out.exr").exists());
+}
+
+#[test]
+fn long_faces_and_long_arrays_are_counted_before_they_are_read() {
+    // Issue 26 (2): an OBJ face line of 2.5 M references (10 MB) peaked at 1.22 GB under a
+    // 300 MB limit (the estimate assumed 8 bytes a byte of OBJ); a TOML `background` array
+    // of 10 M numbers (20 MB) at 1.51 GB under 1 GB (75 bytes a byte against the 44
+    // estimated). Now the faces' triangles and the arrays' elements are counted first.
+    let d = dir("long-lines");
+    let mut obj = String::new();
+    for i in 0..1000 {
+        let a = i as f64 * std::f64::consts::TAU / 1000.0;
+        obj.push_str(&format!("v {:.6} {:.6} 0\n", a.cos(), a.sin()));
+    }
+    obj.push('f');
+    for i in 0..1_000_000 {
+        obj.push_str(&format!(" {}", 1 + i % 1000));
+    }
+    obj.push('\n');
+    std::fs::write(d.join("fan.obj"), obj).unwrap();
+    for smooth in [false, true] {
+        let scene = d.join(format!("fan-{smooth}.toml"));
+        std::fs::write(
+            &scene,
+            format!(
+                "[camera]\nposition = [0, 0, 3]\n[materials.m]\n[[objects]]\ntype = \"mesh\"\n\
+                 file = \"fan.obj\"\nmaterial = \"m\"\nsmooth = {smooth}\n[[lights]]\nposition = [0, 0, 3]\n"
+            ),
+        )
+        .unwrap();
+        let (o, peak) = with_peak(
+            cpu_render(&d.join("o.png"), 8)
+                .arg(&scene)
+                .env("WHITTED_MAX_MEMORY", "200M"),
+        );
+        fails_with(&o, &["fan.obj", "999998 triangles", "WHITTED_MAX_MEMORY"]);
+        assert_eq!(peak, 0);
+        let per = if smooth {
+            whitted::memory::SMOOTH_MESH_BYTES_PER_TRIANGLE
+        } else {
+            whitted::memory::MESH_BYTES_PER_TRIANGLE
+        };
+        let estimate = 999_998 * per;
+        let (o, peak) = with_peak(cpu_render(&d.join("o.png"), 8).arg(&scene));
+        assert!(o.status.success(), "{}", stderr(&o));
+        eprintln!("a face of 1e6 references, smooth {smooth}: peak {peak}, estimate {estimate}");
+        assert!(peak <= estimate, "peak {peak} > estimate {estimate}");
+    }
+    // An array of 2 million numbers (4 MB of text).
+    let scene = d.join("array.toml");
+    let mut text = String::from("[render]\nbackground = [");
+    text.push_str(&vec!["0"; 2_000_000].join(","));
+    text.push_str("]\n[camera]\n");
+    std::fs::write(&scene, text).unwrap();
+    let estimate = whitted::Scene::parse_memory_estimate_of(&scene).unwrap();
+    let (o, peak) = with_peak(
+        cpu_render(&d.join("o.png"), 8)
+            .arg(&scene)
+            .env("WHITTED_MAX_MEMORY", "200M"),
+    );
+    fails_with(
+        &o,
+        &[
+            "array.toml",
+            "reading this 4 MB scene file",
+            "WHITTED_MAX_MEMORY",
+        ],
+    );
+    assert_eq!(peak, 0);
+    // Without a limit the parser itself refuses the array (background takes 3 numbers): in
+    // an address space of the estimate plus what the binary maps before it reads anything
+    // (measured: an 8x8 render of the box runs in 120 MB of it), it gets that far without
+    // running out.
+    let kb = estimate / 1024 + 120_000;
+    let o = within(
+        Command::new("sh")
+            .arg("-c")
+            .arg("ulimit -v \"$3\" && exec \"$0\" render --backend cpu --width 8 --height 8 -o \"$1\" \"$2\"")
+            .arg(env!("CARGO_BIN_EXE_whitted"))
+            .arg(d.join("o.png"))
+            .arg(&scene)
+            .arg(kb.to_string())
+            .env("WHITTED_MAX_MEMORY", "10G"),
+        60,
+    );
+    eprintln!(
+        "an array of 2e6 numbers: estimate {estimate}, run in {kb} KB: {}",
+        stderr(&o)
+    );
+    fails_with(&o, &["array.toml", "invalid length"]);
+}

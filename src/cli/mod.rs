@@ -212,10 +212,10 @@ fn check_parse_memory(spec: &str) -> Result<()> {
         whitted::escape(spec, 200),
         meta.len() as f64 / 1e6
     );
-    Ok(whitted::memory::check(
-        &what,
-        Scene::parse_memory_estimate(meta.len()),
-    )?)
+    // (A file that cannot be read here is left to the loader, which says why.)
+    let estimate = Scene::parse_memory_estimate_of(std::path::Path::new(spec))
+        .unwrap_or_else(|_| Scene::parse_memory_estimate(meta.len()));
+    Ok(whitted::memory::check(&what, estimate)?)
 }
 
 fn load(spec: &str, overrides: &Overrides, work: Work) -> Result<Scene> {

@@ -437,6 +437,32 @@ impl Scene {
         bytes.saturating_mul(44).saturating_add(16 << 20)
     }
 
+    /// [`Scene::parse_memory_estimate`] of the file at `path`, with 160 bytes more for each
+    /// array element past an array's first (each comma): an array of numbers takes about 150
+    /// bytes an element (measured: a `background` of 10 million numbers, 20 MB of text, peaked
+    /// at 1.51 GB), far more than its two bytes of text. The file is read in chunks, never
+    /// held; one past the scene file's size cap is estimated by its size alone (the loader
+    /// refuses it unread).
+    pub fn parse_memory_estimate_of(path: &std::path::Path) -> std::io::Result<u64> {
+        use std::io::Read;
+        let len = std::fs::metadata(path)?.len();
+        let base = Scene::parse_memory_estimate(len);
+        if len > crate::fsio::MAX_SCENE_BYTES {
+            return Ok(base);
+        }
+        let mut file = std::fs::File::open(path)?;
+        let mut chunk = vec![0u8; 1 << 16];
+        let mut commas = 0u64;
+        loop {
+            let n = file.read(&mut chunk)?;
+            if n == 0 {
+                break;
+            }
+            commas += chunk[..n].iter().filter(|&&b| b == b',').count() as u64;
+        }
+        Ok(base.saturating_add(commas.saturating_mul(160)))
+    }
+
     /// Things that are legal but probably not what the author meant (no objects, no lights).
     pub fn warnings(&self) -> Vec<String> {
         let mut w = Vec::new();
