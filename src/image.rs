@@ -109,9 +109,10 @@ impl Image {
                 Format::Exr,
                 Save {
                     region: Some((at, w, h)),
+                    render,
                     ..
                 },
-            ) => self.encode_exr_region(at, w, h),
+            ) => self.encode_exr_region(at, w, h, render),
             _ => self.encode(format),
         }
         .map_err(|message| Error::Output {
@@ -129,6 +130,7 @@ impl Image {
         at: crate::Region,
         full_w: u32,
         full_h: u32,
+        render: Option<u64>,
     ) -> Result<Vec<u8>, String> {
         use exr::prelude::{
             AttributeValue, Encoding, IntegerBounds, Layer, LayerAttributes, SpecificChannels,
@@ -156,6 +158,12 @@ impl Image {
                 (full_w as usize, full_h as usize),
             )),
         );
+        if let Some(id) = render {
+            img.attributes.other.insert(
+                Text::from(RENDER_ATTRIBUTE),
+                AttributeValue::Text(Text::from(format!("{id:016x}").as_str())),
+            );
+        }
         let mut out = std::io::Cursor::new(Vec::new());
         exr::prelude::WritableImage::write(&img)
             .to_buffered(&mut out)
@@ -248,10 +256,39 @@ pub struct Save {
     /// EXR only: the image is this region of a full image of the given width and height,
     /// recorded in the file ([`Tile`]) so that `whitted stitch` can put it back in place.
     pub region: Option<(crate::Region, u32, u32)>,
+    /// EXR regions only: what identifies the render ([`render_id`]), recorded in the file
+    /// ([`RENDER_ATTRIBUTE`]) so that `whitted stitch` refuses tiles of different renders.
+    pub render: Option<u64>,
 }
 
 /// The EXR header attribute (a box2i) of a region's file that holds the full image's window.
 pub const FULL_IMAGE_ATTRIBUTE: &str = "whittedFullImage";
+
+/// The EXR header attribute (text, 16 hexadecimal digits) of a region's file that identifies
+/// its render ([`render_id`]).
+pub const RENDER_ATTRIBUTE: &str = "whittedRender";
+
+/// What identifies a render, as `whitted stitch` compares tiles: a 64-bit FNV-1a hash of the
+/// scene as loaded (every object, material, light and setting that changes pixels, the image's
+/// full size among them; not the region) and of `backend`, the renderer's own words (for the
+/// GPU its adapter, driver, shader choice and traversal: tiles of two drivers differ in
+/// their last bits).
+pub fn render_id(scene: &crate::Scene, backend: &str) -> u64 {
+    /// FNV-1a fed with text as it is formatted (a mesh's scene is never held as text).
+    struct Fnv(u64);
+    impl std::fmt::Write for Fnv {
+        fn write_str(&mut self, s: &str) -> std::fmt::Result {
+            for b in s.bytes() {
+                self.0 = (self.0 ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+            }
+            Ok(())
+        }
+    }
+    let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+    // Writing into the hash cannot fail.
+    let _ = std::fmt::Write::write_fmt(&mut h, format_args!("{scene:?}\n{backend}"));
+    h.0
+}
 
 /// A region's EXR as read back: its pixels, where they go and the full image's size.
 #[derive(Clone, Debug, PartialEq)]
@@ -264,6 +301,8 @@ pub struct Tile {
     pub y: u32,
     /// The full image's width and height.
     pub full: (u32, u32),
+    /// The render it is of ([`render_id`]), where the file records one.
+    pub render: Option<u64>,
 }
 
 impl Tile {
@@ -342,7 +381,22 @@ impl Tile {
                 "its region {x},{y},{w},{h} is not inside the full image {fw}x{fh}"
             )));
         }
+        let rkey = RENDER_ATTRIBUTE.as_bytes();
+        let render = match (img.attributes.other.get(rkey))
+            .or_else(|| img.layer_data.attributes.other.get(rkey))
+        {
+            None => None,
+            Some(AttributeValue::Text(t)) => {
+                Some(u64::from_str_radix(&t.to_string(), 16).map_err(|_| {
+                    err(format!(
+                        "its {RENDER_ATTRIBUTE} attribute is not a render's"
+                    ))
+                })?)
+            }
+            Some(_) => return Err(err(format!("its {RENDER_ATTRIBUTE} attribute is not text"))),
+        };
         Ok(Tile {
+            render,
             image: Image {
                 width: w32,
                 height: h32,

@@ -614,3 +614,63 @@ fn baking_a_large_scene_is_refused_at_once() {
     );
     assert!(!d.join("o.png").exists());
 }
+
+#[test]
+fn stitch_refuses_tiles_of_different_renders() {
+    // Issue 26 (5): stitch put together tiles of different scenes, sample counts or backends,
+    // though the README said it refused tiles of different images. Each region's EXR now
+    // records its render (a hash of the scene as loaded and of the backend).
+    let d = dir("stitch-mixed");
+    let tile = |name: &str, region: &str, extra: &[&str]| {
+        let out = d.join(format!("{name}.exr"));
+        let o = within(
+            cpu_render(&out, 16).args(["--region", region]).args(extra),
+            60,
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        out
+    };
+    let left = tile("left", "0,0,8,16", &[]);
+    let right = tile("right", "8,0,8,16", &[]);
+    let right4 = tile("right4", "8,0,8,16", &["--samples", "4"]);
+    let right_d1 = tile("right_d1", "8,0,8,16", &["--max-depth", "1"]);
+    let o = within(
+        whitted()
+            .arg("stitch")
+            .arg(d.join("ok.exr"))
+            .arg(&left)
+            .arg(&right),
+        60,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    for other in [&right4, &right_d1] {
+        let out = d.join("mixed.exr");
+        let o = within(whitted().arg("stitch").arg(&out).arg(&left).arg(other), 60);
+        fails_with(
+            &o,
+            &["a tile of another render than", "left.exr", "whittedRender"],
+        );
+        assert!(!out.exists());
+    }
+    // Another backend: the GPU's tile of the same scene and region.
+    if std::env::var("WHITTED_SKIP_GPU").as_deref() != Ok("1") {
+        let gpu = d.join("right_gpu.exr");
+        let o = within(
+            whitted()
+                .args(["render", "cornell", "--width", "16", "--height", "16"])
+                .args(["--region", "8,0,8,16", "-o"])
+                .arg(&gpu),
+            120,
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        let o = within(
+            whitted()
+                .arg("stitch")
+                .arg(d.join("m.exr"))
+                .arg(&left)
+                .arg(&gpu),
+            60,
+        );
+        fails_with(&o, &["a tile of another render than"]);
+    }
+}

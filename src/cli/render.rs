@@ -278,6 +278,15 @@ fn render_one(
     let save = Save {
         srgb: args.srgb,
         region: args.region.map(|at| (at, r.width, r.height)),
+        render: Some(whitted::image::render_id(
+            &scene,
+            &format!(
+                "{} {:?} {}",
+                backend.describe(),
+                args.shader.choice(),
+                stats.traversal.name()
+            ),
+        )),
     };
     image.save_with(output, save)?;
     let size = match args.region {

@@ -23,6 +23,7 @@ pub(crate) fn stitch(args: StitchArgs) -> Result<()> {
     whitted::image::check_output_path(&args.output)?;
     let output = whitted::fsio::PendingFile::create(&args.output)?;
     let mut full: Option<(Image, Vec<Option<usize>>)> = None;
+    let mut first_render = None;
     for (k, path) in args.tiles.iter().enumerate() {
         let tile = Tile::open(path)?;
         let (w, h) = tile.full;
@@ -42,6 +43,19 @@ pub(crate) fn stitch(args: StitchArgs) -> Result<()> {
                 w as u64 * h as u64 * 28,
             )?;
         }
+        // Tiles of one render only: the same scene, settings and backend ([`render_id`]).
+        if k > 0 && tile.render != first_render {
+            let id = |r: Option<u64>| r.map_or("none".to_string(), |v| format!("{v:016x}"));
+            bail!(
+                "{}: a tile of another render than {} (whittedRender {} against {}: the scene, \
+                 its settings or the backend differ); stitch the tiles of one render",
+                path.display(),
+                args.tiles[0].display(),
+                id(tile.render),
+                id(first_render)
+            );
+        }
+        first_render = tile.render;
         let (image, owner) =
             full.get_or_insert_with(|| (Image::new(w, h), vec![None; w as usize * h as usize]));
         if (image.width, image.height) != (w, h) {
