@@ -338,19 +338,7 @@ fn a_file_named_like_a_built_in_scene_does_not_take_its_place() {
     fails_with(&o, &["./cornell:1:"]);
 }
 
-/// A scene of one mesh `obj` (written into `d` as t.obj) whose materials come from its MTL
-/// files, at 16x16.
-fn mesh_scene(d: &Path, obj: &[u8]) -> std::path::PathBuf {
-    std::fs::write(d.join("t.obj"), obj).unwrap();
-    let scene = d.join("s.toml");
-    std::fs::write(
-        &scene,
-        "[camera]\nposition = [0, 0, 3]\n[[objects]]\ntype = \"mesh\"\nfile = \"t.obj\"\n\
-         [[lights]]\nposition = [0, 0, 3]\n",
-    )
-    .unwrap();
-    scene
-}
+use common::binary::mtl_mesh_scene as mesh_scene;
 
 const TRIANGLE: &str = "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nusemtl red\nf 1 2 3\n";
 

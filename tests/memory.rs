@@ -268,15 +268,7 @@ fn mtl_scene(d: &Path, mtl: &str, lines: usize) -> std::path::PathBuf {
     std::fs::write(d.join("many.mtl"), mtl).unwrap();
     let mut obj = "mtllib many.mtl\n".repeat(lines);
     obj.push_str("v -1 -1 0\nv 1 -1 0\nv 0 1 0\nusemtl m0\nf 1 2 3\n");
-    std::fs::write(d.join("t.obj"), obj).unwrap();
-    let scene = d.join("s.toml");
-    std::fs::write(
-        &scene,
-        "[camera]\nposition = [0, 0, 3]\n[[objects]]\ntype = \"mesh\"\nfile = \"t.obj\"\n\
-         [[lights]]\nposition = [0, 0, 3]\n",
-    )
-    .unwrap();
-    scene
+    common::binary::mtl_mesh_scene(d, obj.as_bytes())
 }
 
 #[test]

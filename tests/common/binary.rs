@@ -74,3 +74,17 @@ pub fn temporaries(d: &Path) -> Vec<String> {
         .filter(|n| n.ends_with(".tmp"))
         .collect()
 }
+
+/// A scene of one mesh `obj` (written into `d` as t.obj) whose materials come from its MTL
+/// files (tests/hostile.rs, tests/memory.rs).
+pub fn mtl_mesh_scene(d: &Path, obj: &[u8]) -> PathBuf {
+    std::fs::write(d.join("t.obj"), obj).unwrap();
+    let scene = d.join("s.toml");
+    std::fs::write(
+        &scene,
+        "[camera]\nposition = [0, 0, 3]\n[[objects]]\ntype = \"mesh\"\nfile = \"t.obj\"\n\
+         [[lights]]\nposition = [0, 0, 3]\n",
+    )
+    .unwrap();
+    scene
+}
