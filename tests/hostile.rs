@@ -662,3 +662,43 @@ fn stitch_refuses_tiles_of_different_renders() {
         fails_with(&o, &["a tile of another render than"]);
     }
 }
+
+#[test]
+fn a_field_of_view_too_narrow_for_f32_is_refused_on_the_gpu() {
+    // Issue 26 (4, the tiny fov): at fov 1e-5 degrees the GPU's rays were 14% apart from the
+    // CPU's, at 1e-300 half the pixels. Where neighbouring samples are closer than f32
+    // directions resolve (MIN_SAMPLE_ANGLE) the GPU refuses; the CPU (f64) renders.
+    if std::env::var("WHITTED_SKIP_GPU").as_deref() == Ok("1") {
+        eprintln!("a_field_of_view_too_narrow: skipped (WHITTED_SKIP_GPU=1)");
+        return;
+    }
+    let d = dir("narrow-fov");
+    let scene = |fov: &str| {
+        let p = d.join(format!("fov{fov}.toml"));
+        std::fs::write(
+            &p,
+            format!(
+                "[render]\nwidth = 64\nheight = 64\n[camera]\nposition = [0, 0, 3]\n\
+                 look_at = [1.0606601717798212, 0, 0]\nfov = {fov}\n[materials.m]\n\
+                 color = [0.8, 0.3, 0.2]\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\n\
+                 radius = 1\nmaterial = \"m\"\n[[lights]]\nposition = [2, 3, 3]\n"
+            ),
+        )
+        .unwrap();
+        p
+    };
+    for fov in ["1e-5", "1e-300"] {
+        let o = within(whitted().arg("compare").arg(scene(fov)), 60);
+        fails_with(&o, &["too narrow for the GPU's f32", "--backend cpu"]);
+        let o = within(cpu_render(&d.join("cpu.png"), 64).arg(scene(fov)), 60);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    // The silhouette at 0.001 degrees (2.7e-7 radians a pixel) still agrees.
+    let o = within(
+        whitted()
+            .args(["compare", "--max-over-1-255", "0"])
+            .arg(scene("0.001")),
+        60,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+}

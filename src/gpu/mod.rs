@@ -39,6 +39,30 @@ pub use shader::{ShaderChoice, ShaderKey};
 /// See [`GpuRenderer::loop_cap`].
 pub const LLVMPIPE_LOOP_CAP: u32 = 65535;
 
+/// The narrowest angle between neighbouring camera samples the GPU renders: 2^-22 radians,
+/// four units of f32's rounding of a unit direction. Measured on lavapipe, a 64x64 view of a
+/// sphere's silhouette: fov 0.001 degrees (2.7e-7 between pixels) 0 pixels over 1/255 against
+/// the CPU; 1e-4 (2.7e-8) 64 pixels, rays 1% apart; 1e-7 half the image, rays 33% apart.
+pub const MIN_SAMPLE_ANGLE: f64 = 1.0 / 4_194_304.0;
+
+/// Refuses a camera whose neighbouring samples are closer than [`MIN_SAMPLE_ANGLE`]: f32
+/// directions cannot tell them apart, and the GPU's image would silently be another.
+fn narrow_enough(scene: &Scene) -> Result<()> {
+    let r = &scene.render;
+    let (m, _) = crate::sample::grid(r.samples);
+    let pixel = 2.0 * (scene.camera.fov.to_radians() / 2.0).tan() / r.height.max(1) as f64;
+    let apart = pixel / m as f64;
+    if apart < MIN_SAMPLE_ANGLE {
+        return Err(Error::Limits(format!(
+            "camera fov {} degrees is too narrow for the GPU's f32 at {} rows and {} samples: \
+             neighbouring samples are {apart:.1e} radians apart, below the {MIN_SAMPLE_ANGLE:.1e} \
+             that f32 ray directions resolve; widen the fov or render with --backend cpu",
+            scene.camera.fov, r.height, r.samples
+        )));
+    }
+    Ok(())
+}
+
 /// Faults injected for tests ([`GpuRenderer::with_fault`]; the binary takes them from the
 /// WHITTED_FAULT environment variable, README "Bad input").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -290,6 +314,7 @@ impl GpuRenderer {
         // The ray tree is judged before the scene is packed: a refused render of a large mesh
         // then costs no packing (2.4 s for 1e6 triangles). pack validates again, in O(objects).
         scene.validate()?;
+        narrow_enough(scene)?;
         crate::raytree::check(scene, None)?;
         let mut hardware = self.takes_hardware(scene, choice)?;
         let mut packed = layout::pack_tree(scene, hardware)?;
