@@ -289,6 +289,19 @@ fn degenerate_triangles_on_the_hardware_traversal() {
     });
 }
 
+/// A negative control: `gpu`'s render of `wrong` against the CPU reference of `right` fails
+/// the default parity bounds.
+fn assert_seen(what: &str, right: &Scene, gpu: &GpuRenderer, wrong: &Scene) {
+    let cpu = whitted::cpu::render(right).unwrap();
+    let g = gpu.render(wrong).unwrap();
+    let d = whitted::image::difference(&cpu.image, &g.image).unwrap();
+    eprintln!("{what}: {} px over 1/255", d.over_1_255);
+    assert!(
+        verdict_within(&d, &Bounds::DEFAULT).is_err(),
+        "{what} passed: {d:?}"
+    );
+}
+
 #[test]
 fn a_wrong_placement_on_the_hardware_traversal_is_seen() {
     // The negative control: the shelf with one instance moved by 1e-3 against the reference of
@@ -297,13 +310,7 @@ fn a_wrong_placement_on_the_hardware_traversal_is_seen() {
         let s = small(scene("instances/shelf.toml"), 128);
         let mut moved = on(s.clone(), Accel::Hardware);
         moved.instances[2].transform.translate.x += 1e-3;
-        let cpu = whitted::cpu::render(&s).unwrap();
-        let g = gpu.render(&moved).unwrap();
-        let d = whitted::image::difference(&cpu.image, &g.image).unwrap();
-        assert!(
-            verdict_within(&d, &Bounds::DEFAULT).is_err(),
-            "a moved instance passed: {d:?}"
-        );
+        assert_seen("a moved instance", &s, gpu, &moved);
     });
 }
 
@@ -315,17 +322,10 @@ fn structures_placed_apart_from_the_instance_records_are_seen() {
     // triangles the tests would hit, and the shelf fails its bounds.
     with_hardware("hardware_shifted_placements", |_| {
         let s = on(small(scene("instances/shelf.toml"), 64), Accel::Hardware);
-        let cpu = whitted::cpu::render(&s).unwrap();
         let faulty = GpuRenderer::new()
             .unwrap()
             .with_fault(Some(whitted::gpu::Fault::ShiftedPlacements));
-        let g = faulty.render(&s).unwrap();
-        let d = whitted::image::difference(&cpu.image, &g.image).unwrap();
-        eprintln!("shifted placements: {} px over 1/255", d.over_1_255);
-        assert!(
-            verdict_within(&d, &Bounds::DEFAULT).is_err(),
-            "shifted placements passed: {d:?}"
-        );
+        assert_seen("shifted placements", &s, &faulty, &s);
     });
 }
 

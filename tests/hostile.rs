@@ -5,7 +5,9 @@
 
 mod common;
 
-use common::binary::{cpu_render, dir, fails_with, stderr, temporaries, whitted, within};
+use common::binary::{
+    cpu_render, dir, fails_with, gpu_skipped, stderr, temporaries, whitted, within,
+};
 use std::os::unix::fs::PermissionsExt;
 use std::path::Path;
 use std::process::{Output, Stdio};
@@ -463,22 +465,7 @@ fn small_ones_of_the_second_round() {
     let dots = d.join("...toml");
     std::fs::write(&dots, "[camera]\n").unwrap();
     std::fs::create_dir_all(d.join("out")).unwrap();
-    let o = within(
-        whitted()
-            .args([
-                "render",
-                "--backend",
-                "cpu",
-                "--width",
-                "8",
-                "--height",
-                "8",
-                "-o",
-            ])
-            .arg(d.join("out/{name}/img.png"))
-            .arg(&dots),
-        60,
-    );
+    let o = within(cpu_render(&d.join("out/{name}/img.png"), 8).arg(&dots), 60);
     fails_with(&o, &["cannot stand for {name}", "`..`"]);
     assert!(!d.join("img.png").exists());
     // The summary line escapes an output path's control characters, as the errors do.
@@ -544,13 +531,7 @@ fn small_ones_of_the_second_round() {
     // A dangling link as the scene is a file that is missing, not an unknown built-in.
     let link = d.join("dangling");
     std::os::unix::fs::symlink(d.join("nowhere.toml"), &link).unwrap();
-    let o = within(
-        whitted()
-            .args(["render", "--backend", "cpu", "-o"])
-            .arg(d.join("x.png"))
-            .arg(&link),
-        60,
-    );
+    let o = within(cpu_render(&d.join("x.png"), 8).arg(&link), 60);
     fails_with(&o, &["dangling", "No such file"]);
     assert!(!stderr(&o).contains("built-in"), "{}", stderr(&o));
 }
@@ -559,8 +540,7 @@ fn small_ones_of_the_second_round() {
 fn baking_a_large_scene_is_refused_at_once() {
     // Issue 26 (6): `--shader baked` on a 968-triangle mesh was still compiling after 90 s at
     // 2.15 GB. Past MAX_BAKED primitives and lights it is refused before any compile.
-    if std::env::var("WHITTED_SKIP_GPU").as_deref() == Ok("1") {
-        eprintln!("baking_a_large_scene_is_refused_at_once: skipped (WHITTED_SKIP_GPU=1)");
+    if gpu_skipped("baking_a_large_scene_is_refused_at_once") {
         return;
     }
     let d = dir("bake-limit");
@@ -641,7 +621,7 @@ fn stitch_refuses_tiles_of_different_renders() {
         assert!(!out.exists());
     }
     // Another backend: the GPU's tile of the same scene and region.
-    if std::env::var("WHITTED_SKIP_GPU").as_deref() != Ok("1") {
+    if !gpu_skipped("stitch_refuses_tiles_of_different_renders") {
         let gpu = d.join("right_gpu.exr");
         let o = within(
             whitted()
@@ -668,8 +648,7 @@ fn a_field_of_view_too_narrow_for_f32_is_refused_on_the_gpu() {
     // Issue 26 (4, the tiny fov): at fov 1e-5 degrees the GPU's rays were 14% apart from the
     // CPU's, at 1e-300 half the pixels. Where neighbouring samples are closer than f32
     // directions resolve (MIN_SAMPLE_ANGLE) the GPU refuses; the CPU (f64) renders.
-    if std::env::var("WHITTED_SKIP_GPU").as_deref() == Ok("1") {
-        eprintln!("a_field_of_view_too_narrow: skipped (WHITTED_SKIP_GPU=1)");
+    if gpu_skipped("a_field_of_view_too_narrow") {
         return;
     }
     let d = dir("narrow-fov");

@@ -88,3 +88,12 @@ pub fn mtl_mesh_scene(d: &Path, obj: &[u8]) -> PathBuf {
     .unwrap();
     scene
 }
+
+/// Whether WHITTED_SKIP_GPU=1 asks to skip the GPU part of `test` (then it says so).
+pub fn gpu_skipped(test: &str) -> bool {
+    let skip = std::env::var("WHITTED_SKIP_GPU").as_deref() == Ok("1");
+    if skip {
+        eprintln!("{test}: GPU part skipped (WHITTED_SKIP_GPU=1)");
+    }
+    skip
+}
