@@ -126,7 +126,8 @@ fn hit_triangle(v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, o: vec3<f32>, sh: S
 
 // Wachter & Binder (Ray Tracing Gems ch. 6): move p off its surface along n by 256 ulps of
 // each coordinate, or, where |p| < scale / 32 and ulps are too small, by scale / 65536; scale
-// is max(|origin|, t) of the ray that found p (src/cpu/intersect.rs says why).
+// is max(|origin|, t) of the ray that found p; then keep the move's part along n alone
+// (offset_origin in src/rules.rs says why).
 // (FIXED_OFFSET: a fixed distance, kept to measure what this buys.)
 fn offset_origin(p: vec3<f32>, n: vec3<f32>, scale: f32) -> vec3<f32> {
 //#if FIXED_OFFSET
@@ -134,7 +135,9 @@ fn offset_origin(p: vec3<f32>, n: vec3<f32>, scale: f32) -> vec3<f32> {
 //#else
     let of_i = vec3<i32>(OFFSET_INT_SCALE * n);
     let p_i = bitcast<vec3<f32>>(bitcast<vec3<i32>>(p) + select(of_i, -of_i, p < vec3<f32>(0.0)));
-    return select(p_i, p + (scale * OFFSET_FLOAT_SCALE) * n, abs(p) < vec3<f32>(scale * OFFSET_ORIGIN));
+    let moved = select(p_i, p + (scale * OFFSET_FLOAT_SCALE) * n, abs(p) < vec3<f32>(scale * OFFSET_ORIGIN));
+    // Along n only (offset_origin in src/rules.rs says why).
+    return p + dot(moved - p, n) * n;
 //#endif
 }
 

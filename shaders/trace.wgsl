@@ -104,6 +104,8 @@ var<private> rays_done: u32;
 // The ray being traced and, once its closest hit is known, what shading it needs.
 var<private> ray: Pending;
 var<private> hit_p: vec3<f32>;
+// The colour of the hit's local term (surface_color).
+var<private> hit_color: vec3<f32>;
 var<private> hit_n: vec3<f32>;
 // The shading normal (facing like hit_n): interpolated on a smooth triangle, else hit_n.
 var<private> hit_s: vec3<f32>;
@@ -148,6 +150,31 @@ fn leave(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     return o;
 }
 
+// The colour of the local term at p (normal n, facing the ray): the material's, or its
+// checker's (Checker in src/scene/material.rs: the cube of the point CHECKER_INSET sides
+// behind the surface, shifted by the scene's origin modulo two sides).
+fn surface_color(m: Material, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+//#if CHECKER
+    if m.checker_size > 0.0 {
+        let q = p + m.checker_shift - (m.checker_size * CHECKER_INSET) * n;
+        let c = floor(q / m.checker_size);
+        let i = c.x + c.y + c.z;
+        // i is a whole number: odd where i - 2 floor(i / 2) is 1.
+        if i - 2.0 * floor(0.5 * i) == 1.0 {
+            return m.checker;
+        }
+    }
+//#endif
+    return m.color;
+}
+
+// The direction from the hit to a light, which the test of the normal's side (GRAZING) and the
+// diffuse and specular terms use; the shadow query leaves from shadow_o (the rule of `local`
+// in src/cpu/mod.rs).
+fn toward(position: vec3<f32>) -> vec3<f32> {
+    return normalize(position - hit_p);
+}
+
 // After the closest hit: the surface, the ambient term, and the lights to come.
 fn shade_begin() {
     let p = ray.origin + q_best.t * ray.dir;
@@ -164,7 +191,8 @@ fn shade_begin() {
     let o = abs(ray.origin);
     hit_scale = max(max(o.x, o.y), max(o.z, q_best.t));
     let m = material_at(hit_mat);
-    color += ray.weight * m.color * m.ambient * params.ambient;
+    hit_color = surface_color(m, p, hit_n);
+    color += ray.weight * hit_color * m.ambient * params.ambient;
     // The shadow queries leave q_tie as the closest query set it (spawn reads it again).
     shadow_o = leave(p, offset_normal(p, hit_n, ray.dir));
     light = 0u;
@@ -188,14 +216,15 @@ fn shade_lights() -> bool {
         if !charge(LIGHT_WEIGHT) {
             return false;
         }
-        let to_light = light_at(light).position - shadow_o;
+        let position = light_at(light).position;
+        let to_light = position - shadow_o;
         let dist = length(to_light);
-        if !(dist > 0.0 && dist < T_INF) || dot(hit_s, to_light / dist) <= 0.0 {
+        if !(dist > 0.0 && dist < T_INF) || dot(hit_s, toward(position)) <= GRAZING {
             light += 1u;
             continue;
         }
         rays += 1u;
-        query_begin(shadow_o, to_light / dist, dist);
+        query_begin(shadow_o, to_light / dist, dist - TIE * dist);
         light_open = true;
     }
 //#endif
@@ -206,15 +235,13 @@ fn shade_lights() -> bool {
 fn close_light(m: Material) {
 //#if LIGHTS
     let l_i = light_at(light);
-    let to_light = l_i.position - shadow_o;
-    let dist = length(to_light);
-    let l = to_light / dist;
+    let l = toward(l_i.position);
     let n_dot_l = dot(hit_s, l);
     light_open = false;
     light += 1u;
     if q_best.prim != PRIM_BLOCKED {
         let r = 2.0 * n_dot_l * hit_s - l;
-        color += ray.weight * (m.color * m.diffuse * n_dot_l * l_i.radiance
+        color += ray.weight * (hit_color * m.diffuse * n_dot_l * l_i.radiance
             + m.specular * phong(dot(r, -ray.dir), m.shininess) * l_i.radiance);
     }
 //#endif
@@ -235,15 +262,15 @@ fn shade_lights(m: Material) -> bool {
         let l_i = light_at(light);
         let to_light = l_i.position - shadow_o;
         let dist = length(to_light);
-        let l = to_light / dist;
+        let l = toward(l_i.position);
         let n_dot_l = dot(hit_s, l);
         if !light_open {
-            if !(dist > 0.0 && dist < T_INF) || n_dot_l <= 0.0 {
+            if !(dist > 0.0 && dist < T_INF) || n_dot_l <= GRAZING {
                 light += 1u;
                 continue;
             }
             rays += 1u;
-            query_begin(shadow_o, l, dist);
+            query_begin(shadow_o, to_light / dist, dist - TIE * dist);
             light_open = true;
         }
         // The rule that keeps the surfaces the point lies on from blocking it (leaves).
@@ -258,7 +285,7 @@ fn shade_lights(m: Material) -> bool {
             continue;
         }
         let r = 2.0 * n_dot_l * hit_s - l;
-        color += ray.weight * (m.color * m.diffuse * n_dot_l * l_i.radiance
+        color += ray.weight * (hit_color * m.diffuse * n_dot_l * l_i.radiance
             + m.specular * phong(dot(r, v), m.shininess) * l_i.radiance);
     }
 //#endif
@@ -398,6 +425,9 @@ fn load(i: u32) {
     phase = resume[i].phase;
     hit_n = resume[i].hit_n;
     hit_mat = resume[i].hit_mat;
+    // Not in the record: computed again from what is (a material index past the count, of
+    // a record whose phase has no hit, gives the fallback material's colour, unused).
+    hit_color = surface_color(material_at(hit_mat), hit_p, hit_n);
 //#if SMOOTH
     hit_s = resume[i].hit_s;
 //#else

@@ -1,6 +1,7 @@
-//! A linear float RGB image, and writing it as PNG (clamped, no gamma) or EXR (linear f32),
-//! atomically: to a temporary file beside the target, then renamed over it. The measures of
-//! how two images differ are in [`crate::metrics`].
+//! A linear float RGB image, and writing it as PNG (8-bit, clamped; sRGB-encoded by default,
+//! or the linear value itself: [`PngEncoding`]) or EXR (linear f32), atomically: to a
+//! temporary file beside the target, then renamed over it. The measures of how two images
+//! differ are in [`crate::metrics`].
 
 use std::path::Path;
 
@@ -20,10 +21,53 @@ pub struct Image {
 /// The file formats [`Image::save`] writes, chosen by extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Format {
-    /// 8-bit RGB, `round(clamp(linear, 0, 1) * 255)`, no gamma curve.
+    /// 8-bit RGB of the clamped linear value, in a [`PngEncoding`] (sRGB by default).
     Png,
     /// 32-bit float RGB, linear and unclamped.
     Exr,
+}
+
+/// How a PNG's 8 bits encode the clamped linear value (`[render] png`, `--linear`): the sRGB
+/// transfer curve, as viewers and other renderers expect (the default), or the value itself
+/// (`round(clamp(v, 0, 1) * 255)`, the encoding of earlier versions). EXR is always linear.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum PngEncoding {
+    /// The sRGB transfer curve of IEC 61966-2-1 ([`srgb`]).
+    #[default]
+    Srgb,
+    /// The clamped linear value, no curve.
+    Linear,
+}
+
+impl PngEncoding {
+    /// The scene file's names, in order.
+    pub const NAMES: [&'static str; 2] = ["srgb", "linear"];
+
+    /// The encoding a name means.
+    pub fn from_name(name: &str) -> Option<PngEncoding> {
+        match name {
+            "srgb" => Some(PngEncoding::Srgb),
+            "linear" => Some(PngEncoding::Linear),
+            _ => None,
+        }
+    }
+
+    /// Its name, as the scene file and the messages spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            PngEncoding::Srgb => "srgb",
+            PngEncoding::Linear => "linear",
+        }
+    }
+
+    /// The linear value an 8-bit code stands for.
+    pub fn decode(self, code: u8) -> f32 {
+        let v = code as f32 / 255.0;
+        match self {
+            PngEncoding::Linear => v,
+            PngEncoding::Srgb => srgb_to_linear(v),
+        }
+    }
 }
 
 impl Format {
@@ -78,8 +122,17 @@ impl Image {
             .collect()
     }
 
-    /// Writes the image as PNG or EXR, chosen by the extension. The file appears whole or not
-    /// at all: the bytes go to a temporary file in the same folder, which is then renamed.
+    /// The 8 bits a PNG of this image gets in `encoding`.
+    pub fn to_png8(&self, encoding: PngEncoding) -> Vec<u8> {
+        match encoding {
+            PngEncoding::Srgb => self.to_srgb8(),
+            PngEncoding::Linear => self.to_rgb8(),
+        }
+    }
+
+    /// Writes the image as PNG (sRGB-encoded) or EXR, chosen by the extension. The file
+    /// appears whole or not at all: the bytes go to a temporary file in the same folder, which
+    /// is then renamed.
     ///
     /// ```
     /// let img = whitted::Image::new(4, 2);
@@ -89,22 +142,38 @@ impl Image {
     /// # std::fs::remove_file(&path).unwrap();
     /// ```
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
+        self.save_with(path, Save::default())
+    }
+
+    /// Like [`Image::save`], with the choices of [`Save`]: the PNG encoding, and for an EXR
+    /// the region of a larger image it is.
+    ///
+    /// ```
+    /// use whitted::image::{PngEncoding, Save};
+    /// let img = whitted::Image::new(4, 2);
+    /// let path = std::env::temp_dir().join("whitted-doc-save-linear.png");
+    /// let linear = Save { png: PngEncoding::Linear, ..Save::default() };
+    /// img.save_with(&path, linear).unwrap();
+    /// # std::fs::remove_file(&path).unwrap();
+    /// ```
+    pub fn save_with(&self, path: impl AsRef<Path>, how: Save) -> Result<()> {
         let path = path.as_ref();
         Format::from_path(path)?;
-        self.save_to(crate::fsio::PendingFile::create(path)?)
+        self.save_pending(crate::fsio::PendingFile::create(path)?, how)
     }
 
     /// Like [`Image::save`], into an output prepared before the work began.
     pub fn save_to(&self, out: crate::fsio::PendingFile) -> Result<()> {
-        self.save_with(out, Save::default())
+        self.save_pending(out, Save::default())
     }
 
-    /// Like [`Image::save_to`], with the choices of [`Save`].
-    pub fn save_with(&self, out: crate::fsio::PendingFile, how: Save) -> Result<()> {
+    /// Like [`Image::save_with`], into an output prepared before the work began (the
+    /// command line creates its outputs before it renders, so that a bad path fails first).
+    pub fn save_pending(&self, out: crate::fsio::PendingFile, how: Save) -> Result<()> {
         let path = out.path();
         let format = Format::from_path(path)?;
         let bytes = match (format, how) {
-            (Format::Png, Save { srgb: true, .. }) => encode_png(self, self.to_srgb8()),
+            (Format::Png, Save { png, .. }) => encode_png(self, self.to_png8(png)),
             (
                 Format::Exr,
                 Save {
@@ -171,11 +240,11 @@ impl Image {
         Ok(out.into_inner())
     }
 
-    /// The bytes of the image in `format`.
+    /// The bytes of the image in `format` (a PNG sRGB-encoded).
     pub fn encode(&self, format: Format) -> Result<Vec<u8>, String> {
         let mut out = std::io::Cursor::new(Vec::new());
         match format {
-            Format::Png => return encode_png(self, self.to_rgb8()),
+            Format::Png => return encode_png(self, self.to_srgb8()),
             Format::Exr => {
                 let data: Vec<f32> = self.pixels.iter().flatten().copied().collect();
                 let img = image::Rgb32FImage::from_raw(self.width, self.height, data)
@@ -187,8 +256,14 @@ impl Image {
         Ok(out.into_inner())
     }
 
-    /// Reads a PNG (8-bit, divided by 255) or EXR (linear f32) back into linear floats.
+    /// Reads a PNG (8-bit sRGB, the default encoding) or EXR (linear f32) back into linear
+    /// floats.
     pub fn open(path: impl AsRef<Path>) -> Result<Image> {
+        Image::open_with(path, PngEncoding::Srgb)
+    }
+
+    /// Like [`Image::open`], with a PNG read in `png`'s encoding.
+    pub fn open_with(path: impl AsRef<Path>, png: PngEncoding) -> Result<Image> {
         let path = path.as_ref();
         let format = Format::from_path(path)?;
         let err = |e: image::ImageError| Error::Output {
@@ -209,7 +284,7 @@ impl Image {
             Format::Png => img
                 .to_rgb8()
                 .pixels()
-                .map(|p| p.0.map(|c| c as f32 / 255.0))
+                .map(|p| p.0.map(|c| png.decode(c)))
                 .collect(),
             Format::Exr => img.to_rgb32f().pixels().map(|p| p.0).collect(),
         };
@@ -226,6 +301,15 @@ impl Image {
             .iter()
             .filter(|p| p.iter().any(|v| !v.is_finite()))
             .count()
+    }
+}
+
+/// The inverse of [`srgb`]: the linear value of an sRGB-encoded `v` in [0, 1].
+pub fn srgb_to_linear(v: f32) -> f32 {
+    if v <= 0.040_45 {
+        v / 12.92
+    } else {
+        ((v + 0.055) / 1.055).powf(2.4)
     }
 }
 
@@ -251,8 +335,8 @@ fn encode_png(img: &Image, rgb8: Vec<u8>) -> Result<Vec<u8>, String> {
 /// How [`Image::save_with`] writes an image besides its format.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Save {
-    /// PNG only: the sRGB transfer curve ([`Image::to_srgb8`]) instead of the linear value.
-    pub srgb: bool,
+    /// PNG only: how the 8 bits encode the value (sRGB by default).
+    pub png: PngEncoding,
     /// EXR only: the image is this region of a full image of the given width and height,
     /// recorded in the file ([`Tile`]) so that `whitted stitch` can put it back in place.
     pub region: Option<(crate::Region, u32, u32)>,
@@ -316,6 +400,18 @@ impl Tile {
             message,
         };
         let bytes = crate::fsio::read_regular(path, crate::fsio::MAX_IMAGE_BYTES, "image")?;
+        // EXR's magic number: a PNG (or anything else) is named as such, not as a broken EXR.
+        if !bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
+            let looks = if bytes.starts_with(b"\x89PNG") {
+                "it is a PNG"
+            } else {
+                "it is not an EXR file"
+            };
+            return Err(err(format!(
+                "{looks}: tiles are the EXR files of `whitted render --region X,Y,W,H -o \
+                 TILE.exr` (EXR keeps each tile's place and its linear values exactly)"
+            )));
+        }
         // The header first: a compressed file of a few MB may decode to gigabytes, so the
         // layers' sizes are checked against the format's largest image and the memory there
         // is before anything is decoded (12 bytes a pixel decoded, as much again while exr

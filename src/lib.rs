@@ -14,7 +14,8 @@
 //! - [`cpu::render`]: the reference renderer, a recursive `trace` in f64 on all cores, which
 //!   the GPU's images are measured against ([`image::difference`]).
 //! - [`raytree`] and [`memory`]: what a render may cost, checked before it starts.
-//! - [`Image`]: a linear float RGB image, written as PNG (clamped, no gamma) or EXR (linear f32).
+//! - [`Image`]: a linear float RGB image, written as PNG (8-bit, sRGB-encoded unless asked
+//!   linear) or EXR (linear f32).
 //!
 //! ```no_run
 //! // On the GPU (needs an adapter: lavapipe will do), against the reference.

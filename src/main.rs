@@ -28,12 +28,16 @@ use cli::{BenchArgs, CompareArgs, RenderArgs, StitchArgs};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// No progress on stderr: neither the bar (on a terminal) nor the plain progress lines
+    /// a long render prints every 10 seconds when stderr is a file or a pipe (a log).
+    #[arg(long, short, global = true)]
+    quiet: bool,
 }
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render scenes to PNG (8-bit, clamped, no gamma unless --srgb) or EXR (linear 32-bit
-    /// float) files: one, or several on one device (-o out/{name}.png), a shard of them, or a
+    /// Render scenes to PNG (8-bit, clamped, sRGB-encoded unless --linear) or EXR (linear
+    /// 32-bit float) files: one, or several on one device (-o out/{name}.png), a shard of them, or a
     /// region of the image.
     Render(RenderArgs),
     /// Render a scene on the GPU and on the CPU reference and print how far apart they are.
@@ -103,7 +107,11 @@ fn say_line(line: std::fmt::Arguments<'_>) {
 static ALLOCATOR: whitted::oom::OneLine = whitted::oom::OneLine;
 
 fn main() -> ExitCode {
-    quiet_headless_vulkan();
+    // SAFETY: first thing in main, before any other thread exists.
+    #[allow(unsafe_code)]
+    unsafe {
+        whitted::gpu::quiet_headless_vulkan();
+    }
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         // --help and --version print as usual.
@@ -120,6 +128,9 @@ fn main() -> ExitCode {
         }
     };
 
+    if cli.quiet {
+        cli::QUIET.store(true, std::sync::atomic::Ordering::Relaxed);
+    }
     if let Command::Bench(args) = &cli.command
         && !args.start_up
     {
@@ -213,23 +224,6 @@ fn cold_driver_cache() {
         #[allow(unsafe_code)]
         unsafe {
             std::env::set_var("MESA_SHADER_CACHE_DISABLE", "true");
-        }
-    }
-}
-
-/// Mesa's implicit Vulkan layer `device_select` probes for a Wayland display while adapters are
-/// enumerated; without XDG_RUNTIME_DIR (a headless machine, CI) that probe can only fail, and
-/// libwayland prints "error: XDG_RUNTIME_DIR is invalid" twice on stderr, which would break the
-/// one-line error contract. There the layer has no display to choose for, so it is switched
-/// off (its documented NODEVICE_SELECT switch), unless the user has set that variable.
-fn quiet_headless_vulkan() {
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none()
-        && std::env::var_os("NODEVICE_SELECT").is_none()
-    {
-        // SAFETY: called first thing in main, before any other thread exists.
-        #[allow(unsafe_code)]
-        unsafe {
-            std::env::set_var("NODEVICE_SELECT", "1");
         }
     }
 }

@@ -1,6 +1,7 @@
 //! How much memory a command may plan to use, and the estimates it is checked against
 //! ([`crate::Scene::memory_estimate_for`], [`crate::Scene::parse_memory_estimate`],
-//! [`MESH_BYTES_PER_BYTE`]); what no estimate foresees ends in one line ([`crate::oom`]).
+//! [`MESH_BYTES_PER_BYTE`]); what no estimate foresees ends in one line (the binary's
+//! allocator, `whitted::oom`).
 
 use crate::{Error, Result};
 

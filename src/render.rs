@@ -9,7 +9,7 @@ use crate::{Error, Image, Result, Scene};
 /// A rectangle of an image's pixels: columns `x .. x + width`, rows `y .. y + height` of the
 /// full `scene.render.width` x `scene.render.height` image. A render of a region is that part
 /// of the full render, bit for bit: every pixel keeps the sample positions of its place in
-/// the full image ([`crate::sample`] is keyed by `y * full width + x`), so regions rendered
+/// the full image (its sample positions are keyed by `y * full width + x`), so regions rendered
 /// anywhere put together give the whole image.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Region {

@@ -109,6 +109,52 @@ pub fn placed(scene: &Scene) -> std::borrow::Cow<'_, Scene> {
     }
 }
 
+/// The angle between neighbouring camera samples of `scene`, in radians: a pixel's height on
+/// the image plane at distance 1, over the samples along its side.
+pub fn sample_angle(scene: &Scene) -> f64 {
+    let r = &scene.render;
+    let (m, _) = crate::sample::grid(r.samples);
+    let pixel = 2.0 * (scene.camera.fov.to_radians() / 2.0).tan() / r.height.max(1) as f64;
+    pixel / m as f64
+}
+
+/// Refuses a camera whose neighbouring samples are closer than `min` radians, what the
+/// backend's directions (`precision`: "the GPU's f32") resolve: its image would silently be
+/// another (rays through different samples rounded to one direction). `advice` ends the
+/// message.
+pub fn samples_resolved(
+    scene: &Scene,
+    min: f64,
+    precision: &str,
+    advice: &str,
+) -> crate::Result<()> {
+    let apart = sample_angle(scene);
+    if apart < min {
+        return Err(crate::Error::Limits(format!(
+            "camera fov {} degrees is too narrow for {precision} at {} rows and {} samples: \
+             neighbouring samples are {apart:.1e} radians apart, below the {min:.1e} that \
+             {precision} ray directions resolve{advice}",
+            scene.camera.fov, scene.render.height, scene.render.samples
+        )));
+    }
+    Ok(())
+}
+
+/// The narrowest angle between neighbouring camera samples the CPU reference renders:
+/// 2^-51 radians, the GPU's 2^-22 (four units of f32's rounding of a unit direction) shrunk
+/// by 2^-29, the ratio of f64 to f32 rounding. Below it (fov 1e-300 degrees) f64 directions
+/// round neighbouring samples to one, and the image would be one colour.
+pub const MIN_SAMPLE_ANGLE_F64: f64 = 1.0 / 2_251_799_813_685_248.0;
+
+/// A light whose direction from a hit makes a cosine of at most this with the shading normal
+/// counts as on the surface's tangent plane or below it, and neither lights the point nor is
+/// traced a shadow ray: 2^-17, as [`TIE`]. A light that lies on the surface itself (on the
+/// floor) gives a cosine of 0 in exact arithmetic and a few 1e-8 either side of it in the
+/// rounding of f32's and f64's hit points; with this band both backends leave it out alike
+/// (without it the GPU traced 0.3% more shadow rays on `light_on_surface`), and a light it
+/// leaves out would have added at most 2^-17 of its diffuse term.
+pub const GRAZING: f64 = TIE;
+
 /// The tie rule's tolerance: two hits of one ray whose distances differ by at most this
 /// fraction of the nearer one are a tie, and the object listed first in the scene wins it
 /// ([`wins_tie`]). Where two surfaces meet (the edges of a box) a ray through the edge hits
@@ -117,6 +163,11 @@ pub fn placed(scene: &Scene) -> std::borrow::Cow<'_, Scene> {
 /// of f32's ray-primitive distances (a few ulps), and at the Cornell box's scale (t ~ 4) it
 /// merges surfaces only when they are within 3e-5 of each other along the ray. Both backends
 /// apply it, in every closest-hit query: flat loops, BVHs and the baked shader.
+///
+/// Its second use: a shadow ray reaches to (1 - TIE) of the light's distance, so that a surface
+/// the light lies on (a lamp on the floor) never hides it; without the band a ray grazing the
+/// floor to that light was blocked or not by the last bits of its origin, and the backends
+/// lit the sphere's rim above it differently (1 pixel 0.13 apart on `light_on_surface`).
 pub const TIE: f64 = 1.0 / 131072.0;
 
 /// The farthest distance at which a hit can still win against a best hit at `t` (a tie).
@@ -330,6 +381,13 @@ pub fn spawn_origin(p: DVec3, n: DVec3, scale: f64, method: RayOffset) -> DVec3 
 /// size. Near zero the error of `p` is set not by `p` but by the numbers it was computed from,
 /// the ray's origin and its length, so both are multiplied by `scale` = max(|origin|, t) of
 /// the ray that found `p`: a 2 mm scene then gets offsets 1000 times smaller than a 2 m one.
+///
+/// And one more: of the chapter's move only its part along `n` is kept. Each coordinate moves
+/// by ulps of its own magnitude, so off the axes the move also slides the point sideways, by
+/// up to 256 ulps of its largest coordinate; a ray that travels far and comes back (a floor
+/// seen in a mirror dome 1e4 away, around the camera) then lands that far beside where it
+/// should: 0.2 in f32 at 1e4, which put 14% of that image's pixels over 1/255 between the
+/// backends. Along `n` the move is the chapter's, so it clears the surface as before.
 pub fn offset_origin(p: DVec3, n: DVec3, scale: f64) -> DVec3 {
     let origin = scale * OFFSET_ORIGIN;
     let float_scale = scale * OFFSET_FLOAT_SCALE / (1u64 << 29) as f64;
@@ -348,7 +406,7 @@ pub fn offset_origin(p: DVec3, n: DVec3, scale: f64) -> DVec3 {
             moved
         };
     }
-    out
+    p + (out - p).dot(n) * n
 }
 
 #[cfg(test)]

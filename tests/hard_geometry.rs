@@ -193,8 +193,9 @@ fn a_light_on_a_surface_leaves_that_surface_unlit() {
         }
         // 0 pixels over 1/255 placed at the camera; at the scene's own origin (issue 24) 1,
         // largest error 0.037, on the sphere's lit rim (a shadow ray grazing the floor the
-        // light lies on): held at 2.
-        let bounds = Bounds::at_most(64 * 64, 2, 0, 0.05);
+        // light lies on); 0 since a shadow ray stops short of its light by the tie band
+        // (src/rules.rs, TIE), which the floor it lies on no longer blocks.
+        let bounds = Bounds::at_most(64 * 64, 0, 0, 0.05);
         assert_parity_within(gpu, "light_on_surface parity", &s, bounds);
     });
 }

@@ -669,14 +669,80 @@ fn a_field_of_view_too_narrow_for_f32_is_refused_on_the_gpu() {
     for fov in ["1e-5", "1e-300"] {
         let o = within(whitted().arg("compare").arg(scene(fov)), 60);
         fails_with(&o, &["too narrow for the GPU's f32", "--backend cpu"]);
-        let o = within(cpu_render(&d.join("cpu.png"), 64).arg(scene(fov)), 60);
-        assert!(o.status.success(), "{}", stderr(&o));
     }
+    // The CPU renders 1e-5, and refuses 1e-300, where f64 directions cannot tell its samples
+    // apart either (its image was one colour).
+    let o = within(cpu_render(&d.join("cpu.png"), 64).arg(scene("1e-5")), 60);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = within(cpu_render(&d.join("cpu.png"), 64).arg(scene("1e-300")), 60);
+    fails_with(&o, &["too narrow for the CPU's f64", "widen the fov"]);
     // The silhouette at 0.001 degrees (2.7e-7 radians a pixel) still agrees.
     let o = within(
         whitted()
             .args(["compare", "--max-over-1-255", "0"])
             .arg(scene("0.001")),
+        60,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn a_mirror_sphere_around_the_camera_agrees_or_is_refused() {
+    // Issue 26 (4, the huge sphere): a mirror or fresnel glass sphere centred on the camera
+    // sends its rays back past the camera onto the floor. Two causes put the GPU's image apart:
+    // the shadow ray's moved origin used for shading, and the ray offset's sideways slide
+    // (256 ulps of each coordinate); at radius 1e5 the mirror's image had 23% of its pixels
+    // over 1/255 (max 0.17). Both are fixed; past 2^17 times the scene's reach, where f32's
+    // own rounding of the sphere shows (1e7: 16% of the pixels), the GPU refuses.
+    if gpu_skipped("a_mirror_sphere_around_the_camera") {
+        return;
+    }
+    let d = dir("enclosing-sphere");
+    let scene = |kind: &str, radius: &str| {
+        let p = d.join(format!("{kind}{radius}.toml"));
+        let material = match kind {
+            "mirror" => "type = \"mirror\"",
+            _ => "type = \"refractive\"\nior = 1.5\nfresnel = true",
+        };
+        std::fs::write(
+            &p,
+            format!(
+                "[render]\nwidth = 64\nheight = 64\nmax_depth = 5\n[camera]\n\
+                 position = [0, 0, 0]\nlook_at = [0, -0.3, -1]\nfov = 60\n\
+                 [materials.dome]\n{material}\nambient = 0\ndiffuse = 0\n\
+                 [materials.floor]\ncolor = [0.8, 0.3, 0.2]\n[materials.ball]\n\
+                 color = [0.2, 0.8, 0.3]\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\n\
+                 radius = {radius}\nmaterial = \"dome\"\n[[objects]]\ntype = \"plane\"\n\
+                 point = [0, -1, 0]\nnormal = [0, 1, 0]\nmaterial = \"floor\"\n[[objects]]\n\
+                 type = \"sphere\"\ncenter = [0.5, -0.5, -3]\nradius = 0.5\nmaterial = \"ball\"\n\
+                 [[lights]]\nposition = [2, 3, 1]\n"
+            ),
+        )
+        .unwrap();
+        p
+    };
+    for (kind, radius) in [("mirror", "1e5"), ("fresnel", "1e5"), ("fresnel", "1e4")] {
+        let o = within(
+            whitted()
+                .args(["compare", "--max-over-1-255", "0"])
+                .arg(scene(kind, radius)),
+            60,
+        );
+        assert!(o.status.success(), "{kind} {radius}: {}", stderr(&o));
+    }
+    // Refused past the ratio (reach 3.775: the far corner of the ball's box), with the radius
+    // it may have; the CPU renders it.
+    let o = within(whitted().arg("compare").arg(scene("mirror", "1e7")), 60);
+    fails_with(
+        &o,
+        &[
+            "object 1 is a mirror sphere of radius 1.000e7 around the camera",
+            "keep its radius at most 4.948e5",
+            "--backend cpu",
+        ],
+    );
+    let o = within(
+        cpu_render(&d.join("cpu.png"), 64).arg(scene("mirror", "1e7")),
         60,
     );
     assert!(o.status.success(), "{}", stderr(&o));

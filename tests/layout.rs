@@ -296,6 +296,7 @@ fn keys_follow_the_scene() {
             secondary: true,
             refractive: true,
             fresnel: false,
+            checker: false,
             stack_size: 1,
             naive_sphere: false,
             fixed_offset: None,

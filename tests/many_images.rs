@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use whitted::Image;
+use whitted::image::PngEncoding;
 
 fn dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("whitted-many-{name}-{}", std::process::id()));
@@ -226,7 +227,13 @@ fn srgb_pngs_follow_the_curve_within_one_level() {
     let d = dir("srgb");
     let linear = single("cornell", "cpu", &d.join("lin.exr"), &[]);
     let srgb = single("cornell", "cpu", &d.join("srgb.png"), &["--srgb"]);
-    let plain = single("cornell", "cpu", &d.join("plain.png"), &[]);
+    single("cornell", "cpu", &d.join("plain.png"), &["--linear"]);
+    // sRGB is the default now (issue 27): the same bytes without the flag.
+    let default = single("cornell", "cpu", &d.join("default.png"), &[]);
+    assert_eq!(default, srgb);
+    // The PNGs' own 8-bit codes (Image::open would decode the sRGB ones).
+    let codes = |name: &str| Image::open_with(d.join(name), PngEncoding::Linear).unwrap();
+    let (srgb, plain) = (codes("srgb.png"), codes("plain.png"));
     let worst = |png: &Image| {
         let mut worst = 0.0f64;
         for (l, p) in linear.pixels.iter().zip(&png.pixels) {
@@ -243,7 +250,7 @@ fn srgb_pngs_follow_the_curve_within_one_level() {
         worst
     };
     assert!(worst(&srgb) <= 1.0, "{}", worst(&srgb));
-    // Negative control: the linear PNG is far from the curve.
+    // Negative control: the linear PNG (--linear) is far from the curve.
     assert!(worst(&plain) > 20.0, "{}", worst(&plain));
     // EXR stays linear, and says so.
     let o = run(&[

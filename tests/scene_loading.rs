@@ -60,8 +60,9 @@ fn the_format_example_parses_with_its_defaults() {
         !glass.shadow,
         "refractive materials do not block shadows by default"
     );
-    assert_eq!(glass.ambient, 0.1);
-    assert_eq!(glass.shininess, 32.0);
+    // The defaults of its type (issue 27): no local colour, the spheres' highlight.
+    assert_eq!((glass.ambient, glass.diffuse), (0.0, 0.0));
+    assert_eq!((glass.specular, glass.shininess), (0.5, 50.0));
     match &scene.objects[3].shape {
         Shape::Triangle { vertices } => {
             assert_eq!(vertices[0], DVec3::new(-1.0, -1.0, -1.0));

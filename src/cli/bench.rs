@@ -199,6 +199,11 @@ fn families(
         options.runs,
         super::driver_cache()
     );
+    say!(
+        "(compile ms = first ms - ms: the first render's extra time, the pipeline's creation \
+         in it; driver ms: the part of the first render the driver spent compiling, which a \
+         later row of the same shader takes from the driver's cache)"
+    );
     say!("{}", bench::Row::table_header());
     let rows = bench::run(gpu, scenes, &options, &mut |r| say!("{}", r.table_line()))?;
     // The plot is encoded first: if that fails, neither file is replaced.

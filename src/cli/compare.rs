@@ -15,9 +15,15 @@ use whitted::{Region, Render};
 
 #[derive(Args)]
 pub(crate) struct CompareArgs {
-    /// Scene file (.toml) or built-in scene name.
-    #[arg(default_value = "cornell")]
-    scene: String,
+    /// Scene file (.toml) or built-in scene name; or two image files (.png or .exr, the same
+    /// size), compared with each other instead of rendering (the first in the place of the
+    /// CPU's image, the second of the GPU's).
+    #[arg(default_value = "cornell", num_args = 1..=2, value_name = "SCENE | A B")]
+    scene: Vec<String>,
+    /// Image inputs: a PNG holds the clamped linear value itself (written with --linear)
+    /// rather than the sRGB encoding of it (the default). EXR is always linear.
+    #[arg(long)]
+    linear: bool,
     /// Write a sheet (PNG, or EXR by the extension): CPU image | GPU image | heat map of the per-pixel error (log scale,
     /// black <= 1e-4, then blue, green, yellow, red at 1; magenta for NaN/Inf) with a legend.
     #[arg(long, value_name = "DIFF.png")]
@@ -57,7 +63,8 @@ pub(crate) struct CompareArgs {
     max_ray_diff: f64,
 }
 
-/// `whitted compare`: both renders, the table of their difference, the sheet, the thresholds.
+/// `whitted compare`: both renders (or two image files), the table of their difference, the
+/// sheet, the thresholds.
 pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
     let diff_out = match &args.diff {
         Some(diff) => {
@@ -66,11 +73,22 @@ pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
         }
         None => None,
     };
-    let scene = load(&args.scene, &args.overrides, Work::Compare)?;
+    let spec = match args.scene.as_slice() {
+        [a, b] => return compare_images(&args, a, b, diff_out),
+        [spec] => spec.clone(),
+        _ => "cornell".to_string(),
+    };
+    let spec = &spec;
+    if args.linear {
+        anyhow::bail!(
+            "--linear applies to image files (whitted compare A.png B.png), not to a scene"
+        );
+    }
+    let scene = load(spec, &args.overrides, Work::Compare)?;
     let (w, h) = (scene.render.width, scene.render.height);
     let region = args.region.unwrap_or(Region::full(w, h));
     if let Some(problem) = region.problem(w, h) {
-        anyhow::bail!("{}: --region {problem}", whitted::escape(&args.scene, 200));
+        anyhow::bail!("{}: --region {problem}", whitted::escape(spec, 200));
     }
     let gpu = super::open_gpu()?;
     let bar = Progress::new();
@@ -89,7 +107,7 @@ pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
     let r = &scene.render;
     say!(
         "compare {} {}x{} {} spp depth {}: gpu [{}] against the cpu reference (f64)",
-        args.scene,
+        spec,
         r.width,
         r.height,
         r.samples,
@@ -110,12 +128,91 @@ pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
     if !r.numerics.is_robust() {
         say!("numerics: {:?}", r.numerics);
     }
-    let mut rows = table(&rep, &stats);
-    // The difference image is written before the table is printed, so that a reader of the
-    // table that stops early (`| head -1`) does not lose it.
+    let sheet = (&cpu_image, &gpu_image, ["cpu (f64)", "gpu (f32)"]);
+    report(&args, table(&rep, &stats), diff_out, sheet, "cpu | gpu")?;
+    let failed = missed_thresholds(&args, &rep, Some(&stats));
+    Ok(if failed {
+        ExitCode::from(3)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// `whitted compare A B`: two existing images (PNG or EXR, the same size), with the table,
+/// sheet and thresholds of a render comparison (no rays or times).
+fn compare_images(
+    args: &CompareArgs,
+    a: &str,
+    b: &str,
+    diff_out: Option<whitted::fsio::PendingFile>,
+) -> Result<ExitCode> {
+    use whitted::image::{Format, PngEncoding};
+    if args.region.is_some() {
+        anyhow::bail!("--region applies to a scene's renders, not to two image files");
+    }
+    let png = match args.linear {
+        true => PngEncoding::Linear,
+        false => PngEncoding::Srgb,
+    };
+    let mut images = Vec::new();
+    let mut read_as = Vec::new();
+    for name in [a, b] {
+        let path = std::path::Path::new(name);
+        let shown = whitted::escape(name, 200);
+        let format = Format::from_path(path).map_err(|_| {
+            anyhow::anyhow!(
+                "{shown}: compare takes one scene, or two images ending in .png or .exr"
+            )
+        })?;
+        images.push(whitted::Image::open_with(path, png)?);
+        read_as.push(match format {
+            Format::Exr => format!("{shown} (EXR, linear)"),
+            Format::Png => format!("{shown} (PNG read as {})", png.name()),
+        });
+    }
+    let (ia, ib) = (&images[0], &images[1]);
+    if (ia.width, ia.height) != (ib.width, ib.height) {
+        anyhow::bail!(
+            "{} is {}x{} and {} is {}x{}: compare takes images of one size",
+            whitted::escape(a, 200),
+            ia.width,
+            ia.height,
+            whitted::escape(b, 200),
+            ib.width,
+            ib.height
+        );
+    }
+    let rep = whitted::metrics::error_report(ia, ib)?;
+    say!(
+        "compare {} against {}, {}x{}",
+        read_as[1],
+        read_as[0],
+        ia.width,
+        ia.height
+    );
+    let (la, lb) = (whitted::escape(a, 40), whitted::escape(b, 40));
+    let rows = table_of_images(&rep, "NaN/Inf pixels (a / b)");
+    report(args, rows, diff_out, (ia, ib, [&la, &lb]), "a | b")?;
+    let failed = missed_thresholds(args, &rep, None);
+    Ok(if failed {
+        ExitCode::from(3)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// Writes the sheet of `sheet` (the two images and their names) to `diff_out`, then prints
+/// `rows`, the peak memory and where the sheet is (its panels named `sides`). The sheet is written before the table is
+/// printed, so that a reader of the table that stops early (`| head -1`) does not lose it.
+fn report(
+    args: &CompareArgs,
+    mut rows: Vec<(&'static str, String)>,
+    diff_out: Option<whitted::fsio::PendingFile>,
+    (a, b, names): (&whitted::Image, &whitted::Image, [&str; 2]),
+    sides: &str,
+) -> Result<()> {
     if let Some(out) = diff_out {
-        whitted::image::comparison_sheet(&cpu_image, &gpu_image, ["cpu (f64)", "gpu (f32)"])?
-            .save_to(out)?;
+        whitted::image::comparison_sheet(a, b, names)?.save_to(out)?;
     }
     if let Some(peak) = whitted::memory::peak() {
         rows.push(("peak memory", format!("{:.1} MB", peak as f64 / 1e6)));
@@ -125,17 +222,12 @@ pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
     }
     if let Some(path) = &args.diff {
         say!(
-            "  {:<28} {} (cpu | gpu | error heat map, log scale 1e-4 .. 1)",
+            "  {:<28} {} ({sides} | error heat map, log scale 1e-4 .. 1)",
             "difference image",
             whitted::escape(&path.to_string_lossy(), 2000)
         );
     }
-    let failed = missed_thresholds(&args, &rep, &stats);
-    Ok(if failed {
-        ExitCode::from(3)
-    } else {
-        ExitCode::SUCCESS
-    })
+    Ok(())
 }
 
 /// The share by which the GPU's ray count (`stats[1]`) differs from the CPU's (`stats[0]`).
@@ -146,8 +238,28 @@ fn ray_difference(stats: &[RenderStats; 2]) -> f64 {
 /// The table's rows, name and value: the measures of `rep`, then the rays and times of the
 /// two renders (`stats`: cpu, gpu).
 fn table(rep: &ErrorReport, stats: &[RenderStats; 2]) -> Vec<(&'static str, String)> {
-    let d = &rep.difference;
     let [cpu_stats, gpu_stats] = stats;
+    let mut rows = table_of_images(rep, "NaN/Inf pixels (cpu / gpu)");
+    rows.extend([
+        (
+            "rays (cpu / gpu)",
+            format!(
+                "{} / {} ({:+.4}%)",
+                cpu_stats.rays,
+                gpu_stats.rays,
+                100.0 * ray_difference(stats)
+            ),
+        ),
+        ("time cpu", timing(cpu_stats, false)),
+        ("time gpu", timing(gpu_stats, true)),
+    ]);
+    rows
+}
+
+/// The rows of the measures of `rep` alone: how two images differ (`non_finite` names the row
+/// of their NaN/Inf counts).
+fn table_of_images(rep: &ErrorReport, non_finite: &'static str) -> Vec<(&'static str, String)> {
+    let d = &rep.difference;
     let share = |n: usize| 100.0 * n as f64 / d.pixels.max(1) as f64;
     vec![
         ("max abs error", format!("{:.6}", d.max_abs)),
@@ -170,26 +282,19 @@ fn table(rep: &ErrorReport, stats: &[RenderStats; 2]) -> Vec<(&'static str, Stri
             format!("{} ({:.4}%)", d.over_0_1, share(d.over_0_1)),
         ),
         (
-            "NaN/Inf pixels (cpu / gpu)",
+            non_finite,
             format!("{} / {}", d.non_finite_a, d.non_finite_b),
         ),
-        (
-            "rays (cpu / gpu)",
-            format!(
-                "{} / {} ({:+.4}%)",
-                cpu_stats.rays,
-                gpu_stats.rays,
-                100.0 * ray_difference(stats)
-            ),
-        ),
-        ("time cpu", timing(cpu_stats, false)),
-        ("time gpu", timing(gpu_stats, true)),
     ]
 }
 
-/// Checks the measures against the thresholds given, and the ray counts against
-/// `--max-ray-diff`, with a line on stderr for each one missed. True when one was.
-fn missed_thresholds(args: &CompareArgs, rep: &ErrorReport, stats: &[RenderStats; 2]) -> bool {
+/// Checks the measures against the thresholds given, and the ray counts of renders (`stats`)
+/// against `--max-ray-diff`, with a line on stderr for each one missed. True when one was.
+fn missed_thresholds(
+    args: &CompareArgs,
+    rep: &ErrorReport,
+    stats: Option<&[RenderStats; 2]>,
+) -> bool {
     let d = &rep.difference;
     let over = |n: usize| n as f64 / d.pixels.max(1) as f64;
     let checks = [
@@ -224,11 +329,12 @@ fn missed_thresholds(args: &CompareArgs, rep: &ErrorReport, stats: &[RenderStats
     }
     // A ray count off by more than f32 against f64 explains means rays went missing (or
     // appeared): the image may still look close, so this fails even without thresholds.
-    let ray_diff = ray_difference(stats);
-    if ray_diff
-        .abs()
-        .partial_cmp(&args.max_ray_diff)
-        .is_none_or(|o| o.is_gt())
+    if let Some(stats) = stats
+        && let ray_diff = ray_difference(stats)
+        && ray_diff
+            .abs()
+            .partial_cmp(&args.max_ray_diff)
+            .is_none_or(|o| o.is_gt())
     {
         failed = true;
         tell!(

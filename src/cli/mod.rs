@@ -287,12 +287,35 @@ fn time_parts(stats: &whitted::RenderStats, gpu: bool) -> String {
     }
 }
 
-/// A progress bar on stderr that appears only once the work has taken about a second, and
-/// never when stderr is not a terminal.
+/// `--quiet`: no progress on stderr ([`Progress`]).
+pub(crate) static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// How often a render whose stderr is not a terminal prints a progress line, and after how
+/// long the first: a log of a long render shows it is alive and how far it is. The
+/// environment's WHITTED_PROGRESS_SECONDS replaces it (the tests print them sooner).
+fn progress_line_every() -> Duration {
+    std::env::var("WHITTED_PROGRESS_SECONDS")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+        .filter(|s| s.is_finite() && *s >= 0.0 && *s < 1e9)
+        .map_or(Duration::from_secs(10), Duration::from_secs_f64)
+}
+
+/// Progress on stderr, unless `--quiet`: on a terminal a bar that appears only once the work
+/// has taken about a second; otherwise (a log file, a pipe) a plain line every
+/// [`progress_line_every`] of a long render, with the share done, the elapsed time and an
+/// estimate of the time left.
 struct Progress {
     bar: ProgressBar,
     start: Instant,
     show: Once,
+    terminal: bool,
+    /// The scenes of a batch's bar ([`Progress::batch`]).
+    scenes: Option<usize>,
+    /// When the last plain line was printed (or the work began).
+    last_line: std::sync::Mutex<Instant>,
+    /// How often a plain line is printed.
+    every: Duration,
 }
 
 impl Progress {
@@ -302,9 +325,11 @@ impl Progress {
 
     /// A bar over a batch of `scenes` scenes ([`Progress::set_in_batch`]).
     fn batch(scenes: usize) -> Progress {
-        Progress::with_template(&format!(
+        let mut p = Progress::with_template(&format!(
             "{{bar:40}} {{percent:>3}}% of {scenes} scenes, {{eta}} left"
-        ))
+        ));
+        p.scenes = Some(scenes);
+        p
     }
 
     /// Moves a batch's bar to `done` of `total` camera samples of its scene `index` of
@@ -324,16 +349,27 @@ impl Progress {
         if let Ok(style) = ProgressStyle::with_template(template) {
             bar.set_style(style);
         }
+        let start = Instant::now();
         Progress {
             bar,
-            start: Instant::now(),
+            start,
             show: Once::new(),
+            terminal: std::io::stderr().is_terminal(),
+            scenes: None,
+            last_line: std::sync::Mutex::new(start),
+            every: progress_line_every(),
         }
     }
 
     /// Moves the bar to `done` of `total` camera samples (from any thread).
     fn set(&self, done: u64, total: u64) {
-        if self.start.elapsed() > Duration::from_secs(1) && std::io::stderr().is_terminal() {
+        if QUIET.load(std::sync::atomic::Ordering::Relaxed) {
+            return;
+        }
+        let elapsed = self.start.elapsed();
+        if !self.terminal {
+            self.line(done, total, elapsed);
+        } else if elapsed > Duration::from_secs(1) {
             self.show
                 .call_once(|| self.bar.set_draw_target(ProgressDrawTarget::stderr()));
         }
@@ -345,6 +381,35 @@ impl Progress {
 }
 
 impl Progress {
+    /// The plain progress line of a stderr that is not a terminal, when it is due.
+    fn line(&self, done: u64, total: u64, elapsed: Duration) {
+        let Ok(mut last) = self.last_line.try_lock() else {
+            return;
+        };
+        if last.elapsed() < self.every || done >= total {
+            return;
+        }
+        *last = Instant::now();
+        let share = done as f64 / total.max(1) as f64;
+        let left = if share > 0.0 {
+            format!(
+                ", about {:.0} s left",
+                elapsed.as_secs_f64() * (1.0 - share) / share
+            )
+        } else {
+            String::new()
+        };
+        let of = match self.scenes {
+            Some(n) => format!("of {n} scenes"),
+            None => format!("of the samples ({done} of {total})"),
+        };
+        tell!(
+            "progress: {:.0}% {of}, {:.0} s elapsed{left}",
+            100.0 * share,
+            elapsed.as_secs_f64()
+        );
+    }
+
     /// Runs `f` (which prints) with the bar out of the way.
     fn suspend<R>(&self, f: impl FnOnce() -> R) -> R {
         self.bar.suspend(f)

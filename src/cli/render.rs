@@ -10,7 +10,7 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 
 use super::{Overrides, Progress, ShaderArgs, load, parse_region, timing};
-use whitted::image::Save;
+use whitted::image::{PngEncoding, Save};
 use whitted::scene::Work;
 use whitted::{Region, Render, RenderStats};
 
@@ -35,13 +35,46 @@ pub(crate) struct RenderArgs {
     /// equal to that part of the full render. In EXR it records its place (`whitted stitch`).
     #[arg(long, value_name = "X,Y,W,H", value_parser = parse_region)]
     region: Option<Region>,
-    /// PNG: store the sRGB transfer curve of the clamped linear value (EXR stays linear).
-    #[arg(long)]
+    /// PNG: store the sRGB transfer curve of the clamped linear value, the default (and the
+    /// scene's `[render] png`, if it says otherwise, is overridden). EXR stays linear.
+    #[arg(long, conflicts_with = "linear")]
     srgb: bool,
+    /// PNG: store the clamped linear value itself, with no transfer curve (the encoding of
+    /// earlier versions; `[render] png = "linear"`). EXR stays linear.
+    #[arg(long)]
+    linear: bool,
+    /// Of a scene with a camera path (`[animation]`): render only frames A <= k < B (`A..B`;
+    /// `A..=B` includes B, `K` is one frame), so that the jobs of a scheduler split an
+    /// animation between them. Default: every frame. OUT holds `{frame}` (zero-padded) where
+    /// more than one frame is rendered.
+    #[arg(long, value_name = "A..B", value_parser = parse_frames)]
+    frames: Option<std::ops::Range<u32>>,
     #[command(flatten)]
     overrides: Overrides,
     #[command(flatten)]
     shader: ShaderArgs,
+}
+
+/// `--frames A..B`, `A..=B` or `K`, as the half-open range of frames.
+fn parse_frames(s: &str) -> Result<std::ops::Range<u32>, String> {
+    let form = || {
+        format!(
+            "expected A..B (frames A to B - 1), A..=B or K (whole numbers, e.g. 0..8), got `{s}`"
+        )
+    };
+    let number = |t: &str| t.trim().parse::<u32>().map_err(|_| form());
+    let range = if let Some((a, b)) = s.split_once("..=") {
+        number(a)?..number(b)?.checked_add(1).ok_or_else(form)?
+    } else if let Some((a, b)) = s.split_once("..") {
+        number(a)?..number(b)?
+    } else {
+        let k = number(s)?;
+        k..k.checked_add(1).ok_or_else(form)?
+    };
+    if range.is_empty() {
+        return Err(format!("`{s}` holds no frame: B must be past A"));
+    }
+    Ok(range)
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -93,6 +126,18 @@ fn scene_name(spec: &str) -> String {
 /// no `{name}` to tell their files apart or two would write the same file.
 fn outputs(scenes: &[String], output: &Path) -> Result<Vec<PathBuf>> {
     let template = output.to_string_lossy();
+    // `whitted render cornell out.png`: the output given as a scene.
+    if let Some(image) = scenes.iter().find(|s| {
+        let lower = s.to_ascii_lowercase();
+        lower.ends_with(".png") || lower.ends_with(".exr")
+    }) {
+        bail!(
+            "`{}` is an image file name, not a scene: give the output with -o (whitted render \
+             SCENE -o {})",
+            whitted::escape(image, 200),
+            whitted::escape(image, 200)
+        );
+    }
     if scenes.len() > 1 && !template.contains("{name}") {
         bail!(
             "{} scenes need `{{name}}` in the output path, e.g. -o out/{{name}}.png (got `{}`): \
@@ -155,11 +200,12 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
     for &p in &chosen {
         whitted::image::check_output_path(&paths[p])?;
     }
-    if args.srgb
+    if (args.srgb || args.linear)
         && let Some(&p) = chosen.iter().find(|&&p| is_exr(&paths[p]))
     {
         tell!(
-            "warning: --srgb applies to PNG files only: {} stays linear",
+            "warning: {} applies to PNG files only: {} stays linear",
+            if args.srgb { "--srgb" } else { "--linear" },
             paths[p].display()
         );
     }
@@ -252,13 +298,100 @@ fn render_one(
     batch: Option<(usize, usize)>,
 ) -> Result<RenderStats> {
     // The output's temporary file is created before the render, so that a path that cannot
-    // be written is refused before the time is spent.
-    let output = whitted::fsio::PendingFile::create(path)?;
+    // be written is refused before the time is spent (a frame's, once its name is known).
+    let template = path.to_string_lossy().into_owned();
+    let per_frame = template.contains("{frame}");
+    let output = match per_frame {
+        true => None,
+        false => Some(whitted::fsio::PendingFile::create(path)?),
+    };
     let work = match backend {
         whitted::Backend::Cpu => Work::Cpu { exr: is_exr(path) },
         _ => Work::Gpu,
     };
     let scene = load(spec, &args.overrides, work)?;
+    let shown = whitted::escape(spec, 200);
+    let frames = match (&scene.animation, args.frames.clone()) {
+        (None, None) if per_frame => bail!(
+            "{shown}: the output path holds {{frame}}, but the scene has no camera path \
+             ([animation] and [[camera.keys]])"
+        ),
+        (None, None) => return render_scene(args, spec, &scene, output, path, backend, bar, batch),
+        (None, Some(_)) => bail!(
+            "{shown}: --frames applies to a scene with a camera path ([animation]), and this \
+             one has none"
+        ),
+        (Some(a), range) => {
+            let range = range.unwrap_or(0..a.frames);
+            if range.end > a.frames {
+                bail!(
+                    "{shown}: --frames {}..{} reaches past its animation's {} frames (0..{})",
+                    range.start,
+                    range.end,
+                    a.frames,
+                    a.frames
+                );
+            }
+            range
+        }
+    };
+    let total_frames = scene.frame_count();
+    if frames.len() > 1 && !per_frame {
+        bail!(
+            "{shown}: {} frames need `{{frame}}` in the output path, e.g. -o out/frame{{frame}}.png \
+             (got `{}`), or --frames K for one",
+            frames.len(),
+            whitted::escape(&template, 200)
+        );
+    }
+    let digits = (total_frames.max(1) - 1).to_string().len();
+    let start = Instant::now();
+    let (count, mut stats) = (frames.len(), RenderStats::default());
+    let mut output = output;
+    for k in frames {
+        let path = PathBuf::from(template.replace("{frame}", &format!("{k:0digits$}")));
+        let frame = scene.frame(k);
+        let s = render_scene(
+            args,
+            spec,
+            &frame,
+            output.take(),
+            &path,
+            backend,
+            bar,
+            batch,
+        )?;
+        stats.rays += s.rays;
+    }
+    if count > 1 {
+        bar.suspend(|| {
+            say!(
+                "total: {count} frames in {:.3} s, {} rays",
+                start.elapsed().as_secs_f64(),
+                stats.rays
+            )
+        });
+    }
+    Ok(stats)
+}
+
+/// Renders the scene (or a frame of its path) to `path` through `output`, prepared before
+/// (None: prepared here), and prints its summary line.
+#[allow(clippy::too_many_arguments)]
+fn render_scene(
+    args: &RenderArgs,
+    spec: &str,
+    scene: &whitted::Scene,
+    output: Option<whitted::fsio::PendingFile>,
+    path: &Path,
+    backend: &whitted::Backend<'_>,
+    bar: &Progress,
+    batch: Option<(usize, usize)>,
+) -> Result<RenderStats> {
+    let output = match output {
+        Some(o) => o,
+        None => whitted::fsio::PendingFile::create(path)?,
+    };
     let r = &scene.render;
     let full = Region::full(r.width, r.height);
     let region = args.region.unwrap_or(full);
@@ -269,17 +402,21 @@ fn render_one(
         Some((k, n)) => bar.set_in_batch(k, n, done, total),
         None => bar.set(done, total),
     };
-    let rendered = backend.render_region(&scene, region, &progress);
+    let rendered = backend.render_region(scene, region, &progress);
     let gpu = !matches!(backend, whitted::Backend::Cpu);
     let Render { image, stats } = match gpu {
         false => rendered.context("CPU render failed")?,
         true => rendered?,
     };
     let save = Save {
-        srgb: args.srgb,
+        png: match (args.srgb, args.linear) {
+            (true, _) => PngEncoding::Srgb,
+            (_, true) => PngEncoding::Linear,
+            _ => scene.render.png,
+        },
         region: args.region.map(|at| (at, r.width, r.height)),
         render: Some(whitted::image::render_id(
-            &scene,
+            scene,
             &format!(
                 "{} {:?} {}",
                 backend.describe(),
@@ -288,7 +425,7 @@ fn render_one(
             ),
         )),
     };
-    image.save_with(output, save)?;
+    image.save_pending(output, save)?;
     let size = match args.region {
         Some(at) => format!(
             "{}x{} at {},{} of {}x{}",

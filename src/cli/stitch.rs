@@ -11,9 +11,12 @@ use whitted::image::Tile;
 
 #[derive(Args)]
 pub(crate) struct StitchArgs {
-    /// The full image to write (.exr, linear; or .png).
+    /// The full image to write (.exr, linear; or .png, sRGB-encoded unless --linear).
     #[arg(value_name = "OUT")]
     output: PathBuf,
+    /// A PNG OUT stores the clamped linear value itself, with no transfer curve.
+    #[arg(long)]
+    linear: bool,
     /// The regions' EXR files, in any order.
     #[arg(value_name = "TILE.exr", required = true)]
     tiles: Vec<PathBuf>,
@@ -97,7 +100,15 @@ pub(crate) fn stitch(args: StitchArgs) -> Result<()> {
             i / w
         );
     }
-    image.save_to(output)?;
+    let png = match args.linear {
+        true => whitted::image::PngEncoding::Linear,
+        false => whitted::image::PngEncoding::Srgb,
+    };
+    let save = whitted::image::Save {
+        png,
+        ..Default::default()
+    };
+    image.save_pending(output, save)?;
     say!(
         "{} tiles -> {}x{} {}",
         args.tiles.len(),

@@ -15,8 +15,8 @@ pub use intersect::Ray;
 #[deprecated(note = "the scene is placed at its own origin now: use whitted::rules::placed")]
 pub use crate::rules::placed as near_camera;
 pub use crate::rules::{
-    BEND, CAMERA_RELATIVE_FROM, FLAT_NORMAL, Leaving, TIE, barycentric, bend, phong, placed,
-    reflect, refract, shades_flat, tie_limit, wins_tie,
+    BEND, CAMERA_RELATIVE_FROM, FLAT_NORMAL, GRAZING, Leaving, TIE, barycentric, bend, phong,
+    placed, reflect, refract, shades_flat, tie_limit, wins_tie,
 };
 
 use std::borrow::Cow;
@@ -82,6 +82,12 @@ pub fn render_region(
 ) -> Result<Render> {
     scene.validate()?;
     region.check(scene.render.width, scene.render.height)?;
+    crate::rules::samples_resolved(
+        scene,
+        crate::rules::MIN_SAMPLE_ANGLE_F64,
+        "the CPU's f64",
+        "; widen the fov",
+    )?;
     let start = Instant::now();
     let scene = placed(scene);
     let scene: &Scene = &scene;
@@ -502,7 +508,8 @@ impl<'a> Tracer<'a> {
         let m = self.material_of(hit.object);
         let n = hit.shading;
         let v = -dir;
-        let mut c = m.color * m.ambient * scene.render.ambient;
+        let color = m.color_at(hit.point, hit.normal);
+        let mut c = color * m.ambient * scene.render.ambient;
         let off = self.offset_normal(hit, dir);
         let origin = self.spawn_from(hit, off);
         let leaving = Leaving::new(hit.point, origin, dir);
@@ -512,26 +519,28 @@ impl<'a> Tracer<'a> {
             if dist == 0.0 || !dist.is_finite() {
                 continue;
             }
-            let l = to_light / dist;
+            // The shadow ray leaves from the moved origin, but the light is seen from the hit
+            // itself, for the normal's side and the diffuse and specular terms: the move is
+            // many of the tracer's rounding units (256 ulps of the hit's scale; 4.6 for a
+            // point reached by a ray from 3e5 away in f32), and seen from there a light could
+            // be on the other side, or shade the surface darker or brighter by the move over
+            // its distance (measured: a floor seen in a mirror 1e4 away, 4% darker on the GPU
+            // when it shaded from the moved point, black from 3e5 away).
+            let l = (light.position - hit.point).normalize_or_zero();
             let n_dot_l = n.dot(l);
-            if n_dot_l <= 0.0 {
+            if n_dot_l <= GRAZING {
                 continue;
             }
             *rays += 1;
-            if self.occluded_leaving(
-                &Ray {
-                    origin,
-                    direction: l,
-                },
-                dist,
-                Some(&leaving),
-            ) {
+            let direction = to_light / dist;
+            // Surfaces within the tie band of the light (one it lies on) do not hide it.
+            let reach = dist - TIE * dist;
+            if self.occluded_leaving(&Ray { origin, direction }, reach, Some(&leaving)) {
                 continue;
             }
             let il = light.radiance();
             let r = 2.0 * n_dot_l * n - l;
-            c +=
-                m.color * m.diffuse * n_dot_l * il + m.specular * phong(r.dot(v), m.shininess) * il;
+            c += color * m.diffuse * n_dot_l * il + m.specular * phong(r.dot(v), m.shininess) * il;
         }
         c
     }

@@ -36,6 +36,35 @@ use layout::Packed;
 pub use plan::{MAX_RECORD_BYTES, Plan, WORK_PER_DISPATCH, WORKGROUP, tile_size};
 pub use shader::{ShaderChoice, ShaderKey};
 
+/// Keeps Mesa's Vulkan drivers quiet on a headless machine: its implicit layer
+/// `device_select` probes for a Wayland display while adapters are enumerated, and without
+/// XDG_RUNTIME_DIR (a server, CI, a container) libwayland prints "error: XDG_RUNTIME_DIR is
+/// invalid" twice on stderr. There the layer has no display to choose for, so this switches
+/// it off (its documented NODEVICE_SELECT=1), unless XDG_RUNTIME_DIR or NODEVICE_SELECT is
+/// set. The `whitted` binary calls it first thing; a program of its own calls it the same
+/// way, or sets NODEVICE_SELECT=1 in its environment.
+///
+/// ```
+/// // SAFETY: first thing in main, before any other thread exists.
+/// unsafe { whitted::gpu::quiet_headless_vulkan() };
+/// ```
+///
+/// # Safety
+///
+/// It sets an environment variable, so no other thread may read or write the environment
+/// at the same time ([`std::env::set_var`]): call it before any thread is started.
+#[allow(unsafe_code)]
+pub unsafe fn quiet_headless_vulkan() {
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none()
+        && std::env::var_os("NODEVICE_SELECT").is_none()
+    {
+        // SAFETY: the caller's promise that no other thread uses the environment.
+        unsafe {
+            std::env::set_var("NODEVICE_SELECT", "1");
+        }
+    }
+}
+
 /// See [`GpuRenderer::loop_cap`].
 pub const LLVMPIPE_LOOP_CAP: u32 = 65535;
 
@@ -48,17 +77,90 @@ pub const MIN_SAMPLE_ANGLE: f64 = 1.0 / 4_194_304.0;
 /// Refuses a camera whose neighbouring samples are closer than [`MIN_SAMPLE_ANGLE`]: f32
 /// directions cannot tell them apart, and the GPU's image would silently be another.
 fn narrow_enough(scene: &Scene) -> Result<()> {
-    let r = &scene.render;
-    let (m, _) = crate::sample::grid(r.samples);
-    let pixel = 2.0 * (scene.camera.fov.to_radians() / 2.0).tan() / r.height.max(1) as f64;
-    let apart = pixel / m as f64;
-    if apart < MIN_SAMPLE_ANGLE {
-        return Err(Error::Limits(format!(
-            "camera fov {} degrees is too narrow for the GPU's f32 at {} rows and {} samples: \
-             neighbouring samples are {apart:.1e} radians apart, below the {MIN_SAMPLE_ANGLE:.1e} \
-             that f32 ray directions resolve; widen the fov or render with --backend cpu",
-            scene.camera.fov, r.height, r.samples
-        )));
+    crate::rules::samples_resolved(
+        scene,
+        MIN_SAMPLE_ANGLE,
+        "the GPU's f32",
+        "; widen the fov or render with --backend cpu",
+    )
+}
+
+/// How many times the reach of the rest of the scene a mirror or refractive sphere around the
+/// camera may be on the GPU: 2^17. Such a sphere sends rays back past the camera, where they
+/// see the rest of the scene magnified, so its hit points' f32 rounding (2^-24 of its radius)
+/// lands in the image as a shift of what they see. Measured on lavapipe, a 64x64 view of a
+/// floor and a ball (reach 3.7) inside a mirror sphere centred on the camera: radius 1e5 0
+/// pixels over 1/255 against the CPU, 3e5 (8e4 times the reach) 0 with the largest error
+/// 0.0036, 1e6 77 pixels, 1e7 16% of the image; a fresnel glass sphere 0 up to 1e6, 18% at 1e9.
+pub const MAX_ENCLOSING_RATIO: f64 = 131_072.0;
+
+/// Refuses a mirror or refractive sphere around the camera that is more than
+/// [`MAX_ENCLOSING_RATIO`] times the reach of the rest of the scene (the farthest light,
+/// plane, or corner of another bounded object from the camera): the GPU's image of what it
+/// reflects back would silently be another.
+fn enclosing_resolved(scene: &Scene) -> Result<()> {
+    let eye = scene.camera.position;
+    let secondary = |m: crate::MaterialId| {
+        scene
+            .materials
+            .get(m.0)
+            .is_some_and(|m| m.kind != crate::MaterialKind::Diffuse)
+    };
+    let encloses = |o: &crate::Object| match o.shape {
+        crate::Shape::Sphere { center, radius } => {
+            secondary(o.material) && center.distance(eye) < radius
+        }
+        _ => false,
+    };
+    let far = |b: crate::bvh::Aabb| (b.min - eye).abs().max((b.max - eye).abs()).length();
+    let mesh_bounds: Vec<crate::bvh::Aabb> = scene.meshes.iter().map(|m| m.bounds()).collect();
+    let reach = scene
+        .objects
+        .iter()
+        .filter(|o| !encloses(o))
+        .map(|o| match o.shape {
+            crate::Shape::Plane { point, normal } => {
+                ((eye - point).dot(normal) / normal.length()).abs()
+            }
+            _ => crate::bvh::bounds(&o.shape).map_or(0.0, far),
+        })
+        .chain(
+            scene
+                .instances
+                .iter()
+                .filter_map(|i| mesh_bounds.get(i.mesh.0).map(|b| far(i.bounds(b)))),
+        )
+        .chain(scene.lights.iter().map(|l| l.position.distance(eye)))
+        .filter(|d| d.is_finite())
+        .fold(0.0, f64::max);
+    if reach <= 0.0 {
+        return Ok(());
+    }
+    for (i, o) in scene.objects.iter().enumerate() {
+        let crate::Shape::Sphere { radius, .. } = o.shape else {
+            continue;
+        };
+        if encloses(o) && radius > MAX_ENCLOSING_RATIO * reach {
+            return Err(Error::Limits(format!(
+                "object {} is a {} sphere of radius {radius:.3e} around the camera, {:.1e} \
+                 times the reach of the rest of the scene ({reach:.3e}, its farthest light, \
+                 plane or object from the camera): the rays it sends back land up to \
+                 {:.1e} off in the GPU's f32, which the image would show; keep its radius at \
+                 most {:.3e} ({MAX_ENCLOSING_RATIO} times the reach) or render with --backend cpu",
+                i + 1,
+                if matches!(
+                    scene.materials.get(o.material.0).map(|m| &m.kind),
+                    Some(crate::MaterialKind::Mirror)
+                ) {
+                    "mirror"
+                } else {
+                    "refractive"
+                },
+                radius / reach,
+                radius * f32::EPSILON as f64 / 2.0,
+                MAX_ENCLOSING_RATIO * reach,
+            )));
+        }
     }
     Ok(())
 }
@@ -315,6 +417,7 @@ impl GpuRenderer {
         // then costs no packing (2.4 s for 1e6 triangles). pack validates again, in O(objects).
         scene.validate()?;
         narrow_enough(scene)?;
+        enclosing_resolved(scene)?;
         crate::raytree::check(scene, None)?;
         let mut hardware = self.takes_hardware(scene, choice)?;
         let mut packed = layout::pack_tree(scene, hardware)?;
@@ -481,7 +584,8 @@ impl GpuRenderer {
     }
 
     /// The sample positions the GPU computes for `samples` samples in each of `pixels`
-    /// (row-major pixel indices), in order: for checking them against [`crate::sample`].
+    /// (row-major pixel indices), in order: for checking them against the CPU's sample
+    /// positions.
     pub fn sample_offsets(&self, pixels: &[u32], samples: u32) -> Result<Vec<(f32, f32)>> {
         // The shader's cycle walks end only for the sample counts of the format (its loops
         // are compiled without wgpu's loop counter, see trusted_module).

@@ -198,7 +198,8 @@ pub(super) fn material(m: &tobj::Material, file: &str) -> Result<Material, Strin
         },
         _ => MaterialKind::Diffuse,
     };
-    let base = Material::new(&m.name, kind);
+    // MTL's own keys (Ka, Kd, Ks, Ns) decide the local term, from the classic defaults.
+    let base = Material::classic(&m.name, kind);
     let dissolve = m.dissolve.unwrap_or(1.0);
     if !(0.0..=1.0).contains(&dissolve) {
         return Err(bad(

@@ -47,14 +47,107 @@ pub struct Material {
     pub tint: DVec3,
     /// Whether the object blocks shadow rays.
     pub shadow: bool,
+    /// A procedural checker (`checker = { color, size }`): [`Checker::color_at`] gives the
+    /// colour at a hit in place of `color`.
+    pub checker: Option<Checker>,
+}
+
+/// A checker of two colours in world space: the material's colour and `color` alternate in
+/// cubes of side `size`, the cube of the point (0, 0, 0) to (size, size, size) the material's
+/// own. The rule, both backends: at a hit P with normal N (facing the ray), the point
+/// Q = P - (size / 1024) N just behind the surface, so that a surface lying on a cube's face
+/// (a floor at y = 0) takes the colour of the cube behind it rather than a noise of both, and
+/// with i = floor(Q.x / size) + floor(Q.y / size) + floor(Q.z / size) the material's colour
+/// where i is even, `color` where it is odd.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Checker {
+    /// The second colour (linear RGB).
+    pub color: DVec3,
+    /// The side of a cube, > 0.
+    pub size: f64,
+    /// Added to a point before its cube is found: 0 in the world, and where the scene is
+    /// traced moved ([`crate::Scene::translated`]) minus the move, reduced modulo 2 size
+    /// (which keeps every cube's colour), so that the checker stays where the world has it.
+    pub shift: DVec3,
+}
+
+/// How far behind the surface a checker is looked up, in cube sides ([`Checker`]).
+pub const CHECKER_INSET: f64 = 1.0 / 1024.0;
+
+impl Checker {
+    /// Whether the cube of `q` (the point behind the surface, [`Checker`]) takes the second
+    /// colour.
+    pub fn odd(&self, q: DVec3) -> bool {
+        let c = (q / self.size).floor();
+        let i = c.x + c.y + c.z;
+        i.rem_euclid(2.0) == 1.0
+    }
+
+    /// A checker of `color` in cubes of `size`, in world space.
+    pub fn new(color: DVec3, size: f64) -> Checker {
+        Checker {
+            color,
+            size,
+            shift: DVec3::ZERO,
+        }
+    }
+
+    /// `shift` plus `by`, reduced modulo 2 size: each component in [0, 2 size).
+    pub fn shifted(&self, by: DVec3) -> Checker {
+        let period = 2.0 * self.size;
+        let s = self.shift + by;
+        Checker {
+            shift: DVec3::new(
+                s.x.rem_euclid(period),
+                s.y.rem_euclid(period),
+                s.z.rem_euclid(period),
+            ),
+            ..*self
+        }
+    }
+
+    /// The colour at a hit `p` of normal `n` (facing the ray) of a material of colour `base`.
+    pub fn color_at(&self, base: DVec3, p: DVec3, n: DVec3) -> DVec3 {
+        if self.odd(p + self.shift - (self.size * CHECKER_INSET) * n) {
+            self.color
+        } else {
+            base
+        }
+    }
 }
 
 impl Material {
     /// A material of the given kind with the defaults of the scene format (README, "Scene
-    /// format"): colour 0.75 grey, ambient (ka) 0.1, diffuse (kd) 0.7, specular (ks) 0,
-    /// shininess 32, tint white, and `shadow` true for diffuse and mirror, false for
-    /// refractive. The constructors below start from these.
+    /// format"), which depend on the type: colour 0.75 grey, tint white, and
+    /// - diffuse: ambient (ka) 0.1, diffuse (kd) 0.7, specular (ks) 0, shininess 32;
+    /// - mirror and refractive: ka = kd = 0 (no local colour: what they show is what their
+    ///   rays bring back) and the laboratory spheres' highlight, ks 0.5, shininess 50;
+    ///
+    /// and `shadow` true for diffuse and mirror, false for refractive. The constructors below
+    /// start from these; [`Material::classic`] has the earlier defaults, the diffuse ones for
+    /// every type.
+    ///
+    /// ```
+    /// use whitted::{Material, MaterialKind};
+    ///
+    /// let glass = Material::new("glass", MaterialKind::Refractive { ior: 1.5, fresnel: true });
+    /// assert_eq!((glass.ambient, glass.diffuse, glass.specular, glass.shininess), (0.0, 0.0, 0.5, 50.0));
+    /// ```
     pub fn new(name: &str, kind: MaterialKind) -> Material {
+        let classic = Material::classic(name, kind);
+        match kind {
+            MaterialKind::Diffuse => classic,
+            MaterialKind::Mirror | MaterialKind::Refractive { .. } => {
+                classic.with_phong(0.0, 0.0, 0.5, 50.0)
+            }
+        }
+    }
+
+    /// A material of the given kind with the defaults every type had before they depended on
+    /// the type (and that MTL files still start from): colour 0.75 grey, ka 0.1, kd 0.7, ks 0,
+    /// shininess 32, tint white, `shadow` false for refractive. A mirror or glass of these
+    /// defaults shows a milky local term over what its rays bring back.
+    pub fn classic(name: &str, kind: MaterialKind) -> Material {
         Material {
             name: name.to_string(),
             kind,
@@ -65,6 +158,7 @@ impl Material {
             shininess: 32.0,
             tint: DVec3::ONE,
             shadow: !matches!(kind, MaterialKind::Refractive { .. }),
+            checker: None,
         }
     }
 
@@ -85,8 +179,8 @@ impl Material {
     }
 
     /// A `type = "mirror"` material whose reflection is multiplied by `tint`, otherwise with the
-    /// defaults of [`Material::new`]: like the scene file's, it keeps a local Phong term of
-    /// colour 0.75, ka 0.1 and kd 0.7 unless [`Material::with_phong`] changes it.
+    /// defaults of [`Material::new`]: like the scene file's, no local colour (ka = kd = 0) and
+    /// a highlight of ks 0.5, shininess 50, unless [`Material::with_phong`] changes them.
     pub fn mirror(name: &str, tint: DVec3) -> Material {
         Material {
             tint,
@@ -129,6 +223,15 @@ impl Material {
         }
     }
 
+    /// The colour of the local term at a hit `p` of normal `n` (facing the ray): `color`, or
+    /// the checker's there.
+    pub fn color_at(&self, p: DVec3, n: DVec3) -> DVec3 {
+        match &self.checker {
+            None => self.color,
+            Some(c) => c.color_at(self.color, p, n),
+        }
+    }
+
     /// Checks the rules of the format.
     pub fn validate(&self) -> Result<(), FieldError> {
         for (key, v) in [("color", self.color), ("tint", self.tint)] {
@@ -147,6 +250,16 @@ impl Material {
                 "shininess",
                 format!("shininess must be >= 0, got {}", self.shininess),
             ));
+        }
+        if let Some(c) = &self.checker {
+            check_vec("checker", c.color, Kind::Radiometric)?;
+            check_finite("checker", c.size, Kind::Geometry)?;
+            if c.size <= 0.0 {
+                return Err(FieldError::new(
+                    "checker",
+                    format!("checker size must be > 0, got {}", c.size),
+                ));
+            }
         }
         if let MaterialKind::Refractive { ior, .. } = self.kind {
             check_finite("ior", ior, Kind::Radiometric)?;

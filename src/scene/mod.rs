@@ -2,6 +2,7 @@
 //! Each part lives in its own file; this one holds the [`Scene`] that gathers them, its
 //! building calls, and the built-in scenes.
 
+mod animation;
 mod camera;
 mod check;
 mod instance;
@@ -14,12 +15,13 @@ pub(crate) mod shape;
 
 use glam::DVec3;
 
+pub use animation::{Animation, CameraKey, Interpolation, MAX_FRAMES};
 pub use camera::{Camera, CameraBasis};
 pub use check::FieldError;
 pub(crate) use instance::Placed;
 pub use instance::{Instance, MeshDef, MeshId};
 pub use light::Light;
-pub use material::{Material, MaterialId, MaterialKind};
+pub use material::{CHECKER_INSET, Checker, Material, MaterialId, MaterialKind};
 pub use settings::{Accel, Numerics, RayOffset, RenderSettings, SphereFormula};
 pub use shape::{MeshTransform, Object, Shape, SmoothTriangle};
 
@@ -88,6 +90,9 @@ pub struct Scene {
     /// Placements of `meshes` (objects of type `instance`); their triangles come after
     /// `objects` in the order that decides ties, instance after instance.
     pub instances: Vec<Instance>,
+    /// A camera path (`[animation]` and `[[camera.keys]]`), or None: [`Scene::frame`] gives
+    /// the scene of one of its frames.
+    pub animation: Option<Animation>,
 }
 
 /// A mesh transform's rule broken in code, as an error of the library.
@@ -422,6 +427,15 @@ impl Scene {
         for l in &mut s.lights {
             l.position += by;
         }
+        for m in &mut s.materials {
+            if let Some(c) = &mut m.checker {
+                *c = c.shifted(-by);
+            }
+        }
+        for k in s.animation.iter_mut().flat_map(|a| &mut a.keys) {
+            k.camera.position += by;
+            k.camera.look_at += by;
+        }
         s
     }
 
@@ -471,6 +485,18 @@ impl Scene {
         }
         if self.lights.is_empty() {
             w.push("the scene has no lights: only the ambient term lights it".to_string());
+        }
+        // Colours written in 0-255 (`color = [255, 0, 0]`): once, for the first such material.
+        if let Some(m) = self.materials.iter().find(|m| {
+            let c = m.color.to_array();
+            m.color.max_element() >= 2.0 && c.iter().all(|v| v.fract() == 0.0 && *v <= 255.0)
+        }) {
+            w.push(format!(
+                "material `{}` has colour {:?}: colours are linear values from 0 to 1 (a \
+                 reflectance), not 0-255; divide by 255 (and decode sRGB) if that is what it is",
+                crate::escape(&m.name, 60),
+                m.color.to_array()
+            ));
         }
         w
     }

@@ -32,6 +32,9 @@ pub struct RenderSettings {
     /// How the GPU backend finds the closest hit and shadows: its own BVH in the shader, or
     /// the adapter's ray queries (`[render] accel`). The CPU reference ignores it.
     pub accel: Accel,
+    /// How a PNG of the render encodes its values (`[render] png`; `--linear` and `--srgb`
+    /// override it): sRGB by default. Does not change the render, only its PNG file.
+    pub png: crate::image::PngEncoding,
 }
 
 /// The GPU's traversal (`[render] accel`, `--accel`): where the closest-hit and shadow queries
@@ -130,6 +133,7 @@ impl Default for RenderSettings {
             min_weight: 0.0,
             numerics: Numerics::default(),
             accel: Accel::Auto,
+            png: crate::image::PngEncoding::Srgb,
         }
     }
 }

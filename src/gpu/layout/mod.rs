@@ -46,8 +46,8 @@ pub fn wgsl() -> String {
     }
     // The rules' constants (src/rules.rs), each a power of two, so exact in f32 and in this
     // decimal form: the tie rule's tolerance, how much further a tied hit's rays leave, the
-    // ray offset's, and how far above its surface a secondary ray from a smooth triangle is
-    // kept.
+    // ray offset's, how far above its surface a secondary ray from a smooth triangle is
+    // kept, and below which cosine a light counts as on the surface.
     for (name, value) in [
         ("TIE", crate::rules::TIE),
         ("TIE_LEAVE", crate::rules::TIE_LEAVE),
@@ -55,6 +55,8 @@ pub fn wgsl() -> String {
         ("OFFSET_ORIGIN", crate::rules::OFFSET_ORIGIN),
         ("OFFSET_FLOAT_SCALE", crate::rules::OFFSET_FLOAT_SCALE),
         ("BEND", crate::rules::BEND),
+        ("GRAZING", crate::rules::GRAZING),
+        ("CHECKER_INSET", crate::scene::CHECKER_INSET),
     ] {
         s.push_str(&format!("const {name}: f32 = {:?};\n", value as f32));
     }

@@ -111,7 +111,11 @@ pub fn pack_tree(scene: &Scene, tree: bool) -> Result<Packed> {
         numerics: r.numerics,
         ..Packed::default()
     };
-    p.materials = scene.materials.iter().map(material).collect();
+    p.materials = scene
+        .materials
+        .iter()
+        .map(|m| material(m, origin))
+        .collect();
     p.lights = scene
         .lights
         .iter()
@@ -163,8 +167,8 @@ fn params(scene: &Scene, basis: &crate::scene::CameraBasis, origin: DVec3) -> Pa
     }
 }
 
-/// The GPU form of a material.
-fn material(m: &crate::scene::Material) -> Material {
+/// The GPU form of a material, of a scene packed relative to `origin`.
+fn material(m: &crate::scene::Material, origin: DVec3) -> Material {
     let (kind, ior, fresnel) = match m.kind {
         MaterialKind::Diffuse => (kind::DIFFUSE, 1.0, false),
         MaterialKind::Mirror => (kind::MIRROR, 1.0, false),
@@ -181,6 +185,9 @@ fn material(m: &crate::scene::Material) -> Material {
         shininess: m.shininess as f32,
         shadow: m.shadow as u32,
         fresnel: fresnel as u32,
+        checker: m.checker.map_or([0.0; 3], |c| f3(c.color)),
+        checker_size: m.checker.map_or(0.0, |c| c.size as f32),
+        checker_shift: m.checker.map_or([0.0; 3], |c| f3(c.shifted(origin).shift)),
         ..Material::default()
     }
 }

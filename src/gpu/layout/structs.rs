@@ -147,6 +147,15 @@ gpu_structs! {
         pub fresnel: u32,
         pub _pad0: u32,
         pub _pad1: u32,
+        /// The checker's second colour (`checker = { color, size }`; Checker in
+        /// src/scene/material.rs has the rule).
+        pub checker: [f32; 3],
+        /// The checker's cube size; 0 for a material without one.
+        pub checker_size: f32,
+        /// Added to a (packed) point before its cube is found: the scene's origin plus the
+        /// checker's own shift, modulo twice the size.
+        pub checker_shift: [f32; 3],
+        pub _pad2: u32,
     }
 
     /// A node of the 4-wide tree the GPU traverses, collapsed from the binary BVH

@@ -26,6 +26,8 @@ pub struct ShaderKey {
     pub refractive: bool,
     /// Some refractive object has `fresnel = true` (a hit may spawn two rays).
     pub fresnel: bool,
+    /// Some material has a procedural checker (`checker = { color, size }`).
+    pub checker: bool,
     /// Entries of the pending-ray stack: 1, or max_depth + 1 with fresnel materials.
     pub stack_size: u32,
     /// The textbook sphere formula instead of the stable one (for measurements).
@@ -113,8 +115,9 @@ impl ShaderKey {
             // An instance's material replaces its mesh's (NO_MATERIAL, none, is no index).
             .chain(p.instances.iter().map(|i| i.material))
             .filter_map(|m| p.materials.get(m as usize));
-        let (mut mirror, mut refractive, mut fresnel) = (false, false, false);
+        let (mut mirror, mut refractive, mut fresnel, mut checker) = (false, false, false, false);
         for m in used {
+            checker |= m.checker_size > 0.0;
             mirror |= m.kind == kind::MIRROR;
             refractive |= m.kind == kind::REFRACTIVE;
             fresnel |= m.kind == kind::REFRACTIVE && m.fresnel != 0;
@@ -131,6 +134,7 @@ impl ShaderKey {
             secondary,
             refractive: secondary && refractive,
             fresnel: secondary && fresnel,
+            checker,
             stack_size: if secondary && fresnel { depth + 1 } else { 1 },
             naive_sphere: p.numerics.sphere == SphereFormula::Naive,
             fixed_offset: match p.numerics.offset {
@@ -174,6 +178,7 @@ impl ShaderKey {
             secondary: true,
             refractive: true,
             fresnel: true,
+            checker: true,
             stack_size,
             ..base
         }
@@ -201,7 +206,7 @@ impl ShaderKey {
         }
     }
 
-    pub(super) fn flags(&self) -> [(&'static str, bool); 19] {
+    pub(super) fn flags(&self) -> [(&'static str, bool); 20] {
         let bvh = self.bvh.is_some() && self.baked.is_none() && !self.ray_query;
         [
             ("INSTANCES", self.tree() && self.instances),
@@ -224,6 +229,7 @@ impl ShaderKey {
             ("SECONDARY", self.secondary),
             ("REFRACTIVE", self.refractive),
             ("FRESNEL", self.fresnel),
+            ("CHECKER", self.checker),
         ]
     }
 
@@ -252,6 +258,7 @@ impl ShaderKey {
                     secondary,
                     refractive,
                     fresnel,
+                    checker: false,
                     stack_size,
                     naive_sphere: false,
                     fixed_offset: None,
@@ -264,8 +271,10 @@ impl ShaderKey {
                 });
             }
         }
-        // The naive variants on the fullest key.
+        // The naive variants on the fullest key, which has the checker.
         let mut full = *keys.last().expect("at least one key");
+        full.checker = true;
+        keys.push(full);
         full.naive_sphere = true;
         keys.push(full);
         full.fixed_offset = Some(1e-4f32.to_bits());

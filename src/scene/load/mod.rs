@@ -11,14 +11,19 @@ use std::path::Path;
 
 use toml::Spanned;
 
-use super::{Camera, Light, Material, MaterialKind, RenderSettings, Scene};
+use super::{Animation, Camera, Light, Material, MaterialKind, RenderSettings, Scene};
 use crate::Result;
-use raw::{RawCamera, RawLight, RawMaterial, RawRender, RawScene, S, v3};
+use raw::{RawAnimation, RawCamera, RawKey, RawLight, RawMaterial, RawRender, RawScene, S, v3};
 use source::{Source, Spans, misplaced_hint};
 
 pub(super) fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result<Scene> {
     let src = Source { text, origin };
     let raw: RawScene = toml::from_str(text).map_err(|e| {
+        // An unknown type explains its unknown keys (`type = "box"` with `min` and `max`):
+        // it is named rather than the first key.
+        if let Some((span, message)) = unknown_type(text) {
+            return src.error(span, message);
+        }
         let span = e.span().unwrap_or(0..0);
         src.error(span, misplaced_hint(e.message().trim_end()))
     })?;
@@ -29,7 +34,9 @@ pub(super) fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result
     let Some(c) = raw.camera else {
         return Err(src.error(0..0, "missing [camera] table"));
     };
-    scene.camera = camera(&src, c)?;
+    let (camera, keys) = camera(&src, c)?;
+    scene.camera = camera;
+    scene.animation = animation(&src, &scene.camera, raw.animation, keys)?;
     for (name, m) in raw.materials {
         let material = material(&src, name.get_ref(), m)?;
         scene.materials.push(material);
@@ -47,6 +54,31 @@ pub(super) fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result
         scene.lights.push(light);
     }
     Ok(scene)
+}
+
+/// A key whose value is one of `names` (`accel = "auto"`), read by `from_name`: None where the
+/// key is absent, an error naming the choices where the value is none of them.
+fn named<T>(
+    src: &Source,
+    sp: &mut Spans,
+    (key, value): (&'static str, S<String>),
+    names: &[&str],
+    from_name: fn(&str) -> Option<T>,
+) -> Result<Option<T>> {
+    let span = value.as_ref().map(|v| v.span()).unwrap_or(0..0);
+    let Some(name) = sp.take(key, value) else {
+        return Ok(None);
+    };
+    from_name(&name).map(Some).ok_or_else(|| {
+        src.error(
+            span,
+            format!(
+                "{key} must be one of {}, got `{}`",
+                names.join(", "),
+                crate::escape(&name, 40)
+            ),
+        )
+    })
 }
 
 /// The `[render]` table, checked.
@@ -74,20 +106,22 @@ fn render(src: &Source, render: Spanned<RawRender>) -> Result<RenderSettings> {
             }),
         }
     };
-    let accel_span = r.accel.as_ref().map(|v| v.span());
-    let accel = match sp.take("accel", r.accel) {
-        None => d.accel,
-        Some(name) => crate::scene::Accel::from_name(&name).ok_or_else(|| {
-            src.error(
-                accel_span.unwrap_or(0..0),
-                format!(
-                    "accel must be one of {}, got `{}`",
-                    crate::scene::Accel::NAMES.join(", "),
-                    crate::escape(&name, 40)
-                ),
-            )
-        })?,
-    };
+    let accel = named(
+        src,
+        &mut sp,
+        ("accel", r.accel),
+        &crate::scene::Accel::NAMES,
+        crate::scene::Accel::from_name,
+    )?
+    .unwrap_or(d.accel);
+    let png = named(
+        src,
+        &mut sp,
+        ("png", r.png),
+        &crate::image::PngEncoding::NAMES,
+        crate::image::PngEncoding::from_name,
+    )?
+    .unwrap_or(d.png);
     let settings = RenderSettings {
         width: int(&mut sp, "width", r.width, d.width)?,
         height: int(&mut sp, "height", r.height, d.height)?,
@@ -98,6 +132,7 @@ fn render(src: &Source, render: Spanned<RawRender>) -> Result<RenderSettings> {
         min_weight: sp.take("min_weight", r.min_weight).unwrap_or(d.min_weight),
         numerics: d.numerics,
         accel,
+        png,
     };
     settings
         .validate()
@@ -105,8 +140,56 @@ fn render(src: &Source, render: Spanned<RawRender>) -> Result<RenderSettings> {
     Ok(settings)
 }
 
-/// The `[camera]` table, checked.
-fn camera(src: &Source, camera: Spanned<RawCamera>) -> Result<Camera> {
+/// The object or material types whose names the loader knows, for [`unknown_type`].
+const OBJECT_TYPES: [&str; 6] = ["sphere", "plane", "triangle", "quad", "mesh", "instance"];
+const MATERIAL_TYPES: [&str; 3] = ["diffuse", "mirror", "refractive"];
+
+/// The first object or material of `text` (a scene file that failed to load) whose `type` is
+/// none the loader knows, where it says so and the message: the reason for keys that are
+/// unknown to every known type.
+fn unknown_type(text: &str) -> Option<(std::ops::Range<usize>, String)> {
+    #[derive(serde::Deserialize)]
+    struct Typed {
+        #[serde(rename = "type")]
+        kind: Option<Spanned<toml::Value>>,
+    }
+    #[derive(serde::Deserialize)]
+    struct Loose {
+        #[serde(default)]
+        objects: Vec<Typed>,
+        #[serde(default)]
+        materials: std::collections::BTreeMap<String, Typed>,
+    }
+    let loose: Loose = toml::from_str(text).ok()?;
+    let unknown = |t: &Typed, known: &[&str]| {
+        let kind = t.kind.as_ref()?;
+        let name = kind.get_ref().as_str()?;
+        (!known.contains(&name)).then(|| (kind.span(), crate::escape(name, 40)))
+    };
+    if let Some((span, name)) = loose.objects.iter().find_map(|o| unknown(o, &OBJECT_TYPES)) {
+        return Some((
+            span,
+            format!(
+                "unknown object type `{name}` (expected {})",
+                OBJECT_TYPES.join(", ")
+            ),
+        ));
+    }
+    let (span, name) = loose
+        .materials
+        .values()
+        .find_map(|m| unknown(m, &MATERIAL_TYPES))?;
+    Some((
+        span,
+        format!(
+            "unknown material type `{name}` (expected {})",
+            MATERIAL_TYPES.join(", ")
+        ),
+    ))
+}
+
+/// The `[camera]` table, checked, and its `[[camera.keys]]`, unchecked.
+fn camera(src: &Source, camera: Spanned<RawCamera>) -> Result<(Camera, Vec<Spanned<RawKey>>)> {
     let mut sp = Spans::new(camera.span());
     let c = camera.into_inner();
     let d = Camera::default();
@@ -119,7 +202,119 @@ fn camera(src: &Source, camera: Spanned<RawCamera>) -> Result<Camera> {
     camera
         .basis()
         .map_err(|e| src.error(sp.of(e.key), e.message))?;
-    Ok(camera)
+    Ok((camera, c.keys.unwrap_or_default()))
+}
+
+/// The `[animation]` table and the `[[camera.keys]]`, checked: at least two keys at
+/// increasing frames inside the animation, each value a camera's, and every frame's camera
+/// one that renders (a path may pass through a camera that looks at itself).
+fn animation(
+    src: &Source,
+    base: &Camera,
+    table: Option<Spanned<RawAnimation>>,
+    keys: Vec<Spanned<RawKey>>,
+) -> Result<Option<Animation>> {
+    use crate::scene::{CameraKey, Interpolation, MAX_FRAMES};
+    let Some(table) = table else {
+        return match keys.first() {
+            None => Ok(None),
+            Some(k) => Err(src.error(
+                k.span(),
+                "[[camera.keys]] need an [animation] table with `frames`",
+            )),
+        };
+    };
+    let mut sp = Spans::new(table.span());
+    let a = table.into_inner();
+    let frames_span = a.frames.as_ref().map(|f| f.span());
+    let Some(frames) = sp.take("frames", a.frames) else {
+        return Err(src.error(
+            sp.table.clone(),
+            "[animation] needs `frames`, the number of frames",
+        ));
+    };
+    let frames = u32::try_from(frames)
+        .ok()
+        .filter(|f| (1..=MAX_FRAMES).contains(f))
+        .ok_or_else(|| {
+            src.error(
+                frames_span.clone().unwrap_or(0..0),
+                format!("frames must be in 1..={MAX_FRAMES}, got {frames}"),
+            )
+        })?;
+    let interpolation = named(
+        src,
+        &mut sp,
+        ("interpolation", a.interpolation),
+        &Interpolation::NAMES,
+        Interpolation::from_name,
+    )?
+    .unwrap_or_default();
+    if keys.len() < 2 {
+        return Err(src.error(
+            sp.table.clone(),
+            format!(
+                "[animation] needs at least two [[camera.keys]] (got {})",
+                keys.len()
+            ),
+        ));
+    }
+    let mut out: Vec<CameraKey> = Vec::new();
+    for key in keys {
+        let mut ks = Spans::new(key.span());
+        let k = key.into_inner();
+        let frame_span = k.frame.as_ref().map(|f| f.span());
+        let Some(frame) = ks.take("frame", k.frame) else {
+            return Err(src.error(ks.table.clone(), "a camera key needs `frame`"));
+        };
+        let span = frame_span.unwrap_or(0..0);
+        let frame = u32::try_from(frame)
+            .ok()
+            .filter(|&f| f < frames)
+            .ok_or_else(|| {
+                src.error(
+                    span.clone(),
+                    format!("a key's frame must be in 0..{frames} (0 to frames - 1), got {frame}"),
+                )
+            })?;
+        if let Some(before) = out.last()
+            && frame <= before.frame
+        {
+            return Err(src.error(
+                span,
+                format!(
+                    "camera keys must be at increasing frames: {frame} comes after {}",
+                    before.frame
+                ),
+            ));
+        }
+        let camera = Camera {
+            position: ks.take("position", k.position).map_or(base.position, v3),
+            look_at: ks.take("look_at", k.look_at).map_or(base.look_at, v3),
+            up: ks.take("up", k.up).map_or(base.up, v3),
+            fov: ks.take("fov", k.fov).unwrap_or(base.fov),
+        };
+        camera
+            .basis()
+            .map_err(|e| src.error(ks.of(e.key), format!("camera key: {}", e.message)))?;
+        out.push(CameraKey { frame, camera });
+    }
+    let path = Animation {
+        frames,
+        keys: out,
+        interpolation,
+    };
+    // Between keys too: a path through a camera that looks at itself, or with up along the
+    // view, is refused here rather than at the frame (a million frames check in 0.1 s).
+    for f in 0..frames {
+        if let Err(e) = path.camera_at(f).basis() {
+            return Err(src.error(
+                sp.table.clone(),
+                format!("the camera of frame {f} (between keys): {}", e.message),
+            ));
+        }
+    }
+    Ok(Some(path))
 }
 
 /// One `[[lights]]` table, checked.
@@ -173,6 +368,9 @@ fn material(src: &Source, name: &str, m: Spanned<RawMaterial>) -> Result<Materia
         shininess: sp.take("shininess", m.shininess).unwrap_or(d.shininess),
         tint: sp.take("tint", m.tint).map_or(d.tint, v3),
         shadow: sp.take("shadow", m.shadow).unwrap_or(d.shadow),
+        checker: sp
+            .take("checker", m.checker)
+            .map(|c| crate::scene::Checker::new(v3(c.color), c.size)),
         ..d
     };
     material

@@ -30,6 +30,7 @@ impl<'de, T: Deserialize<'de>, const N: usize> Deserialize<'de> for Exact<T, N> 
 pub(super) struct RawScene {
     pub(super) render: Option<Spanned<RawRender>>,
     pub(super) camera: Option<Spanned<RawCamera>>,
+    pub(super) animation: Option<Spanned<RawAnimation>>,
     #[serde(default)]
     pub(super) materials: BTreeMap<Spanned<String>, Spanned<RawMaterial>>,
     #[serde(default)]
@@ -51,6 +52,7 @@ pub(super) struct RawRender {
     pub(super) ambient: S<V3>,
     pub(super) min_weight: S<f64>,
     pub(super) accel: S<String>,
+    pub(super) png: S<String>,
 }
 
 #[derive(Deserialize)]
@@ -60,6 +62,26 @@ pub(super) struct RawCamera {
     pub(super) look_at: S<V3>,
     pub(super) up: S<V3>,
     pub(super) fov: S<f64>,
+    pub(super) keys: Option<Vec<Spanned<RawKey>>>,
+}
+
+/// One `[[camera.keys]]` table.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawKey {
+    pub(super) frame: S<i64>,
+    pub(super) position: S<V3>,
+    pub(super) look_at: S<V3>,
+    pub(super) up: S<V3>,
+    pub(super) fov: S<f64>,
+}
+
+/// The `[animation]` table.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawAnimation {
+    pub(super) frames: S<i64>,
+    pub(super) interpolation: S<String>,
 }
 
 #[derive(Deserialize)]
@@ -76,6 +98,15 @@ pub(super) struct RawMaterial {
     pub(super) ior: S<f64>,
     pub(super) fresnel: S<bool>,
     pub(super) shadow: S<bool>,
+    pub(super) checker: S<RawChecker>,
+}
+
+/// A material's `checker = { color = [..], size = .. }`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, rename = "Checker")]
+pub(super) struct RawChecker {
+    pub(super) color: V3,
+    pub(super) size: f64,
 }
 
 #[derive(Deserialize)]

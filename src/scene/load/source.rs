@@ -66,8 +66,14 @@ impl Spans {
 }
 
 /// The keys of each table, for the hint on a key found in the wrong one.
-const TABLE_KEYS: [(&str, &[&str]); 5] = [
+const TABLE_KEYS: [(&str, &[&str]); 7] = [
     ("[camera]", &["position", "look_at", "up", "fov"]),
+    ("[animation]", &["frames", "interpolation"]),
+    (
+        // Its other keys are [camera]'s, which the hint names already.
+        "[[camera.keys]]",
+        &["frame"],
+    ),
     (
         "[render]",
         &[
@@ -79,6 +85,7 @@ const TABLE_KEYS: [(&str, &[&str]); 5] = [
             "ambient",
             "min_weight",
             "accel",
+            "png",
         ],
     ),
     (
@@ -99,6 +106,7 @@ const TABLE_KEYS: [(&str, &[&str]); 5] = [
             "shininess",
             "specular",
             "diffuse",
+            "checker",
         ],
     ),
 ];
