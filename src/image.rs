@@ -240,11 +240,13 @@ impl Image {
         Ok(out.into_inner())
     }
 
-    /// The bytes of the image in `format` (a PNG sRGB-encoded).
+    /// The bytes of the image in `format`, a PNG with the values themselves as its codes
+    /// (`round(clamp(v, 0, 1) * 255)`): for images whose values are display colours already,
+    /// such as the bench's plot. [`Image::save`] encodes a render's PNG in sRGB.
     pub fn encode(&self, format: Format) -> Result<Vec<u8>, String> {
         let mut out = std::io::Cursor::new(Vec::new());
         match format {
-            Format::Png => return encode_png(self, self.to_srgb8()),
+            Format::Png => return encode_png(self, self.to_rgb8()),
             Format::Exr => {
                 let data: Vec<f32> = self.pixels.iter().flatten().copied().collect();
                 let img = image::Rgb32FImage::from_raw(self.width, self.height, data)

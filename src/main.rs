@@ -37,8 +37,8 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Render scenes to PNG (8-bit, clamped, sRGB-encoded unless --linear) or EXR (linear
-    /// 32-bit float) files: one, or several on one device (-o out/{name}.png), a shard of them, or a
-    /// region of the image.
+    /// 32-bit float) files: one, or several on one device (-o out/{name}.png), a shard of
+    /// them, a region of the image, or the frames of a camera path (-o out/f{frame}.png).
     Render(RenderArgs),
     /// Render a scene on the GPU and on the CPU reference and print how far apart they are.
     ///

@@ -300,6 +300,19 @@ fn every_frame_of_a_path_reuses_one_pipeline() {
         }
         assert_eq!(gpu.pipeline_count() - before, 1, "{choice:?}");
     }
+    // compare takes a frame of the path (its first by default), and refuses one past its end.
+    let d = dir("compare-frame");
+    let orbit = write(&d, "orbit.toml", ORBIT);
+    let o = within(
+        whitted()
+            .args(["compare", "--frame", "4", "--max-over-0-1", "0"])
+            .arg(&orbit),
+        120,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("frame 4 of its 5"));
+    let o = within(whitted().args(["compare", "--frame", "5"]).arg(&orbit), 60);
+    fails_with(&o, &["--frame 5 is past its animation's 5 frames"]);
 }
 
 const CHECKER: &str = "[render]\nwidth = 96\nheight = 64\n[camera]\nposition = [0, 1.2, 4]\n\

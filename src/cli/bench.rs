@@ -121,7 +121,8 @@ fn scenes(args: &BenchArgs) -> Result<Vec<(String, Scene)>> {
     let mut scenes = Vec::new();
     for n in &names {
         check_parse_memory(n)?;
-        let mut scene = Scene::open(n)?;
+        // A camera path is measured at its first frame.
+        let mut scene = Scene::open(n)?.frame(0);
         // Every render of the bench is at its own size.
         scene.render.width = args.width;
         scene.render.height = args.height;

@@ -24,6 +24,9 @@ pub(crate) struct CompareArgs {
     /// rather than the sRGB encoding of it (the default). EXR is always linear.
     #[arg(long)]
     linear: bool,
+    /// Of a scene with a camera path (`[animation]`): compare frame K (default 0).
+    #[arg(long, value_name = "K")]
+    frame: Option<u32>,
     /// Write a sheet (PNG, or EXR by the extension): CPU image | GPU image | heat map of the per-pixel error (log scale,
     /// black <= 1e-4, then blue, green, yellow, red at 1; magenta for NaN/Inf) with a legend.
     #[arg(long, value_name = "DIFF.png")]
@@ -85,6 +88,29 @@ pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
         );
     }
     let scene = load(spec, &args.overrides, Work::Compare)?;
+    let scene = match (&scene.animation, args.frame) {
+        (Some(a), Some(k)) if k >= a.frames => anyhow::bail!(
+            "{}: --frame {k} is past its animation's {} frames (0..{})",
+            whitted::escape(spec, 200),
+            a.frames,
+            a.frames
+        ),
+        (None, Some(_)) => anyhow::bail!(
+            "{}: --frame applies to a scene with a camera path ([animation]), and this one \
+             has none",
+            whitted::escape(spec, 200)
+        ),
+        (_, k) => {
+            if scene.animation.is_some() {
+                say!(
+                    "frame {} of its {} (--frame K for another)",
+                    k.unwrap_or(0),
+                    scene.frame_count()
+                );
+            }
+            scene.frame(k.unwrap_or(0))
+        }
+    };
     let (w, h) = (scene.render.width, scene.render.height);
     let region = args.region.unwrap_or(Region::full(w, h));
     if let Some(problem) = region.problem(w, h) {
