@@ -188,7 +188,10 @@ fn material(m: &crate::scene::Material, origin: DVec3) -> Material {
         checker: m.checker.map_or([0.0; 3], |c| f3(c.color)),
         checker_size: m.checker.map_or(0.0, |c| c.size as f32),
         checker_shift: m.checker.map_or([0.0; 3], |c| f3(c.shifted(origin).shift)),
-        ..Material::default()
+        // Every field spelled out: a new one is a compile error here, not a silent zero.
+        _pad0: 0,
+        _pad1: 0,
+        _pad2: 0,
     }
 }
 

@@ -140,8 +140,7 @@ fn render(src: &Source, render: Spanned<RawRender>) -> Result<RenderSettings> {
     Ok(settings)
 }
 
-/// The object or material types whose names the loader knows, for [`unknown_type`].
-const OBJECT_TYPES: [&str; 6] = ["sphere", "plane", "triangle", "quad", "mesh", "instance"];
+/// The material types whose names the loader knows, for [`unknown_type`].
 const MATERIAL_TYPES: [&str; 3] = ["diffuse", "mirror", "refractive"];
 
 /// The first object or material of `text` (a scene file that failed to load) whose `type` is
@@ -161,19 +160,14 @@ fn unknown_type(text: &str) -> Option<(std::ops::Range<usize>, String)> {
         materials: std::collections::BTreeMap<String, Typed>,
     }
     let loose: Loose = toml::from_str(text).ok()?;
+    let objects: Vec<&str> = object::OBJECT_KEYS.iter().map(|(name, _)| *name).collect();
     let unknown = |t: &Typed, known: &[&str]| {
         let kind = t.kind.as_ref()?;
         let name = kind.get_ref().as_str()?;
-        (!known.contains(&name)).then(|| (kind.span(), crate::escape(name, 40)))
+        (!known.contains(&name)).then(|| (kind.span(), name.to_string()))
     };
-    if let Some((span, name)) = loose.objects.iter().find_map(|o| unknown(o, &OBJECT_TYPES)) {
-        return Some((
-            span,
-            format!(
-                "unknown object type `{name}` (expected {})",
-                OBJECT_TYPES.join(", ")
-            ),
-        ));
+    if let Some((span, name)) = loose.objects.iter().find_map(|o| unknown(o, &objects)) {
+        return Some((span, object::unknown_object_type(&name)));
     }
     let (span, name) = loose
         .materials
@@ -182,7 +176,8 @@ fn unknown_type(text: &str) -> Option<(std::ops::Range<usize>, String)> {
     Some((
         span,
         format!(
-            "unknown material type `{name}` (expected {})",
+            "unknown material type `{}` (expected {})",
+            crate::escape(&name, 40),
             MATERIAL_TYPES.join(", ")
         ),
     ))
@@ -371,7 +366,9 @@ fn material(src: &Source, name: &str, m: Spanned<RawMaterial>) -> Result<Materia
         checker: sp
             .take("checker", m.checker)
             .map(|c| crate::scene::Checker::new(v3(c.color), c.size)),
-        ..d
+        // Every field spelled out: a new one is a compile error here, not a silent default.
+        name: d.name,
+        kind: d.kind,
     };
     material
         .validate()

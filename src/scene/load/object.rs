@@ -70,6 +70,27 @@ pub(super) fn object(
     Ok(())
 }
 
+/// Each object type of the scene file and the geometry keys it takes (besides `type` and
+/// `material`): the one list the loader's checks and messages read.
+pub(super) const OBJECT_KEYS: [(&str, &[&str]); 6] = [
+    ("sphere", &["center", "radius"]),
+    ("plane", &["point", "normal"]),
+    ("triangle", &["vertices"]),
+    ("quad", &["corner", "u", "v"]),
+    ("mesh", &["file", "scale", "rotate", "translate", "smooth"]),
+    ("instance", &["mesh", "scale", "rotate", "translate"]),
+];
+
+/// The message for an object type that is none of [`OBJECT_KEYS`].
+pub(super) fn unknown_object_type(kind: &str) -> String {
+    let names: Vec<&str> = OBJECT_KEYS.iter().map(|(name, _)| *name).collect();
+    format!(
+        "unknown object type `{}` (expected {})",
+        crate::escape(kind, 40),
+        names.join(", ")
+    )
+}
+
 /// Refuses an unknown type, and any geometry key present that the type does not take, at its
 /// position.
 fn check_keys(src: &Source, o: &RawObject, kind: &str, kind_span: Range<usize>) -> Result<()> {
@@ -89,21 +110,8 @@ fn check_keys(src: &Source, o: &RawObject, kind: &str, kind_span: Range<usize>) 
         ("smooth", o.smooth.as_ref().map(|v| v.span())),
         ("mesh", o.mesh.as_ref().map(|v| v.span())),
     ];
-    let allowed: &[&str] = match kind {
-        "sphere" => &["center", "radius"],
-        "plane" => &["point", "normal"],
-        "triangle" => &["vertices"],
-        "quad" => &["corner", "u", "v"],
-        "mesh" => &["file", "scale", "rotate", "translate", "smooth"],
-        "instance" => &["mesh", "scale", "rotate", "translate"],
-        other => {
-            return Err(src.error(
-                kind_span,
-                format!(
-                    "unknown object type `{other}` (expected sphere, plane, triangle, quad, mesh or instance)"
-                ),
-            ));
-        }
+    let Some(&(_, allowed)) = OBJECT_KEYS.iter().find(|(name, _)| *name == kind) else {
+        return Err(src.error(kind_span, unknown_object_type(kind)));
     };
     for (key, span) in &present {
         if let Some(span) = span
@@ -180,12 +188,15 @@ fn shapes(src: &Source, sp: &mut Spans, o: RawObject, kind: &str) -> Result<Vec<
                 vertices: v.0.map(v3),
             }]
         }
-        _ => {
+        "quad" => {
             let c = v3(sp.take("corner", o.corner).ok_or_else(|| need("corner"))?);
             let u = v3(sp.take("u", o.u).ok_or_else(|| need("u"))?);
             let v = v3(sp.take("v", o.v).ok_or_else(|| need("v"))?);
             Shape::quad(c, u, v).to_vec()
         }
+        // check_keys refused every other type already; a new one in OBJECT_KEYS without its
+        // arm here is this error, never a quad.
+        other => return Err(src.error(sp.table.clone(), unknown_object_type(other))),
     })
 }
 
