@@ -173,7 +173,7 @@ impl Image {
         let path = out.path();
         let format = Format::from_path(path)?;
         let bytes = match (format, how) {
-            (Format::Png, Save { png, .. }) => encode_png(self, self.to_png8(png)),
+            (Format::Png, Save { png, .. }) => encode_png_as(self, self.to_png8(png), png),
             (
                 Format::Exr,
                 Save {
@@ -323,6 +323,27 @@ pub fn srgb(v: f32) -> f32 {
     } else {
         1.055 * v.powf(1.0 / 2.4) - 0.055
     }
+}
+
+/// A PNG of `rgb8` (`img`'s size) that says its encoding: an sRGB one carries the sRGB chunk
+/// (with its gAMA and cHRM fallbacks), so that a viewer that reads colour information shows
+/// it as sRGB; a linear one carries none, its bytes as earlier versions wrote them.
+fn encode_png_as(img: &Image, rgb8: Vec<u8>, encoding: PngEncoding) -> Result<Vec<u8>, String> {
+    if encoding == PngEncoding::Linear {
+        return encode_png(img, rgb8);
+    }
+    if rgb8.len() as u64 != 3 * img.width as u64 * img.height as u64 {
+        return Err("image size does not match its pixel count".into());
+    }
+    let mut out = Vec::new();
+    let mut e = png::Encoder::new(&mut out, img.width, img.height);
+    e.set_color(png::ColorType::Rgb);
+    e.set_depth(png::BitDepth::Eight);
+    e.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+    let mut w = e.write_header().map_err(|e| e.to_string())?;
+    w.write_image_data(&rgb8).map_err(|e| e.to_string())?;
+    w.finish().map_err(|e| e.to_string())?;
+    Ok(out)
 }
 
 fn encode_png(img: &Image, rgb8: Vec<u8>) -> Result<Vec<u8>, String> {

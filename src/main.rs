@@ -23,7 +23,9 @@ use cli::{BenchArgs, CompareArgs, RenderArgs, StitchArgs};
     default 1e11); a render estimated past it is refused at once\n  \
     WHITTED_MAX_MEMORY   the memory a render may plan to use (bytes, or with K, M or G; default: \
     what the kernel reports as available)\n  \
-    WGPU_BACKEND         which wgpu backend the GPU backend uses (vulkan, gl)"
+    WGPU_BACKEND         which wgpu backend the GPU backend uses (vulkan, gl)\n  \
+    WHITTED_PROGRESS_SECONDS  how often a render whose stderr is not a terminal prints a \
+    progress line (default 10)"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -40,7 +42,8 @@ enum Command {
     /// 32-bit float) files: one, or several on one device (-o out/{name}.png), a shard of
     /// them, a region of the image, or the frames of a camera path (-o out/f{frame}.png).
     Render(RenderArgs),
-    /// Render a scene on the GPU and on the CPU reference and print how far apart they are.
+    /// Render a scene on the GPU and on the CPU reference and print how far apart they are
+    /// (or compare two image files: whitted compare A.exr B.png).
     ///
     /// The table gives the largest channel error, RMSE, PSNR, mean FLIP, the 99th and 99.9th
     /// percentile of the per-pixel error, the pixels over 1/255 and over 0.1, NaN/Inf counts

@@ -60,6 +60,12 @@ fn pngs_are_srgb_by_default_and_linear_on_request() {
     assert_eq!(key_overridden, default);
     // Negative control: the two encodings differ (mid-greys most).
     assert_ne!(linear, default);
+    // An sRGB PNG says so in its sRGB chunk, for viewers that read it; a linear one has none.
+    let chunk = |name: &str| {
+        let bytes = std::fs::read(d.join(name)).unwrap();
+        bytes.windows(4).any(|w| w == b"sRGB")
+    };
+    assert!(chunk("default.png") && !chunk("linear.png"));
     // Image::open reads a default PNG back near the linear values (8-bit sRGB steps).
     let back = whitted::Image::open(d.join("default.png")).unwrap();
     let worst = back
@@ -421,6 +427,12 @@ fn compare_takes_two_existing_images() {
         out.contains("(PNG read as srgb)") && out.contains("(EXR, linear)"),
         "{out}"
     );
+    // In the order given, and the EXR clamped as the PNG is.
+    assert!(
+        out.starts_with("compare a = ") && out.contains("a.exr (EXR, linear) with b = "),
+        "{out}"
+    );
+    assert!(out.contains("the EXR clamped to [0, 1]"), "{out}");
     assert!(
         out.contains("pixels over 1/255") && !out.contains("rays"),
         "{out}"
@@ -563,5 +575,62 @@ fn messages_point_the_right_way() {
         stderr(&o).contains("colours are linear values from 0 to 1"),
         "{}",
         stderr(&o)
+    );
+}
+
+#[test]
+fn a_misspelt_key_or_a_checker_of_the_wrong_form_says_what_was_meant() {
+    let d = dir("misspelt");
+    let sphere = "[camera]\n[materials.m]\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\n";
+    let typo = write(
+        &d,
+        "typo.toml",
+        &format!("{sphere}raduis = 1\nmaterial = \"m\"\n"),
+    );
+    let o = within(
+        whitted().args(["render", "--backend", "cpu"]).arg(&typo),
+        60,
+    );
+    fails_with(
+        &o,
+        &[
+            "typo.toml:6:1",
+            "`raduis` is not a key of a sphere object (its keys: type, material, center, radius); did you mean `radius`?",
+        ],
+    );
+    // A light's misspelt key keeps serde's list of the light's keys.
+    let light = write(
+        &d,
+        "light.toml",
+        &format!(
+            "{sphere}radius = 1\nmaterial = \"m\"\n[[lights]]\nposition = [1, 1, 1]\nintensty = 2\n"
+        ),
+    );
+    let o = within(
+        whitted().args(["render", "--backend", "cpu"]).arg(&light),
+        60,
+    );
+    fails_with(
+        &o,
+        &["unknown field `intensty`, expected one of `position`, `color`, `intensity`"],
+    );
+    let checker = write(
+        &d,
+        "checker.toml",
+        &format!("{sphere}radius = 1\nmaterial = \"m\"\n").replace(
+            "[materials.m]\n",
+            "[materials.m]\nchecker = [0.2, 0.2, 0.6]\n",
+        ),
+    );
+    let o = within(
+        whitted().args(["render", "--backend", "cpu"]).arg(&checker),
+        60,
+    );
+    fails_with(
+        &o,
+        &[
+            "checker.toml:3:11",
+            "checker must be a table { color = [r, g, b], size = s }",
+        ],
     );
 }

@@ -182,6 +182,7 @@ fn compare_images(
     };
     let mut images = Vec::new();
     let mut read_as = Vec::new();
+    let mut formats = Vec::new();
     for name in [a, b] {
         let path = std::path::Path::new(name);
         let shown = whitted::escape(name, 200);
@@ -191,10 +192,23 @@ fn compare_images(
             )
         })?;
         images.push(whitted::Image::open_with(path, png)?);
+        formats.push(format);
         read_as.push(match format {
             Format::Exr => format!("{shown} (EXR, linear)"),
             Format::Png => format!("{shown} (PNG read as {})", png.name()),
         });
+    }
+    // A PNG holds values clamped to [0, 1]: an EXR compared with it is clamped alike, so that
+    // its values past 1 (a highlight) do not count as error.
+    let clamped = formats.contains(&Format::Png) && formats.contains(&Format::Exr);
+    if clamped {
+        for (image, format) in images.iter_mut().zip(&formats) {
+            if *format == Format::Exr {
+                for p in &mut image.pixels {
+                    *p = p.map(|v| if v.is_nan() { v } else { v.clamp(0.0, 1.0) });
+                }
+            }
+        }
     }
     let (ia, ib) = (&images[0], &images[1]);
     if (ia.width, ia.height) != (ib.width, ib.height) {
@@ -210,11 +224,16 @@ fn compare_images(
     }
     let rep = whitted::metrics::error_report(ia, ib)?;
     say!(
-        "compare {} against {}, {}x{}",
-        read_as[1],
+        "compare a = {} with b = {}, {}x{}{}",
         read_as[0],
+        read_as[1],
         ia.width,
-        ia.height
+        ia.height,
+        if clamped {
+            " (the EXR clamped to [0, 1], as the PNG is)"
+        } else {
+            ""
+        }
     );
     let (la, lb) = (whitted::escape(a, 40), whitted::escape(b, 40));
     let rows = table_of_images(&rep, "NaN/Inf pixels (a / b)");

@@ -25,6 +25,10 @@ pub(super) fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result
             return src.error(span, message);
         }
         let span = e.span().unwrap_or(0..0);
+        // A misspelt key of an object: the keys of its own type, not of every type.
+        if let Some(message) = unknown_object_key(text, &span, e.message()) {
+            return src.error(span, message);
+        }
         src.error(span, misplaced_hint(e.message().trim_end()))
     })?;
     let mut scene = Scene::new();
@@ -138,6 +142,53 @@ fn render(src: &Source, render: Spanned<RawRender>) -> Result<RenderSettings> {
         .validate()
         .map_err(|e| src.error(sp.of(e.key), e.message))?;
     Ok(settings)
+}
+
+/// For serde's "unknown field `key`" at `span` inside an `[[objects]]` table of a known
+/// type, the message that names that type's own keys ([`object::not_a_key`]).
+fn unknown_object_key(text: &str, span: &std::ops::Range<usize>, message: &str) -> Option<String> {
+    #[derive(serde::Deserialize)]
+    struct Typed {
+        #[serde(rename = "type")]
+        kind: Option<String>,
+    }
+    #[derive(serde::Deserialize)]
+    struct Loose {
+        #[serde(default)]
+        objects: Vec<Spanned<Typed>>,
+    }
+    let key = message.strip_prefix("unknown field `")?.split('`').next()?;
+    // Only the error of an object table: serde's list of expected keys is an object's (a
+    // light's or a material's has no `vertices`).
+    if !message.contains("`vertices`") {
+        return None;
+    }
+    let loose: Loose = toml::from_str(text).ok()?;
+    // The last object that starts before the key (a table's span may end at its header).
+    let object = loose
+        .objects
+        .iter()
+        .rfind(|o| o.span().start <= span.start)?;
+    let kind = object.get_ref().kind.as_deref()?;
+    let (_, allowed) = object::OBJECT_KEYS.iter().find(|(name, _)| *name == kind)?;
+    Some(object::not_a_key(key, kind, allowed))
+}
+
+/// A checker's table `{ color = [r, g, b], size = s }` (numbers, integers or floats), or
+/// None where it is anything else; the ranges are checked with the material.
+fn checker(v: &toml::Value) -> Option<crate::scene::Checker> {
+    let t = v.as_table()?;
+    if t.len() != 2 {
+        return None;
+    }
+    let number = |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
+    let c = t.get("color")?.as_array()?;
+    let color: Vec<f64> = c.iter().map(number).collect::<Option<_>>()?;
+    let [r, g, b] = color[..] else {
+        return None;
+    };
+    let size = number(t.get("size")?)?;
+    Some(crate::scene::Checker::new(glam::DVec3::new(r, g, b), size))
 }
 
 /// The material types whose names the loader knows, for [`unknown_type`].
@@ -354,6 +405,21 @@ fn material(src: &Source, name: &str, m: Spanned<RawMaterial>) -> Result<Materia
             ));
         }
     };
+    let checker_span = m.checker.as_ref().map(|c| c.span()).unwrap_or(0..0);
+    let checker = match sp.take("checker", m.checker) {
+        None => None,
+        Some(v) => Some(checker(&v).ok_or_else(|| {
+            src.error(
+                checker_span,
+                format!(
+                    "material `{}`: checker must be a table {{ color = [r, g, b], size = s }} \
+                     (the second colour and the cube size), got {}",
+                    crate::escape(name, 40),
+                    crate::escape(&v.to_string(), 60)
+                ),
+            )
+        })?),
+    };
     let d = Material::new(name, kind);
     let material = Material {
         color: sp.take("color", m.color).map_or(d.color, v3),
@@ -363,9 +429,7 @@ fn material(src: &Source, name: &str, m: Spanned<RawMaterial>) -> Result<Materia
         shininess: sp.take("shininess", m.shininess).unwrap_or(d.shininess),
         tint: sp.take("tint", m.tint).map_or(d.tint, v3),
         shadow: sp.take("shadow", m.shadow).unwrap_or(d.shadow),
-        checker: sp
-            .take("checker", m.checker)
-            .map(|c| crate::scene::Checker::new(v3(c.color), c.size)),
+        checker,
         // Every field spelled out: a new one is a compile error here, not a silent default.
         name: d.name,
         kind: d.kind,

@@ -117,17 +117,42 @@ fn check_keys(src: &Source, o: &RawObject, kind: &str, kind_span: Range<usize>) 
         if let Some(span) = span
             && !allowed.contains(key)
         {
-            return Err(src.error(
-                span.clone(),
-                format!(
-                    "`{key}` is not a key of {} {kind} object (its keys: type, material, {})",
-                    if kind == "instance" { "an" } else { "a" },
-                    allowed.join(", ")
-                ),
-            ));
+            return Err(src.error(span.clone(), not_a_key(key, kind, allowed)));
         }
     }
     Ok(())
+}
+
+/// The message for `key`, which an object of type `kind` (keys `allowed`) does not take, with
+/// the key it was probably meant to be (`raduis`: `radius`).
+pub(super) fn not_a_key(key: &str, kind: &str, allowed: &[&str]) -> String {
+    let near = allowed
+        .iter()
+        .chain(&["type", "material"])
+        .find(|k| edit_distance(k, key) <= 2)
+        .map_or(String::new(), |k| format!("; did you mean `{k}`?"));
+    format!(
+        "`{}` is not a key of {} {kind} object (its keys: type, material, {}){near}",
+        crate::escape(key, 40),
+        if kind == "instance" { "an" } else { "a" },
+        allowed.join(", ")
+    )
+}
+
+/// Levenshtein distance between two short strings (keys), by characters.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(cur + 1);
+            prev = cur;
+        }
+    }
+    row[b.len()]
 }
 
 /// The id of the material an object names, or an error listing (some of) those defined.

@@ -98,15 +98,9 @@ pub(super) struct RawMaterial {
     pub(super) ior: S<f64>,
     pub(super) fresnel: S<bool>,
     pub(super) shadow: S<bool>,
-    pub(super) checker: S<RawChecker>,
-}
-
-/// A material's `checker = { color = [..], size = .. }`.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields, rename = "Checker")]
-pub(super) struct RawChecker {
-    pub(super) color: V3,
-    pub(super) size: f64,
+    /// `checker = { color = [..], size = .. }`, read by hand for a message that shows the
+    /// form (serde's would say "expected a sequence" of `checker = [0.2, 0.2, 0.6]`).
+    pub(super) checker: S<toml::Value>,
 }
 
 #[derive(Deserialize)]
