@@ -358,14 +358,21 @@ fn a_checker_floor_is_the_same_on_both_backends_and_where_the_world_puts_it() {
     }
     // GPU against CPU: measured 24 of 6144 pixels over 1/255 (0.4%) at 128x96, all on cube
     // edges near the horizon where cubes are smaller than a pixel; none over 0.1.
-    for f in [&scene, &write(&d, "moved.toml", &moved_file())] {
+    let moved = write(&d, "moved.toml", &moved_file());
+    for (f, shader) in [(&scene, "auto"), (&moved, "auto"), (&scene, "generic")] {
         let o = within(
             whitted()
                 .args(["compare", "--max-over-0-1", "0", "--max-over-1-255", "0.01"])
+                .args(["--shader", shader])
                 .arg(f),
             120,
         );
-        assert!(o.status.success(), "{}: {}", f.display(), stderr(&o));
+        assert!(
+            o.status.success(),
+            "{} {shader}: {}",
+            f.display(),
+            stderr(&o)
+        );
     }
 }
 
