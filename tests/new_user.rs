@@ -641,3 +641,30 @@ fn a_misspelt_key_or_a_checker_of_the_wrong_form_says_what_was_meant() {
         ],
     );
 }
+
+#[test]
+fn a_path_of_a_hundred_thousand_keys_loads_at_once() {
+    // Every frame's camera is checked at load: with a linear search for its keys, 1e5 keys
+    // and a million frames would take 1e11 steps. Measured with the bisection: 0.9 s.
+    let d = dir("many-keys");
+    let mut text = String::from(
+        "[render]\nwidth = 16\nheight = 16\n[animation]\nframes = 1000000\n[camera]\n",
+    );
+    for k in (0..1_000_000).step_by(10) {
+        text += &format!(
+            "[[camera.keys]]\nframe = {k}\nposition = [{}, 0, 4]\n",
+            (k % 7) as f64 / 7.0
+        );
+    }
+    text += "[materials.m]\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\n\
+             material = \"m\"\n[[lights]]\nposition = [2, 3, 3]\n";
+    let scene = write(&d, "keys.toml", &text);
+    let o = within(
+        whitted()
+            .args(["render", "--backend", "cpu", "--frames", "12345", "-o"])
+            .arg(d.join("k.png"))
+            .arg(&scene),
+        30,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+}

@@ -81,11 +81,10 @@ impl Animation {
         if frame >= last.frame {
             return last.camera.clone();
         }
-        // The segment [k_i, k_(i+1)] holding frame: k_i < frame < k_(i+1) or k_i == frame.
-        let i = keys
-            .windows(2)
-            .position(|w| w[0].frame <= frame && frame < w[1].frame)
-            .unwrap_or(0);
+        // The segment [k_i, k_(i+1)) holding frame, by bisection (a path may have 1e5 keys and
+        // a million frames, each checked at load): k_0 < frame < k_m here, so 1 <= j <= m - 1.
+        let j = keys.partition_point(|k| k.frame <= frame);
+        let i = j.saturating_sub(1).min(keys.len() - 2);
         let (a, b) = (&keys[i], &keys[i + 1]);
         let s = (frame - a.frame) as f64 / (b.frame - a.frame) as f64;
         let prev = &keys[i.saturating_sub(1)].camera;

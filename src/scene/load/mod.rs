@@ -351,7 +351,8 @@ fn animation(
         interpolation,
     };
     // Between keys too: a path through a camera that looks at itself, or with up along the
-    // view, is refused here rather than at the frame (a million frames check in 0.1 s).
+    // view, is refused here rather than at the frame (measured: a million frames, the whole
+    // process that loads them and renders one, 0.19 s).
     for f in 0..frames {
         if let Err(e) = path.camera_at(f).basis() {
             return Err(src.error(
