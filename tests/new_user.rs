@@ -286,6 +286,36 @@ fn a_camera_path_renders_each_frame_like_its_own_scene_file() {
             "camera keys must be at increasing frames: 0 comes after 0",
         ],
     );
+    // The frame count at its limit loads; one past it, and a key past the last frame, do not.
+    for (frames, last_key, error) in [
+        ("1000000", "999999", None),
+        (
+            "1000001",
+            "4",
+            Some("frames must be in 1..=1000000, got 1000001"),
+        ),
+        (
+            "5",
+            "5",
+            Some("a key's frame must be in 0..5 (0 to frames - 1), got 5"),
+        ),
+    ] {
+        let text = ORBIT
+            .replace("frames = 5\n", &format!("frames = {frames}\n"))
+            .replace("frame = 4\n", &format!("frame = {last_key}\n"));
+        let f = write(&d, "limit.toml", &text);
+        let o = within(
+            whitted()
+                .args(["render", "--backend", "cpu", "--frames", "1", "-o"])
+                .arg(d.join("limit.png"))
+                .arg(&f),
+            60,
+        );
+        match error {
+            None => assert!(o.status.success(), "{frames}: {}", stderr(&o)),
+            Some(e) => fails_with(&o, &["limit.toml:", e]),
+        }
+    }
 }
 
 #[test]
