@@ -2,7 +2,7 @@
 //! sphere soups with random rays, and meshes with rays aimed exactly at shared vertices and
 //! edges), and a closed mesh around the camera shows no background on either backend.
 
-mod common;
+use crate::common;
 
 use glam::DVec3;
 use whitted::Render;

@@ -5,7 +5,7 @@
 //! cap; baked shaders past 80 lights or materials) fail this test on the code before the fix.
 //! Deterministic: a failing case prints its seed and counts, and runs again the same way.
 
-mod common;
+use crate::common;
 
 use common::rng::Rng;
 use common::{generated_rays_agree, report, with_gpu, write_failure_images};

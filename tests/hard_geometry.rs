@@ -4,7 +4,7 @@
 //! without NaN/Inf, meets the expectation written at the top of its file, and meets the parity
 //! thresholds. The numerically hard ones are tests/hard_numerics.rs.
 
-mod common;
+use crate::common;
 
 use common::hard::{
     analytic, assert_both_match, assert_both_match_within, cpu_image, gpu_image, hard, without,

@@ -4,7 +4,7 @@
 //! tests show that the naive sphere formula and fixed epsilons, kept for `whitted bench`, fail
 //! scenes that the robust methods pass. The geometrically hard ones are tests/hard_geometry.rs.
 
-mod common;
+use crate::common;
 
 use common::hard::{analytic, assert_both_match, cornell_128, cpu_image, gpu_image, hard, without};
 use common::{Bounds, assert_parity_within, parity_verdict, report, with_gpu};

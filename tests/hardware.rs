@@ -8,7 +8,7 @@
 //! WHITTED_EXPECT_MESA=22.3 says the driver is Mesa 22.3, which has none: there each test checks
 //! instead that the hardware traversal is refused in one clear line (CI's older-driver pass).
 
-mod common;
+use crate::common;
 
 use common::{Bounds, assert_parity_within, differing_pixels, scene, verdict_within, with_gpu};
 use whitted::glam::DVec3;

@@ -3,7 +3,7 @@
 //! inputs, interrupted renders, closed pipes and full devices. Each must give one clear line
 //! (or none where a tool gives none), in bounded time, with no file touched that should not be.
 
-mod common;
+use crate::common;
 
 use common::binary::{
     cpu_render, dir, fails_with, gpu_skipped, stderr, temporaries, whitted, within,

@@ -4,7 +4,7 @@
 //! is seen (the negative control); the GPU agrees with the reference within the default
 //! bounds; and the loader refuses what it must, at the key at fault.
 
-mod common;
+use crate::common;
 
 use common::{differing_pixels, scene};
 use whitted::glam::DVec3;

@@ -2,7 +2,7 @@
 //! of README.md ("Library") renders bit for bit like the same scene loaded from its TOML file,
 //! and a changed material or mesh transform in the file gives a different image.
 
-mod common;
+use crate::common;
 
 use common::differing_pixels;
 use whitted::{Image, Scene};

@@ -4,7 +4,7 @@
 //! times renders the same image bit for bit; and without the budget (the negative control,
 //! WHITTED_FAULT=unbounded-loops) the same render loses rays, which `compare` reports and fails.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

@@ -1,7 +1,7 @@
 //! Many images from one command line: batches on one device, shards, regions stitched back bit
 //! for bit on both backends, sRGB PNGs, and the README's GNU parallel recipe run for real.
 
-mod common;
+use crate::common;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -330,7 +330,7 @@ fn the_gnu_parallel_recipe_matches_single_renders() {
 /// Not a check: the timing of the README ("Rendering on many machines"), printed. The parity
 /// scenes and the built-ins at 64x64, once as 12 scenes in one process and once as 12
 /// processes, both on the GPU, median of 5. Run with
-/// `cargo test --release --test many_images -- --ignored --nocapture`.
+/// `cargo test --release --test main -- many_images:: --ignored --nocapture`.
 #[test]
 #[ignore]
 fn timing_of_one_process_against_many() {

@@ -2,7 +2,7 @@
 //! to parse is refused before it is read, each estimate bounds the peak it is made for, and an
 //! allocation that fails anyway is one line.
 
-mod common;
+use crate::common;
 
 use common::binary::{cpu_render, dir, fails_with, stderr, temporaries, whitted, within};
 use std::path::Path;

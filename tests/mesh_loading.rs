@@ -2,7 +2,7 @@
 //! `scale` against the same mesh moved in its OBJ file, normals that follow the inverse
 //! transpose, the `smooth` key, and MTL materials against the scene materials they map to.
 
-mod common;
+use crate::common;
 
 use common::differing_pixels;
 use whitted::glam::DVec3;

@@ -3,7 +3,7 @@
 //! `compare A B` of two images, progress lines in a log, and messages that point the right
 //! way. Each image check has its negative control.
 
-mod common;
+use crate::common;
 
 use common::binary::{dir, fails_with, gpu_skipped, stderr, whitted, within};
 use std::path::{Path, PathBuf};

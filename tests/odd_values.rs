@@ -3,7 +3,7 @@
 //! among thousands of names, thresholds and flags out of range, and environment variables that
 //! cannot be read. Each must give one clear line.
 
-mod common;
+use crate::common;
 
 use common::binary::{dir, fails_with, stderr, whitted};
 use std::path::Path;

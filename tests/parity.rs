@@ -4,7 +4,7 @@
 //!
 //! Without an adapter these tests fail; WHITTED_SKIP_GPU=1 reports them as skipped.
 
-mod common;
+use crate::common;
 
 use common::{
     Bounds, assert_parity_within, assert_rays_agree, parity_verdict, render_both, report, scene,

@@ -4,7 +4,7 @@
 //! smooth meshes on every shader variant, with the pitfalls of shading normals (directions
 //! the interpolated normal would send through the surface) exercised.
 
-mod common;
+use crate::common;
 
 use common::{Bounds, render_pair, report, verdict_within, with_gpu, write_failure_images};
 use glam::DVec3;

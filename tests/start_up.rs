@@ -2,7 +2,7 @@
 //! the driver's compile time measured as such by the warm-up dispatch, and the frames of a
 //! camera move sharing one pipeline (what is baked does not depend on the camera).
 
-mod common;
+use crate::common;
 
 use whitted::glam::DVec3;
 use whitted::gpu::{GpuRenderer, ShaderChoice};

@@ -8,7 +8,7 @@
 //! before the tie rule (8e7a691) 9 of them fail, up to 13% of the pixels over 1/255.
 //! Deterministic: a failing case prints its seed. WHITTED_SKIP_GPU=1 skips it (and says so).
 
-mod common;
+use crate::common;
 
 use common::rng::Rng;
 use common::{

@@ -6,7 +6,7 @@
 //! the 1,020 diagonal pixels darker than every neighbour, and 64 pixels over 0.1 and 112 over
 //! 1/255 between the backends, all on the diagonals. Now 0 and 0; 0 and 0 (held there).
 
-mod common;
+use crate::common;
 
 use common::edges::{darker_than_neighbours, diagonal, unlike_both_walls};
 use common::{render_pair, report, scene, with_gpu, write_failure_images};

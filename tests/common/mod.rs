@@ -1,6 +1,5 @@
 //! Shared test helpers: the one GPU of a test binary (or a loud failure without one), and the
 //! CPU-vs-GPU parity check with its thresholds and failure images.
-#![allow(dead_code)] // each test binary uses its own subset
 
 /// Running the real binary on hostile inputs: a bounded wait and the one-line failure contract.
 pub mod binary;
@@ -218,11 +217,6 @@ pub fn render_pair(gpu: &GpuRenderer, scene: &Scene, choice: ShaderChoice) -> (R
     let cpu = both(Backend::Cpu).expect("CPU render");
     let g = both(Backend::Gpu(gpu, choice)).expect("GPU render");
     (cpu, g)
-}
-
-/// Asserts GPU-vs-CPU parity on `scene` within [`Bounds::DEFAULT`] ([`assert_parity_within`]).
-pub fn assert_parity(gpu: &GpuRenderer, name: &str, scene: &Scene) -> Difference {
-    assert_parity_within(gpu, name, scene, Bounds::DEFAULT)
 }
 
 /// Asserts GPU-vs-CPU parity on `scene`, images within `bounds` and ray counts, printing the

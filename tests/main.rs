@@ -1,0 +1,34 @@
+//! The integration tests, in one binary (as wgpu keeps its own, tests/tests/root.rs): each file
+//! of tests/ is a module of it, so `cargo test --release NAME` finds a test by its name as
+//! before and `cargo test --release --test main -- parity::` runs one file's tests. One
+//! binary links wgpu once instead of once a file.
+
+mod common;
+
+mod bad_input;
+mod bvh;
+mod cli;
+mod cpu_reference;
+mod gpu_properties;
+mod hard_geometry;
+mod hard_numerics;
+mod hardware;
+mod hostile;
+mod instances;
+mod layout;
+mod library_api;
+mod loop_budget;
+mod many_images;
+mod memory;
+mod mesh_loading;
+mod new_user;
+mod odd_values;
+mod parity;
+mod properties;
+mod ray_tree;
+mod scene_loading;
+mod shader_structure;
+mod smooth;
+mod start_up;
+mod tie_properties;
+mod ties;
