@@ -9,6 +9,7 @@
 
 use glam::DVec3;
 
+pub use crate::scene::aabb::{Aabb, bounds};
 use crate::scene::{Object, Shape};
 
 /// Scenes with more finite primitives than this get a BVH (fewer are faster as a flat loop,
@@ -63,87 +64,6 @@ pub fn mesh_tree(mesh: &crate::MeshDef) -> Bvh {
 const BINS: usize = 16;
 /// The most primitives in a leaf (the GPU prepays a leaf's tests from its loop budget).
 pub const MAX_LEAF: usize = 8;
-
-/// An axis-aligned box.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Aabb {
-    /// Smallest corner.
-    pub min: DVec3,
-    /// Largest corner.
-    pub max: DVec3,
-}
-
-impl Aabb {
-    /// The empty box (grows from nothing).
-    pub const EMPTY: Aabb = Aabb {
-        min: DVec3::INFINITY,
-        max: DVec3::NEG_INFINITY,
-    };
-
-    fn grow(&mut self, b: &Aabb) {
-        self.min = self.min.min(b.min);
-        self.max = self.max.max(b.max);
-    }
-
-    fn grow_point(&mut self, p: DVec3) {
-        self.min = self.min.min(p);
-        self.max = self.max.max(p);
-    }
-
-    fn area(&self) -> f64 {
-        let d = (self.max - self.min).max(DVec3::ZERO);
-        2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
-    }
-
-    /// Entry and exit distances of the ray (origin `o`, reciprocal direction `inv`) within
-    /// (0, t_max), if it meets the box. The exit is widened by 1 + 2 gamma(3) (pbrt's bound on
-    /// the rounding error of the slab computation), so that no ray that meets the box is lost
-    /// to rounding.
-    ///
-    /// A ray parallel to an axis (its reciprocal infinite) is inside that slab or misses the
-    /// box, decided directly: the slab formula would compute 0 * inf = NaN for an origin that
-    /// lies exactly on a face, as rays through mesh vertices often do.
-    pub fn hit(&self, o: DVec3, inv: DVec3, t_max: f64) -> Option<f64> {
-        let (mut near, mut far) = (0.0f64, t_max);
-        for k in 0..3 {
-            if inv[k].is_infinite() {
-                if o[k] < self.min[k] || o[k] > self.max[k] {
-                    return None;
-                }
-                continue;
-            }
-            let a = (self.min[k] - o[k]) * inv[k];
-            let b = (self.max[k] - o[k]) * inv[k];
-            let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
-            near = near.max(lo);
-            far = far.min(hi * (1.0 + 2.0 * gamma(3)));
-        }
-        (near <= far).then_some(near)
-    }
-}
-
-/// pbrt's gamma(n) = n eps / (1 - n eps) for f64.
-fn gamma(n: i32) -> f64 {
-    let e = f64::EPSILON * 0.5 * n as f64;
-    e / (1.0 - e)
-}
-
-/// The bounds of a finite shape (None for planes).
-pub fn bounds(shape: &Shape) -> Option<Aabb> {
-    match shape {
-        Shape::Sphere { center, radius } => Some(Aabb {
-            min: *center - DVec3::splat(*radius),
-            max: *center + DVec3::splat(*radius),
-        }),
-        Shape::Triangle { .. } | Shape::SmoothTriangle(..) => {
-            let vertices = shape.triangle()?;
-            let mut b = Aabb::EMPTY;
-            vertices.iter().for_each(|v| b.grow_point(*v));
-            Some(b)
-        }
-        Shape::Plane { .. } => None,
-    }
-}
 
 /// One node of the flattened tree.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -70,6 +70,7 @@ pub mod rules;
 #[doc(hidden)] // for the tests that check the GPU's sample positions against it
 pub mod sample;
 pub mod scene;
+pub mod tracer;
 
 #[cfg(feature = "gpu")]
 pub use crate::gpu::GpuRenderer;

@@ -21,8 +21,8 @@
 
 use rayon::prelude::*;
 
-use crate::cpu::Tracer;
 use crate::scene::{MaterialKind, Scene};
+use crate::tracer::Tracer;
 use crate::{Error, Result};
 
 /// The limit when WHITTED_MAX_RAYS is not set: 1e11 rays, about an hour of the CPU reference

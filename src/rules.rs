@@ -44,11 +44,12 @@ pub fn origin(scene: &Scene) -> DVec3 {
         })
     }
     // An instance counts as one box, around its placed mesh.
-    let mesh_bounds: Vec<crate::bvh::Aabb> = scene.meshes.iter().map(|m| m.bounds()).collect();
-    let boxes: Vec<crate::bvh::Aabb> = scene
+    let mesh_bounds: Vec<crate::scene::aabb::Aabb> =
+        scene.meshes.iter().map(|m| m.bounds()).collect();
+    let boxes: Vec<crate::scene::aabb::Aabb> = scene
         .objects
         .iter()
-        .filter_map(|o| crate::bvh::bounds(&o.shape))
+        .filter_map(|o| crate::scene::aabb::bounds(&o.shape))
         .chain(
             scene
                 .instances
@@ -60,7 +61,7 @@ pub fn origin(scene: &Scene) -> DVec3 {
     // An object far larger than the others (a ground sphere of radius 1000 under spheres of
     // 1) would pull the centre to its own and leave the detail 1000 away, where f32 resolves
     // 6e-5: objects more than OUTLIER times the median size are left out of the box.
-    let size_of = |b: &crate::bvh::Aabb| (b.max - b.min).max_element();
+    let size_of = |b: &crate::scene::aabb::Aabb| (b.max - b.min).max_element();
     let mut sizes: Vec<f64> = boxes.iter().map(size_of).collect();
     let mid = sizes.len() / 2;
     let median = if sizes.is_empty() {

@@ -112,8 +112,9 @@ fn enclosing_resolved(scene: &Scene) -> Result<()> {
         }
         _ => false,
     };
-    let far = |b: crate::bvh::Aabb| (b.min - eye).abs().max((b.max - eye).abs()).length();
-    let mesh_bounds: Vec<crate::bvh::Aabb> = scene.meshes.iter().map(|m| m.bounds()).collect();
+    let far = |b: crate::scene::aabb::Aabb| (b.min - eye).abs().max((b.max - eye).abs()).length();
+    let mesh_bounds: Vec<crate::scene::aabb::Aabb> =
+        scene.meshes.iter().map(|m| m.bounds()).collect();
     let reach = scene
         .objects
         .iter()
@@ -122,7 +123,7 @@ fn enclosing_resolved(scene: &Scene) -> Result<()> {
             crate::Shape::Plane { point, normal } => {
                 ((eye - point).dot(normal) / normal.length()).abs()
             }
-            _ => crate::bvh::bounds(&o.shape).map_or(0.0, far),
+            _ => crate::scene::aabb::bounds(&o.shape).map_or(0.0, far),
         })
         .chain(
             scene

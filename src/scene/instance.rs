@@ -10,7 +10,7 @@ use glam::DVec3;
 use super::check::FieldError;
 use super::shape::Placement;
 use super::{MaterialId, MeshTransform, Shape};
-use crate::bvh::Aabb;
+use crate::scene::aabb::Aabb;
 
 /// The index of a [`MeshDef`] in [`crate::Scene::meshes`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]

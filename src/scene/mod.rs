@@ -2,6 +2,7 @@
 //! Each part lives in its own file; this one holds the [`Scene`] that gathers them, its
 //! building calls, and the built-in scenes.
 
+pub mod aabb;
 mod animation;
 mod camera;
 mod check;
@@ -316,7 +317,8 @@ impl Scene {
                 )));
             }
         }
-        let mesh_bounds: Vec<crate::bvh::Aabb> = self.meshes.iter().map(|m| m.bounds()).collect();
+        let mesh_bounds: Vec<crate::scene::aabb::Aabb> =
+            self.meshes.iter().map(|m| m.bounds()).collect();
         for (i, inst) in self.instances.iter().enumerate() {
             if inst.mesh.0 >= self.meshes.len() {
                 return Err(invalid(format!(

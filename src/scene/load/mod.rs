@@ -49,7 +49,8 @@ pub(super) fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result
     for (name, m) in raw.meshes {
         object::mesh_def(&src, &mut scene, own, name.get_ref(), m, base_dir)?;
     }
-    let mesh_bounds: Vec<crate::bvh::Aabb> = scene.meshes.iter().map(|m| m.bounds()).collect();
+    let mesh_bounds: Vec<crate::scene::aabb::Aabb> =
+        scene.meshes.iter().map(|m| m.bounds()).collect();
     for o in raw.objects {
         object::object(&src, &mut scene, own, o, base_dir, &mesh_bounds)?;
     }

@@ -10,8 +10,8 @@ use glam::DVec3;
 
 use super::raw::{RawMesh, RawObject, S, Scale, V3, v3};
 use super::source::{Source, Spans};
-use crate::bvh::Aabb;
 use crate::mesh::ObjOptions;
+use crate::scene::aabb::Aabb;
 use crate::scene::{Instance, Material, MaterialId, MeshDef, MeshTransform, Scene, Shape};
 use crate::{Error, Result};
 
