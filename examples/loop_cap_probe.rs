@@ -1,4 +1,4 @@
-//! Probe of a driver's loop cap (README, "Loop budget"): one loop per invocation of n
+//! Probe of a driver's loop cap (docs/architecture.md, "The loop budget"): one loop per invocation of n
 //! iterations, n from a uniform, each iteration counted in storage; an invocation whose count
 //! comes back below n had its loop ended by the driver. Mesa 22.3's llvmpipe ends every loop
 //! of a SIMD vector after 65535 iterations in all (LP_MAX_TGSI_LOOP_ITERATIONS).

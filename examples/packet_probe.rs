@@ -1,4 +1,4 @@
-//! Probe for issue 11 (README, "What each step bought"): camera rays through the 4-wide BVH,
+//! Probe for issue 11 (docs/speed-and-parity.md, "Where the GPU path's time goes"): camera rays through the 4-wide BVH,
 //! closest hit only, traversed per lane against a subgroup packet (one node order for the
 //! subgroup: a child is entered if any lane enters it), with a kernel that only reads and
 //! writes for the dispatch overhead. Both traversals must find the same distances.

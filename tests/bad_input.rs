@@ -1,4 +1,4 @@
-//! Every row of the README's "Bad input" table, run through the real binary: the exit status,
+//! Every row of the "Bad input" table of docs/command-line.md, run through the real binary: the exit status,
 //! one line on stderr (naming the file, line and column where there is one), no panic, and an
 //! output file that was there before left byte for byte as it was.
 
@@ -421,7 +421,7 @@ fn mtl_materials_that_are_missing_unknown_or_malformed() {
     obj("gold.obj", "ok.mtl", "gold");
     obj("bad.obj", "bad.mtl", "red");
     obj("value.obj", "value.mtl", "red");
-    // README, "Hostile and unlucky inputs": an mtllib that is a device is refused unread (as
+    // docs/command-line.md, "Hostile and unlucky inputs": an mtllib that is a device is refused unread (as
     // outside the OBJ's folder; tests/hostile.rs has one inside it).
     obj("device.obj", "/dev/zero", "red");
     for (file, line) in [

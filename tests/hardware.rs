@@ -1,4 +1,4 @@
-//! The hardware traversal (`[render] accel = "hardware"`, README "Traversals"): ray queries
+//! The hardware traversal (`[render] accel = "hardware"`, docs/architecture.md "Traversals"): ray queries
 //! through acceleration structures of padded boxes, every candidate tested with the project's
 //! own tests. On lavapipe (Mesa 25, which has ray queries) it must agree with the CPU reference
 //! within each parity scene's bounds, with the same ray counts, and with the software

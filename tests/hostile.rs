@@ -1,4 +1,4 @@
-//! Hostile and unlucky inputs beyond the bad-input table (README, "Hostile inputs"), run
+//! Hostile and unlucky inputs beyond the bad-input table (docs/command-line.md, "Hostile and unlucky inputs"), run
 //! through the real binary on the CPU backend: planted temporary files, FIFOs and devices as
 //! inputs, interrupted renders, closed pipes and full devices. Each must give one clear line
 //! (or none where a tool gives none), in bounded time, with no file touched that should not be.
@@ -586,7 +586,7 @@ fn baking_a_large_scene_is_refused_at_once() {
 #[test]
 fn stitch_refuses_tiles_of_different_renders() {
     // Issue 26 (5): stitch put together tiles of different scenes, sample counts or backends,
-    // though the README said it refused tiles of different images. Each region's EXR now
+    // though the manual said it refused tiles of different images. Each region's EXR now
     // records its render (a hash of the scene as loaded and of the backend).
     let d = dir("stitch-mixed");
     let tile = |name: &str, region: &str, extra: &[&str]| {

@@ -1,4 +1,4 @@
-//! Instanced meshes (README, "Instances"): a mesh defined once and placed many times renders on
+//! Instanced meshes (docs/architecture.md, "Instances"): a mesh defined once and placed many times renders on
 //! the CPU reference bit for bit like the same meshes placed as separate objects (the same
 //! triangles in the same order, so the same ties), with the same ray count; a wrong transform
 //! is seen (the negative control); the GPU agrees with the reference within the default

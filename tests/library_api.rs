@@ -1,19 +1,46 @@
-//! The library as a new user meets it: a Cornell box with a mesh built in code with the calls
-//! of README.md ("Library") renders bit for bit like the same scene loaded from its TOML file,
-//! and a changed material or mesh transform in the file gives a different image.
+//! The library as a new user meets it: README.md's ten lines ("The library") run, and a
+//! Cornell box with a mesh built in code with the calls of docs/library.md renders bit for bit
+//! like the same scene loaded from its TOML file, and a changed material or mesh transform in
+//! the file gives a different image. Both pages show the code here as it is.
 
 mod common;
 
 use common::differing_pixels;
 use whitted::{Image, Scene};
 
-/// The README's example, word for word (`the_readme_example_is_this_code` checks it).
-fn cornell_in_code() -> whitted::Result<(Scene, Image)> {
+/// README.md's ten lines, word for word (`the_manual_shows_this_code` checks it).
+fn readme_example() -> whitted::Result<()> {
     // README begin
+    use whitted::{GpuRenderer, Render, Scene, cpu, image::difference};
+
+    let mut scene = Scene::builtin("cornell")?; // or Scene::load("balls.toml"), Scene::from_toml_str
+    scene.render.width = 128; // the [render] table, as plain fields
+    scene.render.height = 128;
+    let gpu = GpuRenderer::new()?; // create once, render many scenes
+    let Render { image, stats } = gpu.render(&scene)?; // linear f32 RGB, rays, times
+    let reference = cpu::render(&scene)?.image; // the f64 reference, no GPU needed
+    let d = difference(&reference, &image)?; // max_abs, rmse, pixels over 1/255, NaNs
+    image.save(std::env::temp_dir().join("cornell.exr"))?; // PNG (sRGB) or EXR by the extension
+    println!("{} rays, largest error {}", stats.rays, d.max_abs);
+    // README end
+    Ok(())
+}
+
+#[test]
+fn the_readme_example_runs() {
+    if common::binary::gpu_skipped("the_readme_example_runs") {
+        return;
+    }
+    readme_example().expect("README.md's example (a GPU adapter, or WHITTED_SKIP_GPU=1)");
+}
+
+/// docs/library.md's example, word for word (`the_manual_shows_this_code` checks it).
+fn cornell_in_code() -> whitted::Result<(Scene, Image)> {
+    // docs/library.md begin
     use whitted::glam::DVec3;
     use whitted::{Light, Material, MeshTransform, Render, Scene, Shape, cpu};
 
-    // The default camera looks at the box [-1, 1]^3 from +z (README, "Scene format").
+    // The default camera looks at the box [-1, 1]^3 from +z (docs/scene-format.md).
     let mut scene = Scene::new();
     scene.render.width = 32;
     scene.render.height = 32;
@@ -47,7 +74,7 @@ fn cornell_in_code() -> whitted::Result<(Scene, Image)> {
 
     scene.add_light(Light::new(DVec3::new(0.0, 0.9, 0.0))); // white, intensity 1
     let Render { image, .. } = cpu::render(&scene)?; // or whitted::GpuRenderer::new()?.render(&scene)?
-    // README end
+    // docs/library.md end
     Ok((scene, image))
 }
 
@@ -167,7 +194,7 @@ fn a_mesh_transform_the_file_refuses_is_refused_in_code() {
         .add_mesh(&tri, MeshTransform::new(-2.0, DVec3::Z), m)
         .unwrap();
     // A negative scale mirrors the mesh: corners 1 and 2 swap, so that the winding's outside
-    // stays outside (README, "Scene format").
+    // stays outside (docs/scene-format.md, "Meshes").
     let placed = [
         DVec3::Z,
         DVec3::new(0.0, -2.0, 1.0),
@@ -179,22 +206,36 @@ fn a_mesh_transform_the_file_refuses_is_refused_in_code() {
     );
 }
 
-/// README.md's "Library" section shows `cornell_in_code` between its markers, line for line,
-/// so that the example a user copies is code that compiles and passes.
-#[test]
-fn the_readme_example_is_this_code() {
+/// The code between each pair of markers in this file, unindented, as a Rust block.
+fn shown(begin: &str, end: &str) -> String {
     let source = include_str!("library_api.rs");
-    let begin = source.find("// README begin\n").unwrap() + "// README begin\n".len();
-    let end = source.find("    // README end").unwrap();
-    let example: String = source[begin..end]
+    let b = source.find(begin).unwrap() + begin.len();
+    let e = b + source[b..].find(end).unwrap();
+    let example: String = source[b..e]
         .lines()
         .map(|l| l.strip_prefix("    ").unwrap_or(l))
         .map(|l| format!("{l}\n"))
         .collect();
+    format!("```rust\n{example}```\n")
+}
+
+/// README.md shows `readme_example` and docs/library.md shows `cornell_in_code`, line for
+/// line, so that the code a user copies is code that compiles and passes; the negative
+/// control: a changed line is not found.
+#[test]
+fn the_manual_shows_this_code() {
     let readme = include_str!("../README.md");
-    let block = format!("```rust\n{example}```\n");
+    let block = shown("// README begin\n", "    // README end");
     assert!(
         readme.contains(&block),
-        "README.md's \"Library\" section must show, as is:\n{block}"
+        "README.md's \"The library\" section must show, as is:\n{block}"
     );
+    assert!(!readme.contains(&block.replace("128", "129")));
+    let library = include_str!("../docs/library.md");
+    let block = shown("// docs/library.md begin\n", "    // docs/library.md end");
+    assert!(
+        library.contains(&block),
+        "docs/library.md must show, as is:\n{block}"
+    );
+    assert!(!library.contains(&block.replace("0.3", "0.31")));
 }

@@ -1,5 +1,5 @@
 //! Many images from one command line: batches on one device, shards, regions stitched back bit
-//! for bit on both backends, sRGB PNGs, and the README's GNU parallel recipe run for real.
+//! for bit on both backends, sRGB PNGs, and the GNU parallel recipes of docs/many-machines.md run for real.
 
 mod common;
 
@@ -273,11 +273,25 @@ fn srgb_pngs_follow_the_curve_within_one_level() {
     assert_eq!(Image::open(d.join("s.exr")).unwrap(), linear);
 }
 
-/// The README's GNU parallel recipes ("Rendering on many machines"), run for real: two shards
+/// The GNU parallel recipes of docs/many-machines.md, run for real: two shards
 /// of a list of scenes, and regions stitched; each result checked against a single render.
 /// Needs GNU parallel (.ci/run installs it): without it this fails, it does not skip.
 #[test]
 fn the_gnu_parallel_recipe_matches_single_renders() {
+    // The recipes checked here are those docs/many-machines.md shows (tests/docs.rs runs them
+    // as written there; here they run on the CPU, at another size, against single renders).
+    let doc = include_str!("../docs/many-machines.md");
+    for shown in [
+        "parallel -j 2 whitted render",
+        "--shard {}/2 -o 'out/{name}.png' ::: 0 1",
+        "--region {} -o tiles/{#}.exr",
+        "whitted stitch cornell.exr tiles/*.exr",
+    ] {
+        assert!(
+            doc.contains(shown),
+            "docs/many-machines.md no longer shows `{shown}`"
+        );
+    }
     let found = Command::new("sh")
         .args(["-c", "command -v parallel"])
         .output()
@@ -327,7 +341,7 @@ fn the_gnu_parallel_recipe_matches_single_renders() {
     assert!(bits(&Image::open(d.join("cornell.exr")).unwrap()) == bits(&full));
 }
 
-/// Not a check: the timing of the README ("Rendering on many machines"), printed. The parity
+/// Not a check: the timing of docs/many-machines.md ("A batch"), printed. The parity
 /// scenes and the built-ins at 64x64, once as 12 scenes in one process and once as 12
 /// processes, both on the GPU, median of 5. Run with
 /// `cargo test --release --test many_images -- --ignored --nocapture`.

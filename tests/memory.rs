@@ -1,4 +1,4 @@
-//! Memory, run through the real binary on the CPU backend (README, "Memory"): a scene too big
+//! Memory, run through the real binary on the CPU backend (docs/command-line.md, "Memory"): a scene too big
 //! to parse is refused before it is read, each estimate bounds the peak it is made for, and an
 //! allocation that fails anyway is one line.
 
@@ -222,7 +222,7 @@ fn a_thousand_instances_of_a_100k_triangle_mesh_take_under_a_gigabyte() {
     // default bounds (0.02%) - sub-pixel triangles seen in 500 mirrors, which f32 and f64 meet
     // differently whether instanced or not: the same grid of a 880-triangle torus at 128x128,
     // which can also be placed as 880,000 separate triangles, gives 29 and 14 pixels
-    // instanced against 25 and 14 as objects (README, "Instances"). So the bounds here are
+    // instanced against 25 and 14 as objects (docs/speed-and-parity.md, "Instances"). So the bounds here are
     // 1% and 0.5%; the ray counts within the usual 0.1%.
     let d = dir("instances-memory");
     let scene = thousand_tori(&d);

@@ -354,7 +354,7 @@ fn the_smooth_key_and_its_default() {
 /// A box of two groups: the red faces diffuse, the others a tinted mirror.
 const TWO_GROUPS_MTL: &str = "# two materials\nnewmtl red\nKa 0.2 0.1 0.05\nKd 0.8 0.1 0.1\nKs 0.5 0.4 0.3\nNs 20\nillum 2\n\nnewmtl chrome\nillum 3\nKd 0.1 0.1 0.1\nKs 0.9 0.8 0.7\nNs 80\n";
 
-/// The scene materials those two map to (README, "MTL materials").
+/// The scene materials those two map to (docs/scene-format.md, "MTL materials").
 const MAPPED: &str = "[materials.red]\ncolor = [0.8, 0.1, 0.1]\nambient = 0.2\ndiffuse = 1\nspecular = 0.5\nshininess = 20\n\
     [materials.chrome]\ntype = \"mirror\"\ncolor = [0.1, 0.1, 0.1]\nambient = 0.1\ndiffuse = 1\nspecular = 0.9\nshininess = 80\ntint = [0.9, 0.8, 0.7]\n";
 

@@ -1,4 +1,4 @@
-//! Odd values and odd text, run through the real binary on the CPU backend (README, "Hostile
+//! Odd values and odd text, run through the real binary on the CPU backend (docs/command-line.md, "Hostile
 //! inputs"): scene text that is not UTF-8, vectors of the wrong length, escapes in names, a typo
 //! among thousands of names, thresholds and flags out of range, and environment variables that
 //! cannot be read. Each must give one clear line.

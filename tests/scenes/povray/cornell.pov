@@ -1,5 +1,5 @@
-// The built-in `cornell` scene of whitted, written for POV-Ray 3.7 to compare speed (README,
-// "Measured"). POV-Ray is left-handed, so every z is negated. Render with, for example:
+// The built-in `cornell` scene of whitted, written for POV-Ray 3.7 to compare speed (docs/speed-and-parity.md,
+// "Against the CPU reference and POV-Ray"). POV-Ray is left-handed, so every z is negated. Render with, for example:
 //   povray +Itests/scenes/povray/cornell.pov +O/tmp/pov.png +W512 +H512 -D +WT2 -A -GA
 #version 3.7;
 global_settings { assumed_gamma 1.0 max_trace_level 6 ambient_light rgb <1, 1, 1> }
