@@ -23,7 +23,7 @@
 //! WHITTED_SKIP_GPU=1 the blocks that need a GPU are skipped (and said to be); without that
 //! and without an adapter they fail, as the other GPU tests do.
 
-mod common;
+use crate::common;
 
 use common::binary::dir;
 use std::path::{Path, PathBuf};

@@ -23,16 +23,7 @@ use crate::{Error, Result};
 /// f32's rounding of a coordinate of that size.
 pub const PAD: f64 = 1.0 / 32768.0;
 
-/// The kind of a top-level entry, in its custom data (RQ_MESH, RQ_SPHERES, RQ_TRIANGLES and
-/// RQ_NOTHING in the shader): an instance's mesh (the entry's index is the instance's), the
-/// scene's own spheres or triangles (the candidate's primitive index is theirs), or nothing.
-pub const KIND_MESH: u32 = 0;
-/// See [`KIND_MESH`].
-pub const KIND_SPHERES: u32 = 1;
-/// See [`KIND_MESH`].
-pub const KIND_TRIANGLES: u32 = 2;
-/// See [`KIND_MESH`].
-pub const KIND_NOTHING: u32 = 3;
+pub use super::layout::{KIND_MESH, KIND_NOTHING, KIND_SPHERES, KIND_TRIANGLES};
 
 /// One box of AABB geometry, as the structures read it (24 bytes: min, then max).
 #[repr(C)]

@@ -3,7 +3,8 @@
 //! tests feed it outputs by hand.
 
 use super::layout::PixelOut;
-use super::plan::{Resume, Work};
+use super::layout::Resume;
+use super::plan::Work;
 use crate::{Error, Image, Result};
 
 /// The work counters of a render's dispatches.

@@ -29,7 +29,7 @@
 //! are those of the loop statements of the WGSL source, which tests/shader_structure.rs reads
 //! from naga's IR for every shader variant and compares with [`weights`].
 
-use super::shader::ShaderKey;
+use super::key::ShaderKey;
 
 /// Loop statements in one query (closest hit or shadow): a flat loop per primitive kind the
 /// shader has, and for a BVH its node loop and leaf loop. A baked shader has none.

@@ -7,8 +7,9 @@ use std::time::Duration;
 use wgpu::util::DeviceExt;
 
 use super::GpuRenderer;
+use super::key::ShaderKey;
 use super::layout::Packed;
-use super::shader::{self, ShaderKey};
+use super::shader;
 use crate::{Error, Result};
 
 impl GpuRenderer {

@@ -9,9 +9,9 @@ use std::time::Duration;
 use super::accumulate::{Accumulator, Counts};
 use super::bindings::{self, Resource};
 use super::device::Output;
+use super::key::ShaderKey;
 use super::layout::{Packed, Params, PixelOut};
 use super::plan::{Plan, WORKGROUP, Work};
-use super::shader::ShaderKey;
 use super::{Fault, GpuRenderer};
 use crate::{Error, Image, Result};
 

@@ -18,6 +18,8 @@ pub mod budget;
 mod device;
 mod dispatch;
 #[doc(hidden)]
+pub mod key;
+#[doc(hidden)]
 pub mod layout;
 #[doc(hidden)]
 pub mod plan;
@@ -32,9 +34,9 @@ use wgpu::util::DeviceExt;
 
 use crate::{Error, Render, RenderStats, Result, Scene};
 use device::Output;
+pub use key::{ShaderChoice, ShaderKey};
 use layout::Packed;
 pub use plan::{MAX_RECORD_BYTES, Plan, WORK_PER_DISPATCH, WORKGROUP, tile_size};
-pub use shader::{ShaderChoice, ShaderKey};
 
 /// Keeps Mesa's Vulkan drivers quiet on a headless machine: its implicit layer
 /// `device_select` probes for a Wayland display while adapters are enumerated, and without

@@ -4,8 +4,9 @@
 //! without a GPU.
 
 use super::budget;
+use super::key::ShaderKey;
+pub use super::layout::Resume;
 use super::layout::{Packed, PixelOut};
-use super::shader::ShaderKey;
 
 /// The work one dispatch may do, in estimated shader loop iterations (pixels x samples x
 /// iterations per sample). On lavapipe with 2 cores that is about 0.1 s (measured: the baked
@@ -146,18 +147,6 @@ pub fn tile_size(width: u32, height: u32, work: u64) -> (u32, u32) {
     let tile_w = width.min(pixels);
     let tile_h = height.min((pixels / tile_w).max(1));
     (tile_w, tile_h)
-}
-
-/// How a dispatch begins each pixel of its tile (`Params::resume`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[repr(u32)]
-pub enum Resume {
-    /// Every pixel at its first sample.
-    None = 0,
-    /// The suspended pixels from their resume records.
-    Record = 1,
-    /// The suspended pixels at their sample in progress (the dispatch before had no records).
-    Restart = 2,
 }
 
 /// One dispatch's share of a render: a tile, first dispatched or resumed.

@@ -15,10 +15,31 @@ mod wide;
 pub use normal::{decode_normal, encode_normal};
 pub use pack::{MARK_EXIT, NO_MATERIAL, Packed, REF_INSTANCE, REF_SPHERE, kind, pack, pack_tree};
 pub use structs::*;
-pub use wgsl::{GpuStruct, check_module};
+pub use wgsl::GpuStruct;
 pub use wide::{BvhNode, WIDE_LEAF, collapse};
 
-use super::plan::Resume;
+/// How a dispatch begins each pixel of its tile (`Params::resume`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Resume {
+    /// Every pixel at its first sample.
+    None = 0,
+    /// The suspended pixels from their resume records.
+    Record = 1,
+    /// The suspended pixels at their sample in progress (the dispatch before had no records).
+    Restart = 2,
+}
+
+/// The kind of a top-level entry, in its custom data (RQ_MESH, RQ_SPHERES, RQ_TRIANGLES and
+/// RQ_NOTHING in the shader): an instance's mesh (the entry's index is the instance's), the
+/// scene's own spheres or triangles (the candidate's primitive index is theirs), or nothing.
+pub const KIND_MESH: u32 = 0;
+/// See [`KIND_MESH`].
+pub const KIND_SPHERES: u32 = 1;
+/// See [`KIND_MESH`].
+pub const KIND_TRIANGLES: u32 = 2;
+/// See [`KIND_MESH`].
+pub const KIND_NOTHING: u32 = 3;
 
 /// The structs and constants the shaders share with the host, as WGSL (composed into
 /// shaders/types.wgsl at `//#insert structs`).
@@ -35,10 +56,10 @@ pub fn wgsl() -> String {
         ("RESUME_NONE", Resume::None as u32),
         ("RESUME_RECORD", Resume::Record as u32),
         ("RESUME_RESTART", Resume::Restart as u32),
-        ("RQ_MESH", crate::gpu::accel::KIND_MESH),
-        ("RQ_SPHERES", crate::gpu::accel::KIND_SPHERES),
-        ("RQ_TRIANGLES", crate::gpu::accel::KIND_TRIANGLES),
-        ("RQ_NOTHING", crate::gpu::accel::KIND_NOTHING),
+        ("RQ_MESH", KIND_MESH),
+        ("RQ_SPHERES", KIND_SPHERES),
+        ("RQ_TRIANGLES", KIND_TRIANGLES),
+        ("RQ_NOTHING", KIND_NOTHING),
     ];
     let mut s = declarations();
     for (name, value) in constants {
@@ -61,4 +82,49 @@ pub fn wgsl() -> String {
         s.push_str(&format!("const {name}: f32 = {:?};\n", value as f32));
     }
     s
+}
+
+/// Checks that every shared struct has, in naga's layout of `module` (a composed shader), the
+/// Rust struct's size and its members' names and offsets in order; the error names the first
+/// struct and member that differ.
+pub fn check_module(module: &naga::Module) -> Result<(), String> {
+    let mut layouter = naga::proc::Layouter::default();
+    layouter
+        .update(module.to_ctx())
+        .map_err(|e| format!("naga could not lay the shader out: {e}"))?;
+    for (name, size, members) in structs::layouts() {
+        let Some((handle, ty)) = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+        else {
+            return Err(format!("the shader declares no struct {name}"));
+        };
+        let naga::TypeInner::Struct { members: wgsl, .. } = &ty.inner else {
+            return Err(format!("{name} is not a struct in the shader"));
+        };
+        let wgsl: Vec<(String, usize)> = wgsl
+            .iter()
+            .map(|m| (m.name.clone().unwrap_or_default(), m.offset as usize))
+            .collect();
+        let rust: Vec<(String, usize)> = members
+            .iter()
+            .map(|m| (m.name.to_string(), m.offset))
+            .collect();
+        if let Some((r, w)) = rust.iter().zip(&wgsl).find(|(r, w)| r != w) {
+            return Err(format!(
+                "struct {name}: Rust has `{}` at byte {}, the shader `{}` at byte {}",
+                r.0, r.1, w.0, w.1
+            ));
+        }
+        let wgsl_size = layouter[handle].size as usize;
+        if rust.len() != wgsl.len() || size != wgsl_size {
+            return Err(format!(
+                "struct {name}: Rust has {} members in {size} bytes, the shader {} in {wgsl_size}",
+                rust.len(),
+                wgsl.len()
+            ));
+        }
+    }
+    Ok(())
 }

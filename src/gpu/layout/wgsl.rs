@@ -6,7 +6,7 @@
 //! that explain it; the WGSL follows from it with nothing to install or run at build time
 //! (vello's approach of reading bindings back from naga, `encase` and `wgsl_to_wgpu` each keep
 //! a second description or a build step). What the macro cannot know, the WGSL type's size
-//! and alignment rules, [`check_module`] checks against naga's own layout of the composed
+//! and alignment rules, [`super::check_module`] checks against naga's own layout of the composed
 //! shader, so that a declaration that lays out differently from the Rust struct (a
 //! `vec3<f32>` followed by another `vec3<f32>`, which WGSL aligns to 16 bytes and Rust packs
 //! at 12; a field moved or retyped in a copy of the WGSL) is an error, not a wrong image.
@@ -97,7 +97,7 @@ pub fn declaration<T: GpuStruct>() -> String {
 
 /// Defines structs shared with the shaders from one field list each: the `#[repr(C)]` Pod
 /// struct and its [`GpuStruct`] implementation; and `declarations()`, the WGSL of them all,
-/// and `layouts()`, their Rust sizes and members, for [`check_module`].
+/// and `layouts()`, their Rust sizes and members, for [`super::check_module`].
 macro_rules! gpu_structs {
     ($(
         $(#[$meta:meta])*
@@ -152,48 +152,3 @@ macro_rules! gpu_structs {
     };
 }
 pub(crate) use gpu_structs;
-
-/// Checks that every shared struct has, in naga's layout of `module` (a composed shader), the
-/// Rust struct's size and its members' names and offsets in order; the error names the first
-/// struct and member that differ.
-pub fn check_module(module: &naga::Module) -> Result<(), String> {
-    let mut layouter = naga::proc::Layouter::default();
-    layouter
-        .update(module.to_ctx())
-        .map_err(|e| format!("naga could not lay the shader out: {e}"))?;
-    for (name, size, members) in super::structs::layouts() {
-        let Some((handle, ty)) = module
-            .types
-            .iter()
-            .find(|(_, t)| t.name.as_deref() == Some(name))
-        else {
-            return Err(format!("the shader declares no struct {name}"));
-        };
-        let naga::TypeInner::Struct { members: wgsl, .. } = &ty.inner else {
-            return Err(format!("{name} is not a struct in the shader"));
-        };
-        let wgsl: Vec<(String, usize)> = wgsl
-            .iter()
-            .map(|m| (m.name.clone().unwrap_or_default(), m.offset as usize))
-            .collect();
-        let rust: Vec<(String, usize)> = members
-            .iter()
-            .map(|m| (m.name.to_string(), m.offset))
-            .collect();
-        if let Some((r, w)) = rust.iter().zip(&wgsl).find(|(r, w)| r != w) {
-            return Err(format!(
-                "struct {name}: Rust has `{}` at byte {}, the shader `{}` at byte {}",
-                r.0, r.1, w.0, w.1
-            ));
-        }
-        let wgsl_size = layouter[handle].size as usize;
-        if rust.len() != wgsl.len() || size != wgsl_size {
-            return Err(format!(
-                "struct {name}: Rust has {} members in {size} bytes, the shader {} in {wgsl_size}",
-                rust.len(),
-                wgsl.len()
-            ));
-        }
-    }
-    Ok(())
-}

@@ -3,10 +3,8 @@
 //! ... `//#endif` lines), and the bounce stack sized by a constant. A scene pays only for what
 //! it contains, and pipelines are cached by the [`ShaderKey`].
 
-mod key;
-
+pub use super::key::{BAKE_LIMIT, MAX_BAKED, ShaderChoice, ShaderKey, bakeable};
 use crate::gpu::layout::Packed;
-pub use key::{BAKE_LIMIT, MAX_BAKED, ShaderChoice, ShaderKey, bakeable};
 
 const TYPES: &str = include_str!("../../../shaders/types.wgsl");
 const BINDINGS: &str = include_str!("../../../shaders/bindings.wgsl");
