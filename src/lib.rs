@@ -49,6 +49,7 @@
 pub use glam;
 
 #[cfg(feature = "gpu")]
+mod backend;
 pub mod bench;
 pub mod bvh;
 pub mod cpu;
@@ -64,6 +65,7 @@ pub mod metrics;
 #[doc(hidden)] // the binary's allocator
 pub mod oom;
 pub mod raytree;
+mod region;
 mod render;
 mod report;
 pub mod rules;
@@ -72,9 +74,11 @@ pub mod sample;
 pub mod scene;
 pub mod tracer;
 
+pub use crate::backend::Backend;
 #[cfg(feature = "gpu")]
 pub use crate::gpu::GpuRenderer;
-pub use crate::render::{Backend, Region, Render, RenderStats, Traversal};
+pub use crate::region::Region;
+pub use crate::render::{Render, RenderStats, Traversal};
 
 /// `text` as it may be shown in a one-line message: control characters (ANSI escapes, line
 /// breaks) and the Unicode bidirectional controls written as `\u{..}` escapes, and text past

@@ -1,78 +1,9 @@
-//! One result type for both backends, [`Render`], and one way to call either, [`Backend`].
+//! One result type for both backends, [`Render`] (the way to call either is
+//! [`crate::Backend`], a region of the image [`crate::Region`]).
 
-#[cfg(feature = "gpu")]
-use crate::gpu::{GpuRenderer, ShaderChoice};
 use std::time::Duration;
 
-use crate::{Error, Image, Result, Scene};
-
-/// A rectangle of an image's pixels: columns `x .. x + width`, rows `y .. y + height` of the
-/// full `scene.render.width` x `scene.render.height` image. A render of a region is that part
-/// of the full render, bit for bit: every pixel keeps the sample positions of its place in
-/// the full image (its sample positions are keyed by `y * full width + x`), so regions rendered
-/// anywhere put together give the whole image.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Region {
-    /// The left column.
-    pub x: u32,
-    /// The top row.
-    pub y: u32,
-    /// Columns.
-    pub width: u32,
-    /// Rows.
-    pub height: u32,
-}
-
-impl Region {
-    /// The whole of a `width` x `height` image.
-    pub fn full(width: u32, height: u32) -> Region {
-        Region {
-            x: 0,
-            y: 0,
-            width,
-            height,
-        }
-    }
-
-    /// Whether this is the whole of a `width` x `height` image.
-    pub fn is_full(&self, width: u32, height: u32) -> bool {
-        *self == Region::full(width, height)
-    }
-
-    /// Refuses an empty region or one that reaches outside a `width` x `height` image,
-    /// with the numbers ([`Region::problem`]).
-    pub fn check(&self, width: u32, height: u32) -> Result<()> {
-        match self.problem(width, height) {
-            Some(p) => Err(Error::Invalid(format!("region {p}"))),
-            None => Ok(()),
-        }
-    }
-
-    /// What is wrong with this region of a `width` x `height` image, if anything, in words
-    /// that begin with the region: `40,0,32,32 is outside the 64x64 image: ...`.
-    pub fn problem(&self, width: u32, height: u32) -> Option<String> {
-        let r = self;
-        let at = format!("{},{},{},{}", r.x, r.y, r.width, r.height);
-        if r.width == 0 || r.height == 0 {
-            return Some(format!(
-                "{at} is empty: its width and height must be at least 1"
-            ));
-        }
-        let right = r.x as u64 + r.width as u64;
-        let bottom = r.y as u64 + r.height as u64;
-        if right > width as u64 || bottom > height as u64 {
-            return Some(format!(
-                "{at} is outside the {width}x{height} image: it reaches column {} and row {}, \
-                 the image's last are {} and {}",
-                right - 1,
-                bottom - 1,
-                width.saturating_sub(1),
-                height.saturating_sub(1)
-            ));
-        }
-        None
-    }
-}
+use crate::Image;
 
 /// A finished render, on either backend: the image and what it cost.
 #[derive(Clone, Debug, PartialEq)]
@@ -81,84 +12,6 @@ pub struct Render {
     pub image: Image,
     /// Rays traced and where the time went.
     pub stats: RenderStats,
-}
-
-/// Which backend renders a scene, called the same way for both: the command line, `bench` and
-/// the tests choose one and call [`Backend::render`].
-///
-/// ```
-/// use whitted::{Backend, Scene};
-///
-/// let mut scene = Scene::builtin("cornell").unwrap();
-/// (scene.render.width, scene.render.height) = (16, 16);
-/// let render = Backend::Cpu.render(&scene, &|_, _| {}).unwrap();
-/// assert_eq!(render.image.width, 16);
-/// assert!(render.stats.rays >= 16 * 16);
-/// ```
-#[derive(Clone, Copy)]
-pub enum Backend<'a> {
-    /// The f64 reference on all cores ([`crate::cpu::render`]).
-    Cpu,
-    /// A GPU, with a choice of shader variant ([`GpuRenderer::render_with`]).
-    #[cfg(feature = "gpu")]
-    Gpu(&'a GpuRenderer, ShaderChoice),
-    /// Never made: holds the lifetime when the crate is built without its GPU backend.
-    #[cfg(not(feature = "gpu"))]
-    #[doc(hidden)]
-    NoGpu(std::convert::Infallible, std::marker::PhantomData<&'a ()>),
-}
-
-impl Backend<'_> {
-    /// Renders `scene`, calling `progress(done, total)` in camera samples as work finishes.
-    pub fn render(&self, scene: &Scene, progress: &(dyn Fn(u64, u64) + Sync)) -> Result<Render> {
-        match self {
-            Backend::Cpu => crate::cpu::render_with_progress(scene, progress),
-            #[cfg(feature = "gpu")]
-            Backend::Gpu(gpu, choice) => gpu.render_with(scene, *choice, progress),
-            #[cfg(not(feature = "gpu"))]
-            Backend::NoGpu(never, _) => match *never {},
-        }
-    }
-
-    /// Renders only `region` of `scene`'s image (see [`Region`]): the image is
-    /// `region.width` x `region.height`, equal to that part of [`Backend::render`]'s.
-    ///
-    /// ```
-    /// use whitted::{Backend, Region, Scene};
-    ///
-    /// let mut scene = Scene::builtin("cornell").unwrap();
-    /// (scene.render.width, scene.render.height) = (16, 16);
-    /// let full = Backend::Cpu.render(&scene, &|_, _| {}).unwrap().image;
-    /// let region = Region { x: 4, y: 8, width: 8, height: 4 };
-    /// let part = Backend::Cpu.render_region(&scene, region, &|_, _| {}).unwrap().image;
-    /// assert_eq!((part.width, part.height), (8, 4));
-    /// assert_eq!(part.get(0, 0), full.get(4, 8));
-    /// ```
-    pub fn render_region(
-        &self,
-        scene: &Scene,
-        region: Region,
-        progress: &(dyn Fn(u64, u64) + Sync),
-    ) -> Result<Render> {
-        match self {
-            Backend::Cpu => crate::cpu::render_region(scene, region, progress),
-            #[cfg(feature = "gpu")]
-            Backend::Gpu(gpu, choice) => gpu.render_region(scene, *choice, region, progress),
-            #[cfg(not(feature = "gpu"))]
-            Backend::NoGpu(never, _) => match *never {},
-        }
-    }
-
-    /// `cpu`, or `gpu [adapter, backend, driver]`.
-    pub fn describe(&self) -> String {
-        match self {
-            Backend::Cpu => "cpu".to_string(),
-            #[cfg(feature = "gpu")]
-            Backend::Gpu(gpu, _) => format!("gpu [{}]", gpu.adapter_summary()),
-            #[cfg(not(feature = "gpu"))]
-            Backend::NoGpu(never, _) => match *never {},
-        }
-    }
 }
 
 /// What a render did.

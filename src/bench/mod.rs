@@ -12,10 +12,13 @@ use crate::{Backend, Image, Render, RenderStats, Result, Scene, cpu};
 
 mod export;
 mod meshes;
+mod plot;
+mod report;
+mod table;
 
-pub use crate::report::bench::{check_plot_path, csv, plot, scale_csv};
 pub use export::export;
 pub use meshes::{ScaleRow, bench_meshes, box_with_mesh, in_the_box, mesh_scene, meshes, scaling};
+pub use report::{check_plot_path, csv, plot, scale_csv};
 
 /// What to measure.
 #[derive(Clone, Debug)]

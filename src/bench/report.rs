@@ -192,10 +192,10 @@ pub fn scale_csv(rows: &[ScaleRow]) -> String {
 /// their converged references) and the checks (against the CPU at the same settings) in two
 /// panels, one colour per family and backend.
 pub fn plot(rows: &[Row], options: &Options, path: &std::path::Path) -> Result<Vec<u8>> {
-    crate::report::plot::bench(rows, options, path)
+    super::plot::bench(rows, options, path)
 }
 
 /// Checks the plot's file name (.svg, .png or .exr) and that its folder exists.
 pub fn check_plot_path(path: &std::path::Path) -> Result<()> {
-    crate::report::plot::check_path(path)
+    super::plot::check_path(path)
 }
