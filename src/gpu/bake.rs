@@ -9,6 +9,7 @@
 use std::fmt::Write;
 use std::hash::{Hash, Hasher};
 
+use super::primitive::{self, Primitive};
 use crate::gpu::layout::wgsl::WgslValue;
 use crate::gpu::layout::{GpuStruct, Material, Packed};
 
@@ -23,9 +24,9 @@ fn v3(v: [f32; 3]) -> String {
 /// A hash of everything the baked code depends on, for the pipeline cache key.
 pub fn fingerprint(p: &Packed) -> u64 {
     let mut h = std::collections::hash_map::DefaultHasher::new();
-    bytemuck::cast_slice::<_, u8>(&p.spheres).hash(&mut h);
-    bytemuck::cast_slice::<_, u8>(&p.planes).hash(&mut h);
-    bytemuck::cast_slice::<_, u8>(&p.triangles).hash(&mut h);
+    for k in Primitive::ALL {
+        k.bytes(p).hash(&mut h);
+    }
     bytemuck::cast_slice::<_, u8>(&p.smooth).hash(&mut h);
     bytemuck::cast_slice::<_, u8>(&p.lights).hash(&mut h);
     bytemuck::cast_slice::<_, u8>(&p.materials).hash(&mut h);
@@ -37,14 +38,15 @@ pub fn fingerprint(p: &Packed) -> u64 {
 pub fn code(p: &Packed) -> String {
     let mut s = String::new();
     // What one query tests, for the work counters of bench.
-    let blocking = p.spheres.iter().filter(|x| blocks(p, x.material)).count()
-        + p.planes.iter().filter(|x| blocks(p, x.material)).count()
-        + p.triangles.iter().filter(|x| blocks(p, x.material)).count();
+    let blocking: usize = Primitive::ALL
+        .iter()
+        .map(|&k| k.materials(p).into_iter().filter(|&m| blocks(p, m)).count())
+        .sum();
     // The `let _ =` results of write! to a String cannot fail.
     let _ = writeln!(
         s,
         "const BAKED_TESTS: u32 = {}u;\nconst BAKED_SHADOW_TESTS: u32 = {blocking}u;",
-        p.spheres.len() + p.planes.len() + p.triangles.len()
+        primitive::total(p)
     );
     closest_hit(&mut s, p);
     occluded(&mut s, p);
@@ -66,38 +68,62 @@ fn closest_hit(w: &mut String, p: &Packed) {
     // It leaves its answer in q_best and q_tie (consider, in intersect.wgsl).
     let _ = writeln!(w, "fn closest_hit(o: vec3<f32>, d: vec3<f32>) {{");
     let _ = writeln!(w, "    var t = 0.0;");
-    for (i, sp) in p.spheres.iter().enumerate() {
-        let _ = writeln!(
-            w,
-            "    t = hit_sphere({}, {}, o, d, tie_limit(q_best.t));\n    if t > 0.0 {{ consider(t, PRIM_SPHERE, {i}u, {o}u); }}",
-            v3(sp.center),
-            f(sp.radius),
-            o = sp.object
-        );
-    }
-    for (i, pl) in p.planes.iter().enumerate() {
-        let _ = writeln!(
-            w,
-            "    t = hit_plane({}, {}, o, d, tie_limit(q_best.t));\n    if t > 0.0 {{ consider(t, PRIM_PLANE, {i}u, {o}u); }}",
-            v3(pl.point),
-            v3(pl.normal),
-            o = pl.object
-        );
-    }
-    if !p.triangles.is_empty() {
-        let _ = writeln!(w, "    let sh = make_shear(d);");
-    }
-    for (i, tr) in p.triangles.iter().enumerate() {
-        let _ = writeln!(
-            w,
-            "    t = hit_triangle({}, {}, {}, o, sh, tie_limit(q_best.t), TIE);\n    if t > 0.0 {{ consider(t, PRIM_TRIANGLE, {i}u, {o}u); }}",
-            v3(tr.v0),
-            v3(tr.v1),
-            v3(tr.v2),
-            o = tr.object
-        );
+    for k in Primitive::ALL {
+        for line in hit_tests(p, k) {
+            let _ = writeln!(w, "{line}");
+        }
     }
     let _ = writeln!(w, "}}\n");
+}
+
+/// The closest-hit tests of the primitives of kind `k`, a line each (after the setup they
+/// share, if any).
+fn hit_tests(p: &Packed, k: Primitive) -> Vec<String> {
+    match k {
+        Primitive::Sphere => (p.spheres.iter().enumerate())
+            .map(|(i, sp)| {
+                format!(
+                    "    t = hit_sphere({}, {}, o, d, tie_limit(q_best.t));\n    if t > 0.0 {{ consider(t, PRIM_SPHERE, {i}u, {o}u); }}",
+                    v3(sp.center),
+                    f(sp.radius),
+                    o = sp.object
+                )
+            })
+            .collect(),
+        Primitive::Plane => (p.planes.iter().enumerate())
+            .map(|(i, pl)| {
+                format!(
+                    "    t = hit_plane({}, {}, o, d, tie_limit(q_best.t));\n    if t > 0.0 {{ consider(t, PRIM_PLANE, {i}u, {o}u); }}",
+                    v3(pl.point),
+                    v3(pl.normal),
+                    o = pl.object
+                )
+            })
+            .collect(),
+        Primitive::Triangle => with_shear(
+            (p.triangles.iter().enumerate())
+                .map(|(i, tr)| {
+                    format!(
+                        "    t = hit_triangle({}, {}, {}, o, sh, tie_limit(q_best.t), TIE);\n    if t > 0.0 {{ consider(t, PRIM_TRIANGLE, {i}u, {o}u); }}",
+                        v3(tr.v0),
+                        v3(tr.v1),
+                        v3(tr.v2),
+                        o = tr.object
+                    )
+                })
+                .collect(),
+        ),
+    }
+}
+
+/// Triangle tests after the ray's shear, computed once (when there are any).
+fn with_shear(tests: Vec<String>) -> Vec<String> {
+    if tests.is_empty() {
+        return tests;
+    }
+    std::iter::once("    let sh = make_shear(d);".to_string())
+        .chain(tests)
+        .collect()
 }
 
 /// `occluded`: the shadow-blocking primitives tested in straight-line code.
@@ -108,41 +134,49 @@ fn occluded(w: &mut String, p: &Packed) {
         w,
         "fn occluded(o: vec3<f32>, d: vec3<f32>, t_max: f32) -> bool {{\n    var blocked = false;"
     );
-    for sp in p.spheres.iter().filter(|x| blocks(p, x.material)) {
-        let _ = writeln!(
-            w,
-            "    if !blocked {{ blocked = hit_sphere({}, {}, o, d, t_max) > 0.0; }}",
-            v3(sp.center),
-            f(sp.radius)
-        );
-    }
-    for pl in p.planes.iter().filter(|x| blocks(p, x.material)) {
-        let _ = writeln!(
-            w,
-            "    if !blocked {{ let t = hit_plane({}, {n}, o, d, t_max); blocked = t > 0.0 && !leaves({n}, t); }}",
-            v3(pl.point),
-            n = v3(pl.normal)
-        );
-    }
-    let blocking: Vec<_> = p
-        .triangles
-        .iter()
-        .filter(|x| blocks(p, x.material))
-        .collect();
-    if !blocking.is_empty() {
-        let _ = writeln!(w, "    let sh = make_shear(d);");
-    }
-    for tr in blocking {
-        let _ = writeln!(
-            w,
-            "    if !blocked {{ let t = hit_triangle({}, {}, {}, o, sh, t_max, 0.0); blocked = t > 0.0 && !leaves(decode_normal({}u), t); }}",
-            v3(tr.v0),
-            v3(tr.v1),
-            v3(tr.v2),
-            tr.normal_oct
-        );
+    for k in Primitive::ALL {
+        for line in shadow_tests(p, k) {
+            let _ = writeln!(w, "{line}");
+        }
     }
     let _ = writeln!(w, "    return blocked;\n}}\n");
+}
+
+/// The shadow tests of the blocking primitives of kind `k`, a line each.
+fn shadow_tests(p: &Packed, k: Primitive) -> Vec<String> {
+    match k {
+        Primitive::Sphere => (p.spheres.iter().filter(|x| blocks(p, x.material)))
+            .map(|sp| {
+                format!(
+                    "    if !blocked {{ blocked = hit_sphere({}, {}, o, d, t_max) > 0.0; }}",
+                    v3(sp.center),
+                    f(sp.radius)
+                )
+            })
+            .collect(),
+        Primitive::Plane => (p.planes.iter().filter(|x| blocks(p, x.material)))
+            .map(|pl| {
+                format!(
+                    "    if !blocked {{ let t = hit_plane({}, {n}, o, d, t_max); blocked = t > 0.0 && !leaves({n}, t); }}",
+                    v3(pl.point),
+                    n = v3(pl.normal)
+                )
+            })
+            .collect(),
+        Primitive::Triangle => with_shear(
+            (p.triangles.iter().filter(|x| blocks(p, x.material)))
+                .map(|tr| {
+                    format!(
+                        "    if !blocked {{ let t = hit_triangle({}, {}, {}, o, sh, t_max, 0.0); blocked = t > 0.0 && !leaves(decode_normal({}u), t); }}",
+                        v3(tr.v0),
+                        v3(tr.v1),
+                        v3(tr.v2),
+                        tr.normal_oct
+                    )
+                })
+                .collect(),
+        ),
+    }
 }
 
 /// `surface`: the normal and material of a hit primitive.
@@ -151,45 +185,53 @@ fn surface(w: &mut String, p: &Packed) {
     // `if`s, log2(n) deep: a `switch` becomes a chain of nested `if`s in the driver (llvmpipe
     // ignored everything past 80 levels: lights past the 80th, materials past the 79th).
     let _ = writeln!(w, "fn surface(h: Hit, p: vec3<f32>) -> Surface {{");
-    let kind = |w: &mut String, prim: &str, returns: &[String]| {
+    for k in Primitive::ALL {
+        let (prim, returns) = surfaces(p, k);
         if returns.is_empty() {
-            return;
+            continue;
         }
         let _ = writeln!(w, "    if h.prim == {prim} {{");
-        if_tree(w, "h.index", returns, 2);
+        if_tree(w, "h.index", &returns, 2);
         let _ = writeln!(w, "    }}");
-    };
-    let spheres: Vec<String> = p
-        .spheres
-        .iter()
-        .map(|sp| {
-            format!(
-                "return Surface((p - {}) / {}, {}u);",
-                v3(sp.center),
-                f(sp.radius),
-                sp.material
-            )
-        })
-        .collect();
-    kind(w, "PRIM_SPHERE", &spheres);
-    let planes: Vec<String> = p
-        .planes
-        .iter()
-        .map(|pl| format!("return Surface({}, {}u);", v3(pl.normal), pl.material))
-        .collect();
-    kind(w, "PRIM_PLANE", &planes);
-    let triangles: Vec<String> = p
-        .triangles
-        .iter()
-        .map(|tr| {
-            format!(
-                "return Surface(decode_normal({}u), {}u);",
-                tr.normal_oct, tr.material
-            )
-        })
-        .collect();
-    kind(w, "PRIM_TRIANGLE", &triangles);
+    }
     let _ = writeln!(w, "    return Surface(vec3<f32>(0.0, 0.0, 1.0), 0u);\n}}\n");
+}
+
+/// The shader's name of kind `k` (its `Hit::prim`) and the `return Surface(...)` of each of
+/// its primitives.
+fn surfaces(p: &Packed, k: Primitive) -> (&'static str, Vec<String>) {
+    match k {
+        Primitive::Sphere => (
+            "PRIM_SPHERE",
+            (p.spheres.iter())
+                .map(|sp| {
+                    format!(
+                        "return Surface((p - {}) / {}, {}u);",
+                        v3(sp.center),
+                        f(sp.radius),
+                        sp.material
+                    )
+                })
+                .collect(),
+        ),
+        Primitive::Plane => (
+            "PRIM_PLANE",
+            (p.planes.iter())
+                .map(|pl| format!("return Surface({}, {}u);", v3(pl.normal), pl.material))
+                .collect(),
+        ),
+        Primitive::Triangle => (
+            "PRIM_TRIANGLE",
+            (p.triangles.iter())
+                .map(|tr| {
+                    format!(
+                        "return Surface(decode_normal({}u), {}u);",
+                        tr.normal_oct, tr.material
+                    )
+                })
+                .collect(),
+        ),
+    }
 }
 
 /// `shading_at` (scenes with smooth triangles only): the shading normal of a hit, each smooth

@@ -4,6 +4,7 @@
 //! variant has.
 
 use super::ShaderKey;
+use super::primitive::Primitive;
 
 /// What a binding of the trace shader holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -19,12 +20,8 @@ pub enum Resource {
     Materials,
     /// The lights.
     Lights,
-    /// The spheres (in BVH order when there is one).
-    Spheres,
-    /// The planes.
-    Planes,
-    /// The triangles (in BVH order when there is one).
-    Triangles,
+    /// The primitives of one kind ([`Primitive`]).
+    Primitives(Primitive),
     /// One [`super::layout::PixelOut`] per pixel of the tile.
     Output,
     /// The nodes of the 4-wide BVH.
@@ -76,19 +73,19 @@ pub const TRACE: [Binding; 13] = [
     },
     Binding {
         number: 3,
-        resource: Resource::Spheres,
+        resource: Resource::Primitives(Primitive::Sphere),
         wgsl: "var<storage, read> spheres: array<Sphere>;",
         doc: "",
     },
     Binding {
         number: 4,
-        resource: Resource::Planes,
+        resource: Resource::Primitives(Primitive::Plane),
         wgsl: "var<storage, read> planes: array<Plane>;",
         doc: "",
     },
     Binding {
         number: 5,
-        resource: Resource::Triangles,
+        resource: Resource::Primitives(Primitive::Triangle),
         wgsl: "var<storage, read> triangles: array<Triangle>;",
         doc: "",
     },
@@ -145,9 +142,7 @@ impl Resource {
             Resource::Params | Resource::Output => true,
             Resource::Materials => stored,
             Resource::Lights => stored && key.lights,
-            Resource::Spheres => stored && key.spheres,
-            Resource::Planes => stored && key.planes,
-            Resource::Triangles => stored && key.triangles,
+            Resource::Primitives(k) => stored && key.has(k),
             Resource::BvhNodes => stored && key.bvh.is_some() && !key.ray_query,
             Resource::BvhRefs => {
                 stored && key.bvh.is_some() && !key.ray_query && (key.spheres || key.instances)
@@ -180,6 +175,19 @@ pub fn declarations(key: &ShaderKey) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_primitive_kind_has_one_binding_of_its_buffer() {
+        for k in Primitive::ALL {
+            let of_k: Vec<_> = TRACE
+                .iter()
+                .filter(|b| b.resource == Resource::Primitives(k))
+                .collect();
+            assert_eq!(of_k.len(), 1, "{k:?}: {of_k:?}");
+            let declares = format!(" {}: array<", k.buffer());
+            assert!(of_k[0].wgsl.contains(&declares), "{k:?}: {}", of_k[0].wgsl);
+        }
+    }
 
     #[test]
     fn binding_numbers_are_distinct_and_in_order() {

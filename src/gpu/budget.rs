@@ -30,6 +30,7 @@
 //! from naga's IR for every shader variant and compares with [`weights`].
 
 use super::key::ShaderKey;
+use super::primitive::Primitive;
 
 /// Loop statements in one query (closest hit or shadow): a flat loop per primitive kind the
 /// shader has, and for a BVH its node loop and leaf loop. A baked shader has none.
@@ -37,9 +38,7 @@ pub fn query_loops(key: &ShaderKey) -> u32 {
     if key.baked.is_some() {
         return 0;
     }
-    key.spheres as u32
-        + key.planes as u32
-        + key.triangles as u32
+    Primitive::ALL.iter().filter(|&&k| key.has(k)).count() as u32
         + if key.ray_query {
             // The candidate loop.
             1

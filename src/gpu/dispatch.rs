@@ -53,14 +53,21 @@ fn bytes_or_one<T: bytemuck::Pod>(v: &[T]) -> Cow<'_, [u8]> {
     }
 }
 
+/// Bytes of records of `size` bytes, or one zeroed record when there are none.
+fn record_bytes_or_one(bytes: &[u8], size: usize) -> Cow<'_, [u8]> {
+    if bytes.is_empty() {
+        Cow::Owned(vec![0; size])
+    } else {
+        Cow::Borrowed(bytes)
+    }
+}
+
 /// The label and bytes of a scene resource; None for those the renderer makes per dispatch.
 fn scene_data(resource: Resource, p: &Packed) -> Option<(&'static str, Cow<'_, [u8]>)> {
     Some(match resource {
         Resource::Materials => ("materials", bytes_or_one(&p.materials)),
         Resource::Lights => ("lights", bytes_or_one(&p.lights)),
-        Resource::Spheres => ("spheres", bytes_or_one(&p.spheres)),
-        Resource::Planes => ("planes", bytes_or_one(&p.planes)),
-        Resource::Triangles => ("triangles", bytes_or_one(&p.triangles)),
+        Resource::Primitives(k) => (k.buffer(), record_bytes_or_one(k.bytes(p), k.record_size())),
         Resource::BvhNodes => ("BVH nodes", bytes_or_one(&p.wide)),
         Resource::BvhRefs => ("BVH references", bytes_or_one(&p.refs)),
         Resource::SmoothNormals => ("vertex normals", bytes_or_one(&p.smooth)),

@@ -1,5 +1,6 @@
 //! [`ShaderKey`]: what a trace shader variant is specialised to, chosen from the packed scene.
 
+use super::primitive::{self, Primitive};
 use crate::gpu::layout::{Packed, kind};
 use crate::scene::{RayOffset, SphereFormula};
 
@@ -91,7 +92,7 @@ pub const MAX_BAKED: usize = 256;
 
 /// Whether `p` may be baked ([`MAX_BAKED`]); the refusal in words.
 pub fn bakeable(p: &Packed) -> Result<(), String> {
-    let n = p.spheres.len() + p.planes.len() + p.triangles.len() + p.lights.len();
+    let n = primitive::total(p) + p.lights.len();
     if n > MAX_BAKED {
         return Err(format!(
             "--shader baked writes the scene into the shader's code, and this one has {n} \
@@ -106,12 +107,9 @@ pub fn bakeable(p: &Packed) -> Result<(), String> {
 impl ShaderKey {
     /// The key for a packed scene: only materials that some object uses count.
     pub fn for_scene(p: &Packed) -> ShaderKey {
-        let used = p
-            .spheres
+        let used = Primitive::ALL
             .iter()
-            .map(|s| s.material)
-            .chain(p.planes.iter().map(|s| s.material))
-            .chain(p.triangles.iter().map(|s| s.material))
+            .flat_map(|k| k.materials(p))
             // An instance's material replaces its mesh's (NO_MATERIAL, none, is no index).
             .chain(p.instances.iter().map(|i| i.material))
             .filter_map(|m| p.materials.get(m as usize));
@@ -124,10 +122,11 @@ impl ShaderKey {
         }
         let depth = p.params.max_depth;
         let secondary = (mirror || refractive) && depth > 0;
+        let has = |k: Primitive| k.count(p) > 0;
         ShaderKey {
-            spheres: !p.spheres.is_empty(),
-            planes: !p.planes.is_empty(),
-            triangles: !p.triangles.is_empty(),
+            spheres: has(Primitive::Sphere),
+            planes: has(Primitive::Plane),
+            triangles: has(Primitive::Triangle),
             smooth: !p.smooth.is_empty(),
             instances: !p.instances.is_empty(),
             lights: !p.lights.is_empty(),
@@ -163,6 +162,25 @@ impl ShaderKey {
         }
     }
 
+    /// Whether the variant has primitives of kind `k` (their code, loop and binding).
+    pub fn has(&self, k: Primitive) -> bool {
+        match k {
+            Primitive::Sphere => self.spheres,
+            Primitive::Plane => self.planes,
+            Primitive::Triangle => self.triangles,
+        }
+    }
+
+    /// This key with kind `k` on or off.
+    pub fn with(mut self, k: Primitive, on: bool) -> ShaderKey {
+        match k {
+            Primitive::Sphere => self.spheres = on,
+            Primitive::Plane => self.planes = on,
+            Primitive::Triangle => self.triangles = on,
+        }
+        self
+    }
+
     /// Whether spheres and triangles are found through a tree: the BVH or the structures.
     pub fn tree(&self) -> bool {
         self.baked.is_none() && (self.bvh.is_some() || self.ray_query)
@@ -187,7 +205,7 @@ impl ShaderKey {
     /// The key of `choice` for a packed scene.
     pub fn choose(p: &Packed, choice: ShaderChoice) -> ShaderKey {
         let specialised = ShaderKey::for_scene(p);
-        let primitives = p.spheres.len() + p.planes.len() + p.triangles.len();
+        let primitives = primitive::total(p);
         match choice {
             ShaderChoice::Generic => ShaderKey {
                 // A tree deeper than 64 levels needs its own stack size.
@@ -206,9 +224,10 @@ impl ShaderKey {
         }
     }
 
-    pub(super) fn flags(&self) -> [(&'static str, bool); 20] {
+    pub(super) fn flags(&self) -> Vec<(&'static str, bool)> {
         let bvh = self.bvh.is_some() && self.baked.is_none() && !self.ray_query;
-        [
+        let kinds = Primitive::ALL.map(|k| (k.flag(), self.has(k)));
+        let mut flags = vec![
             ("INSTANCES", self.tree() && self.instances),
             ("TREE", self.tree()),
             ("RAY_QUERY", self.ray_query && self.baked.is_none()),
@@ -221,25 +240,27 @@ impl ShaderKey {
             ("BAKED", self.baked.is_some()),
             ("NAIVE_SPHERE", self.naive_sphere),
             ("FIXED_OFFSET", self.fixed_offset.is_some()),
-            ("SPHERES", self.spheres),
-            ("PLANES", self.planes),
-            ("TRIANGLES", self.triangles),
             ("SMOOTH", self.smooth),
             ("LIGHTS", self.lights),
             ("SECONDARY", self.secondary),
             ("REFRACTIVE", self.refractive),
             ("FRESNEL", self.fresnel),
             ("CHECKER", self.checker),
-        ]
+        ];
+        flags.extend(kinds);
+        flags
     }
 
     /// Every key the host can produce, up to the stack size (which only changes a constant):
     /// for validating all variants in tests.
     pub fn all(stack_sizes: &[u32]) -> Vec<ShaderKey> {
         let mut keys = Vec::new();
-        for bits in 0u32..128 {
+        // The low bits choose the primitive kinds (bit i: Primitive::ALL[i]), the next four
+        // lights, secondary rays, refraction and fresnel.
+        let n = Primitive::ALL.len() as u32;
+        for bits in 0u32..(1 << (n + 4)) {
             let b = |i: u32| bits & (1 << i) != 0;
-            let (secondary, refractive, fresnel) = (b(4), b(5), b(6));
+            let (lights, secondary, refractive, fresnel) = (b(n), b(n + 1), b(n + 2), b(n + 3));
             // refractive needs secondary, fresnel needs refractive: skip impossible keys.
             if (refractive && !secondary) || (fresnel && !refractive) {
                 continue;
@@ -248,13 +269,13 @@ impl ShaderKey {
                 if !fresnel && stack_size != 1 {
                     continue;
                 }
-                keys.push(ShaderKey {
-                    spheres: b(0),
-                    planes: b(1),
-                    triangles: b(2),
+                let none = ShaderKey {
+                    spheres: false,
+                    planes: false,
+                    triangles: false,
                     smooth: false,
                     instances: false,
-                    lights: b(3),
+                    lights,
                     secondary,
                     refractive,
                     fresnel,
@@ -268,7 +289,10 @@ impl ShaderKey {
                     restart: false,
                     one_query: false,
                     ray_query: false,
-                });
+                };
+                let key = (Primitive::ALL.iter().enumerate())
+                    .fold(none, |key, (i, &k)| key.with(k, b(i as u32)));
+                keys.push(key);
             }
         }
         // The naive variants on the fullest key, which has the checker.

@@ -24,6 +24,8 @@ pub mod layout;
 #[doc(hidden)]
 pub mod plan;
 #[doc(hidden)]
+pub mod primitive;
+#[doc(hidden)]
 pub mod shader;
 
 use std::collections::{HashMap, HashSet};

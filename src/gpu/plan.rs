@@ -71,7 +71,7 @@ pub fn loops_per_sample(p: &Packed, key: &ShaderKey) -> u64 {
     } else if key.bvh.is_some() {
         p.planes.len() as u64 + 4 * p.wide_depth as u64 + 16
     } else {
-        (p.spheres.len() + p.planes.len() + p.triangles.len()) as u64
+        super::primitive::total(p) as u64
     };
     let lights = p.lights.len() as u64;
     let per_ray = 1 + objects + lights * (1 + objects);
