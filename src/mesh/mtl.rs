@@ -172,32 +172,9 @@ fn checked(text: &str) -> Result<String, String> {
 pub(super) fn material(m: &tobj::Material, file: &str) -> Result<Material, String> {
     let name = crate::escape(&m.name, 60);
     let bad = |key: &str, what: String| format!("material `{name}` of {file}, {key}: {what}");
-    let rgb = |v: Option<[f64; 3]>| v.map(DVec3::from_array);
     let illum = m.illumination_model.unwrap_or(2);
-    let ks = rgb(m.specular);
-    let tf = match m.unknown_param.get("Tf") {
-        None => None,
-        Some(text) => {
-            let v: Vec<f64> = text
-                .split_whitespace()
-                .filter_map(|w| w.parse().ok())
-                .collect();
-            // `checked` wrote every Tf as three numbers.
-            Some(DVec3::new(
-                v.first().copied().unwrap_or(1.0),
-                v.get(1).copied().unwrap_or(1.0),
-                v.get(2).copied().unwrap_or(1.0),
-            ))
-        }
-    };
-    let kind = match illum {
-        3 | 5 | 8 => MaterialKind::Mirror,
-        4 | 6 | 7 | 9 => MaterialKind::Refractive {
-            ior: m.optical_density.unwrap_or(1.5),
-            fresnel: illum == 7,
-        },
-        _ => MaterialKind::Diffuse,
-    };
+    let ks = m.specular.map(DVec3::from_array);
+    let kind = kind(m, illum);
     // MTL's own keys (Ka, Kd, Ks, Ns) decide the local term, from the classic defaults.
     let base = Material::classic(&m.name, kind);
     let dissolve = m.dissolve.unwrap_or(1.0);
@@ -207,30 +184,14 @@ pub(super) fn material(m: &tobj::Material, file: &str) -> Result<Material, Strin
             format!("dissolve must be in [0, 1], got {dissolve}"),
         ));
     }
-    let (ambient, diffuse, specular) = match illum {
-        // "Colour on, ambient off": Kd as it is, lit by nothing.
-        0 => (1.0, 0.0, 0.0),
-        // "Colour on, ambient on": no highlight.
-        1 => (
-            m.ambient
-                .map_or(base.ambient, |a| largest(DVec3::from_array(a))),
-            1.0,
-            0.0,
-        ),
-        _ => (
-            m.ambient
-                .map_or(base.ambient, |a| largest(DVec3::from_array(a))),
-            1.0,
-            ks.map_or(0.0, largest),
-        ),
-    };
+    let (ambient, diffuse, specular) = local_terms(m, illum, ks, &base);
     let tint = match kind {
         MaterialKind::Mirror => ks.unwrap_or(DVec3::ONE),
-        MaterialKind::Refractive { .. } => tf.unwrap_or(DVec3::ONE),
+        MaterialKind::Refractive { .. } => transmission_filter(m).unwrap_or(DVec3::ONE),
         MaterialKind::Diffuse => DVec3::ONE,
     };
     let material = Material {
-        color: rgb(m.diffuse).unwrap_or(base.color),
+        color: m.diffuse.map_or(base.color, DVec3::from_array),
         ambient,
         diffuse,
         specular,
@@ -240,20 +201,73 @@ pub(super) fn material(m: &tobj::Material, file: &str) -> Result<Material, Strin
         shadow: base.shadow && dissolve >= 1.0,
         ..base
     };
-    material.validate().map_err(|e| {
-        let key = match e.key {
-            "color" => "Kd",
-            "ambient" => "Ka",
-            "specular" => "Ks",
-            "shininess" => "Ns",
-            "ior" => "Ni",
-            "tint" if matches!(kind, MaterialKind::Mirror) => "Ks",
-            "tint" => "Tf",
-            other => other,
-        };
-        bad(key, e.message)
-    })?;
+    material
+        .validate()
+        .map_err(|e| bad(mtl_key(e.key, kind), e.message))?;
     Ok(material)
+}
+
+/// The kind of surface an MTL illumination model (`illum`) names: 3, 5 and 8 reflect, 4, 6,
+/// 7 and 9 refract (7 with Fresnel), the rest are diffuse.
+fn kind(m: &tobj::Material, illum: u8) -> MaterialKind {
+    match illum {
+        3 | 5 | 8 => MaterialKind::Mirror,
+        4 | 6 | 7 | 9 => MaterialKind::Refractive {
+            ior: m.optical_density.unwrap_or(1.5),
+            fresnel: illum == 7,
+        },
+        _ => MaterialKind::Diffuse,
+    }
+}
+
+/// The material's transmission filter (`Tf`), which tobj keeps as text.
+fn transmission_filter(m: &tobj::Material) -> Option<DVec3> {
+    let text = m.unknown_param.get("Tf")?;
+    let v: Vec<f64> = text
+        .split_whitespace()
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    // `checked` wrote every Tf as three numbers.
+    Some(DVec3::new(
+        v.first().copied().unwrap_or(1.0),
+        v.get(1).copied().unwrap_or(1.0),
+        v.get(2).copied().unwrap_or(1.0),
+    ))
+}
+
+/// The ambient, diffuse and specular weights of the local term by illumination model, from
+/// the MTL's Ka and Ks (`ks`) and the classic defaults (`base`).
+fn local_terms(
+    m: &tobj::Material,
+    illum: u8,
+    ks: Option<DVec3>,
+    base: &Material,
+) -> (f64, f64, f64) {
+    let ambient = || {
+        m.ambient
+            .map_or(base.ambient, |a| largest(DVec3::from_array(a)))
+    };
+    match illum {
+        // "Colour on, ambient off": Kd as it is, lit by nothing.
+        0 => (1.0, 0.0, 0.0),
+        // "Colour on, ambient on": no highlight.
+        1 => (ambient(), 1.0, 0.0),
+        _ => (ambient(), 1.0, ks.map_or(0.0, largest)),
+    }
+}
+
+/// The MTL key that gave a scene material's field (`key`, as the validation names it).
+fn mtl_key(key: &'static str, kind: MaterialKind) -> &'static str {
+    match key {
+        "color" => "Kd",
+        "ambient" => "Ka",
+        "specular" => "Ks",
+        "shininess" => "Ns",
+        "ior" => "Ni",
+        "tint" if matches!(kind, MaterialKind::Mirror) => "Ks",
+        "tint" => "Tf",
+        other => other,
+    }
 }
 
 /// The largest component of an MTL colour, or NaN when one is not finite (so that the

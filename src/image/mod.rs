@@ -3,9 +3,15 @@
 //! temporary file beside the target, then renamed over it. The measures of how two images
 //! differ are in [`crate::metrics`].
 
+mod encode;
+mod tile;
+
 use std::path::Path;
 
 use crate::{Error, Result};
+use encode::{encode_png, encode_png_as};
+pub use encode::{srgb, srgb_to_linear};
+pub use tile::{FULL_IMAGE_ATTRIBUTE, RENDER_ATTRIBUTE, Tile, render_id};
 
 /// Linear RGB pixels, row-major from the top-left, three f32 per pixel.
 #[derive(Clone, Debug, PartialEq)]
@@ -191,55 +197,6 @@ impl Image {
         out.commit(&bytes)
     }
 
-    /// An EXR of this image as `at` of a `full_w` x `full_h` image: its data and display
-    /// windows both at (at.x, at.y), so that every reader sees this image's own size, and the
-    /// full image's window in the attribute [`FULL_IMAGE_ATTRIBUTE`].
-    fn encode_exr_region(
-        &self,
-        at: crate::Region,
-        full_w: u32,
-        full_h: u32,
-        render: Option<u64>,
-    ) -> Result<Vec<u8>, String> {
-        use exr::prelude::{
-            AttributeValue, Encoding, IntegerBounds, Layer, LayerAttributes, SpecificChannels,
-            Text, Vec2,
-        };
-        let (w, h) = (self.width as usize, self.height as usize);
-        if self.pixels.len() != w * h || (at.width, at.height) != (self.width, self.height) {
-            return Err("image size does not match its region".into());
-        }
-        let position = |v: u32| i32::try_from(v).map_err(|_| "region offset too large");
-        let attributes = LayerAttributes {
-            layer_position: Vec2(position(at.x)?, position(at.y)?),
-            ..LayerAttributes::default()
-        };
-        let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
-            let [r, g, b] = self.pixels[y * w + x];
-            (r, g, b)
-        });
-        let layer = Layer::new((w, h), attributes, Encoding::FAST_LOSSLESS, channels);
-        let mut img = exr::image::Image::from_layer(layer);
-        img.attributes.other.insert(
-            Text::from(FULL_IMAGE_ATTRIBUTE),
-            AttributeValue::IntegerBounds(IntegerBounds::new(
-                (0, 0),
-                (full_w as usize, full_h as usize),
-            )),
-        );
-        if let Some(id) = render {
-            img.attributes.other.insert(
-                Text::from(RENDER_ATTRIBUTE),
-                AttributeValue::Text(Text::from(format!("{id:016x}").as_str())),
-            );
-        }
-        let mut out = std::io::Cursor::new(Vec::new());
-        exr::prelude::WritableImage::write(&img)
-            .to_buffered(&mut out)
-            .map_err(|e| e.to_string())?;
-        Ok(out.into_inner())
-    }
-
     /// The bytes of the image in `format`, a PNG with the values themselves as its codes
     /// (`round(clamp(v, 0, 1) * 255)`): for images whose values are display colours already,
     /// such as the bench's plot. [`Image::save`] encodes a render's PNG in sRGB.
@@ -306,55 +263,6 @@ impl Image {
     }
 }
 
-/// The inverse of [`srgb`]: the linear value of an sRGB-encoded `v` in [0, 1].
-pub fn srgb_to_linear(v: f32) -> f32 {
-    if v <= 0.040_45 {
-        v / 12.92
-    } else {
-        ((v + 0.055) / 1.055).powf(2.4)
-    }
-}
-
-/// The sRGB transfer curve (IEC 61966-2-1) of `clamp(v, 0, 1)`; NaN gives 0.
-pub fn srgb(v: f32) -> f32 {
-    let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
-    if v < 0.003_130_8 {
-        12.92 * v
-    } else {
-        1.055 * v.powf(1.0 / 2.4) - 0.055
-    }
-}
-
-/// A PNG of `rgb8` (`img`'s size) that says its encoding: an sRGB one carries the sRGB chunk
-/// (with its gAMA and cHRM fallbacks), so that a viewer that reads colour information shows
-/// it as sRGB; a linear one carries none, its bytes as earlier versions wrote them.
-fn encode_png_as(img: &Image, rgb8: Vec<u8>, encoding: PngEncoding) -> Result<Vec<u8>, String> {
-    if encoding == PngEncoding::Linear {
-        return encode_png(img, rgb8);
-    }
-    if rgb8.len() as u64 != 3 * img.width as u64 * img.height as u64 {
-        return Err("image size does not match its pixel count".into());
-    }
-    let mut out = Vec::new();
-    let mut e = png::Encoder::new(&mut out, img.width, img.height);
-    e.set_color(png::ColorType::Rgb);
-    e.set_depth(png::BitDepth::Eight);
-    e.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-    let mut w = e.write_header().map_err(|e| e.to_string())?;
-    w.write_image_data(&rgb8).map_err(|e| e.to_string())?;
-    w.finish().map_err(|e| e.to_string())?;
-    Ok(out)
-}
-
-fn encode_png(img: &Image, rgb8: Vec<u8>) -> Result<Vec<u8>, String> {
-    let mut out = std::io::Cursor::new(Vec::new());
-    let png = image::RgbImage::from_raw(img.width, img.height, rgb8)
-        .ok_or("image size does not match its pixel count")?;
-    png.write_to(&mut out, image::ImageFormat::Png)
-        .map_err(|e| e.to_string())?;
-    Ok(out.into_inner())
-}
-
 /// How [`Image::save_with`] writes an image besides its format.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Save {
@@ -366,166 +274,6 @@ pub struct Save {
     /// EXR regions only: what identifies the render ([`render_id`]), recorded in the file
     /// ([`RENDER_ATTRIBUTE`]) so that `whitted stitch` refuses tiles of different renders.
     pub render: Option<u64>,
-}
-
-/// The EXR header attribute (a box2i) of a region's file that holds the full image's window.
-pub const FULL_IMAGE_ATTRIBUTE: &str = "whittedFullImage";
-
-/// The EXR header attribute (text, 16 hexadecimal digits) of a region's file that identifies
-/// its render ([`render_id`]).
-pub const RENDER_ATTRIBUTE: &str = "whittedRender";
-
-/// What identifies a render, as `whitted stitch` compares tiles: a 64-bit FNV-1a hash of the
-/// scene as loaded (every object, material, light and setting that changes pixels, the image's
-/// full size among them; not the region) and of `backend`, the renderer's own words (for the
-/// GPU its adapter, driver, shader choice and traversal: tiles of two drivers differ in
-/// their last bits).
-pub fn render_id(scene: &crate::Scene, backend: &str) -> u64 {
-    /// FNV-1a fed with text as it is formatted (a mesh's scene is never held as text).
-    struct Fnv(u64);
-    impl std::fmt::Write for Fnv {
-        fn write_str(&mut self, s: &str) -> std::fmt::Result {
-            for b in s.bytes() {
-                self.0 = (self.0 ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
-            }
-            Ok(())
-        }
-    }
-    let mut h = Fnv(0xcbf2_9ce4_8422_2325);
-    // Writing into the hash cannot fail.
-    let _ = std::fmt::Write::write_fmt(&mut h, format_args!("{scene:?}\n{backend}"));
-    h.0
-}
-
-/// A region's EXR as read back: its pixels, where they go and the full image's size.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Tile {
-    /// The pixels (the region's size).
-    pub image: Image,
-    /// The region's top-left pixel in the full image.
-    pub x: u32,
-    /// See `x`.
-    pub y: u32,
-    /// The full image's width and height.
-    pub full: (u32, u32),
-    /// The render it is of ([`render_id`]), where the file records one.
-    pub render: Option<u64>,
-}
-
-impl Tile {
-    /// Reads an EXR written for a region (`whitted render --region ... -o TILE.exr`); one
-    /// without the full image's size (not a region's file) is refused, saying so.
-    pub fn open(path: impl AsRef<Path>) -> Result<Tile> {
-        use exr::prelude::{AttributeValue, ReadChannels, ReadLayers, RgbChannels, Vec2, read};
-        let path = path.as_ref();
-        let err = |message: String| Error::Output {
-            path: path.display().to_string(),
-            message,
-        };
-        let bytes = crate::fsio::read_regular(path, crate::fsio::MAX_IMAGE_BYTES, "image")?;
-        // EXR's magic number: a PNG (or anything else) is named as such, not as a broken EXR.
-        if !bytes.starts_with(&[0x76, 0x2f, 0x31, 0x01]) {
-            let looks = if bytes.starts_with(b"\x89PNG") {
-                "it is a PNG"
-            } else {
-                "it is not an EXR file"
-            };
-            return Err(err(format!(
-                "{looks}: tiles are the EXR files of `whitted render --region X,Y,W,H -o \
-                 TILE.exr` (EXR keeps each tile's place and its linear values exactly)"
-            )));
-        }
-        // The header first: a compressed file of a few MB may decode to gigabytes, so the
-        // layers' sizes are checked against the format's largest image and the memory there
-        // is before anything is decoded (12 bytes a pixel decoded, as much again while exr
-        // decompresses, measured 2.65 GB for 8192x8192 before: so 32 a pixel).
-        let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(&bytes), false)
-            .map_err(|e| err(format!("not a readable EXR file: {e}")))?;
-        let most = crate::scene::limits::MAX_DIMENSION as usize;
-        let mut pixels = 0u64;
-        for h in &meta.headers {
-            let (w, hh) = (h.layer_size.0, h.layer_size.1);
-            if w > most || hh > most {
-                return Err(err(format!(
-                    "a {w}x{hh} layer, larger than the {most}x{most} images whitted renders"
-                )));
-            }
-            pixels = pixels.saturating_add(w as u64 * hh as u64);
-        }
-        crate::memory::check(
-            &format!("decoding {} ({pixels} pixels)", path.display()),
-            pixels.saturating_mul(32),
-        )?;
-        let mut img = read()
-            .no_deep_data()
-            .largest_resolution_level()
-            .rgb_channels(
-                |size: Vec2<usize>, _: &RgbChannels| (size.0, vec![[0f32; 3]; size.area()]),
-                |(w, px): &mut (usize, Vec<[f32; 3]>), Vec2(x, y), (r, g, b): (f32, f32, f32)| {
-                    px[y * *w + x] = [r, g, b];
-                },
-            )
-            .first_valid_layer()
-            .all_attributes()
-            .from_buffered(std::io::Cursor::new(bytes))
-            .map_err(|e| err(format!("not a readable EXR file: {e}")))?;
-        // exr reads an attribute it does not know into the layer's attributes, though it
-        // was written among the image's.
-        let key = FULL_IMAGE_ATTRIBUTE.as_bytes();
-        let found =
-            (img.attributes.other.get(key)).or_else(|| img.layer_data.attributes.other.get(key));
-        let Some(AttributeValue::IntegerBounds(full)) = found else {
-            return Err(err(format!(
-                "not a region's file: it has no {FULL_IMAGE_ATTRIBUTE} attribute (write tiles \
-                 with `whitted render --region X,Y,W,H -o TILE.exr`)"
-            )));
-        };
-        let layer = &img.layer_data;
-        let pos = layer.attributes.layer_position;
-        let (w, h) = (layer.size.0, layer.size.1);
-        let fits = |p: i32, n: usize| u32::try_from(p).ok().zip(u32::try_from(n).ok());
-        let (Some((x, fw)), Some((y, fh)), Ok(w32), Ok(h32)) = (
-            fits(pos.0, full.size.0),
-            fits(pos.1, full.size.1),
-            u32::try_from(w),
-            u32::try_from(h),
-        ) else {
-            return Err(err("its windows are out of range".into()));
-        };
-        if full.position != Vec2(0, 0)
-            || x as u64 + w as u64 > fw as u64
-            || y as u64 + h as u64 > fh as u64
-        {
-            return Err(err(format!(
-                "its region {x},{y},{w},{h} is not inside the full image {fw}x{fh}"
-            )));
-        }
-        let rkey = RENDER_ATTRIBUTE.as_bytes();
-        let render = match (img.attributes.other.get(rkey))
-            .or_else(|| img.layer_data.attributes.other.get(rkey))
-        {
-            None => None,
-            Some(AttributeValue::Text(t)) => {
-                Some(u64::from_str_radix(&t.to_string(), 16).map_err(|_| {
-                    err(format!(
-                        "its {RENDER_ATTRIBUTE} attribute is not a render's"
-                    ))
-                })?)
-            }
-            Some(_) => return Err(err(format!("its {RENDER_ATTRIBUTE} attribute is not text"))),
-        };
-        Ok(Tile {
-            render,
-            image: Image {
-                width: w32,
-                height: h32,
-                pixels: std::mem::take(&mut img.layer_data.channel_data.pixels.1),
-            },
-            x,
-            y,
-            full: (fw, fh),
-        })
-    }
 }
 
 /// Checks, before any work is done, that an image can be saved at `path`: a known extension
