@@ -73,7 +73,7 @@ pub mod scene;
 
 #[cfg(feature = "gpu")]
 pub use crate::gpu::GpuRenderer;
-pub use crate::render::{Backend, Region, Render, RenderStats, Traversal};
+pub use crate::render::{Backend, Region, Render, RenderStats, Traversal, Work};
 
 /// `text` as it may be shown in a one-line message: control characters (ANSI escapes, line
 /// breaks) and the Unicode bidirectional controls written as `\u{..}` escapes, and text past

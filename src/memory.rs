@@ -1,5 +1,5 @@
 //! How much memory a command may plan to use, and the estimates it is checked against
-//! ([`crate::Scene::memory_estimate_for`], [`crate::Scene::parse_memory_estimate`],
+//! ([`crate::Work::memory_estimate`], [`crate::Scene::parse_memory_estimate`],
 //! [`MESH_BYTES_PER_BYTE`]); what no estimate foresees ends in one line (the binary's
 //! allocator, `whitted::oom`).
 

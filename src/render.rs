@@ -1,9 +1,11 @@
-//! One result type for both backends, [`Render`], and one way to call either, [`Backend`].
+//! One result type for both backends, [`Render`], one way to call either, [`Backend`], and
+//! what a command loads a scene for, [`Work`], with the memory that takes.
 
 #[cfg(feature = "gpu")]
 use crate::gpu::{GpuRenderer, ShaderChoice};
 use std::time::Duration;
 
+use crate::scene::Shape;
 use crate::{Error, Image, Result, Scene};
 
 /// A rectangle of an image's pixels: columns `x .. x + width`, rows `y .. y + height` of the
@@ -226,5 +228,67 @@ impl RenderStats {
     /// Millions of rays per second over [`RenderStats::trace_time`].
     pub fn mrays_per_s(&self) -> f64 {
         self.rays as f64 / self.trace_time().as_secs_f64().max(1e-9) / 1e6
+    }
+}
+
+/// What a scene is loaded for, which sets how much memory it takes
+/// ([`Work::memory_estimate`]): a backend and an output format, which the render layer
+/// knows and the scene model does not.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Work {
+    /// A render on the CPU reference, into a PNG or (`exr`) an EXR.
+    Cpu {
+        /// Whether the output is an EXR file.
+        exr: bool,
+    },
+    /// A render on the GPU, into either format.
+    Gpu,
+    /// Both backends and their difference (`compare`, and `bench`).
+    Compare,
+}
+
+impl Work {
+    /// A generous estimate of the peak memory of this work on `scene`, in bytes: a fixed part,
+    /// and parts per pixel and per object, as measured at 1024x1024 and 4096x4096 and with a
+    /// mesh of 1e6 triangles (README, "Memory"), with about a quarter more for safety.
+    pub fn memory_estimate(self, scene: &Scene) -> u64 {
+        // Measured peaks: CPU 15.2 B/px (PNG), 34.4 (EXR), plus about 10 MB; GPU 36.6 B/px
+        // plus 157 MB (lavapipe and LLVM); compare 111 B/px at 4096x4096. Per object: CPU
+        // about 200 B, and a copy of the objects (88 B each) where the reference moves the
+        // scene to its far origin; GPU and compare about 410, and the CPU tracer of the
+        // ray-tree probe where it runs.
+        const MIB: u64 = 1 << 20;
+        let (fixed, per_pixel, per_object) = match self {
+            Work::Cpu { exr: false } => (64 * MIB, 20, 352),
+            Work::Cpu { exr: true } => (64 * MIB, 44, 352),
+            Work::Gpu => (256 * MIB, 48, 640),
+            Work::Compare => (256 * MIB, 128, 640),
+        };
+        let pixels = scene.render.width as u64 * scene.render.height as u64;
+        // A smooth triangle's vertex normals live in a box of their own (72 bytes and the
+        // allocator's share), copied with the scene where the reference moves it, and 12
+        // bytes more on the GPU: 256 bytes, not measured, as generous as the rest.
+        let smooth = scene
+            .objects
+            .iter()
+            .filter(|o| matches!(o.shape, Shape::SmoothTriangle { .. }))
+            .count() as u64;
+        // A mesh defined for instances costs what its triangles cost as objects, once (and
+        // a tree of its own); each instance a record and a node of the top-level tree, 256
+        // bytes generous.
+        let defined: u64 = scene
+            .meshes
+            .iter()
+            .map(|m| {
+                let n = m.triangles.len() as u64;
+                n * per_object + if m.normals.is_some() { n * 256 } else { 0 }
+            })
+            .sum();
+        fixed
+            + pixels * per_pixel
+            + scene.objects.len() as u64 * per_object
+            + smooth * 256
+            + defined
+            + scene.instances.len() as u64 * 256
     }
 }

@@ -51,7 +51,8 @@ fn a_sphere_of_ior_one_disappears() {
 #[test]
 fn total_internal_reflection_in_a_dense_slab_and_sphere() {
     with_gpu("tir_dense", |gpu| {
-        let s = hard("tir_dense");
+        // A built-in scene (src/scenes/tir_dense.toml), which `whitted bench` measures.
+        let s = whitted::Scene::builtin("tir_dense").unwrap();
         let (_, cpu_rays) = cpu_image(&s);
         let (_, gpu_rays) = gpu_image(gpu, &s);
         eprintln!("tir_dense: cpu {cpu_rays} rays, gpu {gpu_rays} rays");

@@ -155,7 +155,8 @@ fn the_naive_sphere_formula_loses_the_far_sphere() {
 #[test]
 fn grazing_rays_and_a_grazing_light_give_no_acne_and_attached_shadows() {
     with_gpu("grazing_plane", |gpu| {
-        let s = hard("grazing_plane");
+        // A built-in scene (src/scenes/grazing_plane.toml), which `whitted bench` measures.
+        let s = Scene::builtin("grazing_plane").unwrap();
         let expected = analytic::render(&s);
         analytic::assert_matches("grazing_plane (cpu)", &expected, &cpu_image(&s).0);
         analytic::assert_matches("grazing_plane (gpu)", &expected, &gpu_image(gpu, &s).0);

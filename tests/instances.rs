@@ -260,16 +260,16 @@ fn the_loader_refuses_bad_instances_at_their_keys() {
 #[test]
 fn instances_count_in_the_memory_estimate_and_the_primitive_limit() {
     // Each instance adds a record to the estimate the memory check reads before anything is
-    // built (Scene::memory_estimate_for), and its mesh's triangles count once.
+    // built (Work::memory_estimate), and its mesh's triangles count once.
     let mut s = shelf();
-    let base = s.memory_estimate();
+    let base = whitted::Work::Compare.memory_estimate(&s);
     let ball = s.instances[0];
     for k in 0..1000 {
         let mut i = ball;
         i.transform.translate.x += k as f64 * 1e-3;
         s.instances.push(i);
     }
-    let more = s.memory_estimate();
+    let more = whitted::Work::Compare.memory_estimate(&s);
     assert!(more - base >= 1000 * 200, "{base} -> {more}");
     assert!(
         more - base <= 1000 * 1024,

@@ -475,7 +475,10 @@ fn a_camera_move_changes_only_the_uniform_data() {
 #[test]
 fn baked_and_generic_shaders_validate_for_every_test_scene() {
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/scenes");
-    let mut scenes = vec![whitted::Scene::builtin("cornell").unwrap()];
+    let mut scenes: Vec<_> = whitted::scene::BUILTIN_NAMES
+        .iter()
+        .map(|name| whitted::Scene::builtin(name).unwrap())
+        .collect();
     for dir in ["parity", "hard"] {
         let mut paths: Vec<_> = std::fs::read_dir(format!("{root}/{dir}"))
             .unwrap()

@@ -105,7 +105,7 @@ fn a_scene_too_big_to_parse_is_refused_before_it_is_read() {
 
 #[test]
 fn the_memory_estimates_bound_the_peaks() {
-    use whitted::scene::Work;
+    use whitted::Work;
     let d = dir("image-memory");
     let mut scene = whitted::Scene::builtin("cornell").unwrap();
     scene.render.width = 1024;
@@ -134,7 +134,7 @@ fn the_memory_estimates_bound_the_peaks() {
                 .current_dir(&d),
         );
         assert!(o.status.success(), "{args:?}: {}", stderr(&o));
-        let estimate = scene.memory_estimate_for(work);
+        let estimate = work.memory_estimate(&scene);
         eprintln!("{args:?}: peak {peak}, estimate {estimate}");
         // The GPU's fixed part was measured on lavapipe; another driver's is its own.
         let stdout = String::from_utf8_lossy(&o.stdout);

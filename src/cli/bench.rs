@@ -8,8 +8,9 @@ use anyhow::Result;
 use clap::Args;
 
 use super::{check_memory, check_parse_memory};
+use whitted::Work;
 use whitted::fsio::PendingFile;
-use whitted::scene::{Work, limits};
+use whitted::scene::limits;
 use whitted::{GpuRenderer, Scene, bench};
 
 #[derive(Args)]

@@ -8,8 +8,8 @@ use anyhow::Result;
 use clap::Args;
 
 use super::{Overrides, Progress, ShaderArgs, load, parse_finite, parse_region, timing};
+use whitted::Work;
 use whitted::metrics::ErrorReport;
-use whitted::scene::Work;
 use whitted::{Backend, RenderStats};
 use whitted::{Region, Render};
 

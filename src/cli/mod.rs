@@ -10,8 +10,9 @@ use anyhow::Result;
 use clap::{Args, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+use whitted::Work;
 use whitted::gpu::ShaderChoice;
-use whitted::scene::{Work, limits};
+use whitted::scene::limits;
 use whitted::{Accel, Numerics, RayOffset, Scene, SphereFormula};
 
 mod bench;
@@ -189,10 +190,7 @@ fn check_memory(scene: &Scene, work: Work) -> Result<()> {
         "a {}x{} render of this scene",
         scene.render.width, scene.render.height
     );
-    Ok(whitted::memory::check(
-        &what,
-        scene.memory_estimate_for(work),
-    )?)
+    Ok(whitted::memory::check(&what, work.memory_estimate(scene))?)
 }
 
 /// Refuses, before reading it, a scene file whose parsing would need more memory than there is

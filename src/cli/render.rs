@@ -10,8 +10,8 @@ use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 
 use super::{Overrides, Progress, ShaderArgs, load, parse_region, timing};
+use whitted::Work;
 use whitted::image::{PngEncoding, Save};
-use whitted::scene::Work;
 use whitted::{Region, Render, RenderStats};
 
 #[derive(Args)]

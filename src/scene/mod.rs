@@ -3,6 +3,7 @@
 //! building calls, and the built-in scenes.
 
 mod animation;
+mod builtin;
 mod camera;
 mod check;
 mod instance;
@@ -12,10 +13,12 @@ mod load;
 mod material;
 mod settings;
 pub(crate) mod shape;
+mod validate;
 
 use glam::DVec3;
 
 pub use animation::{Animation, CameraKey, Interpolation, MAX_FRAMES};
+pub use builtin::BUILTIN_NAMES;
 pub use camera::{Camera, CameraBasis};
 pub use check::FieldError;
 pub(crate) use instance::Placed;
@@ -26,29 +29,6 @@ pub use settings::{Accel, Numerics, RayOffset, RenderSettings, SphereFormula};
 pub use shape::{MeshTransform, Object, Shape, SmoothTriangle};
 
 use crate::{Error, Result};
-
-/// What a scene is loaded for, which sets how much memory it takes
-/// ([`Scene::memory_estimate_for`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Work {
-    /// A render on the CPU reference, into a PNG or (`exr`) an EXR.
-    Cpu {
-        /// Whether the output is an EXR file.
-        exr: bool,
-    },
-    /// A render on the GPU, into either format.
-    Gpu,
-    /// Both backends and their difference (`compare`, and `bench`).
-    Compare,
-}
-
-/// Names accepted by [`Scene::builtin`]: the laboratory's Cornell box, and two of the hard
-/// scenes of tests/scenes/hard that `whitted bench` measures by default.
-pub const BUILTIN_NAMES: &[&str] = &["cornell", "tir_dense", "grazing_plane"];
-
-const CORNELL_TOML: &str = include_str!("../scenes/cornell.toml");
-const TIR_DENSE_TOML: &str = include_str!("../../tests/scenes/hard/tir_dense.toml");
-const GRAZING_PLANE_TOML: &str = include_str!("../../tests/scenes/hard/grazing_plane.toml");
 
 /// A scene: lists of objects and lights, the materials they use, a camera and render settings.
 ///
@@ -281,132 +261,6 @@ impl Scene {
         &self.materials[object.material.0]
     }
 
-    /// Checks every rule of the format on a scene built in code (a loaded scene has passed
-    /// them already, with file positions in its errors).
-    pub fn validate(&self) -> Result<()> {
-        let invalid = |what: String| Error::Invalid(what);
-        self.render
-            .validate()
-            .map_err(|e| invalid(format!("render: {e}")))?;
-        self.camera
-            .basis()
-            .map_err(|e| invalid(format!("camera: {e}")))?;
-        for m in &self.materials {
-            m.validate()
-                .map_err(|e| invalid(format!("material `{}`: {e}", m.name)))?;
-        }
-        for (i, o) in self.objects.iter().enumerate() {
-            o.shape
-                .validate()
-                .map_err(|e| invalid(format!("object {i}: {e}")))?;
-            if o.material.0 >= self.materials.len() {
-                return Err(invalid(format!(
-                    "object {i}: material id {} does not exist",
-                    o.material.0
-                )));
-            }
-        }
-        for m in &self.meshes {
-            m.validate()
-                .map_err(|e| invalid(format!("mesh `{}`: {e}", m.name)))?;
-            if let Some(id) = m.materials.iter().find(|id| id.0 >= self.materials.len()) {
-                return Err(invalid(format!(
-                    "mesh `{}`: material id {} does not exist",
-                    m.name, id.0
-                )));
-            }
-        }
-        let mesh_bounds: Vec<crate::bvh::Aabb> = self.meshes.iter().map(|m| m.bounds()).collect();
-        for (i, inst) in self.instances.iter().enumerate() {
-            if inst.mesh.0 >= self.meshes.len() {
-                return Err(invalid(format!(
-                    "instance {i}: mesh id {} does not exist",
-                    inst.mesh.0
-                )));
-            }
-            inst.transform
-                .validate()
-                .map_err(|e| invalid(format!("instance {i}: {e}")))?;
-            if !inst.offset.is_finite() {
-                return Err(invalid(format!("instance {i}: offset is not finite")));
-            }
-            if inst.material.is_some_and(|m| m.0 >= self.materials.len()) {
-                return Err(invalid(format!("instance {i}: material id does not exist")));
-            }
-            let b = inst.placed_box(&mesh_bounds[inst.mesh.0]);
-            let far = b.min.abs().max(b.max.abs()).max_element();
-            if far.is_nan() || far > limits::MAX_COORDINATE {
-                return Err(invalid(format!(
-                    "instance {i}: its triangles reach {far:e} from the origin, past the limit of {:e}",
-                    limits::MAX_COORDINATE
-                )));
-            }
-        }
-        if self.instances.len() > limits::MAX_INSTANCES {
-            return Err(invalid(format!(
-                "{} instances, past the limit of {}",
-                self.instances.len(),
-                limits::MAX_INSTANCES
-            )));
-        }
-        let prims = self.objects.len() as u64 + self.instanced_triangles();
-        if prims > limits::MAX_PRIMITIVES {
-            return Err(invalid(format!(
-                "{prims} primitives (objects and instanced triangles), past the limit of {}",
-                limits::MAX_PRIMITIVES
-            )));
-        }
-        for (i, l) in self.lights.iter().enumerate() {
-            l.validate()
-                .map_err(|e| invalid(format!("light {i}: {e}")))?;
-        }
-        Ok(())
-    }
-
-    /// A generous estimate of the peak memory of `work` on this scene, in bytes: a fixed part,
-    /// and parts per pixel and per object, as measured at 1024x1024 and 4096x4096 and with a
-    /// mesh of 1e6 triangles (README, "Memory"), with about a quarter more for safety.
-    pub fn memory_estimate_for(&self, work: Work) -> u64 {
-        // Measured peaks: CPU 15.2 B/px (PNG), 34.4 (EXR), plus about 10 MB; GPU 36.6 B/px
-        // plus 157 MB (lavapipe and LLVM); compare 111 B/px at 4096x4096. Per object: CPU
-        // about 200 B, and a copy of the objects (88 B each) where the reference moves the
-        // scene to its far origin; GPU and compare about 410, and the CPU tracer of the
-        // ray-tree probe where it runs.
-        const MIB: u64 = 1 << 20;
-        let (fixed, per_pixel, per_object) = match work {
-            Work::Cpu { exr: false } => (64 * MIB, 20, 352),
-            Work::Cpu { exr: true } => (64 * MIB, 44, 352),
-            Work::Gpu => (256 * MIB, 48, 640),
-            Work::Compare => (256 * MIB, 128, 640),
-        };
-        let pixels = self.render.width as u64 * self.render.height as u64;
-        // A smooth triangle's vertex normals live in a box of their own (72 bytes and the
-        // allocator's share), copied with the scene where the reference moves it, and 12
-        // bytes more on the GPU: 256 bytes, not measured, as generous as the rest.
-        let smooth = self
-            .objects
-            .iter()
-            .filter(|o| matches!(o.shape, Shape::SmoothTriangle { .. }))
-            .count() as u64;
-        // A mesh defined for instances costs what its triangles cost as objects, once (and
-        // a tree of its own); each instance a record and a node of the top-level tree, 256
-        // bytes generous.
-        let defined: u64 = self
-            .meshes
-            .iter()
-            .map(|m| {
-                let n = m.triangles.len() as u64;
-                n * per_object + if m.normals.is_some() { n * 256 } else { 0 }
-            })
-            .sum();
-        fixed
-            + pixels * per_pixel
-            + self.objects.len() as u64 * per_object
-            + smooth * 256
-            + defined
-            + self.instances.len() as u64 * 256
-    }
-
     /// This scene moved by `by`, camera, objects and lights (in f64; the move of two nearby
     /// numbers is exact, so moving a scene to its camera costs it no precision).
     pub fn translated(&self, by: DVec3) -> Scene {
@@ -437,11 +291,6 @@ impl Scene {
             k.camera.look_at += by;
         }
         s
-    }
-
-    /// [`Scene::memory_estimate_for`] the dearest work, `compare`.
-    pub fn memory_estimate(&self) -> u64 {
-        self.memory_estimate_for(Work::Compare)
     }
 
     /// A generous estimate of the peak memory of parsing a scene file of `bytes` bytes: the
@@ -477,30 +326,6 @@ impl Scene {
         Ok(base.saturating_add(commas.saturating_mul(160)))
     }
 
-    /// Things that are legal but probably not what the author meant (no objects, no lights).
-    pub fn warnings(&self) -> Vec<String> {
-        let mut w = Vec::new();
-        if self.objects.is_empty() && self.instances.is_empty() {
-            w.push("the scene has no objects: every pixel is the background".to_string());
-        }
-        if self.lights.is_empty() {
-            w.push("the scene has no lights: only the ambient term lights it".to_string());
-        }
-        // Colours written in 0-255 (`color = [255, 0, 0]`): once, for the first such material.
-        if let Some(m) = self.materials.iter().find(|m| {
-            let c = m.color.to_array();
-            m.color.max_element() >= 2.0 && c.iter().all(|v| v.fract() == 0.0 && *v <= 255.0)
-        }) {
-            w.push(format!(
-                "material `{}` has colour {:?}: colours are linear values from 0 to 1 (a \
-                 reflectance), not 0-255; divide by 255 (and decode sRGB) if that is what it is",
-                crate::escape(&m.name, 60),
-                m.color.to_array()
-            ));
-        }
-        w
-    }
-
     /// Loads a scene from a TOML string; `origin` names it in error messages.
     ///
     /// ```
@@ -527,37 +352,5 @@ impl Scene {
         let path = path.as_ref();
         let text = crate::fsio::read_text(path, crate::fsio::MAX_SCENE_BYTES, "scene file")?;
         load::parse(&text, &path.display().to_string(), path.parent())
-    }
-
-    /// A scene compiled into the crate, by name (see [`BUILTIN_NAMES`]).
-    ///
-    /// ```
-    /// let cornell = whitted::Scene::builtin("cornell").unwrap();
-    /// assert_eq!(cornell.object_count(), 12); // five quads of two triangles, two spheres
-    /// ```
-    pub fn builtin(name: &str) -> Result<Scene> {
-        match name {
-            "cornell" => load::parse(CORNELL_TOML, "builtin:cornell", None),
-            "tir_dense" => load::parse(TIR_DENSE_TOML, "builtin:tir_dense", None),
-            "grazing_plane" => load::parse(GRAZING_PLANE_TOML, "builtin:grazing_plane", None),
-            _ => Err(Error::UnknownBuiltin(name.to_string())),
-        }
-    }
-
-    /// Loads `spec` as a built-in scene if it is one of [`BUILTIN_NAMES`], otherwise as a file:
-    /// a built-in name always means the built-in, so that a file or folder of that name in the
-    /// working directory cannot take its place (write `./cornell` to load such a file).
-    pub fn open(spec: &str) -> Result<Scene> {
-        if BUILTIN_NAMES.contains(&spec) {
-            return Scene::builtin(spec);
-        }
-        let path = std::path::Path::new(spec);
-        // A link counts as a file even when what it names is missing (the load then says so).
-        let there = path.exists() || std::fs::symlink_metadata(path).is_ok();
-        if there || spec.ends_with(".toml") || spec.contains(std::path::MAIN_SEPARATOR) {
-            Scene::load(path)
-        } else {
-            Scene::builtin(spec)
-        }
     }
 }
