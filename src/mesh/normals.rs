@@ -5,7 +5,7 @@ use std::collections::HashMap;
 
 use glam::DVec3;
 
-use crate::scene::shape;
+use crate::scene::transform::direction;
 
 /// Turns a triangle's corner normals to the side its winding calls outside where, summed,
 /// they point to the other: the file's normals and its winding disagree, and the winding
@@ -52,17 +52,17 @@ pub(super) fn angle_weighted(
     ids: usize,
 ) -> Vec<[DVec3; 3]> {
     let face = |t: &[DVec3; 3]| {
-        let u = shape::direction(t[1] - t[0])?;
-        let v = shape::direction(t[2] - t[0])?;
-        shape::direction(u.cross(v))
+        let u = direction(t[1] - t[0])?;
+        let v = direction(t[2] - t[0])?;
+        direction(u.cross(v))
     };
     let mut sums = vec![DVec3::ZERO; ids];
     for (t, c) in tris.iter().zip(corners) {
         let Some(n) = face(t) else { continue };
         for k in 0..3 {
             let (Some(u), Some(v)) = (
-                shape::direction(t[(k + 1) % 3] - t[k]),
-                shape::direction(t[(k + 2) % 3] - t[k]),
+                direction(t[(k + 1) % 3] - t[k]),
+                direction(t[(k + 2) % 3] - t[k]),
             ) else {
                 continue;
             };
@@ -77,11 +77,7 @@ pub(super) fn angle_weighted(
         .zip(corners)
         .map(|(t, c)| {
             let fallback = face(t).unwrap_or(DVec3::Y);
-            c.map(|id| {
-                sums.get(id)
-                    .and_then(|s| shape::direction(*s))
-                    .unwrap_or(fallback)
-            })
+            c.map(|id| sums.get(id).and_then(|s| direction(*s)).unwrap_or(fallback))
         })
         .collect()
 }

@@ -11,7 +11,7 @@ use super::Triangles;
 use super::mtl;
 use super::normals::{angle_weighted, to_winding_side};
 use super::scan::{Scan, scan};
-use crate::scene::shape;
+use crate::scene::transform::direction;
 use crate::{Error, Material, Result};
 
 /// The triangles of every object in an OBJ file, polygons fanned into triangles, flat (vertex
@@ -401,7 +401,7 @@ fn shading_normals(
     for ((n, file), has) in normals.iter_mut().zip(file_normals).zip(&scan.has_vn) {
         if let (Some(file), true) = (file, has) {
             for (to, from) in n.iter_mut().zip(file) {
-                *to = shape::direction(*from).ok_or_else(|| {
+                *to = direction(*from).ok_or_else(|| {
                     format!(
                         "a vertex normal (vn) is zero or not finite: [{}, {}, {}]",
                         from.x, from.y, from.z

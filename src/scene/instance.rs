@@ -8,7 +8,7 @@
 use glam::DVec3;
 
 use super::check::FieldError;
-use super::shape::Placement;
+use super::transform::Placement;
 use super::{MaterialId, MeshTransform, Shape};
 use crate::bvh::Aabb;
 

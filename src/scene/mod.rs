@@ -13,6 +13,7 @@ mod load;
 mod material;
 mod settings;
 pub(crate) mod shape;
+pub(crate) mod transform;
 mod validate;
 
 use glam::DVec3;
@@ -26,7 +27,8 @@ pub use instance::{Instance, MeshDef, MeshId};
 pub use light::Light;
 pub use material::{CHECKER_INSET, Checker, Material, MaterialId, MaterialKind};
 pub use settings::{Accel, Numerics, RayOffset, RenderSettings, SphereFormula};
-pub use shape::{MeshTransform, Object, Shape, SmoothTriangle};
+pub use shape::{Object, Shape, SmoothTriangle};
+pub use transform::MeshTransform;
 
 use crate::{Error, Result};
 

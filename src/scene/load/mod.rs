@@ -3,6 +3,7 @@
 //! text. The tables as TOML gives them are in `raw`, the positions in `source`, the objects in
 //! `object`; this file reads the others.
 
+mod animation;
 mod object;
 mod raw;
 mod source;
@@ -11,9 +12,9 @@ use std::path::Path;
 
 use toml::Spanned;
 
-use super::{Animation, Camera, Light, Material, MaterialKind, RenderSettings, Scene};
+use super::{Camera, Light, Material, MaterialKind, RenderSettings, Scene};
 use crate::Result;
-use raw::{RawAnimation, RawCamera, RawKey, RawLight, RawMaterial, RawRender, RawScene, S, v3};
+use raw::{RawCamera, RawKey, RawLight, RawMaterial, RawRender, RawScene, S, v3};
 use source::{Source, Spans, misplaced_hint};
 
 pub(super) fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result<Scene> {
@@ -40,7 +41,7 @@ pub(super) fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result
     };
     let (camera, keys) = camera(&src, c)?;
     scene.camera = camera;
-    scene.animation = animation(&src, &scene.camera, raw.animation, keys)?;
+    scene.animation = animation::animation(&src, &scene.camera, raw.animation, keys)?;
     for (name, m) in raw.materials {
         let material = material(&src, name.get_ref(), m)?;
         scene.materials.push(material);
@@ -249,119 +250,6 @@ fn camera(src: &Source, camera: Spanned<RawCamera>) -> Result<(Camera, Vec<Spann
         .basis()
         .map_err(|e| src.error(sp.of(e.key), e.message))?;
     Ok((camera, c.keys.unwrap_or_default()))
-}
-
-/// The `[animation]` table and the `[[camera.keys]]`, checked: at least two keys at
-/// increasing frames inside the animation, each value a camera's, and every frame's camera
-/// one that renders (a path may pass through a camera that looks at itself).
-fn animation(
-    src: &Source,
-    base: &Camera,
-    table: Option<Spanned<RawAnimation>>,
-    keys: Vec<Spanned<RawKey>>,
-) -> Result<Option<Animation>> {
-    use crate::scene::{CameraKey, Interpolation, MAX_FRAMES};
-    let Some(table) = table else {
-        return match keys.first() {
-            None => Ok(None),
-            Some(k) => Err(src.error(
-                k.span(),
-                "[[camera.keys]] need an [animation] table with `frames`",
-            )),
-        };
-    };
-    let mut sp = Spans::new(table.span());
-    let a = table.into_inner();
-    let frames_span = a.frames.as_ref().map(|f| f.span());
-    let Some(frames) = sp.take("frames", a.frames) else {
-        return Err(src.error(
-            sp.table.clone(),
-            "[animation] needs `frames`, the number of frames",
-        ));
-    };
-    let frames = u32::try_from(frames)
-        .ok()
-        .filter(|f| (1..=MAX_FRAMES).contains(f))
-        .ok_or_else(|| {
-            src.error(
-                frames_span.clone().unwrap_or(0..0),
-                format!("frames must be in 1..={MAX_FRAMES}, got {frames}"),
-            )
-        })?;
-    let interpolation = named(
-        src,
-        &mut sp,
-        ("interpolation", a.interpolation),
-        &Interpolation::NAMES,
-        Interpolation::from_name,
-    )?
-    .unwrap_or_default();
-    if keys.len() < 2 {
-        return Err(src.error(
-            sp.table.clone(),
-            format!(
-                "[animation] needs at least two [[camera.keys]] (got {})",
-                keys.len()
-            ),
-        ));
-    }
-    let mut out: Vec<CameraKey> = Vec::new();
-    for key in keys {
-        let mut ks = Spans::new(key.span());
-        let k = key.into_inner();
-        let frame_span = k.frame.as_ref().map(|f| f.span());
-        let Some(frame) = ks.take("frame", k.frame) else {
-            return Err(src.error(ks.table.clone(), "a camera key needs `frame`"));
-        };
-        let span = frame_span.unwrap_or(0..0);
-        let frame = u32::try_from(frame)
-            .ok()
-            .filter(|&f| f < frames)
-            .ok_or_else(|| {
-                src.error(
-                    span.clone(),
-                    format!("a key's frame must be in 0..{frames} (0 to frames - 1), got {frame}"),
-                )
-            })?;
-        if let Some(before) = out.last()
-            && frame <= before.frame
-        {
-            return Err(src.error(
-                span,
-                format!(
-                    "camera keys must be at increasing frames: {frame} comes after {}",
-                    before.frame
-                ),
-            ));
-        }
-        let camera = Camera {
-            position: ks.take("position", k.position).map_or(base.position, v3),
-            look_at: ks.take("look_at", k.look_at).map_or(base.look_at, v3),
-            up: ks.take("up", k.up).map_or(base.up, v3),
-            fov: ks.take("fov", k.fov).unwrap_or(base.fov),
-        };
-        camera
-            .basis()
-            .map_err(|e| src.error(ks.of(e.key), format!("camera key: {}", e.message)))?;
-        out.push(CameraKey { frame, camera });
-    }
-    let path = Animation {
-        frames,
-        keys: out,
-        interpolation,
-    };
-    // Between keys too: a path through a camera that looks at itself, or with up along the
-    // view, is refused here rather than at the frame (measured: a million frames, the whole
-    // process that loads them and renders one, 0.19 s).
-    for f in 0..frames {
-        if let Err(e) = path.camera_at(f).basis() {
-            return Err(src.error(
-                sp.table.clone(),
-                format!("the camera of frame {f} (between keys): {}", e.message),
-            ));
-        }
-    }
-    Ok(Some(path))
 }
 
 /// One `[[lights]]` table, checked.

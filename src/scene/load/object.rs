@@ -287,7 +287,7 @@ pub(super) fn mesh_def(
     let (triangles, normals) = if transform == MeshTransform::default() {
         (loaded.triangles.clone(), loaded.normals.clone())
     } else {
-        let p = crate::scene::shape::Placement::new(&transform);
+        let p = crate::scene::transform::Placement::new(&transform);
         let t = loaded.triangles.iter().map(|t| p.vertices(t)).collect();
         let n = loaded
             .normals
