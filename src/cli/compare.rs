@@ -88,7 +88,41 @@ pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
         );
     }
     let scene = load(spec, &args.overrides, Work::Compare)?;
-    let scene = match (&scene.animation, args.frame) {
+    let scene = frame_of(&args, spec, scene)?;
+    let (w, h) = (scene.render.width, scene.render.height);
+    let region = args.region.unwrap_or(Region::full(w, h));
+    if let Some(problem) = region.problem(w, h) {
+        anyhow::bail!("{}: --region {problem}", whitted::escape(spec, 200));
+    }
+    let gpu = super::open_gpu()?;
+    let bar = Progress::new();
+    let progress = |done, total| bar.set(done, total);
+    let Render {
+        image: gpu_image,
+        stats: gpu_stats,
+    } = Backend::Gpu(&gpu, args.shader.choice()).render_region(&scene, region, &progress)?;
+    let Render {
+        image: cpu_image,
+        stats: cpu_stats,
+    } = Backend::Cpu.render_region(&scene, region, &progress)?;
+    drop(bar);
+    let rep = whitted::metrics::error_report(&cpu_image, &gpu_image)?;
+    let stats = [cpu_stats, gpu_stats];
+    say_what(spec, &scene, &gpu, args.region);
+    let sheet = (&cpu_image, &gpu_image, ["cpu (f64)", "gpu (f32)"]);
+    report(&args, table(&rep, &stats), diff_out, sheet, "cpu | gpu")?;
+    let failed = missed_thresholds(&args, &rep, Some(&stats));
+    Ok(if failed {
+        ExitCode::from(3)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// The scene to compare: `scene` itself, or the frame of its camera path that `--frame`
+/// names (0 by default, said so), checked against its path.
+fn frame_of(args: &CompareArgs, spec: &str, scene: whitted::Scene) -> Result<whitted::Scene> {
+    Ok(match (&scene.animation, args.frame) {
         (Some(a), Some(k)) if k >= a.frames => anyhow::bail!(
             "{}: --frame {k} is past its animation's {} frames (0..{})",
             whitted::escape(spec, 200),
@@ -110,26 +144,17 @@ pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
             }
             scene.frame(k.unwrap_or(0))
         }
-    };
-    let (w, h) = (scene.render.width, scene.render.height);
-    let region = args.region.unwrap_or(Region::full(w, h));
-    if let Some(problem) = region.problem(w, h) {
-        anyhow::bail!("{}: --region {problem}", whitted::escape(spec, 200));
-    }
-    let gpu = super::open_gpu()?;
-    let bar = Progress::new();
-    let progress = |done, total| bar.set(done, total);
-    let Render {
-        image: gpu_image,
-        stats: gpu_stats,
-    } = Backend::Gpu(&gpu, args.shader.choice()).render_region(&scene, region, &progress)?;
-    let Render {
-        image: cpu_image,
-        stats: cpu_stats,
-    } = Backend::Cpu.render_region(&scene, region, &progress)?;
-    drop(bar);
-    let rep = whitted::metrics::error_report(&cpu_image, &gpu_image)?;
-    let stats = [cpu_stats, gpu_stats];
+    })
+}
+
+/// The header lines of a comparison: the scene, its size and settings, the GPU, the region
+/// compared (`region`, when given) and numerics other than the robust ones.
+fn say_what(
+    spec: &str,
+    scene: &whitted::Scene,
+    gpu: &whitted::GpuRenderer,
+    region: Option<Region>,
+) {
     let r = &scene.render;
     say!(
         "compare {} {}x{} {} spp depth {}: gpu [{}] against the cpu reference (f64)",
@@ -140,7 +165,7 @@ pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
         r.max_depth,
         gpu.adapter_summary()
     );
-    if let Some(at) = args.region {
+    if let Some(at) = region {
         say!(
             "region {},{},{},{} of the {}x{} image",
             at.x,
@@ -154,14 +179,6 @@ pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
     if !r.numerics.is_robust() {
         say!("numerics: {:?}", r.numerics);
     }
-    let sheet = (&cpu_image, &gpu_image, ["cpu (f64)", "gpu (f32)"]);
-    report(&args, table(&rep, &stats), diff_out, sheet, "cpu | gpu")?;
-    let failed = missed_thresholds(&args, &rep, Some(&stats));
-    Ok(if failed {
-        ExitCode::from(3)
-    } else {
-        ExitCode::SUCCESS
-    })
 }
 
 /// `whitted compare A B`: two existing images (PNG or EXR, the same size), with the table,

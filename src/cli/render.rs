@@ -196,19 +196,7 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
         );
         return Ok(());
     }
-    // Refuse a bad output path before spending time on any render.
-    for &p in &chosen {
-        whitted::image::check_output_path(&paths[p])?;
-    }
-    if (args.srgb || args.linear)
-        && let Some(&p) = chosen.iter().find(|&&p| is_exr(&paths[p]))
-    {
-        tell!(
-            "warning: {} applies to PNG files only: {} stays linear",
-            if args.srgb { "--srgb" } else { "--linear" },
-            paths[p].display()
-        );
-    }
+    check_outputs(&args, &paths, &chosen)?;
     let gpu = match args.backend {
         Backend::Gpu => Some(super::open_gpu()?),
         Backend::Cpu => None,
@@ -230,6 +218,36 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
         )?;
         return Ok(());
     }
+    render_batch(&args, &paths, &chosen, &backend)
+}
+
+/// Refuses a bad output path of the scenes `chosen` before time is spent on any render, and
+/// warns of an EXR among them that `--srgb` or `--linear` does not apply to.
+fn check_outputs(args: &RenderArgs, paths: &[PathBuf], chosen: &[usize]) -> Result<()> {
+    // Refuse a bad output path before spending time on any render.
+    for &p in chosen {
+        whitted::image::check_output_path(&paths[p])?;
+    }
+    if (args.srgb || args.linear)
+        && let Some(&p) = chosen.iter().find(|&&p| is_exr(&paths[p]))
+    {
+        tell!(
+            "warning: {} applies to PNG files only: {} stays linear",
+            if args.srgb { "--srgb" } else { "--linear" },
+            paths[p].display()
+        );
+    }
+    Ok(())
+}
+
+/// Renders the scenes `chosen` of a batch one after another, each one's error a line of its
+/// own, then the total line; an error if any failed, naming them.
+fn render_batch(
+    args: &RenderArgs,
+    paths: &[PathBuf],
+    chosen: &[usize],
+    backend: &whitted::Backend<'_>,
+) -> Result<()> {
     let start = Instant::now();
     let bar = Progress::batch(chosen.len());
     let (mut rays, mut failed) = (0u64, Vec::new());
@@ -243,10 +261,10 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
             k - failed.len(),
         );
         match render_one(
-            &args,
+            args,
             spec,
             &paths[p],
-            &backend,
+            backend,
             &bar,
             Some((k, chosen.len())),
         ) {
@@ -311,29 +329,8 @@ fn render_one(
     };
     let scene = load(spec, &args.overrides, work)?;
     let shown = whitted::escape(spec, 200);
-    let frames = match (&scene.animation, args.frames.clone()) {
-        (None, None) if per_frame => bail!(
-            "{shown}: the output path holds {{frame}}, but the scene has no camera path \
-             ([animation] and [[camera.keys]])"
-        ),
-        (None, None) => return render_scene(args, spec, &scene, output, path, backend, bar, batch),
-        (None, Some(_)) => bail!(
-            "{shown}: --frames applies to a scene with a camera path ([animation]), and this \
-             one has none"
-        ),
-        (Some(a), range) => {
-            let range = range.unwrap_or(0..a.frames);
-            if range.end > a.frames {
-                bail!(
-                    "{shown}: --frames {}..{} reaches past its animation's {} frames (0..{})",
-                    range.start,
-                    range.end,
-                    a.frames,
-                    a.frames
-                );
-            }
-            range
-        }
+    let Some(frames) = frames_to_render(&shown, &scene, args.frames.clone(), per_frame)? else {
+        return render_scene(args, spec, &scene, output, path, backend, bar, batch);
     };
     let total_frames = scene.frame_count();
     if frames.len() > 1 && !per_frame {
@@ -373,6 +370,41 @@ fn render_one(
         });
     }
     Ok(stats)
+}
+
+/// The frames of `scene` to render (`--frames`, or all of its camera path), checked against
+/// its path (`shown` names the scene); `None` for a scene without a camera path, which none
+/// was asked of (`per_frame`: the output path holds `{frame}`).
+fn frames_to_render(
+    shown: &str,
+    scene: &whitted::Scene,
+    frames: Option<std::ops::Range<u32>>,
+    per_frame: bool,
+) -> Result<Option<std::ops::Range<u32>>> {
+    Ok(Some(match (&scene.animation, frames) {
+        (None, None) if per_frame => bail!(
+            "{shown}: the output path holds {{frame}}, but the scene has no camera path \
+             ([animation] and [[camera.keys]])"
+        ),
+        (None, None) => return Ok(None),
+        (None, Some(_)) => bail!(
+            "{shown}: --frames applies to a scene with a camera path ([animation]), and this \
+             one has none"
+        ),
+        (Some(a), range) => {
+            let range = range.unwrap_or(0..a.frames);
+            if range.end > a.frames {
+                bail!(
+                    "{shown}: --frames {}..{} reaches past its animation's {} frames (0..{})",
+                    range.start,
+                    range.end,
+                    a.frames,
+                    a.frames
+                );
+            }
+            range
+        }
+    }))
 }
 
 /// Renders the scene (or a frame of its path) to `path` through `output`, prepared before

@@ -76,24 +76,7 @@ pub(crate) fn start_up(args: &BenchArgs, csv_out: PendingFile) -> Result<()> {
         .prefix("whitted-start-up-")
         .tempdir()
         .context("making the bench's folder")?;
-    if args.export.is_some() && !args.scenes.is_empty() {
-        bail!("--export writes the start-up bench's own scene: name no scenes with it");
-    }
-    let scenes: Vec<(String, String)> = if args.scenes.is_empty() {
-        let knot_dir = args.export.as_deref().unwrap_or(dir.path());
-        std::fs::create_dir_all(knot_dir)
-            .with_context(|| format!("making {}", knot_dir.display()))?;
-        write_knot(knot_dir)?;
-        vec![
-            ("cornell".into(), "cornell".into()),
-            (
-                "glass knot 100k".into(),
-                knot_dir.join("knot.toml").to_string_lossy().into_owned(),
-            ),
-        ]
-    } else {
-        args.scenes.iter().map(|s| (s.clone(), s.clone())).collect()
-    };
+    let scenes = scenes(args, dir.path())?;
     say!(
         "start-up: {}x{}, {} spp, whole process (`whitted render`), median of {} runs; cold: an empty MESA_SHADER_CACHE_DIR, warm: the same one again",
         args.width,
@@ -104,24 +87,7 @@ pub(crate) fn start_up(args: &BenchArgs, csv_out: PendingFile) -> Result<()> {
     say!("scene              | cold s | driver s | warm s | driver s");
     let mut rows = Vec::new();
     for (name, spec) in &scenes {
-        let (mut cold, mut cold_d, mut warm, mut warm_d) = (vec![], vec![], vec![], vec![]);
-        for run in 0..args.runs {
-            let cache: PathBuf = dir.path().join(format!("cache-{}-{run}", rows.len()));
-            std::fs::create_dir_all(&cache).context("making a driver cache folder")?;
-            let (c, cd) = child(spec, args, dir.path(), &cache)?;
-            let (w, wd) = child(spec, args, dir.path(), &cache)?;
-            cold.push(c);
-            cold_d.push(cd);
-            warm.push(w);
-            warm_d.push(wd);
-        }
-        let row = Row {
-            name: name.clone(),
-            cold_s: median(cold),
-            cold_driver_s: median(cold_d),
-            warm_s: median(warm),
-            warm_driver_s: median(warm_d),
-        };
+        let row = measure(name, spec, args, dir.path(), rows.len())?;
         say!(
             "{:<18} | {:>6.3} | {:>8.3} | {:>6.3} | {:>8.3}",
             row.name,
@@ -132,9 +98,64 @@ pub(crate) fn start_up(args: &BenchArgs, csv_out: PendingFile) -> Result<()> {
         );
         rows.push(row);
     }
+    csv_out.commit(csv(&rows, args).as_bytes())?;
+    say!(
+        "wrote {}",
+        whitted::escape(&args.csv.to_string_lossy(), 2000)
+    );
+    Ok(())
+}
+
+/// The scenes measured, each as its name in the table and what `whitted render` is given:
+/// those named, or by default cornell and the glass knot, written into `--export`'s folder
+/// or `dir`.
+fn scenes(args: &BenchArgs, dir: &Path) -> Result<Vec<(String, String)>> {
+    if args.export.is_some() && !args.scenes.is_empty() {
+        bail!("--export writes the start-up bench's own scene: name no scenes with it");
+    }
+    if !args.scenes.is_empty() {
+        return Ok(args.scenes.iter().map(|s| (s.clone(), s.clone())).collect());
+    }
+    let knot_dir = args.export.as_deref().unwrap_or(dir);
+    std::fs::create_dir_all(knot_dir).with_context(|| format!("making {}", knot_dir.display()))?;
+    write_knot(knot_dir)?;
+    Ok(vec![
+        ("cornell".into(), "cornell".into()),
+        (
+            "glass knot 100k".into(),
+            knot_dir.join("knot.toml").to_string_lossy().into_owned(),
+        ),
+    ])
+}
+
+/// The scene `spec`'s row: the medians of --runs pairs of runs, each pair with a driver cache
+/// of its own (the `index`-th scene's), empty for the first run (cold), filled for the second.
+fn measure(name: &str, spec: &str, args: &BenchArgs, dir: &Path, index: usize) -> Result<Row> {
+    let (mut cold, mut cold_d, mut warm, mut warm_d) = (vec![], vec![], vec![], vec![]);
+    for run in 0..args.runs {
+        let cache: PathBuf = dir.join(format!("cache-{index}-{run}"));
+        std::fs::create_dir_all(&cache).context("making a driver cache folder")?;
+        let (c, cd) = child(spec, args, dir, &cache)?;
+        let (w, wd) = child(spec, args, dir, &cache)?;
+        cold.push(c);
+        cold_d.push(cd);
+        warm.push(w);
+        warm_d.push(wd);
+    }
+    Ok(Row {
+        name: name.to_string(),
+        cold_s: median(cold),
+        cold_driver_s: median(cold_d),
+        warm_s: median(warm),
+        warm_driver_s: median(warm_d),
+    })
+}
+
+/// The CSV of the start-up bench's rows.
+fn csv(rows: &[Row], args: &BenchArgs) -> String {
     let mut csv =
         String::from("scene,width,height,samples,cold_s,cold_driver_s,warm_s,warm_driver_s\n");
-    for r in &rows {
+    for r in rows {
         csv.push_str(&format!(
             "{},{},{},{},{:.4},{:.4},{:.4},{:.4}\n",
             r.name.replace(',', " "),
@@ -147,12 +168,7 @@ pub(crate) fn start_up(args: &BenchArgs, csv_out: PendingFile) -> Result<()> {
             r.warm_driver_s
         ));
     }
-    csv_out.commit(csv.as_bytes())?;
-    say!(
-        "wrote {}",
-        whitted::escape(&args.csv.to_string_lossy(), 2000)
-    );
-    Ok(())
+    csv
 }
 
 /// Writes the glass knot's OBJ and scene file into `dir`.

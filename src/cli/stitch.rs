@@ -1,7 +1,7 @@
 //! `whitted stitch`: region EXR files (`whitted render --region ... -o TILE.exr`) put back
 //! into the full image, checking that they cover it exactly once.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Result, bail};
 use clap::Args;
@@ -30,22 +30,7 @@ pub(crate) fn stitch(args: StitchArgs) -> Result<()> {
     for (k, path) in args.tiles.iter().enumerate() {
         let tile = Tile::open(path)?;
         let (w, h) = tile.full;
-        // The full size comes from the file: refused past what whitted renders, and checked
-        // against the memory there is, before anything that size is allocated.
-        let most = whitted::scene::limits::MAX_DIMENSION;
-        if w > most || h > most {
-            bail!(
-                "{}: a tile of a {w}x{h} image, larger than the {most}x{most} whitted renders",
-                path.display()
-            );
-        }
-        if full.is_none() {
-            // 12 bytes a pixel for the image, 16 for which tile holds it.
-            whitted::memory::check(
-                &format!("stitching a {w}x{h} image"),
-                w as u64 * h as u64 * 28,
-            )?;
-        }
+        check_full_size(path, (w, h), full.is_none())?;
         // Tiles of one render only: the same scene, settings and backend ([`render_id`]).
         if k > 0 && tile.render != first_render {
             let id = |r: Option<u64>| r.map_or("none".to_string(), |v| format!("{v:016x}"));
@@ -70,36 +55,12 @@ pub(crate) fn stitch(args: StitchArgs) -> Result<()> {
                 image.height
             );
         }
-        for row in 0..tile.image.height {
-            for col in 0..tile.image.width {
-                let (x, y) = (tile.x + col, tile.y + row);
-                let i = y as usize * w as usize + x as usize;
-                if let Some(other) = owner[i] {
-                    bail!(
-                        "{} and {} overlap at pixel ({x}, {y}): each pixel must come from one tile",
-                        args.tiles[other].display(),
-                        path.display()
-                    );
-                }
-                owner[i] = Some(k);
-                image.pixels[i] = tile.image.get(col, row);
-            }
-        }
+        place(&args.tiles, k, &tile, image, owner)?;
     }
     let Some((image, owner)) = full else {
         bail!("no tiles given");
     };
-    let missing = owner.iter().filter(|o| o.is_none()).count();
-    if let Some(i) = owner.iter().position(Option::is_none) {
-        let w = image.width as usize;
-        bail!(
-            "the tiles leave {missing} pixels of the {}x{} image uncovered, the first at ({}, {})",
-            image.width,
-            image.height,
-            i % w,
-            i / w
-        );
-    }
+    check_covered(&image, &owner)?;
     let png = match args.linear {
         true => whitted::image::PngEncoding::Linear,
         false => whitted::image::PngEncoding::Srgb,
@@ -116,5 +77,69 @@ pub(crate) fn stitch(args: StitchArgs) -> Result<()> {
         image.height,
         whitted::escape(&args.output.to_string_lossy(), 2000)
     );
+    Ok(())
+}
+
+/// Refuses the full size `(w, h)` a tile's file gives past what whitted renders, and, for the
+/// `first` tile, past the memory there is, before anything that size is allocated.
+fn check_full_size(path: &Path, (w, h): (u32, u32), first: bool) -> Result<()> {
+    let most = whitted::scene::limits::MAX_DIMENSION;
+    if w > most || h > most {
+        bail!(
+            "{}: a tile of a {w}x{h} image, larger than the {most}x{most} whitted renders",
+            path.display()
+        );
+    }
+    if first {
+        // 12 bytes a pixel for the image, 16 for which tile holds it.
+        whitted::memory::check(
+            &format!("stitching a {w}x{h} image"),
+            w as u64 * h as u64 * 28,
+        )?;
+    }
+    Ok(())
+}
+
+/// Copies tile `k` of `tiles` into its place in `image`, noting in `owner` which tile gave
+/// each pixel; a pixel another tile gave already is refused, naming both.
+fn place(
+    tiles: &[PathBuf],
+    k: usize,
+    tile: &Tile,
+    image: &mut Image,
+    owner: &mut [Option<usize>],
+) -> Result<()> {
+    let w = image.width;
+    for row in 0..tile.image.height {
+        for col in 0..tile.image.width {
+            let (x, y) = (tile.x + col, tile.y + row);
+            let i = y as usize * w as usize + x as usize;
+            if let Some(other) = owner[i] {
+                bail!(
+                    "{} and {} overlap at pixel ({x}, {y}): each pixel must come from one tile",
+                    tiles[other].display(),
+                    tiles[k].display()
+                );
+            }
+            owner[i] = Some(k);
+            image.pixels[i] = tile.image.get(col, row);
+        }
+    }
+    Ok(())
+}
+
+/// Refuses an image that the tiles leave pixels of uncovered, naming the first.
+fn check_covered(image: &Image, owner: &[Option<usize>]) -> Result<()> {
+    let missing = owner.iter().filter(|o| o.is_none()).count();
+    if let Some(i) = owner.iter().position(Option::is_none) {
+        let w = image.width as usize;
+        bail!(
+            "the tiles leave {missing} pixels of the {}x{} image uncovered, the first at ({}, {})",
+            image.width,
+            image.height,
+            i % w,
+            i / w
+        );
+    }
     Ok(())
 }

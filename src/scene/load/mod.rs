@@ -1,9 +1,11 @@
 //! TOML scene loading: parse with spans, apply the defaults of the scene format (README, "Scene
 //! format"), validate, and report every error with the file, line and column of the offending
-//! text. The tables as TOML gives them are in `raw`, the positions in `source`, the objects in
-//! `object`; this file reads the others.
+//! text. The tables as TOML gives them are in `raw`, the positions in `source`, the messages of
+//! keys that are not keys in `keys`, the objects in `object`, the camera path in `animation`;
+//! this file reads the others.
 
 mod animation;
+mod keys;
 mod object;
 mod raw;
 mod source;
@@ -14,8 +16,9 @@ use toml::Spanned;
 
 use super::{Camera, Light, Material, MaterialKind, RenderSettings, Scene};
 use crate::Result;
+use keys::misplaced_hint;
 use raw::{RawCamera, RawKey, RawLight, RawMaterial, RawRender, RawScene, S, v3};
-use source::{Source, Spans, misplaced_hint};
+use source::{Source, Spans};
 
 pub(super) fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result<Scene> {
     let src = Source { text, origin };
@@ -146,7 +149,7 @@ fn render(src: &Source, render: Spanned<RawRender>) -> Result<RenderSettings> {
 }
 
 /// For serde's "unknown field `key`" at `span` inside an `[[objects]]` table of a known
-/// type, the message that names that type's own keys ([`object::not_a_key`]).
+/// type, the message that names that type's own keys ([`keys::not_a_key`]).
 fn unknown_object_key(text: &str, span: &std::ops::Range<usize>, message: &str) -> Option<String> {
     #[derive(serde::Deserialize)]
     struct Typed {
@@ -171,8 +174,8 @@ fn unknown_object_key(text: &str, span: &std::ops::Range<usize>, message: &str) 
         .iter()
         .rfind(|o| o.span().start <= span.start)?;
     let kind = object.get_ref().kind.as_deref()?;
-    let (_, allowed) = object::OBJECT_KEYS.iter().find(|(name, _)| *name == kind)?;
-    Some(object::not_a_key(key, kind, allowed))
+    let (_, allowed) = keys::OBJECT_KEYS.iter().find(|(name, _)| *name == kind)?;
+    Some(keys::not_a_key(key, kind, allowed))
 }
 
 /// A checker's table `{ color = [r, g, b], size = s }` (numbers, integers or floats), or
@@ -212,14 +215,14 @@ fn unknown_type(text: &str) -> Option<(std::ops::Range<usize>, String)> {
         materials: std::collections::BTreeMap<String, Typed>,
     }
     let loose: Loose = toml::from_str(text).ok()?;
-    let objects: Vec<&str> = object::OBJECT_KEYS.iter().map(|(name, _)| *name).collect();
+    let objects: Vec<&str> = keys::OBJECT_KEYS.iter().map(|(name, _)| *name).collect();
     let unknown = |t: &Typed, known: &[&str]| {
         let kind = t.kind.as_ref()?;
         let name = kind.get_ref().as_str()?;
         (!known.contains(&name)).then(|| (kind.span(), name.to_string()))
     };
     if let Some((span, name)) = loose.objects.iter().find_map(|o| unknown(o, &objects)) {
-        return Some((span, object::unknown_object_type(&name)));
+        return Some((span, keys::unknown_object_type(&name)));
     }
     let (span, name) = loose
         .materials

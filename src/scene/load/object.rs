@@ -8,6 +8,7 @@ use toml::Spanned;
 
 use glam::DVec3;
 
+use super::keys::{check_keys, unknown_object_type};
 use super::raw::{RawMesh, RawObject, S, Scale, V3, v3};
 use super::source::{Source, Spans};
 use crate::bvh::Aabb;
@@ -68,91 +69,6 @@ pub(super) fn object(
         scene.add_object(shape, material);
     }
     Ok(())
-}
-
-/// Each object type of the scene file and the geometry keys it takes (besides `type` and
-/// `material`): the one list the loader's checks and messages read.
-pub(super) const OBJECT_KEYS: [(&str, &[&str]); 6] = [
-    ("sphere", &["center", "radius"]),
-    ("plane", &["point", "normal"]),
-    ("triangle", &["vertices"]),
-    ("quad", &["corner", "u", "v"]),
-    ("mesh", &["file", "scale", "rotate", "translate", "smooth"]),
-    ("instance", &["mesh", "scale", "rotate", "translate"]),
-];
-
-/// The message for an object type that is none of [`OBJECT_KEYS`].
-pub(super) fn unknown_object_type(kind: &str) -> String {
-    let names: Vec<&str> = OBJECT_KEYS.iter().map(|(name, _)| *name).collect();
-    format!(
-        "unknown object type `{}` (expected {})",
-        crate::escape(kind, 40),
-        names.join(", ")
-    )
-}
-
-/// Refuses an unknown type, and any geometry key present that the type does not take, at its
-/// position.
-fn check_keys(src: &Source, o: &RawObject, kind: &str, kind_span: Range<usize>) -> Result<()> {
-    let present: [(&str, Option<Range<usize>>); 14] = [
-        ("center", o.center.as_ref().map(|v| v.span())),
-        ("radius", o.radius.as_ref().map(|v| v.span())),
-        ("point", o.point.as_ref().map(|v| v.span())),
-        ("normal", o.normal.as_ref().map(|v| v.span())),
-        ("vertices", o.vertices.as_ref().map(|v| v.span())),
-        ("corner", o.corner.as_ref().map(|v| v.span())),
-        ("u", o.u.as_ref().map(|v| v.span())),
-        ("v", o.v.as_ref().map(|v| v.span())),
-        ("file", o.file.as_ref().map(|v| v.span())),
-        ("scale", o.scale.as_ref().map(|v| v.span())),
-        ("rotate", o.rotate.as_ref().map(|v| v.span())),
-        ("translate", o.translate.as_ref().map(|v| v.span())),
-        ("smooth", o.smooth.as_ref().map(|v| v.span())),
-        ("mesh", o.mesh.as_ref().map(|v| v.span())),
-    ];
-    let Some(&(_, allowed)) = OBJECT_KEYS.iter().find(|(name, _)| *name == kind) else {
-        return Err(src.error(kind_span, unknown_object_type(kind)));
-    };
-    for (key, span) in &present {
-        if let Some(span) = span
-            && !allowed.contains(key)
-        {
-            return Err(src.error(span.clone(), not_a_key(key, kind, allowed)));
-        }
-    }
-    Ok(())
-}
-
-/// The message for `key`, which an object of type `kind` (keys `allowed`) does not take, with
-/// the key it was probably meant to be (`raduis`: `radius`).
-pub(super) fn not_a_key(key: &str, kind: &str, allowed: &[&str]) -> String {
-    let near = allowed
-        .iter()
-        .chain(&["type", "material"])
-        .find(|k| edit_distance(k, key) <= 2)
-        .map_or(String::new(), |k| format!("; did you mean `{k}`?"));
-    format!(
-        "`{}` is not a key of {} {kind} object (its keys: type, material, {}){near}",
-        crate::escape(key, 40),
-        if kind == "instance" { "an" } else { "a" },
-        allowed.join(", ")
-    )
-}
-
-/// Levenshtein distance between two short strings (keys), by characters.
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut prev = row[0];
-        row[0] = i + 1;
-        for (j, cb) in b.iter().enumerate() {
-            let cur = row[j + 1];
-            row[j + 1] = (prev + usize::from(ca != *cb)).min(row[j] + 1).min(cur + 1);
-            prev = cur;
-        }
-    }
-    row[b.len()]
 }
 
 /// The id of the material an object names, or an error listing (some of) those defined.

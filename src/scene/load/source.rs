@@ -1,5 +1,5 @@
 //! Where in the scene file a value was written: byte spans turned into `file:line:column`
-//! errors, the spans of a table's keys, and the hint for a key left in the wrong table.
+//! errors, and the spans of a table's keys.
 
 use std::ops::Range;
 
@@ -63,73 +63,4 @@ impl Spans {
             v.into_inner()
         })
     }
-}
-
-/// The keys of each table, for the hint on a key found in the wrong one.
-const TABLE_KEYS: [(&str, &[&str]); 7] = [
-    ("[camera]", &["position", "look_at", "up", "fov"]),
-    ("[animation]", &["frames", "interpolation"]),
-    (
-        // Its other keys are [camera]'s, which the hint names already.
-        "[[camera.keys]]",
-        &["frame"],
-    ),
-    (
-        "[render]",
-        &[
-            "width",
-            "height",
-            "samples",
-            "max_depth",
-            "background",
-            "ambient",
-            "min_weight",
-            "accel",
-            "png",
-        ],
-    ),
-    (
-        "[[objects]]",
-        &[
-            "center", "radius", "point", "normal", "vertices", "corner", "u", "v", "file", "mesh",
-        ],
-    ),
-    ("[[lights]]", &["position", "color", "intensity"]),
-    (
-        "[materials.NAME]",
-        &[
-            "color",
-            "ambient",
-            "ior",
-            "fresnel",
-            "tint",
-            "shininess",
-            "specular",
-            "diffuse",
-            "checker",
-        ],
-    ),
-];
-
-/// `message` of an unknown field, with a hint when the field belongs to another table: a
-/// deleted `[camera]` header leaves its keys in the table above, where they are unknown.
-pub(super) fn misplaced_hint(message: &str) -> String {
-    let field = message
-        .strip_prefix("unknown field `")
-        .and_then(|rest| rest.split('`').next());
-    let Some(field) = field else {
-        return message.to_string();
-    };
-    let tables: Vec<&str> = TABLE_KEYS
-        .iter()
-        .filter(|(_, keys)| keys.contains(&field))
-        .map(|(table, _)| *table)
-        .collect();
-    if tables.is_empty() {
-        return message.to_string();
-    }
-    format!(
-        "{message}; `{field}` belongs in {}: is its table header missing above it?",
-        tables.join(" or ")
-    )
 }
