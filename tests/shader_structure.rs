@@ -189,8 +189,9 @@ fn loops_of(src: &str) -> (Vec<LoopInfo>, Vec<Prepaid>) {
 }
 
 /// Loops whose trip count is paid for in advance by a static bound (and that hold no loop):
-/// a BVH leaf's references (paid with its node) and the sample position's cycle walk.
-const PREPAID: [&str; 2] = ["bvh_query", "cmj_permute"];
+/// a BVH leaf's references (paid with its node, in bvh_query's loop) and the sample position's
+/// cycle walk.
+const PREPAID: [&str; 2] = ["visit_leaf", "cmj_permute"];
 /// Loops outside every paid loop, counted in budget::slack.
 const SLACK: [&str; 3] = ["cmj_grid", "save", "load"];
 
@@ -226,7 +227,7 @@ fn check_charges(key: &ShaderKey, src: &str) -> Result<(), String> {
                 // in the loop around a leaf, the sample cost in the step loop around a walk.
                 let parent = l.parent.map(|p| &loops[p]);
                 let paid = match l.function.as_str() {
-                    "bvh_query" => parent.is_some_and(|p| p.dynamic),
+                    "visit_leaf" => parent.is_some_and(|p| p.dynamic && p.function == "bvh_query"),
                     _ => prepaid
                         .iter()
                         .any(|c| c.function == "main" && c.in_loop == l.parent),
@@ -326,7 +327,7 @@ fn the_charge_check_finds_a_loop_that_pays_nothing() {
     let key = fullest_key();
     let src = shader::trace_source(&key, None);
     let free = src.replace(
-        "        if !charge(1u) {\n            return false;\n        }\n        prims += 1u;\n        let s = spheres[q_cursor];",
+        "        if !charge(1u) {\n            return QUERY_SUSPENDED;\n        }\n        prims += 1u;\n        let s = spheres[q_cursor];",
         "        let s = spheres[q_cursor];",
     );
     assert_ne!(free, src);

@@ -11,8 +11,18 @@ pub use key::{BAKE_LIMIT, MAX_BAKED, ShaderChoice, ShaderKey, bakeable};
 const TYPES: &str = include_str!("../../../shaders/types.wgsl");
 const BINDINGS: &str = include_str!("../../../shaders/bindings.wgsl");
 const RNG: &str = include_str!("../../../shaders/rng.wgsl");
+const PRIMITIVES: &str = include_str!("../../../shaders/primitives.wgsl");
+const TIES: &str = include_str!("../../../shaders/ties.wgsl");
 const INTERSECT: &str = include_str!("../../../shaders/intersect.wgsl");
+const REFS: &str = include_str!("../../../shaders/refs.wgsl");
+const INSTANCES: &str = include_str!("../../../shaders/instances.wgsl");
+const BVH: &str = include_str!("../../../shaders/bvh.wgsl");
+const RAY_QUERY: &str = include_str!("../../../shaders/ray_query.wgsl");
+const SMOOTH: &str = include_str!("../../../shaders/smooth.wgsl");
 const SHADE: &str = include_str!("../../../shaders/shade.wgsl");
+const PENDING: &str = include_str!("../../../shaders/pending.wgsl");
+const HIT: &str = include_str!("../../../shaders/hit.wgsl");
+const RESUME: &str = include_str!("../../../shaders/resume.wgsl");
 const TRACE: &str = include_str!("../../../shaders/trace.wgsl");
 const SAMPLES: &str = include_str!("../../../shaders/samples.wgsl");
 
@@ -142,13 +152,24 @@ struct Insert {
     origin: &'static str,
 }
 
-/// The shader files of the trace shader, in order, with their paths for messages.
-const PARTS: [(&str, &str); 6] = [
+/// The shader files of the trace shader, in order (each declaration may come before or after
+/// its uses: WGSL's module scope has no order), with their paths for messages.
+const PARTS: [(&str, &str); 16] = [
     ("shaders/types.wgsl", TYPES),
     ("shaders/bindings.wgsl", BINDINGS),
     ("shaders/rng.wgsl", RNG),
+    ("shaders/primitives.wgsl", PRIMITIVES),
+    ("shaders/ties.wgsl", TIES),
     ("shaders/intersect.wgsl", INTERSECT),
+    ("shaders/refs.wgsl", REFS),
+    ("shaders/instances.wgsl", INSTANCES),
+    ("shaders/bvh.wgsl", BVH),
+    ("shaders/ray_query.wgsl", RAY_QUERY),
+    ("shaders/smooth.wgsl", SMOOTH),
     ("shaders/shade.wgsl", SHADE),
+    ("shaders/pending.wgsl", PENDING),
+    ("shaders/hit.wgsl", HIT),
+    ("shaders/resume.wgsl", RESUME),
     ("shaders/trace.wgsl", TRACE),
 ];
 
