@@ -82,6 +82,7 @@ fn bvh_query(any_hit: bool) -> bool {
     if params.n_nodes == 0u {
         return true;
     }
+    // The ray in the space of the tree being traversed: the scene's, or an instance's mesh's.
     var o = q_o;
     var d = q_d;
 //#if INSTANCES
@@ -116,7 +117,11 @@ fn bvh_query(any_hit: bool) -> bool {
         } else {
             next = visit_node(e, ray, limit);
         }
-        if next == VISIT_ANSWERED || (next == VISIT_POP && !pop_node(&ray)) {
+        if next == VISIT_ANSWERED {
+            return true;
+        }
+        if next == VISIT_POP && !pop_node(&ray) {
+            // The stack is empty: no node left that could hold a nearer hit (or a blocker).
             return true;
         }
     }
