@@ -114,17 +114,17 @@ const DEAD: &str = r#"if best < -1.0 {
 
 /// The traversal kernel: `packet` makes the subgroup follow one node order (a child entered
 /// if any lane enters it, ordered by the nearest lane's entry); `dead` adds [`DEAD`];
-/// `watertight` tests triangles with the renderer's own test (shaders/intersect.wgsl).
+/// `watertight` tests triangles with the renderer's own test (shaders/primitives.wgsl).
 fn variant(packet: bool, dead: bool, watertight: bool) -> Result<String, &'static str> {
     let mut k = TRAVERSAL
         .replace("KEY", if packet { "subgroupMin" } else { "" })
         .replace("//DEAD", if dead { DEAD } else { "" });
     if watertight {
-        let src = include_str!("../shaders/intersect.wgsl");
+        let src = include_str!("../shaders/primitives.wgsl");
         let (start, end) = (src.find("struct Shear {"), src.find("// Wachter & Binder"));
         let shear = match (start, end) {
             (Some(a), Some(b)) if a < b => &src[a..b],
-            _ => return Err("shaders/intersect.wgsl no longer holds Shear and hit_triangle"),
+            _ => return Err("shaders/primitives.wgsl no longer holds Shear and hit_triangle"),
         };
         k = format!("{shear}{k}")
             .replace("//SHEAR", "let sh = make_shear(d);")
