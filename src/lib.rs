@@ -60,14 +60,15 @@ pub mod fsio;
 pub mod gpu;
 pub mod image;
 pub mod memory;
-pub mod mesh;
+pub use scene::mesh;
 pub mod metrics;
 #[doc(hidden)] // the binary's allocator
 pub mod oom;
 pub mod raytree;
 mod region;
 mod render;
-mod report;
+#[doc(hidden)] // what the command line shows of two images (compare's sheet and heat map)
+pub mod report;
 pub mod rules;
 #[doc(hidden)] // for the tests that check the GPU's sample positions against it
 pub mod sample;
@@ -78,7 +79,7 @@ pub use crate::backend::Backend;
 #[cfg(feature = "gpu")]
 pub use crate::gpu::GpuRenderer;
 pub use crate::region::Region;
-pub use crate::render::{Render, RenderStats, Traversal, Work};
+pub use crate::render::{Render, RenderStats, Traversal, Work, render_id};
 
 /// `text` as it may be shown in a one-line message: control characters (ANSI escapes, line
 /// breaks) and the Unicode bidirectional controls written as `\u{..}` escapes, and text past

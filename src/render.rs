@@ -145,3 +145,25 @@ impl Work {
             + scene.instances.len() as u64 * 256
     }
 }
+
+/// What identifies a render, as `whitted stitch` compares tiles: a 64-bit FNV-1a hash of the
+/// scene as loaded (every object, material, light and setting that changes pixels, the image's
+/// full size among them; not the region) and of `backend`, the renderer's own words (for the
+/// GPU its adapter, driver, shader choice and traversal: tiles of two drivers differ in
+/// their last bits).
+pub fn render_id(scene: &Scene, backend: &str) -> u64 {
+    /// FNV-1a fed with text as it is formatted (a mesh's scene is never held as text).
+    struct Fnv(u64);
+    impl std::fmt::Write for Fnv {
+        fn write_str(&mut self, s: &str) -> std::fmt::Result {
+            for b in s.bytes() {
+                self.0 = (self.0 ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
+            }
+            Ok(())
+        }
+    }
+    let mut h = Fnv(0xcbf2_9ce4_8422_2325);
+    // Writing into the hash cannot fail.
+    let _ = std::fmt::Write::write_fmt(&mut h, format_args!("{scene:?}\n{backend}"));
+    h.0
+}

@@ -201,7 +201,7 @@ fn generated_scenes_past_every_limit_match_the_reference_on_every_variant() {
                         continue;
                     }
                 };
-                let d = whitted::image::difference(&expected, &actual).unwrap();
+                let d = whitted::metrics::difference(&expected, &actual).unwrap();
                 report(&name, &d);
                 let ray_diff = (g.rays as f64 - cpu.rays as f64) / cpu.rays.max(1) as f64;
                 eprintln!(

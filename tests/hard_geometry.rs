@@ -11,7 +11,7 @@ use common::hard::{
 };
 use common::{Bounds, assert_parity_within, parity_verdict, with_gpu};
 use whitted::Shape;
-use whitted::image::difference;
+use whitted::metrics::difference;
 
 #[test]
 fn the_camera_inside_a_glass_sphere_sees_the_room_unbent() {

@@ -9,7 +9,7 @@ use crate::common;
 use common::hard::{analytic, assert_both_match, cornell_128, cpu_image, gpu_image, hard, without};
 use common::{Bounds, assert_parity_within, parity_verdict, report, with_gpu};
 use glam::DVec3;
-use whitted::image::difference;
+use whitted::metrics::difference;
 use whitted::{Image, RayOffset, Scene, SphereFormula};
 
 #[test]

@@ -244,7 +244,7 @@ fn real_meshes_on_the_hardware_traversal() {
             let cpu = whitted::cpu::render(&s).unwrap();
             let h = gpu.render(&on(s.clone(), Accel::Hardware)).unwrap();
             let sw = gpu.render(&on(s, Accel::Software)).unwrap();
-            let d = whitted::image::difference(&cpu.image, &h.image).unwrap();
+            let d = whitted::metrics::difference(&cpu.image, &h.image).unwrap();
             let apart = differing_pixels(&h.image, &sw.image);
             let file = format!("hardware {name}.png").replace(' ', "_");
             h.image.save(common::artifacts_dir().join(file)).unwrap();
@@ -278,7 +278,7 @@ fn degenerate_triangles_on_the_hardware_traversal() {
         let cpu = whitted::cpu::render(&s).unwrap();
         let apart = |accel| {
             let g = gpu.render(&on(s.clone(), accel)).unwrap();
-            let d = whitted::image::difference(&cpu.image, &g.image).unwrap();
+            let d = whitted::metrics::difference(&cpu.image, &g.image).unwrap();
             (d.over_1_255, g.stats.rays)
         };
         let (sw, sw_rays) = apart(Accel::Software);
@@ -294,7 +294,7 @@ fn degenerate_triangles_on_the_hardware_traversal() {
 fn assert_seen(what: &str, right: &Scene, gpu: &GpuRenderer, wrong: &Scene) {
     let cpu = whitted::cpu::render(right).unwrap();
     let g = gpu.render(wrong).unwrap();
-    let d = whitted::image::difference(&cpu.image, &g.image).unwrap();
+    let d = whitted::metrics::difference(&cpu.image, &g.image).unwrap();
     eprintln!("{what}: {} px over 1/255", d.over_1_255);
     assert!(
         verdict_within(&d, &Bounds::DEFAULT).is_err(),

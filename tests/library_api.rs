@@ -11,7 +11,7 @@ use whitted::{Image, Scene};
 /// README.md's ten lines, word for word (`the_manual_shows_this_code` checks it).
 fn readme_example() -> whitted::Result<()> {
     // README begin
-    use whitted::{GpuRenderer, Render, Scene, cpu, image::difference};
+    use whitted::{GpuRenderer, Render, Scene, cpu, metrics::difference};
 
     let mut scene = Scene::builtin("cornell")?; // or Scene::load("balls.toml"), Scene::from_toml_str
     scene.render.width = 128; // the [render] table, as plain fields

@@ -12,7 +12,7 @@ use std::process::Command;
 use common::{assert_rays_agree, report, with_gpu, write_failure_images};
 use whitted::Render;
 use whitted::gpu::GpuRenderer;
-use whitted::image::difference;
+use whitted::metrics::difference;
 
 /// Writes a glass scene with a mesh as users bring one (an OBJ file: an icosphere of 1,280
 /// triangles, slightly squashed) into `dir`: fresnel glass, max_depth 10, 16 samples, two

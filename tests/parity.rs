@@ -142,7 +142,7 @@ fn negative_control_a_sphere_moved_by_five_percent_of_its_radius_fails() {
             image: expected, ..
         } = whitted::cpu::render(&reference).unwrap();
         let Render { image: actual, .. } = gpu.render(&moved).unwrap();
-        let d = whitted::image::difference(&expected, &actual).unwrap();
+        let d = whitted::metrics::difference(&expected, &actual).unwrap();
         report("negative_control", &d);
         assert!(
             parity_verdict(&d).is_err(),
@@ -160,7 +160,7 @@ fn negative_control_a_sphere_moved_by_five_percent_of_its_radius_fails() {
         brighter.lights[0].intensity *= 1.02;
         let Render { image: a, .. } = whitted::cpu::render(&exact).unwrap();
         let Render { image: b, .. } = gpu.render(&brighter).unwrap();
-        let d = whitted::image::difference(&a, &b).unwrap();
+        let d = whitted::metrics::difference(&a, &b).unwrap();
         assert!(verdict_within(&d, &Bounds::EXACT).is_err(), "{d:?}");
     });
 }
@@ -210,7 +210,7 @@ fn tiles_and_sample_chunks_cover_the_image_exactly_once() {
         assert!(plan.tile_h < 23 && 23 % plan.tile_h != 0, "{plan:?}");
         let (cpu, g) = common::render_pair(gpu, &s, ShaderChoice::Specialised);
         let (expected, cpu_stats, actual, gpu_stats) = (cpu.image, cpu.stats, g.image, g.stats);
-        let d = whitted::image::difference(&expected, &actual).unwrap();
+        let d = whitted::metrics::difference(&expected, &actual).unwrap();
         report("tiles_300spp", &d);
         assert!(d.max_abs < 1e-3, "{d:?}");
         // Every camera sample traced once: ray counts agree up to shadow-edge flips.
@@ -232,7 +232,7 @@ fn llvmpipe_loop_cap_does_not_darken_many_sample_renders() {
         s.render.max_depth = 1;
         let (cpu, g) = common::render_pair(gpu, &s, Default::default());
         let (expected, cpu_stats, actual, gpu_stats) = (cpu.image, cpu.stats, g.image, g.stats);
-        let d = whitted::image::difference(&expected, &actual).unwrap();
+        let d = whitted::metrics::difference(&expected, &actual).unwrap();
         report("loop_cap_2048spp", &d);
         assert!(d.max_abs < 1e-3, "{d:?}");
         assert_rays_agree("loop_cap_2048spp", cpu_stats.rays, gpu_stats.rays);
@@ -321,7 +321,7 @@ fn every_shader_variant_matches_the_reference() {
                     stats,
                 } = gpu.render_with(&s, choice, &|_, _| {}).unwrap();
                 images.push((choice, actual.clone(), stats.rays));
-                let d = whitted::image::difference(&expected, &actual).unwrap();
+                let d = whitted::metrics::difference(&expected, &actual).unwrap();
                 report(&format!("{name} {choice:?}"), &d);
                 assert!(
                     verdict_within(&d, &bounds).is_ok(),

@@ -10,7 +10,7 @@ use common::{Bounds, render_pair, report, verdict_within, with_gpu, write_failur
 use glam::DVec3;
 use whitted::cpu::{BEND, Tracer, bend, reflect, reflection, refract, refraction};
 use whitted::gpu::ShaderChoice;
-use whitted::image::difference;
+use whitted::metrics::difference;
 use whitted::scene::{MaterialKind, Shape};
 use whitted::{Image, Material, Scene};
 

@@ -112,7 +112,7 @@ fn a_moved_camera_renders_like_the_reference() {
             let s = frame(i);
             for choice in [ShaderChoice::Baked, ShaderChoice::Specialised] {
                 let (c, g) = common::render_pair(gpu, &s, choice);
-                let d = whitted::image::difference(&c.image, &g.image).unwrap();
+                let d = whitted::metrics::difference(&c.image, &g.image).unwrap();
                 common::report(&format!("frame {i} {choice:?}"), &d);
                 common::verdict_within(&d, &common::Bounds::at_most(48 * 40, 2, 1, 0.5)).unwrap();
                 common::assert_rays_agree(&format!("frame {i}"), c.stats.rays, g.stats.rays);
@@ -121,7 +121,7 @@ fn a_moved_camera_renders_like_the_reference() {
         // Control: a frame against its neighbour fails the same bounds.
         let (a, _) = common::render_pair(gpu, &frame(3), ShaderChoice::Baked);
         let (b, _) = common::render_pair(gpu, &frame(7), ShaderChoice::Baked);
-        let d = whitted::image::difference(&a.image, &b.image).unwrap();
+        let d = whitted::metrics::difference(&a.image, &b.image).unwrap();
         assert!(common::verdict_within(&d, &common::Bounds::at_most(48 * 40, 2, 1, 0.5)).is_err());
     });
 }

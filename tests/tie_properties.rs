@@ -200,7 +200,7 @@ fn generated_scenes_full_of_ties_match_the_reference() {
                         continue;
                     }
                 };
-                let d = whitted::image::difference(&cpu.image, &g.image).unwrap();
+                let d = whitted::metrics::difference(&cpu.image, &g.image).unwrap();
                 report(&name, &d);
                 let (cr, gr) = (cpu.stats.rays, g.stats.rays);
                 let rays_off = !generated_rays_agree(cr, gr, s.lights.len() as u64);

@@ -12,7 +12,7 @@ use common::edges::{darker_than_neighbours, diagonal, unlike_both_walls};
 use common::{render_pair, report, scene, with_gpu, write_failure_images};
 use glam::DVec3;
 use whitted::gpu::ShaderChoice;
-use whitted::image::difference;
+use whitted::metrics::difference;
 use whitted::{Image, Material, Scene};
 
 /// An edge pixel of a lit wall is at most this far (every channel) from one of its walls.

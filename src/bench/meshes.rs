@@ -61,7 +61,7 @@ pub fn mesh_scene(triangles: usize, width: u32, height: u32) -> Scene {
     gold.specular = 0.4;
     let gold = s.add_material(gold);
     let floor = s.add_material(Material::new("floor", MaterialKind::Diffuse));
-    for t in crate::mesh::torus_with(triangles) {
+    for t in crate::scene::mesh::torus_with(triangles) {
         s.add_object(Shape::Triangle { vertices: t }, gold);
     }
     s.add_object(
@@ -130,7 +130,7 @@ fn measure_mesh(gpu: &GpuRenderer, name: &str, s: &Scene, options: &Options) -> 
     let g = timed(options.runs, Backend::Gpu(&fresh, ShaderChoice::Auto), s)?;
     drop(fresh);
     let c = timed(options.runs.min(3), Backend::Cpu, s)?;
-    let d = crate::image::difference(&c.image, &g.image)?;
+    let d = crate::metrics::difference(&c.image, &g.image)?;
     Ok(ScaleRow {
         name: name.to_string(),
         accel: g.traversal.name().to_string(),
@@ -153,8 +153,8 @@ fn measure_mesh(gpu: &GpuRenderer, name: &str, s: &Scene, options: &Options) -> 
 /// The meshes of `whitted bench --meshes`: shapes with the statistics of real models - a bumpy
 /// scan-like sphere of 2e4 and 8e4 triangles, a torus knot of 1e4 and 1e5, 1e4 slivers, a dense
 /// cluster of 1e4.
-pub fn bench_meshes() -> Vec<(&'static str, crate::mesh::Triangles)> {
-    use crate::mesh::*;
+pub fn bench_meshes() -> Vec<(&'static str, crate::scene::mesh::Triangles)> {
+    use crate::scene::mesh::*;
     vec![
         ("bumpy sphere", bumpy_sphere(5)),
         ("bumpy sphere", bumpy_sphere(6)),
@@ -168,7 +168,7 @@ pub fn bench_meshes() -> Vec<(&'static str, crate::mesh::Triangles)> {
 /// A mesh (scaled so that its bounding box's longest side is 1.1, resting on the floor) in the
 /// Cornell box without its spheres, of `kind` "diffuse", "mirror" or "glass".
 pub fn box_with_mesh(
-    mesh: &crate::mesh::Triangles,
+    mesh: &crate::scene::mesh::Triangles,
     kind: &str,
     width: u32,
     height: u32,
@@ -202,7 +202,7 @@ pub fn box_with_mesh(
 
 /// `mesh` scaled so that its bounding box's longest side is 1.1 and moved to rest on the
 /// floor of the Cornell box, centred (how [`box_with_mesh`] places it).
-pub fn in_the_box(mesh: &crate::mesh::Triangles) -> crate::mesh::Triangles {
+pub fn in_the_box(mesh: &crate::scene::mesh::Triangles) -> crate::scene::mesh::Triangles {
     let (lo, hi) = mesh.iter().flatten().fold(
         (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY)),
         |(lo, hi), p| (lo.min(*p), hi.max(*p)),

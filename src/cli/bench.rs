@@ -1,6 +1,8 @@
 //! `whitted bench`: speed against error over families of settings, or the mesh runs, printed
 //! as a table while they are measured and written as CSV (and, for the families, a plot).
 
+mod startup;
+
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -96,7 +98,7 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
         );
     }
     if args.start_up {
-        return super::startup::start_up(&args, csv_out);
+        return startup::start_up(&args, csv_out);
     }
     let scenes = scenes(&args)?;
     let t = Instant::now();

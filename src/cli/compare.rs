@@ -274,7 +274,7 @@ fn report(
     sides: &str,
 ) -> Result<()> {
     if let Some(out) = diff_out {
-        whitted::image::comparison_sheet(a, b, names)?.save_to(out)?;
+        whitted::report::comparison_sheet(a, b, names)?.save_to(out)?;
     }
     if let Some(peak) = whitted::memory::peak() {
         rows.push(("peak memory", format!("{:.1} MB", peak as f64 / 1e6)));

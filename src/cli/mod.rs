@@ -18,7 +18,6 @@ use whitted::{Accel, Numerics, RayOffset, Scene, SphereFormula};
 mod bench;
 mod compare;
 mod render;
-mod startup;
 mod stitch;
 
 pub(crate) use bench::{BenchArgs, bench};

@@ -447,7 +447,7 @@ fn render_scene(
             _ => scene.render.png,
         },
         region: args.region.map(|at| (at, r.width, r.height)),
-        render: Some(whitted::image::render_id(
+        render: Some(whitted::render_id(
             scene,
             &format!(
                 "{} {:?} {}",

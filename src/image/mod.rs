@@ -11,7 +11,11 @@ use std::path::Path;
 use crate::{Error, Result};
 use encode::{encode_png, encode_png_as};
 pub use encode::{srgb, srgb_to_linear};
-pub use tile::{FULL_IMAGE_ATTRIBUTE, RENDER_ATTRIBUTE, Tile, render_id};
+pub use tile::{FULL_IMAGE_ATTRIBUTE, RENDER_ATTRIBUTE, Tile};
+
+/// Largest width or height of an image, rendered or read (a scene's `width` and `height` are
+/// bounded by it: [`crate::scene::limits::MAX_DIMENSION`]).
+pub const MAX_DIMENSION: u32 = 16384;
 
 /// Linear RGB pixels, row-major from the top-left, three f32 per pixel.
 #[derive(Clone, Debug, PartialEq)]
@@ -289,8 +293,6 @@ pub use crate::fsio::write_atomically;
 // How two images differ (`crate::metrics`), kept under this path for the code that names it
 // here; and the pictures made from two images (the crate-private report module draws them):
 // the heat map of their per-pixel error and the sheet `whitted compare --diff` writes.
-pub use crate::metrics::{Difference, difference};
-pub use crate::report::{comparison_sheet, difference_image};
 
 #[cfg(test)]
 mod tests {

@@ -10,30 +10,8 @@ use crate::{Error, Result};
 pub const FULL_IMAGE_ATTRIBUTE: &str = "whittedFullImage";
 
 /// The EXR header attribute (text, 16 hexadecimal digits) of a region's file that identifies
-/// its render ([`render_id`]).
+/// its render ([`crate::render_id`]).
 pub const RENDER_ATTRIBUTE: &str = "whittedRender";
-
-/// What identifies a render, as `whitted stitch` compares tiles: a 64-bit FNV-1a hash of the
-/// scene as loaded (every object, material, light and setting that changes pixels, the image's
-/// full size among them; not the region) and of `backend`, the renderer's own words (for the
-/// GPU its adapter, driver, shader choice and traversal: tiles of two drivers differ in
-/// their last bits).
-pub fn render_id(scene: &crate::Scene, backend: &str) -> u64 {
-    /// FNV-1a fed with text as it is formatted (a mesh's scene is never held as text).
-    struct Fnv(u64);
-    impl std::fmt::Write for Fnv {
-        fn write_str(&mut self, s: &str) -> std::fmt::Result {
-            for b in s.bytes() {
-                self.0 = (self.0 ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3);
-            }
-            Ok(())
-        }
-    }
-    let mut h = Fnv(0xcbf2_9ce4_8422_2325);
-    // Writing into the hash cannot fail.
-    let _ = std::fmt::Write::write_fmt(&mut h, format_args!("{scene:?}\n{backend}"));
-    h.0
-}
 
 /// A region's EXR as read back: its pixels, where they go and the full image's size.
 #[derive(Clone, Debug, PartialEq)]
@@ -118,7 +96,7 @@ fn read_exr(path: &Path) -> Result<Vec<u8>> {
 fn check_layer_sizes(bytes: &[u8], path: &Path) -> Result<()> {
     let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false)
         .map_err(|e| fault(path, format!("not a readable EXR file: {e}")))?;
-    let most = crate::scene::limits::MAX_DIMENSION as usize;
+    let most = super::MAX_DIMENSION as usize;
     let mut pixels = 0u64;
     for h in &meta.headers {
         let (w, hh) = (h.layer_size.0, h.layer_size.1);

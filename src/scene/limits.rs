@@ -1,8 +1,8 @@
 //! Limits of [`super::RenderSettings`] and of every number of a scene, shared by validation
 //! and documentation.
 
-/// Largest width or height.
-pub const MAX_DIMENSION: u32 = 16384;
+/// Largest width or height (the largest image: [`crate::image::MAX_DIMENSION`]).
+pub const MAX_DIMENSION: u32 = crate::image::MAX_DIMENSION;
 /// Largest samples per pixel.
 pub const MAX_SAMPLES: u32 = 4096;
 /// Largest max_depth.

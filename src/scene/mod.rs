@@ -12,6 +12,7 @@ mod light;
 pub mod limits;
 mod load;
 mod material;
+pub mod mesh;
 mod settings;
 pub(crate) mod shape;
 pub(crate) mod transform;
@@ -123,7 +124,7 @@ impl Scene {
         }
     }
 
-    /// Adds the triangles of `mesh` (from [`crate::mesh::load_obj`], or made in code)
+    /// Adds the triangles of `mesh` (from [`crate::scene::mesh::load_obj`], or made in code)
     /// placed by `transform`, made of `material`, flat: what a `mesh` object of the scene file
     /// adds with its `scale`, `rotate` and `translate`. A transform the scene file would
     /// refuse (a scale of zero, a number that is not finite) is an [`Error::Invalid`] and adds
@@ -144,7 +145,7 @@ impl Scene {
     /// [`Scene::add_mesh`] with `normals[i]`, the normals at the corners of triangle i, for
     /// smooth shading: [`Shape::SmoothTriangle`]s, their normals transformed by the inverse
     /// transpose of the transform and normalised (e.g. from
-    /// [`crate::mesh::vertex_normals`]). Lists of different lengths are an
+    /// [`crate::scene::mesh::vertex_normals`]). Lists of different lengths are an
     /// [`Error::Invalid`] and add nothing.
     ///
     /// ```
@@ -176,7 +177,7 @@ impl Scene {
 
     /// Loads the OBJ file at `path` and adds it as a `mesh` object of the scene file with
     /// `material` and no `smooth` key does: smooth where the file has vertex normals
-    /// ([`crate::mesh::load_obj_mesh`]), all of `material` (MTL files are not opened), with
+    /// ([`crate::scene::mesh::load_obj_mesh`]), all of `material` (MTL files are not opened), with
     /// `path` taken as it is (relative to the working directory, not to a scene file).
     pub fn add_obj(
         &mut self,
@@ -185,7 +186,8 @@ impl Scene {
         material: MaterialId,
     ) -> Result<()> {
         check_transform(&transform)?;
-        let mesh = crate::mesh::load_obj_mesh(path, crate::mesh::ObjOptions::default())?;
+        let mesh =
+            crate::scene::mesh::load_obj_mesh(path, crate::scene::mesh::ObjOptions::default())?;
         match &mesh.normals {
             Some(normals) => self.add_smooth_mesh(&mesh.triangles, normals, transform, material),
             None => self.add_mesh(&mesh.triangles, transform, material),

@@ -5,7 +5,7 @@
 use super::{Bounds, report, verdict_within};
 use glam::DVec3;
 use whitted::Render;
-use whitted::image::difference;
+use whitted::metrics::difference;
 use whitted::{GpuRenderer, Image, Scene, Shape, cpu};
 
 pub fn hard(name: &str) -> Scene {

@@ -14,7 +14,8 @@ use std::path::PathBuf;
 use std::sync::OnceLock;
 
 use whitted::gpu::ShaderChoice;
-use whitted::image::{Difference, difference, difference_image};
+use whitted::metrics::{Difference, difference};
+use whitted::report::difference_image;
 use whitted::{Backend, GpuRenderer, Image, Render, Scene};
 
 /// What a parity check allows between the GPU's image and the CPU reference. The pixels it

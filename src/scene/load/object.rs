@@ -11,8 +11,8 @@ use glam::DVec3;
 use super::keys::{check_keys, unknown_object_type};
 use super::raw::{RawMesh, RawObject, S, Scale, V3, v3};
 use super::source::{Source, Spans};
-use crate::mesh::ObjOptions;
 use crate::scene::aabb::Aabb;
+use crate::scene::mesh::ObjOptions;
 use crate::scene::{Instance, Material, MaterialId, MeshDef, MeshTransform, Scene, Shape};
 use crate::{Error, Result};
 
@@ -356,7 +356,7 @@ impl MeshFile {
             materials: self.material.is_none(),
         };
         let at_file = |e: Error| src.error(file_span.clone(), e.to_string());
-        let obj = crate::mesh::load_obj_mesh(&path, options).map_err(at_file)?;
+        let obj = crate::scene::mesh::load_obj_mesh(&path, options).map_err(at_file)?;
         let ids: Vec<MaterialId> = match self.material {
             Some(id) => vec![id; obj.triangles.len()],
             None => {

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 
-use super::bench::BenchArgs;
+use super::BenchArgs;
 use whitted::fsio::PendingFile;
 
 /// The start-up bench's own scene: the Cornell box with a glass torus knot of 100,000
