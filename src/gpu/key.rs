@@ -295,8 +295,30 @@ impl ShaderKey {
                 keys.push(key);
             }
         }
+        let last = *keys.last().expect("at least one key");
+        let features = ShaderKey::feature_walk(last);
+        let full = *features.last().expect("at least one key");
+        keys.extend(features);
+        keys.extend(ShaderKey::tree_walk(full));
+        // Every key again as the resumable variant.
+        let resumable: Vec<ShaderKey> = keys
+            .iter()
+            .map(|k| ShaderKey {
+                resumable: true,
+                ..*k
+            })
+            .collect();
+        keys.extend(resumable);
+        keys
+    }
+
+    /// From the fullest key of the grid: the checker, the naive numerics, the BVH, smooth
+    /// shading, restarts and one query call site, each switched on in turn (each key pushed
+    /// is the one before with one more change).
+    fn feature_walk(last: ShaderKey) -> Vec<ShaderKey> {
+        let mut keys = Vec::new();
         // The naive variants on the fullest key, which has the checker.
-        let mut full = *keys.last().expect("at least one key");
+        let mut full = last;
         full.checker = true;
         keys.push(full);
         full.naive_sphere = true;
@@ -341,6 +363,14 @@ impl ShaderKey {
             full.stack_size,
         ) = (true, true, true, 65);
         keys.push(full);
+        keys
+    }
+
+    /// From the last key of [`ShaderKey::feature_walk`]: instanced meshes and the hardware
+    /// traversal, with and without each primitive kind, smooth shading, lights and secondary
+    /// rays.
+    fn tree_walk(full: ShaderKey) -> Vec<ShaderKey> {
+        let mut keys = Vec::new();
         // Instances: with and without spheres, smooth, lights and secondary rays.
         let mut inst = full;
         inst.instances = true;
@@ -384,15 +414,6 @@ impl ShaderKey {
         keys.push(rq);
         (rq.spheres, rq.planes) = (false, true);
         keys.push(rq);
-        // Every key again as the resumable variant.
-        let resumable: Vec<ShaderKey> = keys
-            .iter()
-            .map(|k| ShaderKey {
-                resumable: true,
-                ..*k
-            })
-            .collect();
-        keys.extend(resumable);
         keys
     }
 }
