@@ -9,8 +9,8 @@
 
 use glam::DVec3;
 
+use crate::scene::Object;
 pub use crate::scene::aabb::{Aabb, bounds};
-use crate::scene::{Object, Shape};
 
 /// Scenes with more finite primitives than this get a BVH (fewer are faster as a flat loop,
 /// and are baked into the shader by default).
@@ -19,11 +19,7 @@ pub const MIN_PRIMITIVES: usize = 64;
 /// The one rule both backends follow: whether `objects` get a BVH (more than
 /// [`MIN_PRIMITIVES`] finite ones: spheres and triangles; planes stay in a flat loop).
 pub fn wanted(objects: &[Object]) -> bool {
-    objects
-        .iter()
-        .filter(|o| !matches!(o.shape, Shape::Plane { .. }))
-        .count()
-        > MIN_PRIMITIVES
+    objects.iter().filter(|o| o.shape.is_bounded()).count() > MIN_PRIMITIVES
 }
 
 /// The bit that marks an entry of a scene's top-level tree as an instance (its index in

@@ -76,7 +76,7 @@ pub fn origin(scene: &Scene) -> DVec3 {
     let unbounded = || {
         let planes = scene.objects.iter().filter_map(|o| match &o.shape {
             Shape::Plane { point, .. } => Some(*point),
-            _ => None,
+            Shape::Sphere { .. } | Shape::Triangle { .. } | Shape::SmoothTriangle(..) => None,
         });
         planes.chain(scene.lights.iter().map(|l| l.position))
     };

@@ -73,7 +73,25 @@ impl Shape {
         match self {
             Shape::Triangle { vertices } => Some(vertices),
             Shape::SmoothTriangle(t) => Some(&t.vertices),
-            _ => None,
+            Shape::Sphere { .. } | Shape::Plane { .. } => None,
+        }
+    }
+
+    /// Whether the shape is finite: it has bounds ([`crate::scene::aabb::bounds`]) and goes
+    /// into the BVH; an infinite one (a plane) is tested in the flat loop on both backends.
+    pub fn is_bounded(&self) -> bool {
+        match self {
+            Shape::Sphere { .. } | Shape::Triangle { .. } | Shape::SmoothTriangle(..) => true,
+            Shape::Plane { .. } => false,
+        }
+    }
+
+    /// Whether the surface is flat: a shadow ray that leaves it at a concave edge
+    /// ([`crate::rules::Leaving`]) passes it.
+    pub fn is_flat(&self) -> bool {
+        match self {
+            Shape::Plane { .. } | Shape::Triangle { .. } | Shape::SmoothTriangle(..) => true,
+            Shape::Sphere { .. } => false,
         }
     }
 

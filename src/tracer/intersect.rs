@@ -56,7 +56,7 @@ pub fn intersect_shadow(
     match shape {
         Shape::Triangle { vertices } => triangle_within(vertices, ray, t_max, 0.0),
         Shape::SmoothTriangle(t) => triangle_within(&t.vertices, ray, t_max, 0.0),
-        _ => intersect_with(shape, ray, t_max, formula),
+        Shape::Sphere { .. } | Shape::Plane { .. } => intersect_with(shape, ray, t_max, formula),
     }
 }
 

@@ -87,9 +87,7 @@ impl<'a> Tracer<'a> {
             }
         }
         let flat = (0..scene.objects.len())
-            .filter(|&i| {
-                bvh.is_none() || matches!(scene.objects[i].shape, crate::Shape::Plane { .. })
-            })
+            .filter(|&i| bvh.is_none() || !scene.objects[i].shape.is_bounded())
             .collect();
         Ok(Tracer {
             scene,
@@ -301,7 +299,7 @@ impl<'a> Tracer<'a> {
             let Some(hit) = intersect::intersect_shadow(shape, ray, distance, self.sphere) else {
                 return false;
             };
-            let flat = !matches!(shape, crate::Shape::Sphere { .. });
+            let flat = shape.is_flat();
             !(flat && leaving.is_some_and(|l| l.leaves(hit.normal, hit.t, ray.direction)))
         };
         let objects = &self.scene.objects;
