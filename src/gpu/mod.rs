@@ -2,7 +2,10 @@
 //! one concern each: the device and its pipeline cache (`device.rs`), the data the shaders
 //! share with the host (`layout/`, `bindings.rs`), the composed shader (`shader/`,
 //! `bake.rs`), the pure dispatch planner (`plan.rs`, `budget.rs`), running the dispatches
-//! (`dispatch.rs`) and the accumulation of their results (`accumulate.rs`).
+//! (`dispatch.rs`) and the accumulation of their results (`accumulate.rs`); the hardware
+//! traversal's acceleration structures (`accel.rs`), the refusals of a scene the GPU's f32
+//! would draw wrongly (`refuse.rs`), the faults tests inject (`fault.rs`) and the camera
+//! sample positions it reports for checking (`samples.rs`).
 
 // The host's parts are public for the tests (layout, composition, planning), not part of the
 // library's API: they are hidden from its documentation.
@@ -17,12 +20,15 @@ pub mod bindings;
 pub mod budget;
 mod device;
 mod dispatch;
+mod fault;
 #[doc(hidden)]
 pub mod key;
 #[doc(hidden)]
 pub mod layout;
 #[doc(hidden)]
 pub mod plan;
+mod refuse;
+mod samples;
 #[doc(hidden)]
 pub mod shader;
 
@@ -30,13 +36,12 @@ use std::collections::{HashMap, HashSet};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
-use wgpu::util::DeviceExt;
-
 use crate::{Error, Render, RenderStats, Result, Scene};
-use device::Output;
+pub use fault::Fault;
 pub use key::{ShaderChoice, ShaderKey};
 use layout::Packed;
 pub use plan::{MAX_RECORD_BYTES, Plan, WORK_PER_DISPATCH, WORKGROUP, tile_size};
+pub use refuse::{MAX_ENCLOSING_RATIO, MIN_SAMPLE_ANGLE};
 
 /// Keeps Mesa's Vulkan drivers quiet on a headless machine: its implicit layer
 /// `device_select` probes for a Wayland display while adapters are enumerated, and without
@@ -69,146 +74,6 @@ pub unsafe fn quiet_headless_vulkan() {
 
 /// See [`GpuRenderer::loop_cap`].
 pub const LLVMPIPE_LOOP_CAP: u32 = 65535;
-
-/// The narrowest angle between neighbouring camera samples the GPU renders: 2^-22 radians,
-/// four units of f32's rounding of a unit direction. Measured on lavapipe, a 64x64 view of a
-/// sphere's silhouette: fov 0.001 degrees (2.7e-7 between pixels) 0 pixels over 1/255 against
-/// the CPU; 1e-4 (2.7e-8) 64 pixels, rays 1% apart; 1e-7 half the image, rays 33% apart.
-pub const MIN_SAMPLE_ANGLE: f64 = 1.0 / 4_194_304.0;
-
-/// Refuses a camera whose neighbouring samples are closer than [`MIN_SAMPLE_ANGLE`]: f32
-/// directions cannot tell them apart, and the GPU's image would silently be another.
-fn narrow_enough(scene: &Scene) -> Result<()> {
-    crate::rules::samples_resolved(
-        scene,
-        MIN_SAMPLE_ANGLE,
-        "the GPU's f32",
-        "; widen the fov or render with --backend cpu",
-    )
-}
-
-/// How many times the reach of the rest of the scene a mirror or refractive sphere around the
-/// camera may be on the GPU: 2^17. Such a sphere sends rays back past the camera, where they
-/// see the rest of the scene magnified, so its hit points' f32 rounding (2^-24 of its radius)
-/// lands in the image as a shift of what they see. Measured on lavapipe, a 64x64 view of a
-/// floor and a ball (reach 3.7) inside a mirror sphere centred on the camera: radius 1e5 0
-/// pixels over 1/255 against the CPU, 3e5 (8e4 times the reach) 0 with the largest error
-/// 0.0036, 1e6 77 pixels, 1e7 16% of the image; a fresnel glass sphere 0 up to 1e6, 18% at 1e9.
-pub const MAX_ENCLOSING_RATIO: f64 = 131_072.0;
-
-/// Refuses a mirror or refractive sphere around the camera that is more than
-/// [`MAX_ENCLOSING_RATIO`] times the reach of the rest of the scene (the farthest light,
-/// plane, or corner of another bounded object from the camera): the GPU's image of what it
-/// reflects back would silently be another.
-fn enclosing_resolved(scene: &Scene) -> Result<()> {
-    let eye = scene.camera.position;
-    let secondary = |m: crate::MaterialId| {
-        scene
-            .materials
-            .get(m.0)
-            .is_some_and(|m| m.kind != crate::MaterialKind::Diffuse)
-    };
-    let encloses = |o: &crate::Object| match o.shape {
-        crate::Shape::Sphere { center, radius } => {
-            secondary(o.material) && center.distance(eye) < radius
-        }
-        _ => false,
-    };
-    let far = |b: crate::scene::aabb::Aabb| (b.min - eye).abs().max((b.max - eye).abs()).length();
-    let mesh_bounds: Vec<crate::scene::aabb::Aabb> =
-        scene.meshes.iter().map(|m| m.bounds()).collect();
-    let reach = scene
-        .objects
-        .iter()
-        .filter(|o| !encloses(o))
-        .map(|o| match o.shape {
-            crate::Shape::Plane { point, normal } => {
-                ((eye - point).dot(normal) / normal.length()).abs()
-            }
-            _ => crate::scene::aabb::bounds(&o.shape).map_or(0.0, far),
-        })
-        .chain(
-            scene
-                .instances
-                .iter()
-                .filter_map(|i| mesh_bounds.get(i.mesh.0).map(|b| far(i.bounds(b)))),
-        )
-        .chain(scene.lights.iter().map(|l| l.position.distance(eye)))
-        .filter(|d| d.is_finite())
-        .fold(0.0, f64::max);
-    if reach <= 0.0 {
-        return Ok(());
-    }
-    for (i, o) in scene.objects.iter().enumerate() {
-        let crate::Shape::Sphere { radius, .. } = o.shape else {
-            continue;
-        };
-        if encloses(o) && radius > MAX_ENCLOSING_RATIO * reach {
-            return Err(Error::Limits(format!(
-                "object {} is a {} sphere of radius {radius:.3e} around the camera, {:.1e} \
-                 times the reach of the rest of the scene ({reach:.3e}, its farthest light, \
-                 plane or object from the camera): the rays it sends back land up to \
-                 {:.1e} off in the GPU's f32, which the image would show; keep its radius at \
-                 most {:.3e} ({MAX_ENCLOSING_RATIO} times the reach) or render with --backend cpu",
-                i + 1,
-                if matches!(
-                    scene.materials.get(o.material.0).map(|m| &m.kind),
-                    Some(crate::MaterialKind::Mirror)
-                ) {
-                    "mirror"
-                } else {
-                    "refractive"
-                },
-                radius / reach,
-                radius * f32::EPSILON as f64 / 2.0,
-                MAX_ENCLOSING_RATIO * reach,
-            )));
-        }
-    }
-    Ok(())
-}
-
-/// Faults injected for tests ([`GpuRenderer::with_fault`]; the binary takes them from the
-/// WHITTED_FAULT environment variable, README "Bad input").
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Fault {
-    /// `device-lost`: the device is destroyed after the first dispatch.
-    DeviceLost,
-    /// `unbounded-loops`: no loop budget, which brings back what it prevents (rays lost under
-    /// llvmpipe's loop cap), and the self-check that then fails the render;
-    /// `unbounded-loops-unchecked`: the same without the self-check, which writes the image
-    /// with rays missing as releases before the budget did. The negative controls of the tests
-    /// that rely on the budget and on the check.
-    UnboundedLoops {
-        /// The self-check stays on.
-        checked: bool,
-    },
-    /// `shifted-placements`: the hardware traversal's top level places every instance's
-    /// structure a tenth of the scene's extent off where its instance record (which the
-    /// shader's own tests use) puts it: the negative control of the hardware parity tests.
-    ShiftedPlacements,
-}
-
-impl Fault {
-    /// The fault WHITTED_FAULT names (none when it is unset or empty); any other value is an
-    /// error, so that a misspelt fault is not a test that silently injects nothing.
-    pub fn from_env() -> Result<Option<Fault>> {
-        let Some(v) = std::env::var_os("WHITTED_FAULT") else {
-            return Ok(None);
-        };
-        match v.to_str() {
-            Some("") => Ok(None),
-            Some("device-lost") => Ok(Some(Fault::DeviceLost)),
-            Some("unbounded-loops") => Ok(Some(Fault::UnboundedLoops { checked: true })),
-            Some("unbounded-loops-unchecked") => Ok(Some(Fault::UnboundedLoops { checked: false })),
-            Some("shifted-placements") => Ok(Some(Fault::ShiftedPlacements)),
-            _ => Err(Error::Environment(format!(
-                "WHITTED_FAULT={}: expected device-lost, unbounded-loops, unbounded-loops-unchecked or shifted-placements",
-                crate::escape(&v.to_string_lossy(), 60)
-            ))),
-        }
-    }
-}
 
 /// A GPU device that renders any number of scenes; create it once and reuse it.
 ///
@@ -419,8 +284,8 @@ impl GpuRenderer {
         // The ray tree is judged before the scene is packed: a refused render of a large mesh
         // then costs no packing (2.4 s for 1e6 triangles). pack validates again, in O(objects).
         scene.validate()?;
-        narrow_enough(scene)?;
-        enclosing_resolved(scene)?;
+        refuse::narrow_enough(scene)?;
+        refuse::enclosing_resolved(scene)?;
         crate::raytree::check(scene, None)?;
         let mut hardware = self.takes_hardware(scene, choice)?;
         let mut packed = layout::pack_tree(scene, hardware)?;
@@ -584,72 +449,5 @@ impl GpuRenderer {
             .iter()
             .any(|s| s.to_lowercase().contains("llvmpipe"));
         llvmpipe && budget::llvmpipe_loop_cap(&i.name, &i.driver, &i.driver_info).is_none()
-    }
-
-    /// The sample positions the GPU computes for `samples` samples in each of `pixels`
-    /// (row-major pixel indices), in order: for checking them against the CPU's sample
-    /// positions.
-    pub fn sample_offsets(&self, pixels: &[u32], samples: u32) -> Result<Vec<(f32, f32)>> {
-        // The shader's cycle walks end only for the sample counts of the format (its loops
-        // are compiled without wgpu's loop counter, see trusted_module).
-        let max = crate::scene::limits::MAX_SAMPLES;
-        if !(1..=max).contains(&samples) {
-            return Err(Error::Invalid(format!(
-                "samples must be in 1..={max}, got {samples}"
-            )));
-        }
-        let n = u32::try_from(pixels.len())
-            .ok()
-            .and_then(|p| p.checked_mul(samples))
-            .ok_or_else(|| Error::Invalid("too many sample positions asked for".into()))?;
-        let pipeline = {
-            let mut slot = self
-                .samples_pipeline
-                .lock()
-                .map_err(|_| Error::Gpu("pipeline cache poisoned".into()))?;
-            if slot.is_none() {
-                *slot = Some(self.compile("samples", shader::samples_source())?);
-            }
-            slot.clone()
-                .ok_or_else(|| Error::Gpu("no pipeline".into()))?
-        };
-        if n == 0 {
-            return Ok(Vec::new());
-        }
-        let query = [pixels.len() as u32, samples, 0, 0];
-        let query_buf = self
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("query"),
-                contents: bytemuck::cast_slice(&query),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
-        let pixel_buf = self.storage("pixels", pixels)?;
-        let bytes = n as u64 * 8;
-        let out = Output::new(&self.device, "positions", bytes);
-        let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("samples"),
-            layout: &pipeline.get_bind_group_layout(0),
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: query_buf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: pixel_buf.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: out.buffer.as_entire_binding(),
-                },
-            ],
-        });
-        let index = self.submit(&pipeline, &bind_group, [n.div_ceil(64), 1], &out, bytes);
-        let words: Vec<u32> = self.collect(&out.staging, bytes, index)?;
-        Ok(words
-            .chunks_exact(2)
-            .map(|w| (f32::from_bits(w[0]), f32::from_bits(w[1])))
-            .collect())
     }
 }
