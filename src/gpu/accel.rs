@@ -205,125 +205,67 @@ pub(super) struct Structures {
     _buffers: Vec<wgpu::Buffer>,
 }
 
+/// The boxes of every bottom-level structure of `p`: one per instanced mesh (in the order of
+/// `ranges`), then the scene's own spheres and triangles, each in a structure of its own, told
+/// apart by the kind in the top level's custom data (RQ_* in intersect.wgsl); a scene of
+/// planes alone still binds a top level: one box that names nothing. Returns them with the
+/// scene's own structures, (index in the boxes, kind).
+fn geometry(p: &Packed, ranges: &[(u32, u32)], extent: f64) -> (Vec<Vec<Aabb>>, Vec<(usize, u32)>) {
+    let loose = loose_boxes(p, extent);
+    let mut geometry: Vec<Vec<Aabb>> = ranges.iter().map(|&r| mesh_boxes(p, r, extent)).collect();
+    let mut own: Vec<(usize, u32)> = Vec::new();
+    let spheres = p.spheres.len();
+    for (kind, boxes) in [
+        (KIND_SPHERES, loose[..spheres].to_vec()),
+        (KIND_TRIANGLES, loose[spheres..].to_vec()),
+    ] {
+        if !boxes.is_empty() {
+            own.push((geometry.len(), kind));
+            geometry.push(boxes);
+        }
+    }
+    if geometry.is_empty() {
+        own.push((geometry.len(), KIND_NOTHING));
+        geometry.push(vec![Aabb {
+            min: [0.0; 3],
+            max: [0.0; 3],
+        }]);
+    }
+    (geometry, own)
+}
+
+/// The sizes of the bottom-level structures of `geometry`, one geometry of boxes each.
+fn blas_sizes(geometry: &[Vec<Aabb>]) -> Vec<wgpu::BlasAABBGeometrySizeDescriptor> {
+    geometry
+        .iter()
+        .map(|g| wgpu::BlasAABBGeometrySizeDescriptor {
+            primitive_count: g.len() as u32,
+            // Each candidate once: a primitive tested twice would tie with itself.
+            flags: wgpu::AccelerationStructureGeometryFlags::NO_DUPLICATE_ANY_HIT_INVOCATION,
+        })
+        .collect()
+}
+
 impl GpuRenderer {
     /// Builds the structures of `p` (packed with its tree's order, [`super::layout::pack_tree`])
     /// and waits for the build; a scene past the adapter's limits is refused first, in one
     /// line that names the limit.
     pub(super) fn build_structures(&self, p: &Packed) -> Result<Structures> {
-        use wgpu::util::DeviceExt;
-        let limits = self.device.limits();
         let extent = extent(p);
         let ranges = mesh_ranges(p);
-        let loose = loose_boxes(p, extent);
-        let mut geometry: Vec<Vec<Aabb>> =
-            ranges.iter().map(|&r| mesh_boxes(p, r, extent)).collect();
-        // The scene's own spheres and triangles, each in a structure of its own, told apart
-        // by the kind in the top level's custom data (RQ_* in intersect.wgsl); a scene of
-        // planes alone still binds a top level: one box that names nothing.
-        let mut own: Vec<(usize, u32)> = Vec::new();
-        let spheres = p.spheres.len();
-        for (kind, boxes) in [
-            (KIND_SPHERES, loose[..spheres].to_vec()),
-            (KIND_TRIANGLES, loose[spheres..].to_vec()),
-        ] {
-            if !boxes.is_empty() {
-                own.push((geometry.len(), kind));
-                geometry.push(boxes);
-            }
-        }
-        if geometry.is_empty() {
-            own.push((geometry.len(), KIND_NOTHING));
-            geometry.push(vec![Aabb {
-                min: [0.0; 3],
-                max: [0.0; 3],
-            }]);
-        }
-        let instances = (p.instances.len() + own.len()) as u64;
-        if instances > limits.max_tlas_instance_count as u64 {
-            return Err(Error::Limits(format!(
-                "the scene's {} instances and its own primitives need {instances} entries in a \
-                 top-level acceleration structure; this GPU takes at most {} ({}); render with \
-                 accel = \"software\"",
-                p.instances.len(),
-                limits.max_tlas_instance_count,
-                self.info.name
-            )));
-        }
-        if let Some(most) = geometry.iter().map(|g| g.len()).max()
-            && most as u64 > limits.max_blas_primitive_count as u64
-        {
-            return Err(Error::Limits(format!(
-                "a bottom-level acceleration structure of the scene needs {most} boxes; this \
-                 GPU takes at most {} ({}); render with accel = \"software\"",
-                limits.max_blas_primitive_count, self.info.name
-            )));
-        }
+        let (geometry, own) = geometry(p, &ranges, extent);
+        let instances = self.check_structure_limits(p, &geometry, own.len())?;
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let sizes: Vec<wgpu::BlasAABBGeometrySizeDescriptor> = geometry
-            .iter()
-            .map(|g| wgpu::BlasAABBGeometrySizeDescriptor {
-                primitive_count: g.len() as u32,
-                // Each candidate once: a primitive tested twice would tie with itself.
-                flags: wgpu::AccelerationStructureGeometryFlags::NO_DUPLICATE_ANY_HIT_INVOCATION,
-            })
-            .collect();
-        let buffers: Vec<wgpu::Buffer> = geometry
-            .iter()
-            .map(|g| {
-                self.device
-                    .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some("acceleration structure boxes"),
-                        contents: bytemuck::cast_slice(g),
-                        usage: wgpu::BufferUsages::BLAS_INPUT,
-                    })
-            })
-            .collect();
-        let blas: Vec<wgpu::Blas> = sizes
-            .iter()
-            .map(|s| {
-                self.device.create_blas(
-                    &wgpu::CreateBlasDescriptor {
-                        label: Some("whitted bottom level"),
-                        flags: wgpu::AccelerationStructureFlags::PREFER_FAST_TRACE,
-                        update_mode: wgpu::AccelerationStructureUpdateMode::Build,
-                    },
-                    wgpu::BlasGeometrySizeDescriptors::AABBs {
-                        descriptors: vec![s.clone()],
-                    },
-                )
-            })
-            .collect();
+        let sizes = blas_sizes(&geometry);
+        let buffers = self.box_buffers(&geometry);
+        let blas = self.create_blas(&sizes);
         let mut tlas = self.device.create_tlas(&wgpu::CreateTlasDescriptor {
             label: Some("whitted top level"),
-            max_instances: instances as u32,
+            max_instances: instances,
             flags: wgpu::AccelerationStructureFlags::PREFER_FAST_TRACE,
             update_mode: wgpu::AccelerationStructureUpdateMode::Build,
         });
-        let identity = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0];
-        for (k, inst) in p.instances.iter().enumerate() {
-            let mesh = ranges
-                .binary_search_by_key(&inst.first, |r| r.0)
-                .map_err(|_| Error::Gpu(format!("instance {k}: its mesh has no structure")))?;
-            let mut placement = p.placements.get(k).copied().unwrap_or(identity);
-            if self.fault == Some(super::Fault::ShiftedPlacements) {
-                // The negative control: the structure's boxes moved off the triangles the
-                // shader tests (by a tenth of the scene's extent along x).
-                placement[3] += (0.1 * extent) as f32;
-            }
-            if let Some(slot) = tlas.get_mut_single(k) {
-                *slot = Some(wgpu::TlasInstance::new(
-                    &blas[mesh],
-                    placement,
-                    KIND_MESH,
-                    0xff,
-                ));
-            }
-        }
-        for (k, &(g, kind)) in own.iter().enumerate() {
-            if let Some(slot) = tlas.get_mut_single(p.instances.len() + k) {
-                *slot = Some(wgpu::TlasInstance::new(&blas[g], identity, kind, 0xff));
-            }
-        }
+        self.place_instances(&mut tlas, p, &ranges, &blas, &own, extent)?;
         let entries: Vec<wgpu::BlasBuildEntry> = blas
             .iter()
             .zip(&sizes)
@@ -357,6 +299,113 @@ impl GpuRenderer {
             _blas: blas,
             _buffers: buffers,
         })
+    }
+
+    /// Refuses structures past the adapter's limits (the top level's entries: the instances
+    /// and the scene's `own` structures; the boxes of the largest bottom level), before
+    /// anything is built; returns the top level's entries.
+    fn check_structure_limits(
+        &self,
+        p: &Packed,
+        geometry: &[Vec<Aabb>],
+        own: usize,
+    ) -> Result<u32> {
+        let limits = self.device.limits();
+        let instances = (p.instances.len() + own) as u64;
+        if instances > limits.max_tlas_instance_count as u64 {
+            return Err(Error::Limits(format!(
+                "the scene's {} instances and its own primitives need {instances} entries in a \
+                 top-level acceleration structure; this GPU takes at most {} ({}); render with \
+                 accel = \"software\"",
+                p.instances.len(),
+                limits.max_tlas_instance_count,
+                self.info.name
+            )));
+        }
+        if let Some(most) = geometry.iter().map(|g| g.len()).max()
+            && most as u64 > limits.max_blas_primitive_count as u64
+        {
+            return Err(Error::Limits(format!(
+                "a bottom-level acceleration structure of the scene needs {most} boxes; this \
+                 GPU takes at most {} ({}); render with accel = \"software\"",
+                limits.max_blas_primitive_count, self.info.name
+            )));
+        }
+        Ok(instances as u32)
+    }
+
+    /// One buffer of boxes for each bottom-level structure, its build's input.
+    fn box_buffers(&self, geometry: &[Vec<Aabb>]) -> Vec<wgpu::Buffer> {
+        use wgpu::util::DeviceExt;
+        geometry
+            .iter()
+            .map(|g| {
+                self.device
+                    .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("acceleration structure boxes"),
+                        contents: bytemuck::cast_slice(g),
+                        usage: wgpu::BufferUsages::BLAS_INPUT,
+                    })
+            })
+            .collect()
+    }
+
+    /// The (unbuilt) bottom-level structures of the given sizes.
+    fn create_blas(&self, sizes: &[wgpu::BlasAABBGeometrySizeDescriptor]) -> Vec<wgpu::Blas> {
+        sizes
+            .iter()
+            .map(|s| {
+                self.device.create_blas(
+                    &wgpu::CreateBlasDescriptor {
+                        label: Some("whitted bottom level"),
+                        flags: wgpu::AccelerationStructureFlags::PREFER_FAST_TRACE,
+                        update_mode: wgpu::AccelerationStructureUpdateMode::Build,
+                    },
+                    wgpu::BlasGeometrySizeDescriptors::AABBs {
+                        descriptors: vec![s.clone()],
+                    },
+                )
+            })
+            .collect()
+    }
+
+    /// Fills the top level: each instance's mesh structure at its placement (shifted under
+    /// [`super::Fault::ShiftedPlacements`]), then the scene's `own` structures where they are.
+    fn place_instances(
+        &self,
+        tlas: &mut wgpu::Tlas,
+        p: &Packed,
+        ranges: &[(u32, u32)],
+        blas: &[wgpu::Blas],
+        own: &[(usize, u32)],
+        extent: f64,
+    ) -> Result<()> {
+        let identity = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0];
+        for (k, inst) in p.instances.iter().enumerate() {
+            let mesh = ranges
+                .binary_search_by_key(&inst.first, |r| r.0)
+                .map_err(|_| Error::Gpu(format!("instance {k}: its mesh has no structure")))?;
+            let mut placement = p.placements.get(k).copied().unwrap_or(identity);
+            if self.fault == Some(super::Fault::ShiftedPlacements) {
+                // The negative control: the structure's boxes moved off the triangles the
+                // shader tests (by a tenth of the scene's extent along x).
+                placement[3] += (0.1 * extent) as f32;
+            }
+            if let Some(slot) = tlas.get_mut_single(k) {
+                *slot = Some(wgpu::TlasInstance::new(
+                    &blas[mesh],
+                    placement,
+                    KIND_MESH,
+                    0xff,
+                ));
+            }
+        }
+        for (k, &(g, kind)) in own.iter().enumerate() {
+            if let Some(slot) = tlas.get_mut_single(p.instances.len() + k) {
+                *slot = Some(wgpu::TlasInstance::new(&blas[g], identity, kind, 0xff));
+            }
+        }
+        Ok(())
     }
 }
 
