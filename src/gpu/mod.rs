@@ -27,10 +27,10 @@ pub mod key;
 pub mod layout;
 #[doc(hidden)]
 pub mod plan;
-mod refuse;
-mod samples;
 #[doc(hidden)]
 pub mod primitive;
+mod refuse;
+mod samples;
 #[doc(hidden)]
 pub mod shader;
 

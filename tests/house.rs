@@ -1,0 +1,531 @@
+//! The house rules of the source tree (docs/architecture.md, "The module layout"), checked over
+//! the files themselves so that they cannot drift:
+//! - no cycles between modules: within each module, the graph of its children (an edge where
+//!   code under one names a path under another) has no cycle, in the library and in the binary;
+//! - no function in src/ or shaders/ over [`MAX_FUNCTION_LINES`] lines, no file over
+//!   [`MAX_FILE_LINES`].
+//!
+//! Each check has a negative control on a made-up tree or text, so that a parser that sees
+//! nothing cannot pass.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// The longest function, in lines from its `fn` to its closing brace.
+const MAX_FUNCTION_LINES: usize = 80;
+/// The longest source file, in lines.
+const MAX_FILE_LINES: usize = 500;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Every file under `dir` whose name ends with one of `exts`, sorted.
+fn files(dir: &Path, exts: &[&str]) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if exts.iter().any(|x| p.extension().is_some_and(|e| e == *x)) {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// The text with comments and the contents of string and character literals blanked (lines
+/// kept), so that braces, `fn` and paths are only counted in code.
+fn code_only(text: &str) -> String {
+    let b = text.as_bytes();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    while i < b.len() {
+        let rest = &text[i..];
+        if rest.starts_with("//") {
+            let end = rest.find('\n').map_or(b.len(), |n| i + n);
+            i = end;
+        } else if rest.starts_with("/*") {
+            let end = rest.find("*/").map_or(b.len(), |n| i + n + 2);
+            out.extend(text[i..end].chars().filter(|&c| c == '\n'));
+            i = end;
+        } else if let Some(end) = raw_string_end(rest) {
+            out.push_str("\"\"");
+            out.extend(rest[..end].chars().filter(|&c| c == '\n'));
+            i += end;
+        } else if b[i] == b'"' {
+            let mut j = i + 1;
+            while j < b.len() && b[j] != b'"' {
+                j += if b[j] == b'\\' { 2 } else { 1 };
+            }
+            out.push_str("\"\"");
+            out.extend(text[i..j.min(b.len())].chars().filter(|&c| c == '\n'));
+            i = j + 1;
+        } else if let Some(n) = char_literal(rest) {
+            out.push_str("' '");
+            i += n;
+        } else {
+            let c = rest.chars().next().unwrap();
+            out.push(c);
+            i += c.len_utf8();
+        }
+    }
+    out
+}
+
+/// The length of a raw string literal (`r"…"`, `r#"…"#`) at the start of `s`.
+fn raw_string_end(s: &str) -> Option<usize> {
+    let after_r = s.strip_prefix('r')?;
+    let hashes = after_r.len() - after_r.trim_start_matches('#').len();
+    let body = after_r[hashes..].strip_prefix('"')?;
+    let close = format!("\"{}", "#".repeat(hashes));
+    Some(1 + hashes + 1 + body.find(&close)? + close.len())
+}
+
+/// The length of a character literal (`'x'`, `'\n'`, `'\''`) at the start of `s`; lifetimes
+/// (`'a`) are not literals.
+fn char_literal(s: &str) -> Option<usize> {
+    let b = s.as_bytes();
+    if b.first() != Some(&b'\'') {
+        return None;
+    }
+    if b.get(1) == Some(&b'\\') {
+        return s[2..].find('\'').map(|n| n + 3);
+    }
+    let c = s[1..].chars().next()?;
+    (s[1 + c.len_utf8()..].starts_with('\'')).then_some(2 + c.len_utf8())
+}
+
+/// Functions (Rust or WGSL) longer than `max` lines in `text`: (name, first line, lines).
+fn long_functions(text: &str, max: usize) -> Vec<(String, usize, usize)> {
+    let code = code_only(text);
+    let lines: Vec<&str> = code.lines().collect();
+    let mut out = Vec::new();
+    for (i, line) in lines.iter().enumerate() {
+        let Some(name) = fn_name(line) else { continue };
+        let (mut depth, mut opened) = (0i64, false);
+        for (j, l) in lines.iter().enumerate().skip(i) {
+            for c in l.chars() {
+                match c {
+                    '{' => (depth, opened) = (depth + 1, true),
+                    '}' => depth -= 1,
+                    _ => {}
+                }
+            }
+            if !opened && l.trim_end().ends_with(';') {
+                break; // a declaration without a body (a trait's)
+            }
+            if opened && depth <= 0 {
+                if j - i + 1 > max {
+                    out.push((name.to_string(), i + 1, j - i + 1));
+                }
+                break;
+            }
+        }
+    }
+    out
+}
+
+/// The name of the function a line starts, if it does: `fn NAME` after any qualifiers.
+fn fn_name(line: &str) -> Option<&str> {
+    let mut words = line.split_whitespace().peekable();
+    while let Some(w) = words.next() {
+        let q = w.starts_with("pub") || matches!(w, "const" | "async" | "unsafe" | "extern");
+        if w == "fn" {
+            let name = words.next()?;
+            let end = name.find(|c: char| !(c.is_alphanumeric() || c == '_'))?;
+            return Some(&name[..end]);
+        }
+        if !q && !w.starts_with('"') {
+            return None;
+        }
+    }
+    None
+}
+
+#[test]
+fn no_function_over_80_lines_and_no_file_over_500() {
+    let mut faults = Vec::new();
+    for dir in ["src", "shaders"] {
+        for f in files(&root().join(dir), &["rs", "wgsl"]) {
+            let text = std::fs::read_to_string(&f).unwrap();
+            let rel = f.strip_prefix(root()).unwrap().display().to_string();
+            let n = text.lines().count();
+            if n > MAX_FILE_LINES {
+                faults.push(format!("{rel}: {n} lines (at most {MAX_FILE_LINES})"));
+            }
+            for (name, line, len) in long_functions(&text, MAX_FUNCTION_LINES) {
+                faults.push(format!(
+                    "{rel}:{line}: fn {name} is {len} lines (at most {MAX_FUNCTION_LINES})"
+                ));
+            }
+        }
+    }
+    assert!(
+        faults.is_empty(),
+        "{} faults:\n{}",
+        faults.len(),
+        faults.join("\n")
+    );
+}
+
+#[test]
+fn the_length_check_sees_long_functions_and_skips_strings_and_comments() {
+    let body = "    x += 1;\n".repeat(85);
+    let text = format!(
+        "// fn not_me() {{\nconst S: &str = \"}} fn nor_me() {{\";\npub(crate) fn long(x: &mut u32) {{\n{body}}}\nfn short() {{ let c = '}}'; }}\ntrait T {{ fn decl(&self); }}\nfn wgsl_like(p: ptr<function, u32>) -> u32 {{\n{body}    return 0u;\n}}\n"
+    );
+    let found: Vec<_> = long_functions(&text, MAX_FUNCTION_LINES)
+        .into_iter()
+        .map(|f| f.0)
+        .collect();
+    assert_eq!(found, ["long", "wgsl_like"]);
+    assert!(
+        long_functions("fn f() {\n}\n", 1)
+            .iter()
+            .any(|f| f.0 == "f" && f.2 == 2)
+    );
+}
+
+/// A crate's modules, each a path of names (`["gpu", "bake"]`), with its source text.
+fn modules(src: &Path, root_file: &str, skip: &[&str]) -> BTreeMap<Vec<String>, String> {
+    let mut out = BTreeMap::new();
+    for f in files(src, &["rs"]) {
+        let rel = f.strip_prefix(src).unwrap().with_extension("");
+        let mut path: Vec<String> = rel
+            .iter()
+            .map(|c| c.to_string_lossy().into_owned())
+            .collect();
+        let file = rel.to_string_lossy().into_owned();
+        if file != root_file
+            && (skip
+                .iter()
+                .any(|s| file == *s || file.starts_with(&format!("{s}/")))
+                || ["lib", "main"].contains(&file.as_str()))
+        {
+            continue;
+        }
+        if file == root_file || path.last().is_some_and(|l| l == "mod") {
+            path.pop();
+            if file == root_file {
+                path.clear();
+            }
+        }
+        out.insert(path, code_only(&std::fs::read_to_string(&f).unwrap()));
+    }
+    out
+}
+
+/// The `use` trees of `code` expanded into paths (`use a::{b, c::d};` gives a::b and a::c::d),
+/// and every other `crate::…`, `super::…` and `self::…` path it names.
+fn named_paths(code: &str) -> Vec<Vec<String>> {
+    let mut out = Vec::new();
+    let mut rest = code;
+    while let Some(at) = find_word(rest, "use") {
+        let tail = &rest[at + 3..];
+        let end = tail.find(';').unwrap_or(tail.len());
+        let tree: Vec<&str> = tail[..end].split_whitespace().collect();
+        // `X as Y` names X: drop each `as` and the name after it, then the spaces.
+        let mut kept = String::new();
+        let mut words = tree.iter();
+        while let Some(w) = words.next() {
+            if *w == "as" {
+                let renamed = words.next().copied().unwrap_or("");
+                kept.push_str(
+                    renamed.trim_start_matches(|c: char| c.is_alphanumeric() || c == '_'),
+                );
+            } else {
+                kept.push_str(w);
+            }
+        }
+        expand_use(&kept, &mut Vec::new(), &mut out);
+        rest = &tail[end..];
+    }
+    for start in ["crate::", "super::", "self::"] {
+        let mut from = 0;
+        while let Some(n) = code[from..].find(start) {
+            let at = from + n;
+            let word_start =
+                at == 0 || !code[..at].ends_with(|c: char| c.is_alphanumeric() || c == '_');
+            let taken = code[at..]
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_' || *c == ':')
+                .collect::<String>();
+            if word_start {
+                out.push(
+                    taken
+                        .split("::")
+                        .filter(|s| !s.is_empty())
+                        .map(String::from)
+                        .collect(),
+                );
+            }
+            from = at + start.len();
+        }
+    }
+    out
+}
+
+fn find_word(s: &str, word: &str) -> Option<usize> {
+    let mut from = 0;
+    while let Some(n) = s[from..].find(word) {
+        let at = from + n;
+        let before = at == 0 || !s[..at].ends_with(|c: char| c.is_alphanumeric() || c == '_');
+        let after = !s[at + word.len()..].starts_with(|c: char| c.is_alphanumeric() || c == '_');
+        if before && after {
+            return Some(at);
+        }
+        from = at + word.len();
+    }
+    None
+}
+
+/// Expands one `use` tree (spaces removed) under `prefix` into `out`.
+fn expand_use(tree: &str, prefix: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
+    let tree = tree.trim_start_matches("::");
+    if let Some(open) = tree.find('{') {
+        let head: Vec<String> = tree[..open]
+            .split("::")
+            .filter(|s| !s.is_empty())
+            .map(String::from)
+            .collect();
+        let inner = &tree[open + 1..tree.rfind('}').unwrap_or(tree.len())];
+        let n = prefix.len();
+        prefix.extend(head);
+        let (mut depth, mut start) = (0, 0);
+        for (i, c) in inner.char_indices() {
+            match c {
+                '{' => depth += 1,
+                '}' => depth -= 1,
+                ',' if depth == 0 => {
+                    expand_use(&inner[start..i], prefix, out);
+                    start = i + 1;
+                }
+                _ => {}
+            }
+        }
+        expand_use(&inner[start..], prefix, out);
+        prefix.truncate(n);
+    } else if !tree.is_empty() {
+        let mut p = prefix.clone();
+        p.extend(
+            tree.split("::")
+                .filter(|s| !s.is_empty() && *s != "*")
+                .map(String::from),
+        );
+        out.push(p);
+    }
+}
+
+/// The module a path named in module `at` lands in: the longest prefix that is a module.
+/// A name the crate root re-exports (`pub use crate::render::Region;` makes `crate::Region`
+/// mean the render module) resolves to the module it comes from.
+fn resolve(
+    at: &[String],
+    path: &[String],
+    known: &BTreeSet<Vec<String>>,
+    aliases: &BTreeMap<String, Vec<String>>,
+) -> Option<Vec<String>> {
+    if let [first, name, ..] = path
+        && first == "crate"
+        && let Some(m) = aliases.get(name)
+    {
+        return Some(m.clone());
+    }
+    let mut base: Vec<String> = at.to_vec();
+    let mut rest = path;
+    match path.first().map(String::as_str) {
+        Some("crate") => (base.clear(), rest = &path[1..]).1,
+        Some("self") => rest = &path[1..],
+        Some("super") => {
+            while rest.first().is_some_and(|s| s == "super") {
+                base.pop();
+                rest = &rest[1..];
+            }
+        }
+        // A bare first name: a child module of `at` (`use layout::pack;` in gpu/mod.rs).
+        Some(_) => {}
+        None => return None,
+    }
+    let mut best = None;
+    let mut cur = base.clone();
+    if known.contains(&cur)
+        && path
+            .first()
+            .is_some_and(|s| s == "crate" || s == "super" || s == "self")
+    {
+        best = Some(cur.clone());
+    }
+    for name in rest {
+        cur.push(name.clone());
+        if known.contains(&cur) {
+            best = Some(cur.clone());
+        } else {
+            break;
+        }
+    }
+    best
+}
+
+/// The cycles among the children of each module: for every named path from module A into
+/// module B, an edge between the children of their deepest common ancestor that hold them
+/// (none where one holds the other). Returns each strongly connected set of two or more.
+fn cycles(mods: &BTreeMap<Vec<String>, String>) -> Vec<Vec<String>> {
+    strongly_connected(&edges(mods).keys().cloned().collect())
+}
+
+/// The edges between siblings, each with the first module and path that makes it
+/// (`gpu::bake names crate::gpu::plan::Resume`), for the failure message.
+fn edges(mods: &BTreeMap<Vec<String>, String>) -> BTreeMap<(Vec<String>, Vec<String>), String> {
+    let known: BTreeSet<Vec<String>> = mods.keys().cloned().collect();
+    let mut aliases = BTreeMap::new();
+    for p in named_paths(mods.get(&Vec::new()).map_or("", String::as_str)) {
+        let (Some(name), Some(to)) = (p.last(), resolve(&[], &p, &known, &BTreeMap::new())) else {
+            continue;
+        };
+        if !known.contains(&vec![name.clone()]) && !to.is_empty() {
+            aliases.insert(name.clone(), to);
+        }
+    }
+    let mut edges = BTreeMap::new();
+    for (at, code) in mods {
+        for p in named_paths(code) {
+            let Some(to) = resolve(at, &p, &known, &aliases) else {
+                continue;
+            };
+            let common = at.iter().zip(&to).take_while(|(a, b)| a == b).count();
+            if common < at.len() && common < to.len() {
+                let why = format!("{} names {}", at.join("::"), p.join("::"));
+                edges
+                    .entry((at[..=common].to_vec(), to[..=common].to_vec()))
+                    .or_insert(why);
+            }
+        }
+    }
+    edges
+}
+
+/// The strongly connected components of the edge set (by reachability); those of more than one node, each sorted.
+fn strongly_connected(edges: &BTreeSet<(Vec<String>, Vec<String>)>) -> Vec<Vec<String>> {
+    let nodes: BTreeSet<&Vec<String>> = edges.iter().flat_map(|(a, b)| [a, b]).collect();
+    let nodes: Vec<&Vec<String>> = nodes.into_iter().collect();
+    let index_of = |n: &Vec<String>| nodes.iter().position(|m| *m == n).unwrap();
+    let adj: Vec<Vec<usize>> = nodes
+        .iter()
+        .map(|n| {
+            edges
+                .iter()
+                .filter(|(a, _)| a == *n)
+                .map(|(_, b)| index_of(b))
+                .collect()
+        })
+        .collect();
+    // Reachability closure (the graphs are tens of nodes): i and j share a component when
+    // each reaches the other.
+    let reach: Vec<BTreeSet<usize>> = (0..nodes.len())
+        .map(|s| {
+            let (mut seen, mut stack) = (BTreeSet::new(), vec![s]);
+            while let Some(v) = stack.pop() {
+                for &w in &adj[v] {
+                    if seen.insert(w) {
+                        stack.push(w);
+                    }
+                }
+            }
+            seen
+        })
+        .collect();
+    let mut done = BTreeSet::new();
+    let mut out = Vec::new();
+    for i in 0..nodes.len() {
+        if done.contains(&i) || !reach[i].contains(&i) {
+            continue;
+        }
+        let comp: Vec<usize> = (0..nodes.len())
+            .filter(|&j| reach[i].contains(&j) && reach[j].contains(&i))
+            .collect();
+        done.extend(comp.iter().copied());
+        out.push(comp.iter().map(|&j| nodes[j].join("::")).collect());
+    }
+    out
+}
+
+#[test]
+fn no_module_cycles() {
+    let src = root().join("src");
+    let lib = modules(&src, "lib", &["cli"]);
+    let bin = modules(&src, "main", &[]);
+    let bin: BTreeMap<_, _> = bin
+        .into_iter()
+        .filter(|(k, _)| k.is_empty() || k[0] == "cli")
+        .collect();
+    assert!(
+        lib.len() > 40 && lib.contains_key(&vec!["gpu".to_string(), "bake".to_string()]),
+        "{:?}",
+        lib.keys()
+    );
+    assert!(
+        bin.keys().any(|k| k.len() == 1 && k[0] == "cli"),
+        "{:?}",
+        bin.keys()
+    );
+    let mut faults = Vec::new();
+    for (krate, mods) in [("library", &lib), ("binary", &bin)] {
+        let named = edges(mods);
+        for c in cycles(mods) {
+            let inside = named
+                .iter()
+                .filter(|((a, b), _)| c.contains(&a.join("::")) && c.contains(&b.join("::")))
+                .map(|((a, b), why)| format!("  {} -> {} ({why})", a.join("::"), b.join("::")));
+            let inside: Vec<String> = inside.collect();
+            faults.push(format!(
+                "{krate}: a cycle among {}:\n{}",
+                c.join(", "),
+                inside.join("\n")
+            ));
+        }
+    }
+    assert!(faults.is_empty(), "{}", faults.join("\n"));
+}
+
+#[test]
+fn the_cycle_check_finds_a_made_up_cycle() {
+    let m = |p: &str, code: &str| {
+        let path = p
+            .split("::")
+            .filter(|s| !s.is_empty())
+            .map(String::from)
+            .collect::<Vec<_>>();
+        (path, code_only(code))
+    };
+    let tree: BTreeMap<_, _> = [
+        m("", "pub mod a; pub mod b; pub mod c;"),
+        m("a", "use crate::b::{x::Y, Z as W};"),
+        m("b", "pub mod x;"),
+        m("b::x", "fn f() { super::super::c::g(); }"),
+        // A comment and a string naming a are not uses of it.
+        m(
+            "c",
+            "// use crate::a;\nconst S: &str = \"crate::a::T\";\nuse crate::{d, a::{self}};",
+        ),
+    ]
+    .into_iter()
+    .collect();
+    assert_eq!(
+        cycles(&tree),
+        [vec!["a".to_string(), "b".to_string(), "c".to_string()]]
+    );
+    // Without the last edge there is none; parent and child naming each other is not one.
+    let mut acyclic = tree.clone();
+    acyclic.insert(vec!["c".into()], code_only("use crate::d; fn g() {}"));
+    acyclic.insert(vec!["b".into()], code_only("pub mod x; use x::Y;"));
+    acyclic.insert(
+        vec!["b".into(), "x".into()],
+        code_only("use super::*; fn f() { super::super::c::g(); }"),
+    );
+    assert!(cycles(&acyclic).is_empty(), "{:?}", cycles(&acyclic));
+}
