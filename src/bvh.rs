@@ -9,8 +9,8 @@
 
 use glam::DVec3;
 
-use crate::scene::Object;
-pub use crate::scene::aabb::{Aabb, bounds};
+pub use crate::scene::aabb::Aabb;
+use crate::scene::{Object, Shape};
 
 /// Scenes with more finite primitives than this get a BVH (fewer are faster as a flat loop,
 /// and are baked into the shader by default).
@@ -36,7 +36,7 @@ pub fn scene_wanted(scene: &crate::Scene) -> bool {
 pub fn top_level(scene: &crate::Scene) -> Bvh {
     let mesh_bounds: Vec<Aabb> = scene.meshes.iter().map(|m| m.bounds()).collect();
     let objects = scene.objects.iter().enumerate();
-    let objects = objects.filter_map(|(i, o)| Some((i as u32, bounds(&o.shape)?)));
+    let objects = objects.filter_map(|(i, o)| Some((i as u32, o.shape.bounds()?)));
     let instances = scene.instances.iter().enumerate().map(|(k, i)| {
         let b = mesh_bounds
             .get(i.mesh.0)
@@ -60,6 +60,11 @@ pub fn mesh_tree(mesh: &crate::MeshDef) -> Bvh {
 const BINS: usize = 16;
 /// The most primitives in a leaf (the GPU prepays a leaf's tests from its loop budget).
 pub const MAX_LEAF: usize = 8;
+
+/// The bounds of a finite shape (None for planes): [`Shape::bounds`].
+pub fn bounds(shape: &Shape) -> Option<Aabb> {
+    shape.bounds()
+}
 
 /// One node of the flattened tree.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -89,7 +94,7 @@ impl Bvh {
             objects
                 .iter()
                 .enumerate()
-                .filter_map(|(i, o)| bounds(&o.shape).map(|b| (i as u32, b)))
+                .filter_map(|(i, o)| o.shape.bounds().map(|b| (i as u32, b)))
                 .collect(),
         )
     }

@@ -49,7 +49,7 @@ pub fn origin(scene: &Scene) -> DVec3 {
     let boxes: Vec<crate::scene::aabb::Aabb> = scene
         .objects
         .iter()
-        .filter_map(|o| crate::scene::aabb::bounds(&o.shape))
+        .filter_map(|o| o.shape.bounds())
         .chain(
             scene
                 .instances

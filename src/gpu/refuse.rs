@@ -55,11 +55,18 @@ pub(super) fn enclosing_resolved(scene: &Scene) -> Result<()> {
         .objects
         .iter()
         .filter(|o| !encloses(o))
-        .map(|o| match o.shape {
-            crate::Shape::Plane { point, normal } => {
-                ((eye - point).dot(normal) / normal.length()).abs()
+        .map(|o| match (o.shape.bounds(), &o.shape) {
+            (Some(b), _) => far(b),
+            (None, crate::Shape::Plane { point, normal }) => {
+                ((eye - *point).dot(*normal) / normal.length()).abs()
             }
-            _ => crate::scene::aabb::bounds(&o.shape).map_or(0.0, far),
+            // Never: these have bounds.
+            (
+                None,
+                crate::Shape::Sphere { .. }
+                | crate::Shape::Triangle { .. }
+                | crate::Shape::SmoothTriangle(..),
+            ) => 0.0,
         })
         .chain(
             scene

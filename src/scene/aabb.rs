@@ -1,9 +1,8 @@
-//! Axis-aligned boxes and the bounds of a shape: the geometry of the scene model that the BVH,
-//! the rules (which size the scene by them) and the GPU layout build on.
+//! Axis-aligned boxes: the geometry of the scene model (a shape's bounds,
+//! [`super::Shape::bounds`]) that the BVH, the rules (which size the scene by them) and the
+//! GPU layout build on.
 
 use glam::DVec3;
-
-use crate::scene::Shape;
 
 /// An axis-aligned box.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,21 +66,4 @@ impl Aabb {
 fn gamma(n: i32) -> f64 {
     let e = f64::EPSILON * 0.5 * n as f64;
     e / (1.0 - e)
-}
-
-/// The bounds of a finite shape (None for planes).
-pub fn bounds(shape: &Shape) -> Option<Aabb> {
-    match shape {
-        Shape::Sphere { center, radius } => Some(Aabb {
-            min: *center - DVec3::splat(*radius),
-            max: *center + DVec3::splat(*radius),
-        }),
-        Shape::Triangle { .. } | Shape::SmoothTriangle(..) => {
-            let vertices = shape.triangle()?;
-            let mut b = Aabb::EMPTY;
-            vertices.iter().for_each(|v| b.grow_point(*v));
-            Some(b)
-        }
-        Shape::Plane { .. } => None,
-    }
 }

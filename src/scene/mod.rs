@@ -273,12 +273,7 @@ impl Scene {
         s.camera.position += by;
         s.camera.look_at += by;
         for o in &mut s.objects {
-            match &mut o.shape {
-                Shape::Sphere { center, .. } => *center += by,
-                Shape::Plane { point, .. } => *point += by,
-                Shape::Triangle { vertices } => vertices.iter_mut().for_each(|v| *v += by),
-                Shape::SmoothTriangle(t) => t.vertices.iter_mut().for_each(|v| *v += by),
-            }
+            o.shape.translate(by);
         }
         for i in &mut s.instances {
             i.offset += by;

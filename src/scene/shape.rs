@@ -4,6 +4,7 @@
 use glam::DVec3;
 
 use super::MaterialId;
+use super::aabb::Aabb;
 use super::check::{FieldError, Kind, check_finite, check_vec};
 
 /// The geometry of an object.
@@ -77,7 +78,34 @@ impl Shape {
         }
     }
 
-    /// Whether the shape is finite: it has bounds ([`crate::scene::aabb::bounds`]) and goes
+    /// The bounds of a finite shape (None for planes).
+    pub fn bounds(&self) -> Option<Aabb> {
+        match self {
+            Shape::Sphere { center, radius } => Some(Aabb {
+                min: *center - DVec3::splat(*radius),
+                max: *center + DVec3::splat(*radius),
+            }),
+            Shape::Triangle { .. } | Shape::SmoothTriangle(..) => {
+                let vertices = self.triangle()?;
+                let mut b = Aabb::EMPTY;
+                vertices.iter().for_each(|v| b.grow_point(*v));
+                Some(b)
+            }
+            Shape::Plane { .. } => None,
+        }
+    }
+
+    /// The shape moved by `by` (in f64).
+    pub fn translate(&mut self, by: DVec3) {
+        match self {
+            Shape::Sphere { center, .. } => *center += by,
+            Shape::Plane { point, .. } => *point += by,
+            Shape::Triangle { vertices } => vertices.iter_mut().for_each(|v| *v += by),
+            Shape::SmoothTriangle(t) => t.vertices.iter_mut().for_each(|v| *v += by),
+        }
+    }
+
+    /// Whether the shape is finite: it has bounds ([`Shape::bounds`]) and goes
     /// into the BVH; an infinite one (a plane) is tested in the flat loop on both backends.
     pub fn is_bounded(&self) -> bool {
         match self {
