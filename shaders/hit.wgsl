@@ -1,10 +1,10 @@
 // What a ray does at its closest hit, in steps of the trace entry point: the surface and the
 // ambient term, the lights one at a time (a shadow query each: the rules of `local` in
-// src/cpu/mod.rs), and the secondary rays pushed for later steps (spawn_from).
+// src/tracer/mod.rs), and the secondary rays pushed for later steps (spawn_from).
 
 // The origin of a new ray from the hit at p, moved off along n (the offset normal or its
 // opposite): by the ray offset, and from a tied hit also by 4 TIE times the distance
-// (spawn_from in src/cpu/mod.rs says why).
+// (spawn_from in src/tracer/mod.rs says why).
 fn leave(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     var o = offset_origin(p, n, hit_scale);
     if q_tie != NO_TIE {
@@ -33,7 +33,7 @@ fn surface_color(m: Material, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
 
 // The direction from the hit to a light, which the test of the normal's side (GRAZING) and the
 // diffuse and specular terms use; the shadow query leaves from shadow_o (the rule of `local`
-// in src/cpu/mod.rs).
+// in src/tracer/mod.rs).
 fn toward(position: vec3<f32>) -> vec3<f32> {
     return normalize(position - hit_p);
 }
@@ -64,7 +64,7 @@ fn shade_begin() {
 }
 
 //#if ONE_QUERY
-// The lights of a hit, one shadow query each (the rules of src/cpu/mod.rs): shade_lights opens
+// The lights of a hit, one shadow query each (the rules of src/tracer/mod.rs): shade_lights opens
 // the query of the next light on the normal's side, skipping the others, and the step loop runs
 // it (trace_step: one call site of the query for both kinds, so that the driver compiles one
 // copy of the traversal, not two; measured on Mesa 25: 3.3 -> 2.0 s for the BVH kernel without
@@ -111,7 +111,7 @@ fn close_light(m: Material) {
 }
 //#else
 // Diffuse and specular from every light on the normal's side that no shadow-blocking object
-// hides (the rules of src/cpu/mod.rs), one light per iteration; false when the budget ran out.
+// hides (the rules of src/tracer/mod.rs), one light per iteration; false when the budget ran out.
 fn shade_lights(m: Material) -> bool {
 //#if LIGHTS
     let v = -ray.dir;

@@ -13,7 +13,7 @@ struct Pending {
 
 // Whether a secondary ray is traced: its weight is still finite (tints up to 1e6 multiplied
 // along a deep path can overflow f32, and an infinite weight times a zero colour would be NaN;
-// such a ray is dropped), and not below min_weight (the same rule as src/cpu/mod.rs).
+// such a ray is dropped), and not below min_weight (the same rule as src/tracer/mod.rs).
 fn traced(w: vec3<f32>) -> bool {
     let a = abs(w);
     let heavy = params.min_weight == 0.0 || max(a.x, max(a.y, a.z)) >= params.min_weight;

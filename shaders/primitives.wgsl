@@ -1,4 +1,4 @@
-// Ray-primitive intersection in f32, the same algorithms as src/cpu/intersect.rs (the reasons
+// Ray-primitive intersection in f32, the same algorithms as src/tracer/intersect.rs (the reasons
 // for each are written there): the sphere, plane and watertight triangle tests, the offset of a
 // new ray's origin off a surface, and the decoding of the packed normals.
 
@@ -93,7 +93,7 @@ fn make_shear(d: vec3<f32>) -> Shear {
 }
 
 // `edge`: the edge tolerance, TIE for closest hits and 0 for shadow rays (intersect_shadow in
-// src/cpu/intersect.rs says why).
+// src/tracer/intersect.rs says why).
 fn hit_triangle(v0: vec3<f32>, v1: vec3<f32>, v2: vec3<f32>, o: vec3<f32>, sh: Shear, t_max: f32, edge: f32) -> f32 {
     let a = v0 - o;
     let b = v1 - o;

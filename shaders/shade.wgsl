@@ -1,5 +1,5 @@
 // The Phong highlight, reflection, and refraction by Snell's law with the exact Fresnel
-// reflectance: the same rules as src/cpu/mod.rs (the lights are shade_lights and close_light
+// reflectance: the same rules as src/tracer/mod.rs (the lights are shade_lights and close_light
 // in hit.wgsl).
 
 // max(0, x)^n with 0^0 = 1; pow is exp2(n log2 x), which is wrong or NaN at x = 0.

@@ -3,7 +3,7 @@
 // would send below the surface it leaves.
 
 //#if SMOOTH
-// The shading normal at p of a smooth triangle (shading_normal in src/cpu/mod.rs): the vertex
+// The shading normal at p of a smooth triangle (shading_normal in src/tracer/mod.rs): the vertex
 // normals c0, c1, c2 (octahedron-encoded) interpolated with p's barycentric coordinates (from
 // the areas of the sub-triangles, each clamped at 0), turned to the side of n, the facing
 // geometric normal (`outward` is the winding's); n itself where the result is zero or on the
@@ -77,7 +77,7 @@ fn shading_at(h: Hit, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
 //#endif
 
 // A secondary ray's direction d kept on the side `side` of the surface it leaves (bend in
-// src/cpu/mod.rs: at least BEND above it), where the shading normal is not the geometric one.
+// src/tracer/mod.rs: at least BEND above it), where the shading normal is not the geometric one.
 fn bend(d: vec3<f32>, side: vec3<f32>, shading: vec3<f32>) -> vec3<f32> {
 //#if SMOOTH
     if all(shading == side) || all(shading == -side) {

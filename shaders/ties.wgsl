@@ -2,7 +2,7 @@
 // closest hits (a hit within TIE of the nearest, won by the object listed first), the offset
 // normal of a tied hit, and the rule that keeps a surface from shadowing a point on it.
 
-// The tie rule (TIE and wins_tie in src/cpu/mod.rs): hits whose distances differ by at most
+// The tie rule (TIE and wins_tie in src/rules.rs): hits whose distances differ by at most
 // TIE of the nearer are a tie, won by the object listed first. tie_limit(best) is the
 // farthest a hit may be and still win.
 fn tie_limit(t: f32) -> f32 {
@@ -24,7 +24,7 @@ fn tie_code(prim: u32, index: u32) -> u32 {
 
 // A hit at t (below tie_limit(q_best.t)) of primitive `index` of kind `prim`: it replaces
 // q_best when nearer by more than the tolerance, or tied and listed earlier; a tie is
-// remembered in q_tie (as in the closure of Tracer::closest_hit, src/cpu/mod.rs).
+// remembered in q_tie (as in the closure of Tracer::closest_hit, src/tracer/mod.rs).
 fn consider(t: f32, prim: u32, index: u32, object: u32) {
     if t < q_best.t - TIE * q_best.t {
         q_tie = NO_TIE;
@@ -37,7 +37,7 @@ fn consider(t: f32, prim: u32, index: u32, object: u32) {
     }
 }
 
-// The shadow query's view of the surface point it leaves (Leaving in src/cpu/mod.rs): the
+// The shadow query's view of the surface point it leaves (Leaving in src/tracer/mod.rs): the
 // direction of the ray being shaded and twice the offset of the shadow ray's origin from the
 // point; set before every shadow query (trace_step in trace.wgsl, or shade_lights in hit.wgsl).
 var<private> q_din: vec3<f32>;
@@ -51,7 +51,7 @@ fn leaves(n: vec3<f32>, t: f32) -> bool {
 }
 
 // The direction new rays from the hit at p are offset along (offset_normal in
-// src/cpu/mod.rs): the facing normal n, or where the hit tied with another primitive (the
+// src/tracer/mod.rs): the facing normal n, or where the hit tied with another primitive (the
 // point lies on both) the mean of both facing normals, so that the origin leaves both.
 fn offset_normal(p: vec3<f32>, n: vec3<f32>, d: vec3<f32>) -> vec3<f32> {
     if q_tie == NO_TIE {

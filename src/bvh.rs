@@ -153,7 +153,7 @@ impl Bvh {
             }
         }
         // A ray that passes within the tie tolerance of a triangle's edge hits it
-        // (src/cpu/intersect.rs, triangle): each vertex of that grown triangle moves out by
+        // (src/tracer/intersect.rs, triangle): each vertex of that grown triangle moves out by
         // TIE |2 v_j - v_k - v_l|, on each axis at most 2 TIE times the triangle's extent along
         // it. The grown triangle stays in its plane, so a wall's flat box stays flat (padded
         // across it, the box would hold the origin of every shadow ray leaving the wall, and

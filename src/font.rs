@@ -1,6 +1,6 @@
 //! A 5x7 pixel font for the labels of the compare sheet: digits, letters (lower case drawn as
 //! upper case) and a little punctuation, so no font file or system library is needed to write a
-//! readable PNG. (The bench plot has its own, DejaVu Sans: src/report/plot.rs.)
+//! readable PNG. (The bench plot has its own, DejaVu Sans: src/bench/plot.rs.)
 
 use crate::Image;
 

@@ -4,7 +4,7 @@
 //! The pieces, in the order data flows through them:
 //!
 //! - [`Scene`]: the neutral model (objects, lights, materials, camera, render settings), loaded
-//!   from the TOML scene format (README.md, "Scene format") or built in code.
+//!   from the TOML scene format (docs/scene-format.md) or built in code.
 //! - `GpuRenderer` (feature `gpu`, on by default): the product. It packs the scene into
 //!   storage buffers (`src/gpu/layout/`), composes a compute shader that holds only what the
 //!   scene uses (`src/gpu/shader/`, from the files of `shaders/`), and evaluates every pixel's
@@ -12,14 +12,14 @@
 //!   driver loop limit can cut short (`src/gpu/budget.rs`).
 //! - [`Backend`] and [`Render`]: either backend called the same way, and what a render gives.
 //! - [`cpu::render`]: the reference renderer, a recursive `trace` in f64 on all cores, which
-//!   the GPU's images are measured against ([`image::difference`]).
+//!   the GPU's images are measured against ([`metrics::difference`]).
 //! - [`raytree`] and [`memory`]: what a render may cost, checked before it starts.
 //! - [`Image`]: a linear float RGB image, written as PNG (8-bit, sRGB-encoded unless asked
 //!   linear) or EXR (linear f32).
 //!
 //! ```no_run
 //! // On the GPU (needs an adapter: lavapipe will do), against the reference.
-//! use whitted::{Backend, GpuRenderer, Render, Scene, image};
+//! use whitted::{Backend, GpuRenderer, Render, Scene, metrics};
 //!
 //! let mut scene = Scene::builtin("cornell").unwrap();
 //! scene.render.width = 64;
@@ -28,7 +28,7 @@
 //! // Either backend, called the same way; a render is its image and its stats.
 //! let Render { image: gpu_image, .. } = Backend::Gpu(&gpu, Default::default()).render(&scene, &|_, _| {})?;
 //! let Render { image: cpu_image, .. } = Backend::Cpu.render(&scene, &|_, _| {})?;
-//! let d = image::difference(&cpu_image, &gpu_image)?;
+//! let d = metrics::difference(&cpu_image, &gpu_image)?;
 //! println!("max abs error {}", d.max_abs);
 //! # Ok::<(), whitted::Error>(())
 //! ```

@@ -10,7 +10,7 @@ use cli::{BenchArgs, CompareArgs, RenderArgs, StitchArgs};
 
 /// Recursive (Whitted-style) ray tracing on the GPU, checked against a CPU reference.
 ///
-/// SCENE is a path to a .toml scene file (format: README.md) or the name of a built-in scene
+/// SCENE is a path to a .toml scene file (format: docs/scene-format.md) or the name of a built-in scene
 /// (`cornell`, the default: a matte Cornell box with a mirror sphere and a glass sphere).
 #[derive(Parser)]
 #[command(

@@ -103,7 +103,7 @@ pub enum Work {
 impl Work {
     /// A generous estimate of the peak memory of this work on `scene`, in bytes: a fixed part,
     /// and parts per pixel and per object, as measured at 1024x1024 and 4096x4096 and with a
-    /// mesh of 1e6 triangles (README, "Memory"), with about a quarter more for safety.
+    /// mesh of 1e6 triangles (docs/command-line.md, "Memory"), with about a quarter more for safety.
     pub fn memory_estimate(self, scene: &Scene) -> u64 {
         // Measured peaks: CPU 15.2 B/px (PNG), 34.4 (EXR), plus about 10 MB; GPU 36.6 B/px
         // plus 157 MB (lavapipe and LLVM); compare 111 B/px at 4096x4096. Per object: CPU

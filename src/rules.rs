@@ -250,7 +250,7 @@ pub fn shades_flat(vertices: &[DVec3; 3], normals: &[DVec3; 3]) -> bool {
 /// nearest `p`, each clamped at 0 and the three scaled to sum to 1 (a hit within the tie
 /// tolerance of an edge lies just outside; its weights are those of the edge). From the areas
 /// of the sub-triangles against the whole, along the triangle's normal: the same formula on
-/// both backends (smooth_normal in intersect.wgsl). A degenerate triangle gives the centroid.
+/// both backends (smooth_normal in smooth.wgsl). A degenerate triangle gives the centroid.
 pub fn barycentric(v: &[DVec3; 3], p: DVec3) -> DVec3 {
     let n = (v[1] - v[0]).cross(v[2] - v[0]);
     let nn = n.dot(n);
@@ -353,7 +353,7 @@ pub const OFFSET_FLOAT_SCALE: f64 = 1.0 / 65536.0;
 
 /// How much further a new ray from a tied hit (a point on two surfaces, [`TIE`]) leaves, as a
 /// fraction of the hit's distance: four times the tie tolerance, so that it clears the other
-/// surface's tie band too (`spawn_from` in src/cpu/mod.rs, `leave` in trace.wgsl).
+/// surface's tie band too (`spawn_from` in src/tracer/mod.rs, `leave` in hit.wgsl).
 pub const TIE_LEAVE: f64 = 4.0 * TIE;
 
 /// Moves a new ray's origin off its surface by the chosen method: [`offset_origin`], or a

@@ -5,8 +5,8 @@
 //! that no axis mixes errors against different kinds of reference. The points of a family that
 //! sweeps a setting are joined in order; labels go where they overlap nothing ([`place`]).
 //!
-//! The text is DejaVu Sans (src/report/plot/font/DejaVuSans-Latin1.ttf, a Latin-1 subset; Bitstream Vera
-//! license, in src/report/plot/font/DejaVuSans-LICENSE.txt), embedded so that the PNG looks the same
+//! The text is DejaVu Sans (src/bench/plot/font/DejaVuSans-Latin1.ttf, a Latin-1 subset; Bitstream Vera
+//! license, in src/bench/plot/font/DejaVuSans-LICENSE.txt), embedded so that the PNG looks the same
 //! everywhere; the SVG names it, with sans-serif as the fallback.
 
 mod place;

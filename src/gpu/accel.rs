@@ -5,7 +5,7 @@
 //! Every primitive enters as a box (AABB geometry), not as a hardware triangle: the hardware's
 //! triangle test has neither the edge tolerance nor the tie rule, and what it misses near an
 //! edge no later test can bring back. A box only has to hold its primitive, so the shader
-//! tests each candidate with the project's own tests (intersect.wgsl, `rq_query`) and the
+//! tests each candidate with the project's own tests (ray_query.wgsl, `rq_query`) and the
 //! images follow the software traversal's rules. The boxes are widened by [`PAD`] of the
 //! scene's extent (in each mesh's own space, of the extent as that space sees it): the
 //! hardware moves a ray into an instance's space with its own rounding, and tests boxes with
@@ -207,7 +207,7 @@ pub(super) struct Structures {
 
 /// The boxes of every bottom-level structure of `p`: one per instanced mesh (in the order of
 /// `ranges`), then the scene's own spheres and triangles, each in a structure of its own, told
-/// apart by the kind in the top level's custom data (RQ_* in intersect.wgsl); a scene of
+/// apart by the kind in the top level's custom data (RQ_* in ray_query.wgsl); a scene of
 /// planes alone still binds a top level: one box that names nothing. Returns them with the
 /// scene's own structures, (index in the boxes, kind).
 fn geometry(p: &Packed, ranges: &[(u32, u32)], extent: f64) -> (Vec<Vec<Aabb>>, Vec<(usize, u32)>) {

@@ -65,7 +65,7 @@ fn blocks(p: &Packed, material: u32) -> bool {
 
 /// `closest_hit`: every primitive tested in straight-line code.
 fn closest_hit(w: &mut String, p: &Packed) {
-    // It leaves its answer in q_best and q_tie (consider, in intersect.wgsl).
+    // It leaves its answer in q_best and q_tie (consider, in ties.wgsl).
     let _ = writeln!(w, "fn closest_hit(o: vec3<f32>, d: vec3<f32>) {{");
     let _ = writeln!(w, "    var t = 0.0;");
     for k in Primitive::ALL {
@@ -235,7 +235,7 @@ fn surfaces(p: &Packed, k: Primitive) -> (&'static str, Vec<String>) {
 }
 
 /// `shading_at` (scenes with smooth triangles only): the shading normal of a hit, each smooth
-/// triangle's vertex normals written in (as `shading_at` of intersect.wgsl reads them).
+/// triangle's vertex normals written in (as `shading_at` of smooth.wgsl reads them).
 fn shading(w: &mut String, p: &Packed) {
     if p.smooth.is_empty() {
         return;

@@ -111,7 +111,7 @@ pub const TRACE: [Binding; 13] = [
         number: 9,
         resource: Resource::Resume,
         wgsl: "var<storage, read_write> resume: array<Resume>;",
-        doc: "One resume record per pixel of the tile (struct Resume in trace.wgsl).",
+        doc: "One resume record per pixel of the tile (struct Resume in resume.wgsl).",
     },
     Binding {
         number: 10,

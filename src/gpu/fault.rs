@@ -3,7 +3,7 @@
 use crate::{Error, Result};
 
 /// Faults injected for tests ([`GpuRenderer::with_fault`](super::GpuRenderer::with_fault);
-/// the binary takes them from the WHITTED_FAULT environment variable, README "Bad input").
+/// the binary takes them from the WHITTED_FAULT environment variable, docs/command-line.md, "Environment variables").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Fault {
     /// `device-lost`: the device is destroyed after the first dispatch.

@@ -140,7 +140,7 @@ impl GpuRenderer {
         let (required_features, experimental_features) = if ray_queries {
             // SAFETY: wgpu asks the caller to accept that its experimental ray-query API may
             // have bugs. The project uses it only through src/gpu/accel.rs (structures built
-            // from validated, finite boxes) and rq_query in intersect.wgsl, and every hardware
+            // from validated, finite boxes) and rq_query in ray_query.wgsl, and every hardware
             // render is checked like any other (ray counts, lost rays, parity tests).
             #[allow(unsafe_code)]
             let token = unsafe { wgpu::ExperimentalFeatures::enabled() };
@@ -350,7 +350,7 @@ impl GpuRenderer {
     /// Whether a render with `accel` takes the hardware traversal here: `Hardware` where the
     /// adapter has ray queries (an error where it has none, or where its driver caps loops:
     /// a hardware query cannot be suspended), `Auto` where it has them and is not a CPU
-    /// (lavapipe's ray queries run slower than the software traversal: README, "Traversals").
+    /// (lavapipe's ray queries run slower than the software traversal: docs/speed-and-parity.md, "The hardware traversal").
     pub fn hardware(&self, accel: crate::Accel) -> Result<bool> {
         match accel {
             crate::Accel::Software => Ok(false),

@@ -18,7 +18,7 @@ const INK: [f32; 3] = [1.0; 3];
 ///
 /// ```
 /// let a = whitted::Image::new(64, 32);
-/// let sheet = whitted::image::comparison_sheet(&a, &a, ["cpu (f64)", "gpu (f32)"]).unwrap();
+/// let sheet = whitted::report::comparison_sheet(&a, &a, ["cpu (f64)", "gpu (f32)"]).unwrap();
 /// assert_eq!(sheet.width, 3 * 64 + 2 * 4);
 /// ```
 pub fn comparison_sheet(reference: &Image, test: &Image, names: [&str; 2]) -> Result<Image> {

@@ -28,7 +28,7 @@ impl Default for Camera {
     }
 }
 
-/// The orthonormal frame of a camera: forward, right and true up, as the README ("Scene format") defines.
+/// The orthonormal frame of a camera: forward, right and true up, as docs/scene-format.md defines.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CameraBasis {
     /// normalize(look_at - position).
@@ -44,7 +44,7 @@ pub struct CameraBasis {
 impl CameraBasis {
     /// The unit direction of the camera ray through the point (px, py) of a `width` x
     /// `height` image, in pixels from its top-left corner (a pixel's centre is x + 0.5), as the
-    /// scene format defines it (README, "Camera rays and sampling"). The one formula of the
+    /// scene format defines it (docs/scene-format.md, "Camera rays and sampling"). The one formula of the
     /// reference and of the tests; the shader has its own in f32.
     pub fn direction(&self, px: f64, py: f64, width: u32, height: u32) -> DVec3 {
         let (w, h) = (width as f64, height as f64);

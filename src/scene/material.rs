@@ -117,8 +117,8 @@ impl Checker {
 }
 
 impl Material {
-    /// A material of the given kind with the defaults of the scene format (README, "Scene
-    /// format"), which depend on the type: colour 0.75 grey, tint white, and
+    /// A material of the given kind with the defaults of the scene format
+    /// (docs/scene-format.md), which depend on the type: colour 0.75 grey, tint white, and
     /// - diffuse: ambient (ka) 0.1, diffuse (kd) 0.7, specular (ks) 0, shininess 32;
     /// - mirror and refractive: ka = kd = 0 (no local colour: what they show is what their
     ///   rays bring back) and the laboratory spheres' highlight, ks 0.5, shininess 50;

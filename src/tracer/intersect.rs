@@ -199,7 +199,7 @@ pub fn triangle_within(v: &[DVec3; 3], ray: &Ray, t_max: f64, edge: f64) -> Opti
     // Inside, or within the tie tolerance of an edge: every barycentric coordinate (u, v, w
     // over det) at least -TIE. A ray through the edge where two walls meet then hits both
     // on either backend, whichever side of the edge f32 or f64 rounds it to, and the tie
-    // rule picks the same one (src/cpu/mod.rs, TIE). Still watertight: this only adds hits.
+    // rule picks the same one (src/rules.rs, TIE). Still watertight: this only adds hits.
     let e = edge * det.abs();
     if (u < -e || vv < -e || w < -e) && (u > e || vv > e || w > e) {
         return None;

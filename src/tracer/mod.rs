@@ -186,7 +186,7 @@ impl<'a> Tracer<'a> {
     }
 
     /// The camera ray through the point (x + sx, y + sy) of the image, as the scene format
-    /// (README, "Camera rays and sampling") defines it.
+    /// (docs/scene-format.md, "Camera rays and sampling") defines it.
     pub fn camera_ray(&self, x: u32, y: u32, sx: f64, sy: f64) -> Ray {
         let r = &self.scene.render;
         Ray {
@@ -222,7 +222,7 @@ impl<'a> Tracer<'a> {
                 if previous.is_none_or(|(j, b)| wins_tie(hit.t, i as u32, b.t, j as u32)) {
                     best.set(Some((i, hit)));
                 }
-                // Of a tie, the object that lost is remembered (consider in intersect.wgsl).
+                // Of a tie, the object that lost is remembered (consider in ties.wgsl).
                 tied.set(match previous {
                     Some((j, b)) if hit.t >= b.t - TIE * b.t => Some(i.max(j)),
                     _ => None,

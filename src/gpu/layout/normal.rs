@@ -5,7 +5,7 @@ use glam::DVec3;
 /// A unit vector as two 16-bit signed-normalised numbers on the octahedron (Cigolle et al.,
 /// "A Survey of Efficient Representations for Independent Unit Vectors", JCGT 2014): at most
 /// about 6e-5 radians off, far below 1/255 in any shading term. The shader decodes it with
-/// `unpack2x16snorm` (shaders/intersect.wgsl, `decode_normal`).
+/// `unpack2x16snorm` (shaders/primitives.wgsl, `decode_normal`).
 pub fn encode_normal(n: DVec3) -> u32 {
     let l1 = n.x.abs() + n.y.abs() + n.z.abs();
     if !(l1 > 0.0 && l1.is_finite()) {

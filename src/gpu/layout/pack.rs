@@ -136,7 +136,7 @@ pub fn pack_tree(scene: &Scene, tree: bool) -> Result<Packed> {
     p.loose_triangles = p.triangles.len() as u32;
     p.params.n_lights = p.lights.len() as u32;
     // The shader remembers a tied primitive as its kind in the top 3 bits and its index in
-    // the other 29 (tie_code in intersect.wgsl); no device's buffers hold that many anyway.
+    // the other 29 (tie_code in ties.wgsl); no device's buffers hold that many anyway.
     let most = p.spheres.len().max(p.planes.len()).max(p.triangles.len());
     if most >= 1 << 29 {
         return Err(Error::Limits(format!(

@@ -87,7 +87,7 @@ gpu_structs! {
         pub center: [f32; 3],
         pub radius: f32,
         pub material: u32,
-        /// The object's index in the scene, which decides ties (`TIE` in src/cpu/mod.rs).
+        /// The object's index in the scene, which decides ties (`TIE` in src/rules.rs).
         pub object: u32,
         pub _pad1: u32,
         pub _pad2: u32,

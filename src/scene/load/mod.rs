@@ -1,5 +1,5 @@
-//! TOML scene loading: parse with spans, apply the defaults of the scene format (README, "Scene
-//! format"), validate, and report every error with the file, line and column of the offending
+//! TOML scene loading: parse with spans, apply the defaults of the scene format
+//! (docs/scene-format.md), validate, and report every error with the file, line and column of the offending
 //! text. The tables as TOML gives them are in `raw`, the positions in `source`, the messages of
 //! keys that are not keys in `keys`, the objects in `object`, the camera path in `animation`;
 //! this file reads the others.

@@ -1,6 +1,6 @@
 //! MTL material libraries: read (as regular files of bounded size), checked line by line where
-//! tobj would panic or say nothing of where, and mapped onto the scene's materials (README.md,
-//! "MTL materials").
+//! tobj would panic or say nothing of where, and mapped onto the scene's materials
+//! (docs/scene-format.md, "MTL materials").
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -13,7 +13,7 @@ use crate::{Material, MaterialKind};
 /// The MTL file an OBJ in `folder` names as `name` (its `mtllib`), if it lies in that folder
 /// or below it, links resolved: an OBJ from elsewhere (an uploaded scene) must not make the
 /// renderer read, and report on, any file the process can read. WHITTED_MTL_ANYWHERE=1 lifts
-/// the rule (README, "Hostile and unlucky inputs").
+/// the rule (docs/command-line.md, "Hostile and unlucky inputs").
 pub(super) fn confined(folder: &Path, name: &Path) -> Result<std::path::PathBuf, String> {
     let file = folder.join(name);
     if std::env::var("WHITTED_MTL_ANYWHERE").as_deref() == Ok("1") {

@@ -58,7 +58,7 @@ pub struct ObjMesh {
     /// `None` where it names none; empty when materials were not read.
     pub face_materials: Vec<Option<usize>>,
     /// The MTL materials the faces use, in order of first use, each named as in its MTL file
-    /// and mapped as README.md ("MTL materials") says.
+    /// and mapped as docs/scene-format.md ("MTL materials") says.
     pub materials: Vec<Material>,
 }
 

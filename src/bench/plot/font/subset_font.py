@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Makes src/report/plot/font/DejaVuSans-Latin1.ttf, the font of `whitted bench`'s plot (src/report/plot.rs), from
+"""Makes src/bench/plot/font/DejaVuSans-Latin1.ttf, the font of `whitted bench`'s plot (src/bench/plot.rs), from
 DejaVu Sans (Debian: fonts-dejavu-core; Bitstream Vera license, see DejaVuSans-LICENSE.txt).
 
 1. Subset to Basic Latin, Latin-1 and a few marks (49 KB instead of 760 KB).
@@ -8,7 +8,7 @@ DejaVu Sans (Debian: fonts-dejavu-core; Bitstream Vera license, see DejaVuSans-L
    the pen position and so drops the left side bearing ("1e-4" came out as "1 e-4"); with the
    box starting at x = 0 the bearing is kept. Nothing visible is added.
 
-Usage: python3 src/report/plot/font/subset_font.py /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf
+Usage: python3 src/bench/plot/font/subset_font.py /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf
 (needs fontTools: pip install fonttools).
 """
 import os
