@@ -28,7 +28,7 @@ use crate::common;
 use common::binary::dir;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 const NOT_RUN: &str = "<!-- not run by the tests:";
@@ -189,7 +189,7 @@ fn shell(dir: &Path, flag: &str, script: &str) -> (Option<i32>, String) {
         bin.display(),
         std::env::var("PATH").unwrap_or_default()
     );
-    let mut child = Command::new("sh")
+    let child = Command::new("sh")
         .args([flag, script])
         .current_dir(dir)
         .env("PATH", path)
@@ -198,16 +198,9 @@ fn shell(dir: &Path, flag: &str, script: &str) -> (Option<i32>, String) {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > Duration::from_secs(BLOCK_SECONDS) {
-            let _ = child.kill();
-            let _ = child.wait();
-            return (None, format!("still running after {BLOCK_SECONDS} s"));
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let o = child.wait_with_output().unwrap();
+    let Some(o) = common::binary::wait_within(child, BLOCK_SECONDS) else {
+        return (None, format!("still running after {BLOCK_SECONDS} s"));
+    };
     let text = format!(
         "{}{}",
         String::from_utf8_lossy(&o.stdout),

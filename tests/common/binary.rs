@@ -34,21 +34,26 @@ pub fn cpu_render(out: &Path, size: u32) -> Command {
 /// blocks (on a planted FIFO) or runs long (an output refused only at the end) is a failure
 /// here, not a test that hangs.
 pub fn within(c: &mut Command, seconds: u64) -> Output {
-    let mut child = c
+    let child = c
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
+    wait_within(child, seconds).unwrap_or_else(|| panic!("still running after {seconds} s: {c:?}"))
+}
+
+/// Waits for `child` to end within `seconds` and gives its output, or kills it (None).
+pub fn wait_within(mut child: std::process::Child, seconds: u64) -> Option<Output> {
     let start = Instant::now();
     while child.try_wait().unwrap().is_none() {
         if start.elapsed() > Duration::from_secs(seconds) {
             let _ = child.kill();
             let _ = child.wait();
-            panic!("still running after {seconds} s: {c:?}");
+            return None;
         }
         std::thread::sleep(Duration::from_millis(10));
     }
-    child.wait_with_output().unwrap()
+    Some(child.wait_with_output().unwrap())
 }
 
 pub fn stderr(o: &Output) -> String {

@@ -4,7 +4,7 @@
 use toml::Spanned;
 
 use super::named;
-use super::raw::{RawAnimation, RawKey, v3};
+use super::raw::{RawAnimation, RawKey};
 use super::source::{Source, Spans};
 use crate::Result;
 use crate::scene::{Animation, Camera, CameraKey, Interpolation, MAX_FRAMES};
@@ -115,12 +115,7 @@ fn camera_key(
             format!("camera keys must be at increasing frames: {frame} comes after {before}"),
         ));
     }
-    let camera = Camera {
-        position: ks.take("position", k.position).map_or(base.position, v3),
-        look_at: ks.take("look_at", k.look_at).map_or(base.look_at, v3),
-        up: ks.take("up", k.up).map_or(base.up, v3),
-        fov: ks.take("fov", k.fov).unwrap_or(base.fov),
-    };
+    let camera = super::camera_fields(&mut ks, base, (k.position, k.look_at, k.up, k.fov));
     camera
         .basis()
         .map_err(|e| src.error(ks.of(e.key), format!("camera key: {}", e.message)))?;

@@ -17,7 +17,7 @@ use toml::Spanned;
 use super::{Camera, Light, Material, MaterialKind, RenderSettings, Scene};
 use crate::Result;
 use keys::misplaced_hint;
-use raw::{RawCamera, RawKey, RawLight, RawMaterial, RawRender, RawScene, S, v3};
+use raw::{RawCamera, RawKey, RawLight, RawMaterial, RawRender, RawScene, S, V3, v3};
 use source::{Source, Spans};
 
 pub(super) fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result<Scene> {
@@ -239,17 +239,24 @@ fn unknown_type(text: &str) -> Option<(std::ops::Range<usize>, String)> {
     ))
 }
 
+/// A camera's position, look_at, up and fov as given (their spans taken into `sp`), `base`'s
+/// where not: the `[camera]` table over the default camera, a key over the table.
+fn camera_fields(sp: &mut Spans, base: &Camera, given: (S<V3>, S<V3>, S<V3>, S<f64>)) -> Camera {
+    let (position, look_at, up, fov) = given;
+    Camera {
+        position: sp.take("position", position).map_or(base.position, v3),
+        look_at: sp.take("look_at", look_at).map_or(base.look_at, v3),
+        up: sp.take("up", up).map_or(base.up, v3),
+        fov: sp.take("fov", fov).unwrap_or(base.fov),
+    }
+}
+
 /// The `[camera]` table, checked, and its `[[camera.keys]]`, unchecked.
 fn camera(src: &Source, camera: Spanned<RawCamera>) -> Result<(Camera, Vec<Spanned<RawKey>>)> {
     let mut sp = Spans::new(camera.span());
     let c = camera.into_inner();
-    let d = Camera::default();
-    let camera = Camera {
-        position: sp.take("position", c.position).map_or(d.position, v3),
-        look_at: sp.take("look_at", c.look_at).map_or(d.look_at, v3),
-        up: sp.take("up", c.up).map_or(d.up, v3),
-        fov: sp.take("fov", c.fov).unwrap_or(d.fov),
-    };
+    let given = (c.position, c.look_at, c.up, c.fov);
+    let camera = camera_fields(&mut sp, &Camera::default(), given);
     camera
         .basis()
         .map_err(|e| src.error(sp.of(e.key), e.message))?;
