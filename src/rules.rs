@@ -8,7 +8,7 @@
 
 use glam::DVec3;
 
-use crate::scene::{RayOffset, Scene, Shape};
+use crate::scene::{RayOffset, Scene};
 
 /// An origin at least this far from the world's (in its largest coordinate) makes the
 /// reference trace the scene moved to it ([`placed`]); nearer, moving would change nothing
@@ -74,10 +74,7 @@ pub fn origin(scene: &Scene) -> DVec3 {
         .filter(|b| boxes.len() < 2 || size_of(b) <= OUTLIER * median)
         .flat_map(|b| [b.min, b.max]);
     let unbounded = || {
-        let planes = scene.objects.iter().filter_map(|o| match &o.shape {
-            Shape::Plane { point, .. } => Some(*point),
-            Shape::Sphere { .. } | Shape::Triangle { .. } | Shape::SmoothTriangle(..) => None,
-        });
+        let planes = (scene.objects.iter()).filter_map(|o| o.shape.plane().map(|(p, _)| p));
         planes.chain(scene.lights.iter().map(|l| l.position))
     };
     let Some((lo, hi)) = around(bounded).or_else(|| around(unbounded())) else {
@@ -413,7 +410,7 @@ pub fn offset_origin(p: DVec3, n: DVec3, scale: f64) -> DVec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{Material, MaterialKind};
+    use crate::{Material, MaterialKind, Shape};
 
     #[test]
     fn the_origin_is_the_scenes_own_and_moves_with_it_exactly() {

@@ -55,18 +55,10 @@ pub(super) fn enclosing_resolved(scene: &Scene) -> Result<()> {
         .objects
         .iter()
         .filter(|o| !encloses(o))
-        .map(|o| match (o.shape.bounds(), &o.shape) {
+        .map(|o| match (o.shape.bounds(), o.shape.plane()) {
             (Some(b), _) => far(b),
-            (None, crate::Shape::Plane { point, normal }) => {
-                ((eye - *point).dot(*normal) / normal.length()).abs()
-            }
-            // Never: these have bounds.
-            (
-                None,
-                crate::Shape::Sphere { .. }
-                | crate::Shape::Triangle { .. }
-                | crate::Shape::SmoothTriangle(..),
-            ) => 0.0,
+            (None, Some((point, normal))) => ((eye - point).dot(normal) / normal.length()).abs(),
+            (None, None) => 0.0,
         })
         .chain(
             scene

@@ -95,6 +95,15 @@ impl Shape {
         }
     }
 
+    /// The point and normal of an infinite plane; None for a finite shape (which has
+    /// [`Shape::bounds`] instead).
+    pub fn plane(&self) -> Option<(DVec3, DVec3)> {
+        match self {
+            Shape::Plane { point, normal } => Some((*point, *normal)),
+            Shape::Sphere { .. } | Shape::Triangle { .. } | Shape::SmoothTriangle(..) => None,
+        }
+    }
+
     /// The shape moved by `by` (in f64).
     pub fn translate(&mut self, by: DVec3) {
         match self {
