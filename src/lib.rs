@@ -48,8 +48,8 @@
 /// not add glam and match its version.
 pub use glam;
 
-#[cfg(feature = "gpu")]
 mod backend;
+#[cfg(feature = "gpu")]
 pub mod bench;
 pub mod bvh;
 pub mod cpu;
