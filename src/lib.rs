@@ -48,6 +48,7 @@
 /// not add glam and match its version.
 pub use glam;
 
+pub mod adaptive;
 mod backend;
 #[cfg(feature = "gpu")]
 pub mod bench;

@@ -107,10 +107,10 @@ fn shape(scene: &Scene) -> Shape {
     }
 }
 
-/// Camera samples of a render: pixels times samples per pixel.
+/// Camera samples of a render: pixels times samples per pixel, or the most an adaptive
+/// render can take ([`crate::scene::RenderSettings::camera_samples_bound`]).
 fn camera_samples(scene: &Scene) -> f64 {
-    let r = &scene.render;
-    r.width as f64 * r.height as f64 * r.samples as f64
+    scene.render.camera_samples_bound()
 }
 
 /// The most rays one camera sample can take, camera, secondary and shadow rays together, with
@@ -295,7 +295,9 @@ fn judge(scene: &Scene, tracer: &mut Tracer, limit: f64) -> Result<()> {
          more than the limit of {:.1e} (WHITTED_MAX_RAYS); {}",
         r.width,
         r.height,
-        if r.samples == 1 {
+        if r.is_adaptive() {
+            format!("adaptive, at most {} samples", r.samples_per_side().pow(2))
+        } else if r.samples == 1 {
             "1 sample".to_string()
         } else {
             format!("{} samples", r.samples)

@@ -111,7 +111,7 @@ pub fn placed(scene: &Scene) -> std::borrow::Cow<'_, Scene> {
 /// the image plane at distance 1, over the samples along its side.
 pub fn sample_angle(scene: &Scene) -> f64 {
     let r = &scene.render;
-    let (m, _) = crate::sample::grid(r.samples);
+    let m = r.samples_per_side();
     let pixel = 2.0 * (scene.camera.fov.to_radians() / 2.0).tan() / r.height.max(1) as f64;
     pixel / m as f64
 }
@@ -129,10 +129,16 @@ pub fn samples_resolved(
     let apart = sample_angle(scene);
     if apart < min {
         return Err(crate::Error::Limits(format!(
-            "camera fov {} degrees is too narrow for {precision} at {} rows and {} samples: \
+            "camera fov {} degrees is too narrow for {precision} at {} rows and {}: \
              neighbouring samples are {apart:.1e} radians apart, below the {min:.1e} that \
              {precision} ray directions resolve{advice}",
-            scene.camera.fov, scene.render.height, scene.render.samples
+            scene.camera.fov,
+            scene.render.height,
+            if scene.render.is_adaptive() {
+                format!("adaptive depth {}", scene.render.adaptive_depth)
+            } else {
+                format!("{} samples", scene.render.samples)
+            }
         )));
     }
     Ok(())

@@ -74,6 +74,14 @@ struct Overrides {
     /// factors along its path, largest RGB magnitude) is below this is not traced; 0 = off.
     #[arg(long, value_name = "W", value_parser = parse_min_weight)]
     min_weight: Option<f64>,
+    /// Adaptive supersampling: each pixel takes its corner samples and a square whose corners'
+    /// 8-bit codes differ by more than T in some channel is split into four (T in (0, 1],
+    /// written as a number or a fraction such as 1/64; 0 = off, `--samples` then applies).
+    #[arg(long, value_name = "T", value_parser = parse_adaptive)]
+    adaptive: Option<f64>,
+    /// How many times an adaptive pixel may be split (1..=4; default 2).
+    #[arg(long, value_name = "D", allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_ADAPTIVE_DEPTH as i64))]
+    adaptive_depth: Option<u32>,
     /// Ray-sphere solver, for measurements: the stable default or the textbook formula.
     #[arg(long, value_enum, default_value_t = SphereArg::Stable)]
     sphere_formula: SphereArg,
@@ -131,6 +139,25 @@ fn parse_min_weight(s: &str) -> Result<f64, String> {
             "expected 0 (off) or a weight from {:e} to {:e}, got `{s}`",
             f32::MIN_POSITIVE,
             limits::MAX_RADIOMETRIC
+        )),
+    }
+}
+
+/// `--adaptive T`: a number or a fraction `A/B` in [0, 1].
+fn parse_adaptive(s: &str) -> Result<f64, String> {
+    let value = match s.split_once('/') {
+        Some((a, b)) => a
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .zip(b.trim().parse::<f64>().ok())
+            .map(|(a, b)| a / b),
+        None => s.trim().parse::<f64>().ok(),
+    };
+    match value {
+        Some(t) if t.is_finite() && (0.0..=1.0).contains(&t) => Ok(t),
+        _ => Err(format!(
+            "expected 0 (off) or a threshold in (0, 1] such as 0.02 or 1/64, got `{s}`"
         )),
     }
 }
@@ -224,6 +251,8 @@ fn load(spec: &str, overrides: &Overrides, work: Work) -> Result<Scene> {
     r.samples = overrides.samples.unwrap_or(r.samples);
     r.max_depth = overrides.max_depth.unwrap_or(r.max_depth);
     r.min_weight = overrides.min_weight.unwrap_or(r.min_weight);
+    r.adaptive = overrides.adaptive.unwrap_or(r.adaptive);
+    r.adaptive_depth = overrides.adaptive_depth.unwrap_or(r.adaptive_depth);
     r.accel = overrides.accel.map_or(r.accel, Accel::from);
     r.numerics = Numerics {
         sphere: match overrides.sphere_formula {

@@ -66,6 +66,14 @@ pub fn render_region(
     tracer.set_ray_cap(limit.saturating_add(1));
     let tracer = tracer;
     let build = start.elapsed();
+    if let Some(rule) = crate::adaptive::Rule::of(&scene.render) {
+        let outcome = adaptive(&tracer, rule, region, limit, progress)?;
+        let stats = stats(outcome.rays, start, build);
+        return Ok(Render {
+            image: outcome.image,
+            stats,
+        });
+    }
     let (w, h) = (region.width, region.height);
     let mut image = Image::new(w, h);
     let rays = AtomicU64::new(0);
@@ -97,8 +105,14 @@ pub fn render_region(
             Ok(())
         })
         .map_err(|()| crate::raytree::over_limit(rays.load(Ordering::Relaxed), limit))?;
-    let stats = RenderStats {
-        rays: rays.into_inner(),
+    let stats = stats(rays.into_inner(), start, build);
+    Ok(Render { image, stats })
+}
+
+/// What a CPU render of `rays` rays begun at `start` did, `build` of it preparing.
+fn stats(rays: u64, start: Instant, build: std::time::Duration) -> RenderStats {
+    RenderStats {
+        rays,
         elapsed: start.elapsed(),
         setup: std::time::Duration::ZERO,
         driver_compile: std::time::Duration::ZERO,
@@ -108,6 +122,43 @@ pub fn render_region(
         nodes: 0,
         prims: 0,
         traversal: crate::Traversal::Software,
+    }
+}
+
+/// An adaptive render of `region` ([`crate::adaptive`]), each batch of points traced on all
+/// cores; stopped once its rays pass `limit`.
+pub fn adaptive(
+    tracer: &Tracer,
+    rule: crate::adaptive::Rule,
+    region: crate::Region,
+    limit: u64,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<crate::adaptive::Outcome> {
+    let rays = AtomicU64::new(0);
+    let mut trace = |points: crate::adaptive::Points, side: u32| {
+        let samples: Vec<crate::adaptive::Sample> = (0..points.len())
+            .into_par_iter()
+            .map(|i| {
+                let (x, y) = points.at(i, side);
+                let ray = tracer.camera_ray(0, 0, x as f64, y as f64);
+                let mut count = 0u64;
+                let c = if rays.load(Ordering::Relaxed) > limit {
+                    glam::DVec3::ZERO
+                } else {
+                    tracer.trace(&ray, 0, &mut count)
+                };
+                rays.fetch_add(count, Ordering::Relaxed);
+                crate::adaptive::Sample {
+                    color: [c.x as f32, c.y as f32, c.z as f32],
+                    rays: count,
+                }
+            })
+            .collect();
+        let total = rays.load(Ordering::Relaxed);
+        if total > limit {
+            return Err(crate::raytree::over_limit(total, limit));
+        }
+        Ok(samples)
     };
-    Ok(Render { image, stats })
+    crate::adaptive::render(rule, region, &mut trace, &|d, t| progress(d, t))
 }

@@ -7,6 +7,8 @@ pub const MAX_DIMENSION: u32 = crate::image::MAX_DIMENSION;
 pub const MAX_SAMPLES: u32 = 4096;
 /// Largest max_depth.
 pub const MAX_DEPTH: u32 = 64;
+/// The most times an adaptive pixel may be split (`adaptive_depth`).
+pub const MAX_ADAPTIVE_DEPTH: u32 = 4;
 /// Largest magnitude of a coordinate or length: its square, and dot products of such
 /// vectors, stay well inside f32's range (3.4e38) on the GPU.
 pub const MAX_COORDINATE: f64 = 1e15;

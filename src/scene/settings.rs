@@ -25,6 +25,13 @@ pub struct RenderSettings {
     /// RGB components - is below this is not traced (it contributes black). 0 traces every
     /// ray; otherwise at least f32's smallest normal number, 1.2e-38.
     pub min_weight: f64,
+    /// Adaptive supersampling (`[render] adaptive`): 0 is off (the `samples` positions);
+    /// T in (0, 1] takes each pixel's corner samples and splits a square into four where
+    /// its corners' 8-bit codes differ by more than T in some channel ([`crate::adaptive`]
+    /// has the exact rule). `samples` is then unused.
+    pub adaptive: f64,
+    /// How many times an adaptive pixel may be split (`[render] adaptive_depth`), 1..=4.
+    pub adaptive_depth: u32,
     /// How both renderers guard against rounding error. Not part of the scene file: the
     /// robust default is what the format means; the naive variants exist to measure what the
     /// care buys (`whitted compare` and `whitted bench` take them as flags).
@@ -131,6 +138,8 @@ impl Default for RenderSettings {
             background: DVec3::ZERO,
             ambient: DVec3::ONE,
             min_weight: 0.0,
+            adaptive: 0.0,
+            adaptive_depth: 2,
             numerics: Numerics::default(),
             accel: Accel::Auto,
             png: crate::image::PngEncoding::Srgb,
@@ -139,6 +148,33 @@ impl Default for RenderSettings {
 }
 
 impl RenderSettings {
+    /// Whether adaptive supersampling is on (`adaptive` > 0).
+    pub fn is_adaptive(&self) -> bool {
+        self.adaptive > 0.0
+    }
+
+    /// Camera samples along a pixel's side at the finest: 2^adaptive_depth when adaptive,
+    /// else the side of the `samples` grid.
+    pub fn samples_per_side(&self) -> u32 {
+        if self.is_adaptive() {
+            1 << self.adaptive_depth.min(limits::MAX_ADAPTIVE_DEPTH)
+        } else {
+            crate::sample::grid(self.samples).0
+        }
+    }
+
+    /// The most camera samples a render can take: pixels times samples, or when adaptive the
+    /// whole lattice of its finest squares' corners, (W 2^D + 1) (H 2^D + 1).
+    pub fn camera_samples_bound(&self) -> f64 {
+        let (w, h) = (self.width as f64, self.height as f64);
+        if self.is_adaptive() {
+            let s = self.samples_per_side() as f64;
+            (w * s + 1.0) * (h * s + 1.0)
+        } else {
+            w * h * self.samples as f64
+        }
+    }
+
     /// Checks the ranges of the format.
     pub fn validate(&self) -> Result<(), FieldError> {
         use limits::*;
@@ -163,6 +199,22 @@ impl RenderSettings {
                     "min_weight must be 0 (off) or at least {:e}, got {:e}",
                     f32::MIN_POSITIVE,
                     self.min_weight
+                ),
+            ));
+        }
+        check_range(
+            "adaptive_depth",
+            self.adaptive_depth,
+            1,
+            limits::MAX_ADAPTIVE_DEPTH,
+        )?;
+        if !(self.adaptive.is_finite() && (0.0..=1.0).contains(&self.adaptive)) {
+            return Err(FieldError::new(
+                "adaptive",
+                format!(
+                    "adaptive must be 0 (off) or a threshold in (0, 1] (1/255 is one step of \
+                     an 8-bit channel), got {}",
+                    self.adaptive
                 ),
             ));
         }

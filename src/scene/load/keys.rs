@@ -124,6 +124,8 @@ pub(super) const TABLE_KEYS: [(&str, &[&str]); 7] = [
             "background",
             "ambient",
             "min_weight",
+            "adaptive",
+            "adaptive_depth",
             "accel",
             "png",
         ],

@@ -107,6 +107,7 @@ fn render(src: &Source, render: Spanned<RawRender>) -> Result<RenderSettings> {
                     let (lo, hi) = match key {
                         "samples" => (1, MAX_SAMPLES),
                         "max_depth" => (0, MAX_DEPTH),
+                        "adaptive_depth" => (1, MAX_ADAPTIVE_DEPTH),
                         _ => (1, MAX_DIMENSION),
                     };
                     format!("must be in {lo}..={hi}")
@@ -139,6 +140,8 @@ fn render(src: &Source, render: Spanned<RawRender>) -> Result<RenderSettings> {
         background: sp.take("background", r.background).map_or(d.background, v3),
         ambient: sp.take("ambient", r.ambient).map_or(d.ambient, v3),
         min_weight: sp.take("min_weight", r.min_weight).unwrap_or(d.min_weight),
+        adaptive: sp.take("adaptive", r.adaptive).unwrap_or(d.adaptive),
+        adaptive_depth: int(&mut sp, "adaptive_depth", r.adaptive_depth, d.adaptive_depth)?,
         numerics: d.numerics,
         accel,
         png,

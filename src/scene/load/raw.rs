@@ -51,6 +51,8 @@ pub(super) struct RawRender {
     pub(super) background: S<V3>,
     pub(super) ambient: S<V3>,
     pub(super) min_weight: S<f64>,
+    pub(super) adaptive: S<f64>,
+    pub(super) adaptive_depth: S<i64>,
     pub(super) accel: S<String>,
     pub(super) png: S<String>,
 }

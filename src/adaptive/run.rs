@@ -1,0 +1,236 @@
+//! The level-by-level driver of the rule ([`super`]): the corner grid, then for each level the
+//! sorted list of the new points of every square being split, traced as one batch.
+
+use super::{Mask, Outcome, Points, Rule, Sample, Trace, key, mask_bit};
+use crate::{Error, Image, Region, Result};
+
+/// A square being split: its top-left lattice point, at `level` (side `S / 2^level`).
+#[derive(Clone, Copy)]
+struct Square {
+    u: u32,
+    v: u32,
+}
+
+/// The samples traced so far: the corner grid, and each level's sorted list.
+struct Known {
+    region: Region,
+    side: u32,
+    grid: Vec<Sample>,
+    levels: Vec<(Vec<u64>, Vec<Sample>)>,
+}
+
+impl Known {
+    /// The sample at lattice point `(u, v)`, traced before.
+    fn at(&self, u: u32, v: u32) -> Result<&Sample> {
+        let s = self.side;
+        if u % s == 0 && v % s == 0 {
+            let (i, j) = (u / s - self.region.x, v / s - self.region.y);
+            let index = j as usize * (self.region.width as usize + 1) + i as usize;
+            return self.grid.get(index).ok_or_else(|| missing(u, v));
+        }
+        let k = key(u, v);
+        self.levels
+            .iter()
+            .find_map(|(keys, samples)| keys.binary_search(&k).ok().and_then(|i| samples.get(i)))
+            .ok_or_else(|| missing(u, v))
+    }
+
+    /// The four corners of the square at `(u, v)` of side `size`: top-left, top-right,
+    /// bottom-left, bottom-right.
+    fn corners(&self, u: u32, v: u32, size: u32) -> Result<[[f32; 3]; 4]> {
+        Ok([
+            self.at(u, v)?.color,
+            self.at(u + size, v)?.color,
+            self.at(u, v + size)?.color,
+            self.at(u + size, v + size)?.color,
+        ])
+    }
+}
+
+fn missing(u: u32, v: u32) -> Error {
+    Error::Invalid(format!(
+        "adaptive sampling: lattice point ({u}, {v}) was not traced (a bug)"
+    ))
+}
+
+/// The per-pixel results being gathered.
+struct Pixels {
+    region: Region,
+    side: u32,
+    sums: Vec<[f64; 3]>,
+    masks: Vec<Mask>,
+    rays: Vec<u64>,
+}
+
+impl Pixels {
+    /// The region's index of the pixel that owns lattice point `(u, v)`.
+    fn owner(&self, u: u32, v: u32) -> usize {
+        let r = self.region;
+        let i = (u / self.side).min(r.x + r.width - 1) - r.x;
+        let j = (v / self.side).min(r.y + r.height - 1) - r.y;
+        j as usize * r.width as usize + i as usize
+    }
+
+    /// Adds a leaf: the mean of `c`, weighted by the area of a square at `level`.
+    fn leaf(&mut self, pixel: usize, c: &[[f32; 3]; 4], level: u32) {
+        let weight = 0.25 / (1u64 << (2 * level)) as f64;
+        if let Some(s) = self.sums.get_mut(pixel) {
+            for (ch, acc) in s.iter_mut().enumerate() {
+                *acc += (c[0][ch] as f64 + c[1][ch] as f64 + c[2][ch] as f64 + c[3][ch] as f64)
+                    * weight;
+            }
+        }
+    }
+
+    fn own(&mut self, u: u32, v: u32, rays: u64) {
+        let o = self.owner(u, v);
+        if let Some(r) = self.rays.get_mut(o) {
+            *r += rays;
+        }
+    }
+}
+
+/// Renders `region` of a `width` x `height` image by `rule`, tracing with `trace`;
+/// `progress(done, total)` after each batch, in samples (the total grows as squares split).
+pub fn render(
+    rule: Rule,
+    region: Region,
+    trace: &mut Trace,
+    progress: &dyn Fn(u64, u64),
+) -> Result<Outcome> {
+    let side = rule.side();
+    let (w, h) = (region.width, region.height);
+    let pixels = w as usize * h as usize;
+    let mut px = Pixels {
+        region,
+        side,
+        sums: vec![[0.0; 3]; pixels],
+        masks: vec![0; pixels],
+        rays: vec![0; pixels],
+    };
+    let grid = Points::Grid {
+        x: region.x,
+        y: region.y,
+        w: w + 1,
+        h: h + 1,
+    };
+    let mut done = grid.len() as u64;
+    progress(0, done);
+    let corners = trace(grid, side)?;
+    if corners.len() != grid.len() {
+        return Err(short(corners.len(), grid.len()));
+    }
+    for (i, s) in corners.iter().enumerate() {
+        let (x, y) = (i as u32 % (w + 1), i as u32 / (w + 1));
+        px.own((region.x + x) * side, (region.y + y) * side, s.rays);
+    }
+    let mut known = Known {
+        region,
+        side,
+        grid: corners,
+        levels: Vec::new(),
+    };
+    // Level 0: every pixel's own square.
+    let mut open = Vec::new();
+    for j in 0..h {
+        for i in 0..w {
+            let (u, v) = ((region.x + i) * side, (region.y + j) * side);
+            let pixel = j as usize * w as usize + i as usize;
+            decide(&rule, &known, &mut px, (Square { u, v }, 0), &mut open, pixel)?;
+        }
+    }
+    for level in 1..=rule.depth {
+        if open.is_empty() {
+            break;
+        }
+        progress(done, done + 5 * open.len() as u64);
+        let keys = new_points(&open, side >> (level - 1));
+        let samples = trace(Points::List(&keys), side)?;
+        if samples.len() != keys.len() {
+            return Err(short(samples.len(), keys.len()));
+        }
+        for (k, s) in keys.iter().zip(&samples) {
+            let (u, v) = super::unkey(*k);
+            px.own(u, v, s.rays);
+        }
+        done += keys.len() as u64;
+        known.levels.push((keys, samples));
+        let size = side >> level;
+        let mut next = Vec::new();
+        for sq in open {
+            for (du, dv) in [(0, 0), (size, 0), (0, size), (size, size)] {
+                let child = Square {
+                    u: sq.u + du,
+                    v: sq.v + dv,
+                };
+                let pixel = px.owner(child.u, child.v);
+                decide(&rule, &known, &mut px, (child, level), &mut next, pixel)?;
+            }
+        }
+        open = next;
+    }
+    progress(done, done);
+    let image = Image {
+        width: w,
+        height: h,
+        pixels: px.sums.iter().map(|s| s.map(|v| v as f32)).collect(),
+    };
+    let rays = px.rays.iter().sum();
+    Ok(Outcome {
+        image,
+        masks: px.masks,
+        pixel_rays: px.rays,
+        samples: done,
+        rays,
+    })
+}
+
+/// The square `sq` at `level` of `pixel`: split (its bit set, queued in `open`) where its
+/// corners differ and it may still be, else added as a leaf.
+fn decide(
+    rule: &Rule,
+    known: &Known,
+    px: &mut Pixels,
+    (sq, level): (Square, u32),
+    open: &mut Vec<Square>,
+    pixel: usize,
+) -> Result<()> {
+    let size = rule.side() >> level;
+    let c = known.corners(sq.u, sq.v, size)?;
+    if level < rule.depth && rule.differ(&c) {
+        let (a, b) = ((sq.u % rule.side()) / size, (sq.v % rule.side()) / size);
+        if let Some(m) = px.masks.get_mut(pixel) {
+            *m |= mask_bit(level, a, b);
+        }
+        open.push(sq);
+    } else {
+        px.leaf(pixel, &c, level);
+    }
+    Ok(())
+}
+
+/// The new points of splitting every square of `open` (side `size`): centres and the
+/// midpoints of the sides, each once, sorted.
+fn new_points(open: &[Square], size: u32) -> Vec<u64> {
+    let h = size / 2;
+    let mut keys = Vec::with_capacity(open.len() * 5);
+    for sq in open {
+        let (u, v) = (sq.u, sq.v);
+        keys.extend([
+            key(u + h, v),
+            key(u, v + h),
+            key(u + h, v + h),
+            key(u + size, v + h),
+            key(u + h, v + size),
+        ]);
+    }
+    keys.sort_unstable();
+    keys.dedup();
+    keys
+}
+
+fn short(got: usize, asked: usize) -> Error {
+    Error::Gpu(format!(
+        "adaptive sampling: a batch of {asked} points came back with {got} samples"
+    ))
+}
