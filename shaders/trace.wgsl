@@ -93,6 +93,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
 //#endif
+//#if POINTS
+    // Past the end of a list of points: nothing to trace (its one sample done, no rays).
+    if !point_at(x, y) {
+        output[idx] = PixelOut(vec3<f32>(0.0), 0u, 0u, 0u, 0u, 1u, 0u, 0u, 1u, 0u);
+        return;
+    }
+//#endif
     let grid = cmj_grid(params.samples);
     // What computing one sample position costs the budget (its two cycle walks).
     let sample_cost = 1u + permute_bound(grid.x) + permute_bound(grid.y);
@@ -149,6 +156,29 @@ fn restart(idx: u32) -> bool {
 }
 //#endif
 
+//#if POINTS
+// An adaptive render's camera sample (src/adaptive.rs): the image point this invocation
+// traces, exact in f32 (lattice coordinates below 2^24, the side a power of two).
+var<private> point: vec2<f32>;
+
+// Sets `point` for the tile's invocation (x, y): of the corner grid, or of the list of
+// points; false past the list's end.
+fn point_at(x: u32, y: u32) -> bool {
+    if params.point_list == 0u {
+        point = vec2<f32>(f32(params.corner_x + x), f32(params.corner_y + y));
+        return true;
+    }
+    let i = y * params.point_w + x;
+    if i >= params.point_count {
+        return false;
+    }
+    let p = points[i];
+    let side = f32(params.point_side);
+    point = vec2<f32>(f32(p.x) / side, f32(p.y) / side);
+    return true;
+}
+//#endif
+
 // The camera ray of the sample in progress through pixel (x, y), number `pixel` of the image,
 // at the sample's position in the pixel. From the camera relative to the scene's origin, where
 // the host moved the scene in f64 (rules::origin): data of the dispatch, so a camera move
@@ -156,9 +186,14 @@ fn restart(idx: u32) -> bool {
 fn camera_ray(x: u32, y: u32, pixel: u32, grid: vec2<u32>) -> Pending {
     let w = f32(params.width);
     let h = f32(params.height);
+//#if POINTS
+    let px = (2.0 * point.x / w - 1.0) * params.tan_half_fov * params.aspect;
+    let py = (1.0 - 2.0 * point.y / h) * params.tan_half_fov;
+//#else
     let off = sample_offset(pixel, sample, params.samples, grid);
     let px = (2.0 * (f32(x) + off.x) / w - 1.0) * params.tan_half_fov * params.aspect;
     let py = (1.0 - 2.0 * (f32(y) + off.y) / h) * params.tan_half_fov;
+//#endif
     let d = normalize(px * params.right + py * params.up + params.forward);
     return Pending(params.eye, 0u, d, vec3<f32>(1.0));
 }

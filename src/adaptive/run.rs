@@ -136,7 +136,14 @@ pub fn render(
         for i in 0..w {
             let (u, v) = ((region.x + i) * side, (region.y + j) * side);
             let pixel = j as usize * w as usize + i as usize;
-            decide(&rule, &known, &mut px, (Square { u, v }, 0), &mut open, pixel)?;
+            decide(
+                &rule,
+                &known,
+                &mut px,
+                (Square { u, v }, 0),
+                &mut open,
+                pixel,
+            )?;
         }
     }
     for level in 1..=rule.depth {

@@ -34,6 +34,8 @@ pub struct Accumulator {
     checked: bool,
     /// Sums of each pixel's samples over all dispatches, in f64 like the reference.
     sums: Vec<[f64; 3]>,
+    /// Each pixel's rays over all dispatches, where asked for ([`Accumulator::pixel_rays`]).
+    pixel_rays: Option<Vec<u64>>,
     /// The counters so far.
     pub counts: Counts,
 }
@@ -57,8 +59,16 @@ impl Accumulator {
             samples,
             checked,
             sums: vec![[0.0; 3]; width as usize * height as usize],
+            pixel_rays: None,
             counts: Counts::default(),
         }
+    }
+
+    /// This accumulation counting each pixel's rays too ([`Accumulator::finish`] then has
+    /// them): an adaptive pass, whose pixels are samples.
+    pub fn with_pixel_rays(mut self) -> Accumulator {
+        self.pixel_rays = Some(vec![0; self.sums.len()]);
+        self
     }
 
     /// The camera samples of the whole render.
@@ -82,20 +92,24 @@ impl Accumulator {
                         work.w * work.h
                     )));
                 };
+                let (rx, ry) = (x.wrapping_sub(self.region.x), y.wrapping_sub(self.region.y));
+                let index = (rx < self.width && ry < self.height)
+                    .then(|| ry as usize * self.width as usize + rx as usize)
+                    .filter(|&i| i < self.sums.len());
+                let Some(index) = index else {
+                    return Err(Error::Gpu(format!(
+                        "a dispatch returned pixel ({x}, {y}), outside the region rendered"
+                    )));
+                };
                 if o.suspended == 0 {
                     // The pixel is finished: its sum is final (a suspended pixel carries its
                     // sum on, to be added to in the same order as without suspending).
-                    let (rx, ry) = (x.wrapping_sub(self.region.x), y.wrapping_sub(self.region.y));
-                    let index = (rx < self.width && ry < self.height)
-                        .then(|| ry as usize * self.width as usize + rx as usize);
-                    let Some(s) = index.and_then(|i| self.sums.get_mut(i)) else {
-                        return Err(Error::Gpu(format!(
-                            "a dispatch returned pixel ({x}, {y}), outside the region rendered"
-                        )));
-                    };
-                    for (acc, v) in s.iter_mut().zip(o.sum) {
+                    for (acc, v) in self.sums[index].iter_mut().zip(o.sum) {
                         *acc += v as f64;
                     }
+                }
+                if let Some(r) = self.pixel_rays.as_mut().and_then(|r| r.get_mut(index)) {
+                    *r += o.rays as u64;
                 }
                 let c = &mut self.counts;
                 c.rays += o.rays as u64;
@@ -134,8 +148,9 @@ impl Accumulator {
         Ok(suspended.then_some(stuck))
     }
 
-    /// The image (each pixel's mean) and the counters, once every tile is done.
-    pub fn finish(self) -> Result<(Image, Counts)> {
+    /// The image (each pixel's mean) and the counters, once every tile is done; and each
+    /// pixel's rays where they were counted ([`Accumulator::with_pixel_rays`]).
+    pub fn finish(self) -> Result<(Image, Counts, Option<Vec<u64>>)> {
         let (done, total) = (self.counts.done, self.total());
         if done != total && self.checked {
             return Err(Error::Gpu(format!(
@@ -152,7 +167,7 @@ impl Accumulator {
                 .map(|s| s.map(|v| (v / n) as f32))
                 .collect(),
         };
-        Ok((image, self.counts))
+        Ok((image, self.counts, self.pixel_rays))
     }
 }
 
@@ -192,7 +207,7 @@ mod tests {
         assert_eq!(a.add(&work(Resume::Restart), &second, 9).unwrap(), None);
         assert_eq!(a.counts.rays, 12);
         assert_eq!(a.counts.loops, 14);
-        let (image, counts) = a.finish().unwrap();
+        let (image, counts, _) = a.finish().unwrap();
         assert_eq!(counts.done, 4);
         assert_eq!(image.pixels, vec![[1.0; 3], [1.5; 3]]);
     }

@@ -36,6 +36,8 @@ pub enum Resource {
     Instances,
     /// The top-level acceleration structure (the hardware traversal).
     Tlas,
+    /// The lattice points of an adaptive render's refining pass ([`crate::adaptive`]).
+    Points,
 }
 
 /// One binding of group 0.
@@ -52,7 +54,7 @@ pub struct Binding {
 }
 
 /// Every binding of the trace shader; [`bindings`] picks those of a variant.
-pub const TRACE: [Binding; 13] = [
+pub const TRACE: [Binding; 14] = [
     Binding {
         number: 0,
         resource: Resource::Params,
@@ -131,6 +133,12 @@ pub const TRACE: [Binding; 13] = [
         wgsl: "var scene_tlas: acceleration_structure;",
         doc: "The hardware traversal's top level: each instance's mesh, and the scene's own spheres and triangles last.",
     },
+    Binding {
+        number: 13,
+        resource: Resource::Points,
+        wgsl: "var<storage, read> points: array<vec2<u32>>;",
+        doc: "An adaptive render's lattice points (u, v), the image point (u, v) / params.point_side.",
+    },
 ];
 
 impl Resource {
@@ -151,6 +159,7 @@ impl Resource {
             Resource::SmoothNormals => stored && key.smooth,
             Resource::Instances => key.tree() && key.instances,
             Resource::Tlas => stored && key.ray_query,
+            Resource::Points => key.points,
         }
     }
 }

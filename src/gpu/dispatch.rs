@@ -19,6 +19,8 @@ use crate::{Error, Image, Result};
 pub(super) struct Run {
     pub(super) image: Image,
     pub(super) counts: Counts,
+    /// Each pixel's rays, for an adaptive pass (its pixels are samples).
+    pub(super) pixel_rays: Option<Vec<u64>>,
     /// Time spent compiling the resumable variant (wgpu and naga).
     pub(super) setup: Duration,
     /// Time the driver spent compiling the pipelines' code ([`GpuRenderer::warm_up`]).
@@ -36,11 +38,37 @@ struct Slot {
     records: Option<(wgpu::Buffer, wgpu::BindGroup)>,
 }
 
-/// The scene's storage buffers, by what they hold.
-/// The scene's buffers, and its top-level acceleration structure on the hardware traversal.
-struct SceneBuffers<'a> {
+/// The scene's buffers, and its top-level acceleration structure on the hardware traversal;
+/// an adaptive pass's points.
+pub(super) struct SceneBuffers<'a> {
     buffers: Vec<(Resource, wgpu::Buffer)>,
     tlas: Option<&'a wgpu::Tlas>,
+    pub(super) points: Option<wgpu::Buffer>,
+}
+
+/// One run of dispatches over the tiles of an image: a render's region, or an adaptive pass
+/// over points laid out as an image of one sample a pixel ([`crate::adaptive`]).
+pub(super) struct Pass {
+    /// The pixels to render.
+    pub(super) region: crate::Region,
+    /// The size to tile, where it is not the scene's image (an adaptive pass).
+    pub(super) size: Option<(u32, u32)>,
+    /// The parameters every dispatch begins from.
+    pub(super) params: Params,
+    /// Rays of the render's earlier passes (the ray limit counts them).
+    pub(super) rays_before: u64,
+}
+
+impl Pass {
+    /// The pass of a render of `region` with `p`'s parameters.
+    pub(super) fn of(region: crate::Region, p: &Packed) -> Pass {
+        Pass {
+            region,
+            size: None,
+            params: p.params,
+            rays_before: 0,
+        }
+    }
 }
 
 /// The bytes of `v`, or of one zeroed element when it is empty (a binding may not be empty;
@@ -72,7 +100,11 @@ fn scene_data(resource: Resource, p: &Packed) -> Option<(&'static str, Cow<'_, [
         Resource::BvhRefs => ("BVH references", bytes_or_one(&p.refs)),
         Resource::SmoothNormals => ("vertex normals", bytes_or_one(&p.smooth)),
         Resource::Instances => ("instances", bytes_or_one(&p.instances)),
-        Resource::Params | Resource::Output | Resource::Resume | Resource::Tlas => return None,
+        Resource::Params
+        | Resource::Output
+        | Resource::Resume
+        | Resource::Tlas
+        | Resource::Points => return None,
     })
 }
 
@@ -86,7 +118,7 @@ struct Resumable {
 
 impl GpuRenderer {
     /// The storage buffers of the scene bindings that `key` declares.
-    fn scene_buffers<'a>(
+    pub(super) fn scene_buffers<'a>(
         &self,
         p: &Packed,
         key: &ShaderKey,
@@ -98,7 +130,11 @@ impl GpuRenderer {
                 buffers.push((b.resource, self.storage_bytes(label, &bytes)?));
             }
         }
-        Ok(SceneBuffers { buffers, tlas })
+        Ok(SceneBuffers {
+            buffers,
+            tlas,
+            points: None,
+        })
     }
 
     /// The bind group of `pipeline` (made for `key`) for a dispatch in `slot`, every entry
@@ -130,6 +166,7 @@ impl GpuRenderer {
                 Resource::Params => Some(params),
                 Resource::Output => Some(&output.buffer),
                 Resource::Resume => records,
+                Resource::Points => scene.points.as_ref(),
                 r => scene
                     .buffers
                     .iter()
@@ -201,7 +238,7 @@ impl GpuRenderer {
         slot: &mut Slot,
         resumable: &mut Resumable,
         (p, key, plan): (&Packed, &ShaderKey, &Plan),
-        scene: &SceneBuffers,
+        (scene, params): (&SceneBuffers, &Params),
     ) -> Result<()> {
         // (restart too: the resumable variant always has that code, so one key whatever
         // the first variant's.)
@@ -222,7 +259,7 @@ impl GpuRenderer {
         let buffer = self.records_buffer(tile_pixels * plan.record_bytes);
         let outputs = (&slot.params, &slot.output);
         let group = self.bind_group(pipeline, &key, scene, outputs, Some(&buffer))?;
-        resumable.driver += self.warm_up(pipeline, &key, &group, (&slot.params, &p.params))?;
+        resumable.driver += self.warm_up(pipeline, &key, &group, (&slot.params, params))?;
         slot.records = Some((buffer, group));
         Ok(())
     }
@@ -233,7 +270,7 @@ impl GpuRenderer {
         slot: &Slot,
         work: &Work,
         (first, resumable): (&wgpu::ComputePipeline, &Resumable),
-        p: &Packed,
+        base: &Params,
         plan: &Plan,
     ) -> wgpu::SubmissionIndex {
         let params = Params {
@@ -242,10 +279,10 @@ impl GpuRenderer {
             tile_w: work.w,
             tile_h: work.h,
             sample_start: 0,
-            sample_count: p.params.samples,
+            sample_count: base.samples,
             budget: plan.budget,
             resume: work.resume as u32,
-            ..p.params
+            ..*base
         };
         self.queue
             .write_buffer(&slot.params, 0, bytemuck::bytes_of(&params));
@@ -258,34 +295,34 @@ impl GpuRenderer {
         }
     }
 
-    /// Renders every tile of `region` of `p` with `pipeline` (made for `key`), reporting
-    /// progress after each dispatch in camera samples.
+    /// Renders every tile of `pass` of `p` with `pipeline` (made for `key`) and `scene`'s
+    /// buffers, reporting progress after each dispatch in camera samples.
     pub(super) fn dispatch_tiles(
         &self,
-        pipeline: &wgpu::ComputePipeline,
-        p: &Packed,
-        key: &ShaderKey,
-        region: crate::Region,
-        tlas: Option<&wgpu::Tlas>,
+        (pipeline, p, key): (&wgpu::ComputePipeline, &Packed, &ShaderKey),
+        pass: &Pass,
+        scene: &SceneBuffers,
         progress: &(dyn Fn(u64, u64) + Sync),
     ) -> Result<Run> {
-        let plan = self.plan_packed(p, key);
+        let plan = self.plan_packed(p, key, pass.size);
         let checked = self.fault != Some(Fault::UnboundedLoops { checked: false });
         let tile_bytes =
             plan.tile_w as u64 * plan.tile_h as u64 * std::mem::size_of::<PixelOut>() as u64;
-        let scene = self.scene_buffers(p, key, tlas)?;
-        let mut slots = self.slots(pipeline, key, &scene, tile_bytes)?;
+        let mut slots = self.slots(pipeline, key, scene, tile_bytes)?;
         self.check("creating the scene's buffers")?;
         let driver = self.warm_up(
             pipeline,
             key,
             &slots[0].first,
-            (&slots[0].params, &p.params),
+            (&slots[0].params, &pass.params),
         )?;
         let mut resumable = Resumable::default();
-        let mut acc = Accumulator::for_region(region, p.params.samples, checked);
+        let mut acc = Accumulator::for_region(pass.region, pass.params.samples, checked);
+        if pass.size.is_some() {
+            acc = acc.with_pixel_rays();
+        }
         let ray_limit = crate::raytree::max_rays()?.unwrap_or(u64::MAX);
-        let mut tiles: VecDeque<Work> = super::plan::tiles_of(region, &plan).into();
+        let mut tiles: VecDeque<Work> = super::plan::tiles_of(pass.region, &plan).into();
         // A tile whose pixels are not all done goes on in its slot, whose output and resume
         // records it needs: `resume[slot]` holds it until then.
         let mut resume: Vec<Option<Work>> = vec![None; slots.len()];
@@ -298,10 +335,12 @@ impl GpuRenderer {
                     break;
                 };
                 if work.records && slots[s].records.is_none() {
-                    self.add_records(&mut slots[s], &mut resumable, (p, key, &plan), &scene)?;
+                    let with = (scene, &pass.params);
+                    self.add_records(&mut slots[s], &mut resumable, (p, key, &plan), with)?;
                 }
                 free.pop();
-                let index = self.dispatch(&slots[s], &work, (pipeline, &resumable), p, &plan);
+                let pipelines = (pipeline, &resumable);
+                let index = self.dispatch(&slots[s], &work, pipelines, &pass.params, &plan);
                 dispatches += 1;
                 in_flight.push_back((work, s, index));
             }
@@ -317,16 +356,18 @@ impl GpuRenderer {
                 resume[s] = Some(work.resumed(stuck || !key.restart));
             }
             // The backstop of the ray-tree estimate (raytree::check), between dispatches.
-            if acc.counts.rays > ray_limit {
-                return Err(crate::raytree::over_limit(acc.counts.rays, ray_limit));
+            let rays = acc.counts.rays.saturating_add(pass.rays_before);
+            if rays > ray_limit {
+                return Err(crate::raytree::over_limit(rays, ray_limit));
             }
             free.push(s);
             progress(acc.counts.done.min(acc.total()), acc.total());
         }
-        let (image, counts) = acc.finish()?;
+        let (image, counts, pixel_rays) = acc.finish()?;
         Ok(Run {
             image,
             counts,
+            pixel_rays,
             setup: resumable.setup,
             driver: driver + resumable.driver,
             dispatches,

@@ -62,6 +62,10 @@ pub struct ShaderKey {
     /// structures whose candidates the shader tests with the project's own tests; planes in
     /// their flat loop. Never baked, no BVH of the shader's own.
     pub ray_query: bool,
+    /// Adaptive supersampling ([`crate::adaptive`]): each invocation traces one camera sample
+    /// at a point of the image (of the corner grid, or of a list in a buffer) instead of a
+    /// pixel's samples.
+    pub points: bool,
 }
 
 /// Which shader variant renders a scene.
@@ -147,6 +151,8 @@ impl ShaderKey {
             restart: false,
             one_query: false,
             ray_query: false,
+            // An adaptive scene's params name its lattice (layout::pack).
+            points: p.params.point_side != 0,
         }
     }
 
@@ -246,6 +252,7 @@ impl ShaderKey {
             ("REFRACTIVE", self.refractive),
             ("FRESNEL", self.fresnel),
             ("CHECKER", self.checker),
+            ("POINTS", self.points),
         ];
         flags.extend(kinds);
         flags
@@ -289,6 +296,7 @@ impl ShaderKey {
                     restart: false,
                     one_query: false,
                     ray_query: false,
+                    points: false,
                 };
                 let key = (Primitive::ALL.iter().enumerate())
                     .fold(none, |key, (i, &k)| key.with(k, b(i as u32)));
@@ -297,7 +305,11 @@ impl ShaderKey {
         }
         let last = *keys.last().expect("at least one key");
         let features = ShaderKey::feature_walk(last);
-        let full = *features.last().expect("at least one key");
+        let full = ShaderKey {
+            // (the walk ends with the points, which the tree walk adds once.)
+            points: false,
+            ..*features.last().expect("at least one key")
+        };
         keys.extend(features);
         keys.extend(ShaderKey::tree_walk(full));
         // Every key again as the resumable variant.
@@ -363,6 +375,9 @@ impl ShaderKey {
             full.stack_size,
         ) = (true, true, true, 65);
         keys.push(full);
+        // Adaptive supersampling's points.
+        full.points = true;
+        keys.push(full);
         keys
     }
 
@@ -413,6 +428,8 @@ impl ShaderKey {
         (rq.instances, rq.triangles) = (false, false);
         keys.push(rq);
         (rq.spheres, rq.planes) = (false, true);
+        keys.push(rq);
+        rq.points = true;
         keys.push(rq);
         keys
     }

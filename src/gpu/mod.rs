@@ -12,6 +12,7 @@
 #[doc(hidden)]
 pub mod accel;
 mod accumulate;
+mod adaptive;
 #[doc(hidden)]
 pub mod bake;
 #[doc(hidden)]
@@ -281,6 +282,18 @@ impl GpuRenderer {
         region: crate::Region,
         progress: &(dyn Fn(u64, u64) + Sync),
     ) -> Result<Render> {
+        Ok(self.render_outcome(scene, choice, region, progress)?.0)
+    }
+
+    /// Like [`GpuRenderer::render_region`], with an adaptive render's decisions and rays per
+    /// pixel ([`crate::adaptive::Outcome`]; None when the scene is not adaptive).
+    pub fn render_outcome(
+        &self,
+        scene: &Scene,
+        choice: ShaderChoice,
+        region: crate::Region,
+        progress: &(dyn Fn(u64, u64) + Sync),
+    ) -> Result<(Render, Option<crate::adaptive::Outcome>)> {
         let start = Instant::now();
         region.check(scene.render.width, scene.render.height)?;
         // The ray tree is judged before the scene is packed: a refused render of a large mesh
@@ -313,8 +326,19 @@ impl GpuRenderer {
         let key = self.key(&packed, choice, hardware);
         let (pipeline, setup) = self.trace_pipeline(&key, &packed)?;
         let tlas = structures.as_ref().map(|s| &s.tlas);
-        let run = self.dispatch_tiles(&pipeline, &packed, &key, region, tlas, progress)?;
-        Ok(Render {
+        let mut buffers = self.scene_buffers(&packed, &key, tlas)?;
+        let with = (&pipeline, &packed, &key);
+        let (run, outcome) = match crate::adaptive::Rule::of(&scene.render) {
+            Some(rule) => {
+                let (run, outcome) = self.adaptive(with, rule, region, &mut buffers, progress)?;
+                (run, Some(outcome))
+            }
+            None => {
+                let pass = dispatch::Pass::of(region, &packed);
+                (self.dispatch_tiles(with, &pass, &buffers, progress)?, None)
+            }
+        };
+        let render = Render {
             image: run.image,
             stats: RenderStats {
                 rays: run.counts.rays,
@@ -332,14 +356,15 @@ impl GpuRenderer {
                     crate::Traversal::Software
                 },
             },
-        })
+        };
+        Ok((render, outcome))
     }
 
     /// How renders of `scene` are cut into dispatches on this adapter.
     pub fn plan(&self, scene: &Scene, choice: ShaderChoice) -> Result<Plan> {
         let hardware = self.takes_hardware(scene, choice)?;
         let packed = layout::pack_tree(scene, hardware)?;
-        Ok(self.plan_packed(&packed, &self.key(&packed, choice, hardware)))
+        Ok(self.plan_packed(&packed, &self.key(&packed, choice, hardware), None))
     }
 
     /// Whether this adapter has ray queries (the hardware traversal can run here).
@@ -412,7 +437,7 @@ impl GpuRenderer {
         }
     }
 
-    fn plan_packed(&self, p: &Packed, key: &ShaderKey) -> Plan {
+    fn plan_packed(&self, p: &Packed, key: &ShaderKey, size: Option<(u32, u32)>) -> Plan {
         let limits = self.device.limits();
         let adapter = plan::Adapter {
             loop_cap: self.loop_cap(),
@@ -424,6 +449,7 @@ impl GpuRenderer {
         let over = plan::Overrides {
             budget: self.budget_override,
             unbounded: matches!(self.fault, Some(Fault::UnboundedLoops { .. })),
+            size,
         };
         plan::plan(p, key, &adapter, over)
     }

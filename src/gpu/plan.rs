@@ -58,6 +58,9 @@ pub struct Overrides {
     pub budget: Option<u32>,
     /// No loop budget at all (the fault `unbounded-loops`).
     pub unbounded: bool,
+    /// The size of the image to tile where it is not the scene's: an adaptive render's pass
+    /// over its points ([`crate::adaptive`]), laid out as an image of one sample a pixel.
+    pub size: Option<(u32, u32)>,
 }
 
 /// A generous guess of the loop iterations one sample costs (every ray tests every object,
@@ -113,7 +116,8 @@ pub fn plan(p: &Packed, key: &ShaderKey, adapter: &Adapter, over: Overrides) -> 
     // progress.
     .max(budget::min_budget(key, p.params.samples));
     let per_pixel = p.params.samples as u64 * loops_per_sample(p, key);
-    let (mut tile_w, mut tile_h) = tile_size(p.params.width, p.params.height, per_pixel);
+    let (width, height) = over.size.unwrap_or((p.params.width, p.params.height));
+    let (mut tile_w, mut tile_h) = tile_size(width, height, per_pixel);
     // The tile's output and resume records must fit the device's largest storage binding,
     // and the records MAX_RECORD_BYTES.
     let record_bytes = budget::resume_record_bytes(key);

@@ -163,7 +163,13 @@ fn params(scene: &Scene, basis: &crate::scene::CameraBasis, origin: DVec3) -> Pa
         ambient: f3(r.ambient),
         width: r.width,
         height: r.height,
-        samples: r.samples,
+        // An adaptive render traces one sample per invocation, at a lattice point.
+        samples: if r.is_adaptive() { 1 } else { r.samples },
+        point_side: if r.is_adaptive() {
+            r.samples_per_side()
+        } else {
+            0
+        },
         max_depth: r.max_depth,
         eye: f3(scene.camera.position - origin),
         ..Params::default()

@@ -51,6 +51,18 @@ gpu_structs! {
         /// the suspended ones from their resume records, RESUME_RESTART the suspended ones at
         /// their sample in progress (the dispatch before had no records).
         pub resume: u32,
+        /// An adaptive render's points (the POINTS variant): 0 the corner grid, the tile's
+        /// invocation (x, y) tracing the image point (corner_x + x, corner_y + y); 1 the list
+        /// in `points`, invocation (x, y) its entry y point_w + x (none past point_count).
+        pub point_list: u32,
+        pub point_w: u32,
+        pub point_count: u32,
+        /// Lattice points along a pixel's side (2^adaptive_depth).
+        pub point_side: u32,
+        pub corner_x: u32,
+        pub corner_y: u32,
+        pub _pad3: u32,
+        pub _pad4: u32,
     }
 
     /// What one dispatch leaves for one pixel.

@@ -141,7 +141,12 @@ fn render(src: &Source, render: Spanned<RawRender>) -> Result<RenderSettings> {
         ambient: sp.take("ambient", r.ambient).map_or(d.ambient, v3),
         min_weight: sp.take("min_weight", r.min_weight).unwrap_or(d.min_weight),
         adaptive: sp.take("adaptive", r.adaptive).unwrap_or(d.adaptive),
-        adaptive_depth: int(&mut sp, "adaptive_depth", r.adaptive_depth, d.adaptive_depth)?,
+        adaptive_depth: int(
+            &mut sp,
+            "adaptive_depth",
+            r.adaptive_depth,
+            d.adaptive_depth,
+        )?,
         numerics: d.numerics,
         accel,
         png,
