@@ -181,3 +181,6 @@ impl Outcome {
 
 mod run;
 pub use run::render;
+
+#[cfg(test)]
+mod tests;

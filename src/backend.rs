@@ -70,6 +70,23 @@ impl Backend<'_> {
         }
     }
 
+    /// Like [`Backend::render_region`], with an adaptive render's decisions and rays per
+    /// pixel ([`crate::adaptive::Outcome`]; None when the scene is not adaptive).
+    pub fn render_outcome(
+        &self,
+        scene: &Scene,
+        region: Region,
+        progress: &(dyn Fn(u64, u64) + Sync),
+    ) -> Result<(Render, Option<crate::adaptive::Outcome>)> {
+        match self {
+            Backend::Cpu => crate::cpu::render_outcome(scene, region, progress),
+            #[cfg(feature = "gpu")]
+            Backend::Gpu(gpu, choice) => gpu.render_outcome(scene, *choice, region, progress),
+            #[cfg(not(feature = "gpu"))]
+            Backend::NoGpu(never, _) => match *never {},
+        }
+    }
+
     /// `cpu`, or `gpu [adapter, backend, driver]`.
     pub fn describe(&self) -> String {
         match self {

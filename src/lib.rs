@@ -80,7 +80,7 @@ pub use crate::backend::Backend;
 #[cfg(feature = "gpu")]
 pub use crate::gpu::GpuRenderer;
 pub use crate::region::Region;
-pub use crate::render::{Render, RenderStats, Traversal, Work, render_id};
+pub use crate::render::{AdaptiveStats, Render, RenderStats, Traversal, Work, render_id};
 
 /// `text` as it may be shown in a one-line message: control characters (ANSI escapes, line
 /// breaks) and the Unicode bidirectional controls written as `\u{..}` escapes, and text past

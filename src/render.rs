@@ -50,6 +50,46 @@ pub struct RenderStats {
     /// How the closest hits and shadows were found: the software BVH (the CPU reference's
     /// and the GPU's own traversal) or the GPU's ray queries ([`crate::Accel`]).
     pub traversal: Traversal,
+    /// What an adaptive render's sampler did (None for the `samples` positions).
+    pub adaptive: Option<AdaptiveStats>,
+}
+
+/// What an adaptive render's sampler did ([`crate::adaptive`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct AdaptiveStats {
+    /// Pixels rendered.
+    pub pixels: u64,
+    /// Of them, those split at least once.
+    pub split: u64,
+    /// Camera samples traced (lattice points).
+    pub samples: u64,
+    /// The most rays one pixel owns ([`crate::adaptive::Outcome::pixel_rays`]).
+    pub max_pixel_rays: u64,
+}
+
+impl AdaptiveStats {
+    /// The statistics of `o`.
+    pub fn of(o: &crate::adaptive::Outcome) -> AdaptiveStats {
+        AdaptiveStats {
+            pixels: o.masks.len() as u64,
+            split: o.split_pixels() as u64,
+            samples: o.samples,
+            max_pixel_rays: o.max_pixel_rays(),
+        }
+    }
+
+    /// Its words in a summary line, with the render's `rays`: rays per pixel (mean and max),
+    /// camera samples per pixel and the share of pixels split.
+    pub fn words(&self, rays: u64) -> String {
+        let px = self.pixels.max(1) as f64;
+        format!(
+            "rays/px {:.2} mean {} max, {:.3} camera samples/px, {:.1}% of pixels split",
+            rays as f64 / px,
+            self.max_pixel_rays,
+            self.samples as f64 / px,
+            100.0 * self.split as f64 / px
+        )
+    }
 }
 
 /// The traversal a render used ([`RenderStats::traversal`]).

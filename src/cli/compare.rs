@@ -11,7 +11,7 @@ use super::{Overrides, Progress, ShaderArgs, load, parse_finite, parse_region, t
 use whitted::Work;
 use whitted::metrics::ErrorReport;
 use whitted::{Backend, RenderStats};
-use whitted::{Region, Render};
+use whitted::Region;
 
 #[derive(Args)]
 pub(crate) struct CompareArgs {
@@ -97,20 +97,29 @@ pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
     let gpu = super::open_gpu()?;
     let bar = Progress::new();
     let progress = |done, total| bar.set(done, total);
-    let Render {
-        image: gpu_image,
-        stats: gpu_stats,
-    } = Backend::Gpu(&gpu, args.shader.choice()).render_region(&scene, region, &progress)?;
-    let Render {
-        image: cpu_image,
-        stats: cpu_stats,
-    } = Backend::Cpu.render_region(&scene, region, &progress)?;
+    let gpu_backend = Backend::Gpu(&gpu, args.shader.choice());
+    let (gpu_render, gpu_outcome) = gpu_backend.render_outcome(&scene, region, &progress)?;
+    let (cpu_render, cpu_outcome) = Backend::Cpu.render_outcome(&scene, region, &progress)?;
     drop(bar);
-    let rep = whitted::metrics::error_report(&cpu_image, &gpu_image)?;
-    let stats = [cpu_stats, gpu_stats];
+    let (cpu_image, gpu_image) = (&cpu_render.image, &gpu_render.image);
+    let rep = whitted::metrics::error_report(cpu_image, gpu_image)?;
+    let stats = [cpu_render.stats, gpu_render.stats];
     say_what(spec, &scene, &gpu, args.region);
-    let sheet = (&cpu_image, &gpu_image, ["cpu (f64)", "gpu (f32)"]);
-    report(&args, table(&rep, &stats), diff_out, sheet, "cpu | gpu")?;
+    let sheet = (cpu_image, gpu_image, ["cpu (f64)", "gpu (f32)"]);
+    let mut rows = table(&rep, &stats);
+    if let (Some(c), Some(g)) = (&cpu_outcome, &gpu_outcome) {
+        rows.push((
+            "split differently",
+            format!(
+                "{} of {} pixels (split: cpu {}, gpu {})",
+                c.split_differently(g),
+                c.masks.len(),
+                c.split_pixels(),
+                g.split_pixels()
+            ),
+        ));
+    }
+    report(&args, rows, diff_out, sheet, "cpu | gpu")?;
     let failed = missed_thresholds(&args, &rep, Some(&stats));
     Ok(if failed {
         ExitCode::from(3)
@@ -157,11 +166,11 @@ fn say_what(
 ) {
     let r = &scene.render;
     say!(
-        "compare {} {}x{} {} spp depth {}: gpu [{}] against the cpu reference (f64)",
+        "compare {} {}x{} {} depth {}: gpu [{}] against the cpu reference (f64)",
         spec,
         r.width,
         r.height,
-        r.samples,
+        r.sampling(),
         r.max_depth,
         gpu.adapter_summary()
     );

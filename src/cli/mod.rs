@@ -282,8 +282,12 @@ fn load(spec: &str, overrides: &Overrides, work: Work) -> Result<Scene> {
 /// A render's time, rays and speed, as `render` and `compare` print them: "0.110 s (shader
 /// compile 0.016 s), 586064 rays, 6.25 Mrays/s".
 fn timing(stats: &whitted::RenderStats, gpu: bool) -> String {
+    let adaptive = match &stats.adaptive {
+        Some(a) => format!(", {}", a.words(stats.rays)),
+        None => String::new(),
+    };
     format!(
-        "{:.3} s{}, {} rays, {:.2} Mrays/s",
+        "{:.3} s{}, {} rays, {:.2} Mrays/s{adaptive}",
         stats.elapsed.as_secs_f64(),
         time_parts(stats, gpu),
         stats.rays,

@@ -466,9 +466,9 @@ fn render_scene(
         None => format!("{}x{}", r.width, r.height),
     };
     let line = format!(
-        "{} {size} {} spp depth {}: {}{} -> {}",
+        "{} {size} {} depth {}: {}{} -> {}",
         backend.describe(),
-        r.samples,
+        r.sampling(),
         r.max_depth,
         timing(&stats, gpu),
         whitted::memory::peak_note(),

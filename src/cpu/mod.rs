@@ -48,6 +48,16 @@ pub fn render_region(
     region: crate::Region,
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<Render> {
+    Ok(render_outcome(scene, region, progress)?.0)
+}
+
+/// Like [`render_region`], with an adaptive render's decisions and rays per pixel
+/// ([`crate::adaptive::Outcome`]; None when the scene is not adaptive).
+pub fn render_outcome(
+    scene: &Scene,
+    region: crate::Region,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<(Render, Option<crate::adaptive::Outcome>)> {
     scene.validate()?;
     region.check(scene.render.width, scene.render.height)?;
     crate::rules::samples_resolved(
@@ -68,11 +78,12 @@ pub fn render_region(
     let build = start.elapsed();
     if let Some(rule) = crate::adaptive::Rule::of(&scene.render) {
         let outcome = adaptive(&tracer, rule, region, limit, progress)?;
-        let stats = stats(outcome.rays, start, build);
-        return Ok(Render {
-            image: outcome.image,
-            stats,
-        });
+        let stats = RenderStats {
+            adaptive: Some(crate::AdaptiveStats::of(&outcome)),
+            ..stats(outcome.rays, start, build)
+        };
+        let image = outcome.image.clone();
+        return Ok((Render { image, stats }, Some(outcome)));
     }
     let (w, h) = (region.width, region.height);
     let mut image = Image::new(w, h);
@@ -106,7 +117,7 @@ pub fn render_region(
         })
         .map_err(|()| crate::raytree::over_limit(rays.load(Ordering::Relaxed), limit))?;
     let stats = stats(rays.into_inner(), start, build);
-    Ok(Render { image, stats })
+    Ok((Render { image, stats }, None))
 }
 
 /// What a CPU render of `rays` rays begun at `start` did, `build` of it preparing.
@@ -122,6 +133,7 @@ fn stats(rays: u64, start: Instant, build: std::time::Duration) -> RenderStats {
         nodes: 0,
         prims: 0,
         traversal: crate::Traversal::Software,
+        adaptive: None,
     }
 }
 

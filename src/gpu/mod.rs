@@ -355,6 +355,7 @@ impl GpuRenderer {
                 } else {
                     crate::Traversal::Software
                 },
+                adaptive: outcome.as_ref().map(crate::AdaptiveStats::of),
             },
         };
         Ok((render, outcome))

@@ -357,7 +357,7 @@ mod tests {
         // A chosen budget: never above the cap's, never below the least that progresses.
         let tiny = Overrides {
             budget: Some(1),
-            unbounded: false,
+            ..Overrides::default()
         };
         assert_eq!(
             plan(&p, &key, &LAVAPIPE, tiny).budget,
@@ -365,12 +365,12 @@ mod tests {
         );
         let huge = Overrides {
             budget: Some(u32::MAX),
-            unbounded: false,
+            ..Overrides::default()
         };
         assert_eq!(plan(&p, &key, &LAVAPIPE, huge).budget, capped.budget);
         let unbounded = Overrides {
-            budget: None,
             unbounded: true,
+            ..Overrides::default()
         };
         assert_eq!(plan(&p, &key, &LAVAPIPE, unbounded).budget, u32::MAX);
     }

@@ -153,6 +153,21 @@ impl RenderSettings {
         self.adaptive > 0.0
     }
 
+    /// How pixels are sampled, in a summary line's words: `4 spp`, or `adaptive 1/64 levels 2`
+    /// (the threshold as a fraction where it is one exactly).
+    pub fn sampling(&self) -> String {
+        if !self.is_adaptive() {
+            return format!("{} spp", self.samples);
+        }
+        let n = (1.0 / self.adaptive).round();
+        let t = if n >= 1.0 && 1.0 / n == self.adaptive {
+            format!("1/{n}")
+        } else {
+            format!("{}", self.adaptive)
+        };
+        format!("adaptive {t} levels {}", self.adaptive_depth)
+    }
+
     /// Camera samples along a pixel's side at the finest: 2^adaptive_depth when adaptive,
     /// else the side of the `samples` grid.
     pub fn samples_per_side(&self) -> u32 {
