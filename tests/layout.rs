@@ -306,8 +306,13 @@ fn keys_follow_the_scene() {
             restart: false,
             one_query: false,
             ray_query: false,
+            points: false,
         }
     );
+    // Adaptive supersampling: the variant that traces points.
+    cornell.render.adaptive = 1.0 / 64.0;
+    assert!(ShaderKey::for_scene(&layout::pack(&cornell).unwrap()).points);
+    cornell.render.adaptive = 0.0;
     cornell.render.max_depth = 0;
     let key = ShaderKey::for_scene(&layout::pack(&cornell).unwrap());
     assert!(!key.secondary && !key.refractive);

@@ -5,6 +5,7 @@
 
 mod common;
 
+mod adaptive;
 mod bad_input;
 mod bvh;
 mod cli;
