@@ -163,8 +163,15 @@ fn negative_controls_a_brighter_light_and_another_threshold_are_seen() {
             &adaptive(s.clone(), 1.0 / 16.0, 2),
             full,
         );
-        assert!(co.split_differently(&coarse) > 100, "{}", co.split_differently(&coarse));
-        assert!(co.split_differently(&go) > 0, "a brighter light splits the same pixels");
+        assert!(
+            co.split_differently(&coarse) > 100,
+            "{}",
+            co.split_differently(&coarse)
+        );
+        assert!(
+            co.split_differently(&go) > 0,
+            "a brighter light splits the same pixels"
+        );
     });
 }
 
@@ -184,10 +191,30 @@ fn adaptive_regions_budgets_and_variants_are_bit_for_bit() {
         // Four regions, of odd sizes, put together.
         let (cx, cy) = (37, 53);
         let parts = [
-            Region { x: 0, y: 0, width: cx, height: cy },
-            Region { x: cx, y: 0, width: w - cx, height: cy },
-            Region { x: 0, y: cy, width: cx, height: h - cy },
-            Region { x: cx, y: cy, width: w - cx, height: h - cy },
+            Region {
+                x: 0,
+                y: 0,
+                width: cx,
+                height: cy,
+            },
+            Region {
+                x: cx,
+                y: 0,
+                width: w - cx,
+                height: cy,
+            },
+            Region {
+                x: 0,
+                y: cy,
+                width: cx,
+                height: h - cy,
+            },
+            Region {
+                x: cx,
+                y: cy,
+                width: w - cx,
+                height: h - cy,
+            },
         ];
         for (i, region) in parts.into_iter().enumerate() {
             for (name, backend) in [("gpu", true), ("cpu", false)] {
@@ -216,10 +243,17 @@ fn adaptive_regions_budgets_and_variants_are_bit_for_bit() {
         // A loop budget that suspends every sample many times, and the other variants.
         let tiny = gpu.fresh().unwrap().with_loop_budget(1);
         let (resumed, _) = gpu_of(&tiny, ShaderChoice::Auto, full);
-        assert!(resumed.stats.dispatches > whole.stats.dispatches, "nothing was resumed");
+        assert!(
+            resumed.stats.dispatches > whole.stats.dispatches,
+            "nothing was resumed"
+        );
         assert_eq!(bits(&resumed), bits(&whole), "resumed");
         assert_eq!(resumed.stats.rays, whole.stats.rays);
-        for choice in [ShaderChoice::Generic, ShaderChoice::Specialised, ShaderChoice::Baked] {
+        for choice in [
+            ShaderChoice::Generic,
+            ShaderChoice::Specialised,
+            ShaderChoice::Baked,
+        ] {
             let (r, _) = gpu_of(gpu, choice, full);
             assert_eq!(bits(&r), bits(&whole), "{choice:?}");
             assert_eq!(r.stats.rays, whole.stats.rays, "{choice:?}");
@@ -234,7 +268,9 @@ fn adaptive_off_renders_as_before_whatever_its_depth() {
         let mut deep = s.clone();
         deep.render.adaptive_depth = 4;
         for backend in [Backend::Cpu, Backend::Gpu(gpu, ShaderChoice::Auto)] {
-            let (a, none) = backend.render_outcome(&s, Region::full(64, 64), &|_, _| {}).unwrap();
+            let (a, none) = backend
+                .render_outcome(&s, Region::full(64, 64), &|_, _| {})
+                .unwrap();
             let b = backend.render(&deep, &|_, _| {}).unwrap();
             assert!(none.is_none() && a.stats.adaptive.is_none());
             assert_eq!(bits(&a), bits(&b));

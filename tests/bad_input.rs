@@ -776,3 +776,101 @@ fn accel_that_is_not_a_traversal() {
         &["accel must be one of auto, software, hardware, got `gpu`"],
     );
 }
+
+#[test]
+fn adaptive_threshold_and_depth_out_of_range() {
+    let c = Case::new("adaptive");
+    for (key, value, words) in [
+        (
+            "adaptive",
+            "-0.01",
+            "adaptive must be 0 (off) or a threshold in (0, 1]",
+        ),
+        ("adaptive", "nan", "got NaN"),
+        ("adaptive", "1.5", "got 1.5"),
+        (
+            "adaptive_depth",
+            "0",
+            "adaptive_depth must be in 1..=4, got 0",
+        ),
+        (
+            "adaptive_depth",
+            "5",
+            "adaptive_depth must be in 1..=4, got 5",
+        ),
+        (
+            "adaptive_depth",
+            "-1",
+            "adaptive_depth must be a non-negative integer",
+        ),
+    ] {
+        let text = format!("[camera]\n[render]\n{key} = {value}\n");
+        c.refuses(&text, Some((3, key.len() + 4)), &[words]);
+    }
+    for (flag, value) in [
+        ("--adaptive", "-0.1"),
+        ("--adaptive", "nan"),
+        ("--adaptive", "2"),
+        ("--adaptive", "1/0"),
+        ("--adaptive-depth", "0"),
+        ("--adaptive-depth", "5"),
+    ] {
+        let arg = format!("{flag}={value}");
+        let o = c.run(&["render", &arg, "-o", c.out.to_str().unwrap()], &[]);
+        let err = one_line_failure(&o, &c.out);
+        assert!(err.contains(flag), "{err}");
+        assert_eq!(o.status.code(), Some(2));
+    }
+    // A region whose corners lie outside the image (its last column at 67 of 64).
+    let o = c.run(
+        &[
+            "render",
+            "--backend",
+            "cpu",
+            "--width",
+            "64",
+            "--height",
+            "64",
+            "--adaptive",
+            "1/64",
+            "--region",
+            "60,0,8,8",
+            "-o",
+            c.out.to_str().unwrap(),
+        ],
+        &[],
+    );
+    let err = one_line_failure(&o, &c.out);
+    assert!(
+        err.contains("--region 60,0,8,8 is outside the 64x64 image"),
+        "{err}"
+    );
+    assert_eq!(o.status.code(), Some(1));
+    // The last pixels' corners lie on the image's edge: that region renders.
+    let o = c.run(
+        &[
+            "render",
+            "--backend",
+            "cpu",
+            "--width",
+            "64",
+            "--height",
+            "64",
+            "--adaptive",
+            "1/64",
+            "--samples",
+            "4",
+            "--region",
+            "56,56,8,8",
+            "-o",
+            c.out.to_str().unwrap(),
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("samples = 4 is unused: adaptive sampling"),
+        "{err}"
+    );
+}

@@ -23,7 +23,7 @@ impl Known {
     /// The sample at lattice point `(u, v)`, traced before.
     fn at(&self, u: u32, v: u32) -> Result<&Sample> {
         let s = self.side;
-        if u % s == 0 && v % s == 0 {
+        if u.is_multiple_of(s) && v.is_multiple_of(s) {
             let (i, j) = (u / s - self.region.x, v / s - self.region.y);
             let index = j as usize * (self.region.width as usize + 1) + i as usize;
             return self.grid.get(index).ok_or_else(|| missing(u, v));

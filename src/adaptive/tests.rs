@@ -83,11 +83,19 @@ fn the_threshold_is_strict_in_eight_bit_steps() {
         depth: 1,
     };
     let two = [[0.0; 3], [0.0; 3], [0.0; 3], [2.0 / 255.0; 3]];
-    assert!(!rule.differ(&two), "a difference of exactly T does not split");
+    assert!(
+        !rule.differ(&two),
+        "a difference of exactly T does not split"
+    );
     let three = [[0.0; 3], [0.0; 3], [0.0; 3], [3.0 / 255.0; 3]];
     assert!(rule.differ(&three));
     // Values that round to the same codes do not split, whatever their difference.
-    let near = [[0.5 / 255.0 + 1e-4; 3], [0.0; 3], [0.0; 3], [1.4 / 255.0; 3]];
+    let near = [
+        [0.5 / 255.0 + 1e-4; 3],
+        [0.0; 3],
+        [0.0; 3],
+        [1.4 / 255.0; 3],
+    ];
     assert!(!rule.differ(&near));
     // Any one channel splits.
     let red = [[1.0, 0.0, 0.0], [0.0; 3], [0.0; 3], [0.0; 3]];
@@ -136,7 +144,10 @@ fn decisions_that_differ_are_counted() {
         ..RULE
     };
     let (c, _) = run(coarse, region, f);
-    assert!(a.split_differently(&c) > 0, "a coarser threshold splits less");
+    assert!(
+        a.split_differently(&c) > 0,
+        "a coarser threshold splits less"
+    );
 }
 
 #[test]

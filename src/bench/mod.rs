@@ -10,12 +10,14 @@ use crate::metrics::error_report;
 use crate::scene::{RayOffset, SphereFormula};
 use crate::{Backend, Image, Render, RenderStats, Result, Scene, cpu};
 
+mod equal;
 mod export;
 mod meshes;
 mod plot;
 mod report;
 mod table;
 
+pub use equal::{EqualError, Uniform, equal_error};
 pub use export::export;
 pub use meshes::{ScaleRow, bench_meshes, box_with_mesh, in_the_box, mesh_scene, meshes, scaling};
 pub use report::{check_plot_path, csv, plot, scale_csv};
@@ -35,7 +37,27 @@ pub struct Options {
     pub samples: u32,
     /// The GPU traversals each mesh scene of the mesh runs is timed with, one row each.
     pub accels: Vec<crate::Accel>,
+    /// The families to measure ([`FAMILIES`]; all of them by default).
+    pub families: Vec<&'static str>,
 }
+
+/// Every family of [`run`], in the order measured.
+pub const FAMILIES: [&str; 7] = [
+    "samples",
+    "adaptive",
+    "depth",
+    "min_weight",
+    "precision",
+    "shader",
+    "numerics",
+];
+
+/// The adaptive family's settings: each threshold at depths 2 and 3 ([`crate::adaptive`]).
+pub const ADAPTIVE: [(&str, f64); 3] = [
+    ("1/16", 1.0 / 16.0),
+    ("1/64", 1.0 / 64.0),
+    ("1/255", 1.0 / 255.0),
+];
 
 impl Default for Options {
     /// 160x135: chosen (width - height odd, so that no pixel centre lies exactly on an edge of
@@ -49,6 +71,7 @@ impl Default for Options {
             reference_samples: 1024,
             samples: 1,
             accels: vec![crate::Accel::Software],
+            families: FAMILIES.to_vec(),
         }
     }
 }
@@ -161,14 +184,29 @@ pub fn run(
             rows: std::mem::take(&mut rows),
             log: &mut *log,
         };
-        let cpu_at_16 = bench.samples()?;
-        bench.depths()?;
-        bench.min_weights()?;
-        bench.precision()?;
-        if let Some(cpu16) = &cpu_at_16 {
-            bench.shaders(cpu16)?;
+        let on = |f: &str| options.families.contains(&f);
+        if on("samples") || on("adaptive") {
+            let converged = bench.converged()?;
+            if on("samples") {
+                bench.samples(&converged)?;
+            }
+            if on("adaptive") {
+                bench.adaptive(&converged)?;
+            }
         }
-        if name == "cornell" {
+        if on("depth") {
+            bench.depths()?;
+        }
+        if on("min_weight") {
+            bench.min_weights()?;
+        }
+        if on("precision") {
+            bench.precision()?;
+        }
+        if on("shader") {
+            bench.shaders()?;
+        }
+        if on("numerics") && name == "cornell" {
             bench.numerics()?;
         }
         rows = bench.rows;
@@ -228,27 +266,42 @@ impl Families<'_> {
         Ok(())
     }
 
-    /// Sample counts against a converged reference, on both backends. Returns the CPU's
-    /// image at 16 samples, the reference of the shader family.
-    fn samples(&mut self) -> Result<Option<Image>> {
+    /// The converged reference of the sample counts and adaptive sampling: the CPU at
+    /// `reference_samples`.
+    fn converged(&self) -> Result<Image> {
         let mut reference = self.base.clone();
         reference.render.samples = self.options.reference_samples;
-        let Render {
-            image: converged, ..
-        } = cpu::render(&reference)?;
-        let mut cpu_at_16 = None;
+        Ok(cpu::render(&reference)?.image)
+    }
+
+    /// Sample counts against a converged reference, on both backends.
+    fn samples(&mut self, converged: &Image) -> Result<()> {
         for n in [1, 4, 16, 64] {
             let mut s = self.base.clone();
             s.render.samples = n;
             let g = self.gpu(&s, ShaderChoice::Auto)?;
-            self.push("gpu", "samples", format!("{n} spp"), &g, &converged)?;
+            self.push("gpu", "samples", format!("{n} spp"), &g, converged)?;
             let c = self.cpu(&s)?;
-            self.push("cpu", "samples", format!("{n} spp"), &c, &converged)?;
-            if n == 16 {
-                cpu_at_16 = Some(c.image);
+            self.push("cpu", "samples", format!("{n} spp"), &c, converged)?;
+        }
+        Ok(())
+    }
+
+    /// Adaptive supersampling ([`ADAPTIVE`] at depths 2 and 3) against the sample counts'
+    /// converged reference, on both backends.
+    fn adaptive(&mut self, converged: &Image) -> Result<()> {
+        for depth in [2, 3] {
+            for (label, t) in ADAPTIVE {
+                let mut s = self.base.clone();
+                (s.render.adaptive, s.render.adaptive_depth) = (t, depth);
+                let config = format!("adaptive {label} d{depth}");
+                let g = self.gpu(&s, ShaderChoice::Auto)?;
+                self.push("gpu", "adaptive", config.clone(), &g, converged)?;
+                let c = self.cpu(&s)?;
+                self.push("cpu", "adaptive", config, &c, converged)?;
             }
         }
-        Ok(cpu_at_16)
+        Ok(())
     }
 
     /// Depth limits against depth 64.
@@ -307,9 +360,10 @@ impl Families<'_> {
     }
 
     /// How the scene reaches the shader, at 16 samples, against the CPU at 16 samples.
-    fn shaders(&mut self, cpu16: &Image) -> Result<()> {
+    fn shaders(&mut self) -> Result<()> {
         let mut s = self.base.clone();
         s.render.samples = 16;
+        let cpu16 = &cpu::render(&s)?.image;
         for (label, choice) in [
             ("generic", ShaderChoice::Generic),
             ("specialised", ShaderChoice::Specialised),

@@ -29,18 +29,21 @@ const FAMILY: &str = "DejaVu Sans, sans-serif";
 /// One panel's size in pixels; a scene's two panels sit side by side.
 const PANEL: (u32, u32) = (720, 520);
 
-/// The settings swept against a converged reference; the other families are checked against
-/// the CPU at the same settings.
+/// The settings swept against a converged reference, drawn joined in order; the other
+/// families are checked against the CPU at the same settings, but for adaptive sampling,
+/// whose points (thresholds at two depths) share the sample counts' reference.
 const SWEEPS: [&str; 3] = ["samples", "depth", "min_weight"];
 
 /// Colours for the series of a panel, in order (the Tableau 10 palette).
-const PALETTE: [RGBColor; 6] = [
+const PALETTE: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
     RGBColor(255, 127, 14),
     RGBColor(148, 103, 189),
     RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
 ];
 
 /// How the plot is written, from the end of its file name.
@@ -104,7 +107,7 @@ struct Panel {
 /// What the family's images are measured against (see [`crate::bench::run`]).
 fn reference(family: &str, options: &Options) -> String {
     match family {
-        "samples" => format!("CPU f64 at {} spp", options.reference_samples),
+        "samples" | "adaptive" => format!("CPU f64 at {} spp", options.reference_samples),
         "depth" => "CPU f64 at depth 64".into(),
         "min_weight" => "CPU f64 at min_weight 0".into(),
         "shader" => "CPU f64, same 16 spp".into(),
@@ -127,7 +130,8 @@ fn panels(rows: &[Row], scene: &str, options: &Options) -> [Panel; 2] {
     };
     for r in rows.iter().filter(|r| r.scene == scene) {
         let joined = SWEEPS.contains(&r.family);
-        let panel = if joined { &mut sweeps } else { &mut checks };
+        let converged = joined || r.family == "adaptive";
+        let panel = if converged { &mut sweeps } else { &mut checks };
         let name = format!(
             "{} {}, vs {}",
             r.family,

@@ -32,6 +32,10 @@ pub(crate) struct BenchArgs {
     /// Samples per pixel of the converged reference for the sample-count family.
     #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_SAMPLES as i64))]
     reference_samples: u32,
+    /// The families to measure, e.g. `samples,adaptive` (default: all of samples, adaptive,
+    /// depth, min_weight, precision, shader, numerics; numerics on cornell only).
+    #[arg(long, value_delimiter = ',', value_parser = parse_family)]
+    families: Vec<&'static str>,
     /// Where to write the table as CSV.
     #[arg(long, default_value = "bench.csv")]
     pub(crate) csv: PathBuf,
@@ -73,6 +77,20 @@ pub(crate) struct BenchArgs {
     pub(crate) accel: Vec<super::AccelArg>,
 }
 
+/// A family's name, as [`bench::FAMILIES`] spells it.
+fn parse_family(s: &str) -> std::result::Result<&'static str, String> {
+    bench::FAMILIES
+        .iter()
+        .find(|f| **f == s)
+        .copied()
+        .ok_or_else(|| {
+            format!(
+                "no family `{s}`: the families are {}",
+                bench::FAMILIES.join(", ")
+            )
+        })
+}
+
 /// `whitted bench`: the families, or with --scaling or --meshes the mesh runs.
 pub(crate) fn bench(args: BenchArgs) -> Result<()> {
     if args.csv.extension().and_then(|e| e.to_str()) != Some("csv") {
@@ -96,6 +114,9 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
         anyhow::bail!(
             "--samples is for --meshes, --scaling and --start-up (the families choose their own)"
         );
+    }
+    if !args.families.is_empty() && (args.meshes || args.scaling || args.start_up) {
+        anyhow::bail!("--families is for the families (without --meshes, --scaling or --start-up)");
     }
     if args.start_up {
         return startup::start_up(&args, csv_out);
@@ -147,6 +168,7 @@ fn mesh_runs(args: &BenchArgs, gpu: &GpuRenderer, csv_out: PendingFile) -> Resul
         reference_samples: 1,
         samples: args.samples,
         accels: args.accel.iter().map(|&a| a.into()).collect(),
+        ..bench::Options::default()
     };
     say!(
         "{} on gpu [{}]: {}x{}, {} spp, warm: median of {} runs after the first; cold: the first, in a renderer of its own; {}",
@@ -193,6 +215,11 @@ fn families(
         runs: args.runs as usize,
         reference_samples: args.reference_samples,
         samples: 1,
+        families: if args.families.is_empty() {
+            bench::FAMILIES.to_vec()
+        } else {
+            args.families.clone()
+        },
         ..bench::Options::default()
     };
     say!(
@@ -210,6 +237,13 @@ fn families(
     );
     say!("{}", bench::Row::table_header());
     let rows = bench::run(gpu, scenes, &options, &mut |r| say!("{}", r.table_line()))?;
+    let equal = bench::equal_error(&rows);
+    if !equal.is_empty() {
+        say!("adaptive at equal error (RMSE against the same converged reference):");
+        for e in &equal {
+            say!("  {}", e.words());
+        }
+    }
     // The plot is encoded first: if that fails, neither file is replaced.
     let plot_bytes = bench::plot(&rows, &options, &args.plot)?;
     csv_out.commit(bench::csv(&rows).as_bytes())?;

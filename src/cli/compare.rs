@@ -8,10 +8,10 @@ use anyhow::Result;
 use clap::Args;
 
 use super::{Overrides, Progress, ShaderArgs, load, parse_finite, parse_region, timing};
+use whitted::Region;
 use whitted::Work;
 use whitted::metrics::ErrorReport;
 use whitted::{Backend, RenderStats};
-use whitted::Region;
 
 #[derive(Args)]
 pub(crate) struct CompareArgs {

@@ -77,7 +77,7 @@ struct Overrides {
     /// Adaptive supersampling: each pixel takes its corner samples and a square whose corners'
     /// 8-bit codes differ by more than T in some channel is split into four (T in (0, 1],
     /// written as a number or a fraction such as 1/64; 0 = off, `--samples` then applies).
-    #[arg(long, value_name = "T", value_parser = parse_adaptive)]
+    #[arg(long, value_name = "T", allow_negative_numbers = true, value_parser = parse_adaptive)]
     adaptive: Option<f64>,
     /// How many times an adaptive pixel may be split (1..=4; default 2).
     #[arg(long, value_name = "D", allow_negative_numbers = true, value_parser = clap::value_parser!(u32).range(1..=limits::MAX_ADAPTIVE_DEPTH as i64))]

@@ -109,6 +109,14 @@ impl Scene {
                 m.color.to_array()
             ));
         }
+        let r = &self.render;
+        if r.is_adaptive() && r.samples > 1 {
+            w.push(format!(
+                "samples = {} is unused: adaptive sampling (adaptive = {}) places its own \
+                 samples, at the corners of each pixel and of its splits",
+                r.samples, r.adaptive
+            ));
+        }
         w
     }
 }
