@@ -158,6 +158,15 @@ impl Work {
             Work::Compare => (256 * MIB, 128, 640),
         };
         let pixels = scene.render.width as u64 * scene.render.height as u64;
+        // Adaptive sampling keeps each pixel's sums, decisions and rays, the corner grid and
+        // every level's points: measured 90-94 B a pixel at 2.3 samples a pixel (the box at
+        // 1024x1024, 1/255, depth 4) on either backend; 128 and 16 per lattice step of a
+        // pixel's side allow for the splitting of busier images.
+        let per_pixel = if scene.render.is_adaptive() {
+            per_pixel + 128 + 16 * scene.render.samples_per_side() as u64
+        } else {
+            per_pixel
+        };
         // A smooth triangle's vertex normals live in a box of their own (72 bytes and the
         // allocator's share), copied with the scene where the reference moves it, and 12
         // bytes more on the GPU: 256 bytes, not measured, as generous as the rest.
