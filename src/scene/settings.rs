@@ -6,7 +6,7 @@ use super::check::{FieldError, Kind, check_finite, check_range, check_vec};
 use super::limits;
 
 /// Per-render settings (the `[render]` table), read alike by both backends.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct RenderSettings {
     /// Image width in pixels, 1..=16384.
     pub width: u32,
@@ -144,6 +144,30 @@ impl Default for RenderSettings {
             accel: Accel::Auto,
             png: crate::image::PngEncoding::Srgb,
         }
+    }
+}
+
+/// As derived, but the adaptive settings are written only where adaptive sampling is on: so a
+/// render's id ([`crate::render_id`], which hashes the scene's Debug text) is what it was
+/// before they existed, and tiles of the same render by either version stitch.
+impl std::fmt::Debug for RenderSettings {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("RenderSettings");
+        d.field("width", &self.width)
+            .field("height", &self.height)
+            .field("samples", &self.samples)
+            .field("max_depth", &self.max_depth)
+            .field("background", &self.background)
+            .field("ambient", &self.ambient)
+            .field("min_weight", &self.min_weight);
+        if self.is_adaptive() {
+            d.field("adaptive", &self.adaptive)
+                .field("adaptive_depth", &self.adaptive_depth);
+        }
+        d.field("numerics", &self.numerics)
+            .field("accel", &self.accel)
+            .field("png", &self.png)
+            .finish()
     }
 }
 
