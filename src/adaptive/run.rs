@@ -2,6 +2,8 @@
 //! sorted list of the new points of every square being split, traced as one batch.
 
 use super::{Mask, Outcome, Points, Rule, Sample, Trace, key, mask_bit};
+use rayon::prelude::*;
+
 use crate::{Error, Image, Region, Result};
 
 /// A square being split: its top-left lattice point, at `level` (side `S / 2^level`).
@@ -71,17 +73,6 @@ impl Pixels {
         j as usize * r.width as usize + i as usize
     }
 
-    /// Adds a leaf: the mean of `c`, weighted by the area of a square at `level`.
-    fn leaf(&mut self, pixel: usize, c: &[[f32; 3]; 4], level: u32) {
-        let weight = 0.25 / (1u64 << (2 * level)) as f64;
-        if let Some(s) = self.sums.get_mut(pixel) {
-            for (ch, acc) in s.iter_mut().enumerate() {
-                *acc += (c[0][ch] as f64 + c[1][ch] as f64 + c[2][ch] as f64 + c[3][ch] as f64)
-                    * weight;
-            }
-        }
-    }
-
     fn own(&mut self, u: u32, v: u32, rays: u64) {
         let o = self.owner(u, v);
         if let Some(r) = self.rays.get_mut(o) {
@@ -131,21 +122,14 @@ pub fn render(
         levels: Vec::new(),
     };
     // Level 0: every pixel's own square.
-    let mut open = Vec::new();
-    for j in 0..h {
-        for i in 0..w {
-            let (u, v) = ((region.x + i) * side, (region.y + j) * side);
-            let pixel = j as usize * w as usize + i as usize;
-            decide(
-                &rule,
-                &known,
-                &mut px,
-                (Square { u, v }, 0),
-                &mut open,
-                pixel,
-            )?;
+    let squares = (0..pixels).into_par_iter().map(|p| {
+        let (i, j) = (p as u32 % w, p as u32 / w);
+        Square {
+            u: (region.x + i) * side,
+            v: (region.y + j) * side,
         }
-    }
+    });
+    let mut open = judge_all(&rule, &known, &mut px, squares, 0)?;
     for level in 1..=rule.depth {
         if open.is_empty() {
             break;
@@ -163,18 +147,13 @@ pub fn render(
         done += keys.len() as u64;
         known.levels.push((keys, samples));
         let size = side >> level;
-        let mut next = Vec::new();
-        for sq in open {
-            for (du, dv) in [(0, 0), (size, 0), (0, size), (size, size)] {
-                let child = Square {
-                    u: sq.u + du,
-                    v: sq.v + dv,
-                };
-                let pixel = px.owner(child.u, child.v);
-                decide(&rule, &known, &mut px, (child, level), &mut next, pixel)?;
-            }
-        }
-        open = next;
+        let children = open.par_iter().flat_map_iter(|sq| {
+            [(0, 0), (size, 0), (0, size), (size, size)].map(|(du, dv)| Square {
+                u: sq.u + du,
+                v: sq.v + dv,
+            })
+        });
+        open = judge_all(&rule, &known, &mut px, children, level)?;
     }
     progress(done, done);
     let image = Image {
@@ -192,28 +171,64 @@ pub fn render(
     })
 }
 
-/// The square `sq` at `level` of `pixel`: split (its bit set, queued in `open`) where its
-/// corners differ and it may still be, else added as a leaf.
-fn decide(
+/// What the rule decides of a square: a leaf (its pixel and its mean times its area), or a
+/// split (its pixel and the bit of its mask).
+enum Verdict {
+    Leaf(usize, [f64; 3]),
+    Split(usize, Mask, Square),
+}
+
+/// Decides `squares` (at `level`, in their order) on all cores, then applies the verdicts in
+/// that order, so that each pixel's leaves are added up in the same order however the work
+/// is shared: the leaves' means go to their pixels' sums, the splits to their masks and to
+/// the squares returned, those of the next level.
+fn judge_all(
     rule: &Rule,
     known: &Known,
     px: &mut Pixels,
-    (sq, level): (Square, u32),
-    open: &mut Vec<Square>,
-    pixel: usize,
-) -> Result<()> {
+    squares: impl ParallelIterator<Item = Square>,
+    level: u32,
+) -> Result<Vec<Square>> {
+    let judged: &Pixels = px;
+    let verdicts: Vec<Verdict> = squares
+        .map(|sq| judge(rule, known, judged, sq, level))
+        .collect::<Result<_>>()?;
+    let mut open = Vec::new();
+    for v in verdicts {
+        match v {
+            Verdict::Leaf(pixel, mean) => {
+                if let Some(s) = px.sums.get_mut(pixel) {
+                    for (acc, m) in s.iter_mut().zip(mean) {
+                        *acc += m;
+                    }
+                }
+            }
+            Verdict::Split(pixel, bit, sq) => {
+                if let Some(m) = px.masks.get_mut(pixel) {
+                    *m |= bit;
+                }
+                open.push(sq);
+            }
+        }
+    }
+    Ok(open)
+}
+
+/// The square `sq` at `level`: split where its corners differ and it may still be, else a
+/// leaf.
+fn judge(rule: &Rule, known: &Known, px: &Pixels, sq: Square, level: u32) -> Result<Verdict> {
     let size = rule.side() >> level;
     let c = known.corners(sq.u, sq.v, size)?;
+    // The pixel whose square this is (its top-left corner lies inside it).
+    let pixel = px.owner(sq.u, sq.v);
     if level < rule.depth && rule.differ(&c) {
         let (a, b) = ((sq.u % rule.side()) / size, (sq.v % rule.side()) / size);
-        if let Some(m) = px.masks.get_mut(pixel) {
-            *m |= mask_bit(level, a, b);
-        }
-        open.push(sq);
-    } else {
-        px.leaf(pixel, &c, level);
+        return Ok(Verdict::Split(pixel, mask_bit(level, a, b), sq));
     }
-    Ok(())
+    let weight = 0.25 / (1u64 << (2 * level)) as f64;
+    let mean = [0, 1, 2]
+        .map(|ch| (c[0][ch] as f64 + c[1][ch] as f64 + c[2][ch] as f64 + c[3][ch] as f64) * weight);
+    Ok(Verdict::Leaf(pixel, mean))
 }
 
 /// The new points of splitting every square of `open` (side `size`): centres and the
