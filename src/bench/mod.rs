@@ -52,8 +52,12 @@ pub const FAMILIES: [&str; 7] = [
     "numerics",
 ];
 
-/// The adaptive family's settings: each threshold at depths 2 and 3 ([`crate::adaptive`]).
-pub const ADAPTIVE: [(&str, f64); 3] = [
+/// The adaptive family's settings: each threshold at depths 2 and 3 ([`crate::adaptive`]);
+/// 0.1 is POV-Ray's `+A0.1` of tests/peers/povray_adaptive.sh, and 0.25 at depth 3 takes about
+/// POV-Ray's rays there.
+pub const ADAPTIVE: [(&str, f64); 5] = [
+    ("0.25", 0.25),
+    ("0.1", 0.1),
     ("1/16", 1.0 / 16.0),
     ("1/64", 1.0 / 64.0),
     ("1/255", 1.0 / 255.0),

@@ -173,9 +173,11 @@ pub fn bench(rows: &[Row], options: &Options, path: &Path) -> Result<Vec<u8>> {
             scenes.push(&r.scene);
         }
     }
+    // A panel no family measured (`--families` leaving it out) is not drawn.
     let all: Vec<Panel> = scenes
         .iter()
         .flat_map(|s| panels(rows, s, options))
+        .filter(|p| !p.series.is_empty())
         .collect();
     let failed = |message: String| Error::Output {
         path: path.display().to_string(),
