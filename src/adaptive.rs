@@ -107,7 +107,10 @@ pub struct Rule {
 
 /// A channel's 8-bit code: `round(255 clamp(c, 0, 1))` (NaN, which no render gives, 0).
 pub fn code(c: f32) -> u8 {
-    (c.clamp(0.0, 1.0) as f64 * 255.0).round() as u8
+    // An f32 in [0, 1] times 255 is exact in f64 (24 + 8 bits), and so is the half added, so
+    // the truncation is exactly `round` (half away from zero, on these values) without the
+    // call to libm's round that x86-64's baseline makes of it (a third of a render's decisions).
+    (c.clamp(0.0, 1.0) as f64 * 255.0 + 0.5) as u8
 }
 
 impl Rule {

@@ -30,10 +30,15 @@ impl Known {
             let index = j as usize * (self.region.width as usize + 1) + i as usize;
             return self.grid.get(index).ok_or_else(|| missing(u, v));
         }
+        // A point first traced at level l has coordinates that are multiples of S / 2^l, not
+        // both of S / 2^(l - 1): its level is D less the trailing zeros of u | v.
+        let depth = s.trailing_zeros();
+        let level = depth.saturating_sub((u | v).trailing_zeros()) as usize;
         let k = key(u, v);
-        self.levels
-            .iter()
-            .find_map(|(keys, samples)| keys.binary_search(&k).ok().and_then(|i| samples.get(i)))
+        level
+            .checked_sub(1)
+            .and_then(|l| self.levels.get(l))
+            .and_then(|(keys, samples)| keys.binary_search(&k).ok().and_then(|i| samples.get(i)))
             .ok_or_else(|| missing(u, v))
     }
 

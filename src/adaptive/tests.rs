@@ -181,3 +181,21 @@ fn a_render_id_names_the_adaptive_settings_only_when_they_are_on() {
     s.render.adaptive_depth = 2;
     assert_ne!(crate::render_id(&s, "cpu"), on);
 }
+
+#[test]
+fn codes_round_exactly_as_f64_round_does() {
+    let exact = |c: f32| (c.clamp(0.0, 1.0) as f64 * 255.0).round() as u8;
+    // Every step's boundary, (k + 1/2) / 255, and the f32 values a few units either side.
+    for k in 0..255u32 {
+        let b = ((k as f64 + 0.5) / 255.0) as f32;
+        for d in -4i32..=4 {
+            let c = f32::from_bits((b.to_bits() as i32 + d) as u32);
+            assert_eq!(code(c), exact(c), "{c:e}");
+        }
+    }
+    // And a sweep of the whole range.
+    for i in 0..=1_000_000u32 {
+        let c = i as f32 / 1e6;
+        assert_eq!(code(c), exact(c), "{c:e}");
+    }
+}
