@@ -278,3 +278,19 @@ fn adaptive_off_renders_as_before_whatever_its_depth() {
         }
     });
 }
+
+#[test]
+fn a_render_id_names_the_adaptive_settings_only_when_they_are_on() {
+    let mut s = whitted::Scene::builtin("cornell").unwrap();
+    let off = whitted::render_id(&s, "cpu");
+    assert!(!format!("{:?}", s.render).contains("adaptive"));
+    // A depth without adaptive sampling changes no pixel, nor the id (tiles of versions
+    // before adaptive sampling existed stitch with these).
+    s.render.adaptive_depth = 3;
+    assert_eq!(whitted::render_id(&s, "cpu"), off);
+    s.render.adaptive = 1.0 / 64.0;
+    let on = whitted::render_id(&s, "cpu");
+    assert_ne!(on, off);
+    s.render.adaptive_depth = 2;
+    assert_ne!(whitted::render_id(&s, "cpu"), on);
+}

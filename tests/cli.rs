@@ -1,6 +1,8 @@
 //! The real `whitted` binary: renders to PNG and EXR, one-line errors with positions, and
 //! output files that are written whole or not at all.
 
+use crate::common;
+
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
@@ -375,15 +377,23 @@ fn bench_writes_the_table_the_csv_and_the_plot() {
     };
     let o = bench("cornell", "16", &png);
     let out = String::from_utf8_lossy(&o.stdout);
-    for family in ["samples", "depth", "precision", "shader", "numerics"] {
+    for family in [
+        "samples",
+        "adaptive",
+        "depth",
+        "precision",
+        "shader",
+        "numerics",
+    ] {
         assert!(out.contains(family), "{family} missing from:\n{out}");
     }
     let table = std::fs::read_to_string(&csv).unwrap();
     let lines: Vec<&str> = table.lines().collect();
     assert!(lines[0].starts_with("scene,backend,family,config,ms,compile_ms"));
-    // 8 sample rows, 5 depth, 1 precision, 3 shader, 12 numerics; no min_weight rows (every
-    // weight in the box is 1: the family would cut nothing).
-    assert_eq!(lines.len() - 1, 29, "{table}");
+    // 8 sample rows, 20 adaptive (5 thresholds at 2 depths, on both backends), 5 depth, 1
+    // precision, 3 shader, 12 numerics; no min_weight rows (every weight in the box is 1: the
+    // family would cut nothing).
+    assert_eq!(lines.len() - 1, 49, "{table}");
     assert!(table.contains("cornell,gpu,numerics,world f32 +1e5,"));
     // The scene's first GPU configuration compiled its pipeline in a renderer of its own.
     let header: Vec<&str> = lines[0].split(',').collect();
@@ -471,4 +481,54 @@ fn bench_meshes_writes_a_row_per_mesh_and_material() {
         assert!(driver > 0.0 && first >= driver, "{l}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bench_families_choose_what_is_measured() {
+    if common::binary::gpu_skipped("bench_families_choose_what_is_measured") {
+        return;
+    }
+    let d = common::binary::dir("bench-families");
+    let (csv, png) = (d.join("b.csv"), d.join("b.png"));
+    let o = common::binary::whitted()
+        .args([
+            "bench", "cornell", "--width", "24", "--height", "16", "--runs", "1",
+        ])
+        .args([
+            "--reference-samples",
+            "16",
+            "--families",
+            "samples,adaptive",
+        ])
+        .args([
+            "--csv",
+            csv.to_str().unwrap(),
+            "--plot",
+            png.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("adaptive at equal error"), "{out}");
+    assert!(out.contains("cornell gpu adaptive 1/16 d3: "), "{out}");
+    let table = std::fs::read_to_string(&csv).unwrap();
+    // 8 sample rows and 20 adaptive, nothing else.
+    assert_eq!(table.lines().count() - 1, 28, "{table}");
+    assert!(!table.contains(",depth,") && table.contains(",cpu,adaptive,adaptive 1/255 d2,"));
+    // Only the sweeps' panel: the checks' is empty and left out.
+    let plot = whitted::Image::open(&png).unwrap();
+    assert_eq!((plot.width, plot.height), (1440, 520));
+    let o = common::binary::whitted()
+        .args([
+            "bench",
+            "--families",
+            "samples,colour",
+            "--csv",
+            csv.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no family `colour`: the families are samples, adaptive"));
 }

@@ -127,12 +127,9 @@ pub fn render(
         levels: Vec::new(),
     };
     // Level 0: every pixel's own square.
-    let squares = (0..pixels).into_par_iter().map(|p| {
-        let (i, j) = (p as u32 % w, p as u32 / w);
-        Square {
-            u: (region.x + i) * side,
-            v: (region.y + j) * side,
-        }
+    let squares = (0..pixels).into_par_iter().map(|p| Square {
+        u: (region.x + p as u32 % w) * side,
+        v: (region.y + p as u32 / w) * side,
     });
     let mut open = judge_all(&rule, &known, &mut px, squares, 0)?;
     for level in 1..=rule.depth {
@@ -161,19 +158,26 @@ pub fn render(
         open = judge_all(&rule, &known, &mut px, children, level)?;
     }
     progress(done, done);
-    let image = Image {
-        width: w,
-        height: h,
-        pixels: px.sums.iter().map(|s| s.map(|v| v as f32)).collect(),
-    };
-    let rays = px.rays.iter().sum();
-    Ok(Outcome {
-        image,
-        masks: px.masks,
-        pixel_rays: px.rays,
-        samples: done,
-        rays,
-    })
+    Ok(px.outcome(done))
+}
+
+impl Pixels {
+    /// What the pixels gathered, `samples` traced in all.
+    fn outcome(self, samples: u64) -> Outcome {
+        let image = Image {
+            width: self.region.width,
+            height: self.region.height,
+            pixels: self.sums.iter().map(|s| s.map(|v| v as f32)).collect(),
+        };
+        let rays = self.rays.iter().sum();
+        Outcome {
+            image,
+            masks: self.masks,
+            pixel_rays: self.rays,
+            samples,
+            rays,
+        }
+    }
 }
 
 /// What the rule decides of a square: a leaf (its pixel and its mean times its area), or a

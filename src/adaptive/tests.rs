@@ -167,22 +167,6 @@ fn mask_bits_are_distinct_up_to_depth_four() {
 }
 
 #[test]
-fn a_render_id_names_the_adaptive_settings_only_when_they_are_on() {
-    let mut s = crate::Scene::builtin("cornell").unwrap();
-    let off = crate::render_id(&s, "cpu");
-    assert!(!format!("{:?}", s.render).contains("adaptive"));
-    // A depth without adaptive sampling changes no pixel, nor the id (tiles of versions
-    // before adaptive sampling existed stitch with these).
-    s.render.adaptive_depth = 3;
-    assert_eq!(crate::render_id(&s, "cpu"), off);
-    s.render.adaptive = 1.0 / 64.0;
-    let on = crate::render_id(&s, "cpu");
-    assert_ne!(on, off);
-    s.render.adaptive_depth = 2;
-    assert_ne!(crate::render_id(&s, "cpu"), on);
-}
-
-#[test]
 fn codes_round_exactly_as_f64_round_does() {
     let exact = |c: f32| (c.clamp(0.0, 1.0) as f64 * 255.0).round() as u8;
     // Every step's boundary, (k + 1/2) / 255, and the f32 values a few units either side.

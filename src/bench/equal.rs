@@ -94,8 +94,11 @@ fn at_error(points: &[(f64, f64)], e: f64) -> Option<Uniform> {
     for w in points.windows(2) {
         let ((x0, e0), (x1, e1)) = (w[0], w[1]);
         if e <= e0 && e >= e1 {
-            if e0 == e1 {
+            if e == e0 {
                 return Some(Uniform::Exact(x0));
+            }
+            if e == e1 {
+                return Some(Uniform::Exact(x1));
             }
             let s = (e.ln() - e0.ln()) / (e1.ln() - e0.ln());
             return Some(Uniform::Exact((x0.ln() + s * (x1.ln() - x0.ln())).exp()));

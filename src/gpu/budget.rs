@@ -53,16 +53,19 @@ pub fn query_loops(key: &ShaderKey) -> u32 {
 /// and of the light loop.
 pub fn weights(key: &ShaderKey) -> (u32, u32) {
     let q = query_loops(key);
+    // The two cycle walks of the sample position (none where the points are given: an
+    // adaptive render's POINTS variant).
+    let walks = if key.points { 0 } else { 2 };
     if key.one_query {
         // The light loop opens the next light's shadow query; the step loop runs it. The
-        // step's body: the two cycle walks of the sample position, the one query (closest
-        // hit or shadow) and the light loop.
-        return (1 + 2 + q + key.lights as u32, 1);
+        // step's body: the cycle walks, the one query (closest hit or shadow) and the light
+        // loop.
+        return (1 + walks + q + key.lights as u32, 1);
     }
     let light = 1 + q;
-    // The step's body: the two cycle walks of the sample position, the closest-hit query,
-    // and the light loop with the shadow query inside it.
-    let step = 1 + 2 + q + if key.lights { 1 + q } else { 0 };
+    // The step's body: the cycle walks, the closest-hit query, and the light loop with the
+    // shadow query inside it.
+    let step = 1 + walks + q + if key.lights { 1 + q } else { 0 };
     (step, light)
 }
 
