@@ -37,6 +37,21 @@ impl Case {
         c.output().expect("the binary runs")
     }
 
+    /// `render FLAG=VALUE`: a usage error (exit status 2) naming the flag, in one line.
+    fn refuses_flag(&self, flag: &str, value: &str) {
+        let arg = format!("{flag}={value}");
+        let o = self.run(&["render", &arg, "-o", self.out.to_str().unwrap()], &[]);
+        let err = one_line_failure(&o, &self.out);
+        assert!(err.contains(flag), "{err}");
+        assert_eq!(o.status.code(), Some(2));
+    }
+
+    /// `[render] KEY = VALUE` refused at its value (line 3), with `words`.
+    fn refuses_render_key(&self, key: &str, value: &str, words: &str) {
+        let text = format!("[camera]\n[render]\n{key} = {value}\n");
+        self.refuses(&text, Some((3, key.len() + 4)), &[words]);
+    }
+
     /// Renders `text` to the precious output; expects failure with one line containing
     /// `at` (a "file:line:column:" prefix, or "" for none) and every one of `words`.
     fn refuses(&self, text: &str, at: Option<(usize, usize)>, words: &[&str]) {
@@ -187,8 +202,7 @@ fn sizes_samples_and_depth_out_of_range_in_the_file() {
             "max_depth must be a non-negative integer",
         ),
     ] {
-        let text = format!("[camera]\n[render]\n{key} = {value}\n");
-        c.refuses(&text, Some((3, key.len() + 4)), &[words]);
+        c.refuses_render_key(key, value, words);
     }
 }
 
@@ -205,11 +219,7 @@ fn sizes_samples_and_depth_out_of_range_as_flags() {
         ("--min-weight", "-0.5"),
         ("--min-weight", "1e-300"),
     ] {
-        let arg = format!("{flag}={value}");
-        let o = c.run(&["render", &arg, "-o", c.out.to_str().unwrap()], &[]);
-        let err = one_line_failure(&o, &c.out);
-        assert!(err.contains(flag), "{err}");
-        assert_eq!(o.status.code(), Some(2));
+        c.refuses_flag(flag, value);
     }
 }
 
@@ -804,8 +814,7 @@ fn adaptive_threshold_and_depth_out_of_range() {
             "adaptive_depth must be a non-negative integer",
         ),
     ] {
-        let text = format!("[camera]\n[render]\n{key} = {value}\n");
-        c.refuses(&text, Some((3, key.len() + 4)), &[words]);
+        c.refuses_render_key(key, value, words);
     }
     for (flag, value) in [
         ("--adaptive", "-0.1"),
@@ -815,31 +824,17 @@ fn adaptive_threshold_and_depth_out_of_range() {
         ("--adaptive-depth", "0"),
         ("--adaptive-depth", "5"),
     ] {
-        let arg = format!("{flag}={value}");
-        let o = c.run(&["render", &arg, "-o", c.out.to_str().unwrap()], &[]);
-        let err = one_line_failure(&o, &c.out);
-        assert!(err.contains(flag), "{err}");
-        assert_eq!(o.status.code(), Some(2));
+        c.refuses_flag(flag, value);
     }
     // A region whose corners lie outside the image (its last column at 67 of 64).
-    let o = c.run(
-        &[
-            "render",
-            "--backend",
-            "cpu",
-            "--width",
-            "64",
-            "--height",
-            "64",
-            "--adaptive",
-            "1/64",
-            "--region",
-            "60,0,8,8",
-            "-o",
-            c.out.to_str().unwrap(),
-        ],
-        &[],
-    );
+    let adaptive_region = |region: &str, extra: &[&str]| {
+        let size = ["--backend", "cpu", "--width", "64", "--height", "64"];
+        let mut args = vec!["render", "--adaptive", "1/64", "--region", region];
+        args.extend(size.iter().chain(extra));
+        args.extend(["-o", c.out.to_str().unwrap()]);
+        c.run(&args, &[])
+    };
+    let o = adaptive_region("60,0,8,8", &[]);
     let err = one_line_failure(&o, &c.out);
     assert!(
         err.contains("--region 60,0,8,8 is outside the 64x64 image"),
@@ -847,26 +842,7 @@ fn adaptive_threshold_and_depth_out_of_range() {
     );
     assert_eq!(o.status.code(), Some(1));
     // The last pixels' corners lie on the image's edge: that region renders.
-    let o = c.run(
-        &[
-            "render",
-            "--backend",
-            "cpu",
-            "--width",
-            "64",
-            "--height",
-            "64",
-            "--adaptive",
-            "1/64",
-            "--samples",
-            "4",
-            "--region",
-            "56,56,8,8",
-            "-o",
-            c.out.to_str().unwrap(),
-        ],
-        &[],
-    );
+    let o = adaptive_region("56,56,8,8", &["--samples", "4"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
