@@ -24,15 +24,16 @@ struct Known {
 impl Known {
     /// The sample at lattice point `(u, v)`, traced before.
     fn at(&self, u: u32, v: u32) -> Result<&Sample> {
-        let s = self.side;
-        if u.is_multiple_of(s) && v.is_multiple_of(s) {
-            let (i, j) = (u / s - self.region.x, v / s - self.region.y);
+        // S is a power of two: shifts and masks, not divisions (a third of the decisions'
+        // time when they were divisions).
+        let depth = self.side.trailing_zeros();
+        if (u | v) & (self.side - 1) == 0 {
+            let (i, j) = ((u >> depth) - self.region.x, (v >> depth) - self.region.y);
             let index = j as usize * (self.region.width as usize + 1) + i as usize;
             return self.grid.get(index).ok_or_else(|| missing(u, v));
         }
         // A point first traced at level l has coordinates that are multiples of S / 2^l, not
         // both of S / 2^(l - 1): its level is D less the trailing zeros of u | v.
-        let depth = s.trailing_zeros();
         let level = depth.saturating_sub((u | v).trailing_zeros()) as usize;
         let k = key(u, v);
         level
@@ -73,8 +74,9 @@ impl Pixels {
     /// The region's index of the pixel that owns lattice point `(u, v)`.
     fn owner(&self, u: u32, v: u32) -> usize {
         let r = self.region;
-        let i = (u / self.side).min(r.x + r.width - 1) - r.x;
-        let j = (v / self.side).min(r.y + r.height - 1) - r.y;
+        let depth = self.side.trailing_zeros();
+        let i = (u >> depth).min(r.x + r.width - 1) - r.x;
+        let j = (v >> depth).min(r.y + r.height - 1) - r.y;
         j as usize * r.width as usize + i as usize
     }
 
