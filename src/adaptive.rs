@@ -18,7 +18,7 @@
 //! - A square that is not split is a leaf, with the mean of its four corners; the pixel is the
 //!   sum of its leaves' means weighted by their areas (4^-level), in f64.
 
-use crate::{Image, Result};
+use crate::Result;
 
 /// A pixel's split decisions: bit `offset(l) + b 2^l + a` set where the square at `(a, b)` of
 /// level `l` (of `2^l x 2^l`) was split; offsets 0, 1, 5, 21 (85 bits at depth 4).
@@ -144,11 +144,10 @@ pub fn mask_bit(level: u32, a: u32, b: u32) -> Mask {
     1 << (offset + (b << level) + a)
 }
 
-/// An adaptive render of a region: its image, and per pixel its decisions and rays.
+/// What an adaptive render of a region decided beside its image: per pixel its decisions
+/// and rays.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Outcome {
-    /// The region's image.
-    pub image: Image,
     /// Each pixel's split decisions, row-major.
     pub masks: Vec<Mask>,
     /// The rays of the samples each pixel owns (the lattice points in `[i, i + 1) x

@@ -90,12 +90,13 @@ impl Pixels {
 
 /// Renders `region` of a `width` x `height` image by `rule`, tracing with `trace`;
 /// `progress(done, total)` after each batch, in samples (the total grows as squares split).
+/// The region's image and what was decided.
 pub fn render(
     rule: Rule,
     region: Region,
     trace: &mut Trace,
     progress: &dyn Fn(u64, u64),
-) -> Result<Outcome> {
+) -> Result<(Image, Outcome)> {
     let side = rule.side();
     let (w, h) = (region.width, region.height);
     let pixels = w as usize * h as usize;
@@ -160,25 +161,25 @@ pub fn render(
         open = judge_all(&rule, &known, &mut px, children, level)?;
     }
     progress(done, done);
-    Ok(px.outcome(done))
+    Ok(px.finish(done))
 }
 
 impl Pixels {
-    /// What the pixels gathered, `samples` traced in all.
-    fn outcome(self, samples: u64) -> Outcome {
+    /// The image and the rest of what the pixels gathered, `samples` traced in all.
+    fn finish(self, samples: u64) -> (Image, Outcome) {
         let image = Image {
             width: self.region.width,
             height: self.region.height,
             pixels: self.sums.iter().map(|s| s.map(|v| v as f32)).collect(),
         };
         let rays = self.rays.iter().sum();
-        Outcome {
-            image,
+        let outcome = Outcome {
             masks: self.masks,
             pixel_rays: self.rays,
             samples,
             rays,
-        }
+        };
+        (image, outcome)
     }
 }
 

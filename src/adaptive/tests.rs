@@ -10,7 +10,7 @@ fn run(
     rule: Rule,
     region: crate::Region,
     f: impl Fn(f64, f64) -> f32,
-) -> (Outcome, Vec<(f32, f32)>) {
+) -> (crate::Image, Outcome, Vec<(f32, f32)>) {
     let mut traced = Vec::new();
     let mut trace = |points: Points, side: u32| {
         Ok((0..points.len())
@@ -24,8 +24,8 @@ fn run(
             })
             .collect())
     };
-    let o = render(rule, region, &mut trace, &|_, _| {}).unwrap();
-    (o, traced)
+    let (image, o) = render(rule, region, &mut trace, &|_, _| {}).unwrap();
+    (image, o, traced)
 }
 
 const RULE: Rule = Rule {
@@ -36,11 +36,11 @@ const RULE: Rule = Rule {
 #[test]
 fn a_flat_image_takes_only_the_corner_samples() {
     let region = crate::Region::full(5, 3);
-    let (o, traced) = run(RULE, region, |_, _| 0.5);
+    let (image, o, traced) = run(RULE, region, |_, _| 0.5);
     assert_eq!(o.samples, 6 * 4);
     assert_eq!(traced.len(), 24);
     assert_eq!(o.split_pixels(), 0);
-    assert!(o.image.pixels.iter().all(|p| *p == [0.5; 3]));
+    assert!(image.pixels.iter().all(|p| *p == [0.5; 3]));
     // Every ray owned by one pixel: they add up.
     assert_eq!(o.pixel_rays.iter().sum::<u64>(), 24);
     assert_eq!(o.rays, 24);
@@ -51,7 +51,7 @@ fn an_edge_is_split_to_the_depth_and_each_point_traced_once() {
     // A vertical edge at x = 2.3: white to its left.
     let edge = |x: f64, _: f64| if x < 2.3 { 1.0 } else { 0.0 };
     let region = crate::Region::full(5, 2);
-    let (o, traced) = run(RULE, region, edge);
+    let (image, o, traced) = run(RULE, region, edge);
     let unique: HashSet<(u32, u32)> = traced
         .iter()
         .map(|(x, y)| (x.to_bits(), y.to_bits()))
@@ -71,9 +71,9 @@ fn an_edge_is_split_to_the_depth_and_each_point_traced_once() {
     assert_eq!(m, mask_bit(0, 0, 0) | mask_bit(1, 0, 0) | mask_bit(1, 0, 1));
     // Coverage: leaves of width 1/4 at x 2.0..2.25 (white), 2.25..2.5 (mean of corners
     // 1 and 0: 0.5); the right half black: 0.25 + 0.125.
-    assert_eq!(o.image.get(2, 0), [0.375; 3]);
-    assert_eq!(o.image.get(1, 0), [1.0; 3]);
-    assert_eq!(o.image.get(3, 1), [0.0; 3]);
+    assert_eq!(image.get(2, 0), [0.375; 3]);
+    assert_eq!(image.get(1, 0), [1.0; 3]);
+    assert_eq!(image.get(3, 1), [0.0; 3]);
 }
 
 #[test]
@@ -113,20 +113,20 @@ fn a_region_is_its_part_of_the_full_render_bit_for_bit() {
         threshold: 1.0 / 255.0,
         depth: 3,
     };
-    let (full, _) = run(rule, crate::Region::full(9, 7), f);
+    let (full_image, full, _) = run(rule, crate::Region::full(9, 7), f);
     let region = crate::Region {
         x: 3,
         y: 2,
         width: 4,
         height: 3,
     };
-    let (part, _) = run(rule, region, f);
+    let (part_image, part, _) = run(rule, region, f);
     assert!(full.split_pixels() > 0);
     for j in 0..3 {
         for i in 0..4 {
             let (fi, pi) = (((j + 2) * 9 + i + 3) as usize, (j * 4 + i) as usize);
             assert_eq!(full.masks[fi], part.masks[pi], "({i}, {j})");
-            let (a, b) = (full.image.pixels[fi], part.image.pixels[pi]);
+            let (a, b) = (full_image.pixels[fi], part_image.pixels[pi]);
             assert_eq!(a.map(f32::to_bits), b.map(f32::to_bits), "({i}, {j})");
         }
     }
@@ -136,14 +136,14 @@ fn a_region_is_its_part_of_the_full_render_bit_for_bit() {
 fn decisions_that_differ_are_counted() {
     let f = |x: f64, y: f64| (0.3 * x + 0.1 * y).fract() as f32;
     let region = crate::Region::full(8, 8);
-    let (a, _) = run(RULE, region, f);
-    let (b, _) = run(RULE, region, f);
+    let (_, a, _) = run(RULE, region, f);
+    let (_, b, _) = run(RULE, region, f);
     assert_eq!(a.split_differently(&b), 0);
     let coarse = Rule {
         threshold: 0.25,
         ..RULE
     };
-    let (c, _) = run(coarse, region, f);
+    let (_, c, _) = run(coarse, region, f);
     assert!(
         a.split_differently(&c) > 0,
         "a coarser threshold splits less"

@@ -77,12 +77,11 @@ pub fn render_outcome(
     let tracer = tracer;
     let build = start.elapsed();
     if let Some(rule) = crate::adaptive::Rule::of(&scene.render) {
-        let outcome = adaptive(&tracer, rule, region, limit, progress)?;
+        let (image, outcome) = adaptive(&tracer, rule, region, limit, progress)?;
         let stats = RenderStats {
             adaptive: Some(crate::AdaptiveStats::of(&outcome)),
             ..stats(outcome.rays, start, build)
         };
-        let image = outcome.image.clone();
         return Ok((Render { image, stats }, Some(outcome)));
     }
     let (w, h) = (region.width, region.height);
@@ -139,13 +138,13 @@ fn stats(rays: u64, start: Instant, build: std::time::Duration) -> RenderStats {
 
 /// An adaptive render of `region` ([`crate::adaptive`]), each batch of points traced on all
 /// cores; stopped once its rays pass `limit`.
-pub fn adaptive(
+fn adaptive(
     tracer: &Tracer,
     rule: crate::adaptive::Rule,
     region: crate::Region,
     limit: u64,
     progress: &(dyn Fn(u64, u64) + Sync),
-) -> Result<crate::adaptive::Outcome> {
+) -> Result<(Image, crate::adaptive::Outcome)> {
     let rays = AtomicU64::new(0);
     let mut trace = |points: crate::adaptive::Points, side: u32| {
         let samples: Vec<crate::adaptive::Sample> = (0..points.len())

@@ -19,7 +19,7 @@ pub const LIST_ROW: u32 = 1024;
 
 impl GpuRenderer {
     /// Renders `region` of `p` by `rule` with `pipeline` (made for `key`, a POINTS variant)
-    /// and the scene's `buffers`: the run (its image the outcome's, its counts and times
+    /// and the scene's `buffers`: the run (its image the render's, its counts and times
     /// those of every pass) and the outcome.
     pub(super) fn adaptive(
         &self,
@@ -69,8 +69,9 @@ impl GpuRenderer {
                 .map(|(c, rays)| Sample { color: *c, rays })
                 .collect())
         };
-        let outcome = crate::adaptive::render(rule, region, &mut trace, &|d, t| progress(d, t))?;
-        total.image = outcome.image.clone();
+        let (image, outcome) =
+            crate::adaptive::render(rule, region, &mut trace, &|d, t| progress(d, t))?;
+        total.image = image;
         Ok((total, outcome))
     }
 
