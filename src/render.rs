@@ -158,10 +158,11 @@ impl Work {
             Work::Compare => (256 * MIB, 128, 640),
         };
         let pixels = scene.render.width as u64 * scene.render.height as u64;
-        // Adaptive sampling keeps each pixel's sums, decisions and rays, the corner grid and
-        // every level's points: measured 90-94 B a pixel at 2.3 samples a pixel (the box at
-        // 1024x1024, 1/255, depth 4) on either backend; 128 and 16 per lattice step of a
-        // pixel's side allow for the splitting of busier images.
+        // Adaptive sampling keeps each pixel's sums, decisions and rays, the corner grid,
+        // every level's points and a level's decisions: measured (the box at 1024x1024,
+        // 1/255) 83 B a pixel on the CPU and 99 on the GPU at depth 2 (1.3 samples a pixel),
+        // 159 and 170 at depth 4 (2.3); 128 and 16 per lattice step of a pixel's side allow
+        // for the splitting of busier images.
         let per_pixel = if scene.render.is_adaptive() {
             per_pixel + 128 + 16 * scene.render.samples_per_side() as u64
         } else {
