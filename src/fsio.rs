@@ -116,6 +116,16 @@ pub fn read_text(path: &Path, cap: u64, what: &str) -> Result<String> {
     })
 }
 
+/// Whether `output` names the file `input` is (links and `..` resolved): an output that would
+/// replace its own input. False where either is not there (an output not there yet is not
+/// an input that is).
+pub fn same_file(input: &Path, output: &Path) -> bool {
+    match (input.canonicalize(), output.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
+}
+
 /// Temporary files not yet renamed into place: removed by [`remove_pending`] when the process
 /// is interrupted.
 static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
@@ -225,8 +235,22 @@ impl PendingFile {
         let tmp_path = tmp.path().to_path_buf();
         let result = result.and_then(|()| tmp.persist(&path).map(|_| ()).map_err(|e| e.error));
         forget(&tmp_path);
+        if result.is_ok()
+            && let Ok(mut list) = WRITTEN.lock()
+        {
+            list.push(path.clone());
+        }
         result.map_err(|e| io_error(&path, e))
     }
+}
+
+/// Output files this process has put in place, in order: what an interrupted batch keeps.
+static WRITTEN: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// The output files put in place so far by [`PendingFile::commit`] (an interrupt's message
+/// names them: they are kept).
+pub fn written() -> Vec<PathBuf> {
+    WRITTEN.lock().map(|l| l.clone()).unwrap_or_default()
 }
 
 impl Drop for PendingFile {

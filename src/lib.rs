@@ -102,6 +102,33 @@ pub fn escape(text: &str, max: usize) -> String {
     }
     out
 }
+
+/// A number as a one-line message writes it: four significant digits, in plain decimals from
+/// 0.001 to below 1e6 (`65536`, `0.5`, `33.45`), else in exponent form without trailing zeros
+/// (`1e9`, `1.175e-38`).
+pub fn short(v: f64) -> String {
+    if !v.is_finite() || v == 0.0 {
+        return format!("{v}");
+    }
+    let e = format!("{v:.3e}");
+    let Some((m, x)) = e.split_once('e') else {
+        return e;
+    };
+    let x: i32 = x.parse().unwrap_or(0);
+    if v.fract() == 0.0 && v.abs() < 1e6 {
+        return format!("{v}");
+    }
+    if (-3..6).contains(&x) {
+        return format!("{}", e.parse::<f64>().unwrap_or(v));
+    }
+    let m = if m.contains('.') {
+        m.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        m
+    };
+    format!("{m}e{x}")
+}
+
 pub use crate::image::Image;
 pub use crate::scene::{
     Accel, Camera, Instance, Light, Material, MaterialId, MaterialKind, MeshDef, MeshId,

@@ -134,15 +134,19 @@ fn main() -> ExitCode {
     if cli.quiet {
         cli::QUIET.store(true, std::sync::atomic::Ordering::Relaxed);
     }
+    if let Err(e) = cli::check_environment() {
+        tell!("error: {}", one_line(&e));
+        return ExitCode::FAILURE;
+    }
     if let Command::Bench(args) = &cli.command
         && !args.start_up
     {
         cold_driver_cache();
     }
-    // Ctrl-C or SIGTERM: no temporary output file is left behind.
+    // Ctrl-C or SIGTERM: no temporary output file is left behind; those written are kept.
     let _ = ctrlc::set_handler(|| {
         whitted::fsio::remove_pending();
-        tell!("interrupted: no output was written");
+        tell!("{}", interrupted(&whitted::fsio::written()));
         std::process::exit(130);
     });
     let result = match cli.command {
@@ -158,6 +162,31 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// The line an interrupt prints: which outputs were written and are kept (a batch's earlier
+/// scenes, a path's earlier frames), at most five by name; what was in progress is not.
+fn interrupted(written: &[std::path::PathBuf]) -> String {
+    let Some(last) = written.last() else {
+        return "interrupted: no output was written".to_string();
+    };
+    let name = |p: &std::path::PathBuf| whitted::escape(&p.to_string_lossy(), 200);
+    let mut names: Vec<String> = written.iter().take(5).map(name).collect();
+    if written.len() > 6 {
+        names.push(format!("{} more", written.len() - 6));
+    }
+    if written.len() > 5 {
+        names.push(name(last));
+    }
+    format!(
+        "interrupted: {} written before it {} kept ({}); the work in progress was not written",
+        match written.len() {
+            1 => "the output".to_string(),
+            n => format!("{n} outputs"),
+        },
+        if written.len() == 1 { "is" } else { "are" },
+        names.join(", ")
+    )
 }
 
 /// An error as one line: the chain of causes joined, skipping a cause that an outer message

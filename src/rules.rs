@@ -10,102 +10,10 @@ use glam::DVec3;
 
 use crate::scene::{RayOffset, Scene};
 
-/// An origin at least this far from the world's (in its largest coordinate) makes the
-/// reference trace the scene moved to it ([`placed`]); nearer, moving would change nothing
-/// worth a copy of the scene. The GPU always packs relative to [`origin`].
-pub const PLACE_FROM: f64 = 1024.0;
-
-/// The former name of [`PLACE_FROM`], when the scene was placed relative to its camera.
-pub const CAMERA_RELATIVE_FROM: f64 = PLACE_FROM;
-
-/// How many times the median object's size an object may be and still count in [`origin`]'s
-/// box (a power of two).
-pub const OUTLIER: f64 = 16.0;
-
-/// Where a scene is placed before it is rounded to f32 (the GPU) or traced far from the world's
-/// origin (the CPU): the centre of the box around its bounded objects (spheres and triangles,
-/// leaving out those more than [`OUTLIER`] times the median one's size; if it has none, its
-/// planes' points and lights), snapped to a grid of 2^-8 of that box's
-/// size. It depends on the scene's geometry only, never on the camera: the frames of a camera
-/// move pack to the same bytes, so a baked shader compiled for one serves them all.
-///
-/// Why it keeps f32's precision: f32 resolves 2^-24 of a coordinate's magnitude. Relative to
-/// this origin every object's coordinates are at most the scene's size, so hit points and the
-/// rays they spawn are as precise as in a scene at the world's origin, wherever it is placed
-/// (1e15 away). The camera then sits at its distance D from the scene, known to D 2^-24: the
-/// same as the error the geometry had when the scene was placed relative to the camera (every
-/// object then D away), so camera rays lose nothing, and secondary rays gain.
-pub fn origin(scene: &Scene) -> DVec3 {
-    // The box around the finite points given, or None.
-    fn around(points: impl Iterator<Item = DVec3>) -> Option<(DVec3, DVec3)> {
-        points.filter(|p| p.is_finite()).fold(None, |b, p| match b {
-            None => Some((p, p)),
-            Some((lo, hi)) => Some((lo.min(p), hi.max(p))),
-        })
-    }
-    // An instance counts as one box, around its placed mesh.
-    let mesh_bounds: Vec<crate::scene::aabb::Aabb> =
-        scene.meshes.iter().map(|m| m.bounds()).collect();
-    let boxes: Vec<crate::scene::aabb::Aabb> = scene
-        .objects
-        .iter()
-        .filter_map(|o| o.shape.bounds())
-        .chain(
-            scene
-                .instances
-                .iter()
-                .filter_map(|i| mesh_bounds.get(i.mesh.0).map(|b| i.bounds(b))),
-        )
-        .filter(|b| b.min.is_finite() && b.max.is_finite())
-        .collect();
-    // An object far larger than the others (a ground sphere of radius 1000 under spheres of
-    // 1) would pull the centre to its own and leave the detail 1000 away, where f32 resolves
-    // 6e-5: objects more than OUTLIER times the median size are left out of the box.
-    let size_of = |b: &crate::scene::aabb::Aabb| (b.max - b.min).max_element();
-    let mut sizes: Vec<f64> = boxes.iter().map(size_of).collect();
-    let mid = sizes.len() / 2;
-    let median = if sizes.is_empty() {
-        0.0
-    } else {
-        *sizes.select_nth_unstable_by(mid, f64::total_cmp).1
-    };
-    let bounded = boxes
-        .iter()
-        .filter(|b| boxes.len() < 2 || size_of(b) <= OUTLIER * median)
-        .flat_map(|b| [b.min, b.max]);
-    let unbounded = || {
-        let planes = (scene.objects.iter()).filter_map(|o| o.shape.plane().map(|(p, _)| p));
-        planes.chain(scene.lights.iter().map(|l| l.position))
-    };
-    let Some((lo, hi)) = around(bounded).or_else(|| around(unbounded())) else {
-        return DVec3::ZERO;
-    };
-    let centre = 0.5 * lo + 0.5 * hi;
-    let size = (hi - lo).max_element();
-    // A grid of 2^-8 of the size (a power of two): a scene moved by a round amount gets an
-    // origin moved by exactly that amount, and so the same bytes on the GPU.
-    let grid = if size > 0.0 {
-        2f64.powi(size.log2().floor() as i32 - 8)
-    } else {
-        2f64.powi(centre.abs().max_element().max(1.0).log2().floor() as i32 - 20)
-    };
-    let snapped = (centre / grid).round() * grid;
-    if snapped.is_finite() { snapped } else { centre }
-}
-
-/// The scene the CPU reference traces: `scene` itself, or, where its [`origin`] is at least
-/// [`PLACE_FROM`] from the world's, the scene moved so that the origin is the world's, as the
-/// GPU's packing does. f64 keeps 2^-52 of a coordinate's magnitude, so at 1e12 a hit point is
-/// only known to 1e-4 and at 1e14 shadow rays start inside their own surface, while the scene
-/// moved is as precise as at the origin.
-pub fn placed(scene: &Scene) -> std::borrow::Cow<'_, Scene> {
-    let o = origin(scene);
-    if o.abs().max_element() >= PLACE_FROM {
-        std::borrow::Cow::Owned(scene.translated(-o))
-    } else {
-        std::borrow::Cow::Borrowed(scene)
-    }
-}
+mod placement;
+pub use placement::{
+    CAMERA_RELATIVE_FROM, Item, NEAR_GAP, OUTLIER, PLACE_FROM, items, origin, placed,
+};
 
 /// The angle between neighbouring camera samples of `scene`, in radians: a pixel's height on
 /// the image plane at distance 1, over the samples along its side.

@@ -16,6 +16,7 @@ mod hard_geometry;
 mod hard_numerics;
 mod hardware;
 mod hostile;
+mod hostile_three;
 mod house;
 mod instances;
 mod layout;

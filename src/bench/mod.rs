@@ -179,7 +179,10 @@ pub fn run(
         let mut base = scene.clone();
         base.render.width = options.width;
         base.render.height = options.height;
+        // The families choose the sampling: a file's `adaptive` would otherwise be rendered
+        // in every row, whatever its label says (round three: "16 spp" was adaptive).
         base.render.samples = 1;
+        base.render.adaptive = 0.0;
         let mut bench = Families {
             gpu: gpu.fresh()?,
             options,
@@ -219,7 +222,7 @@ pub fn run(
 }
 
 /// The families of one scene, measured in turn: the scene's own renderer, the options, the
-/// scene at the bench's size and 1 sample, and the rows so far.
+/// scene at the bench's size and 1 sample (not adaptive), and the rows so far.
 struct Families<'a> {
     gpu: GpuRenderer,
     options: &'a Options,

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::Args;
 
-use super::{Overrides, Progress, ShaderArgs, load, parse_finite, parse_region, timing};
+use super::{Overrides, Progress, ShaderArgs, load, number, parse_finite, parse_region, timing};
 use whitted::Region;
 use whitted::Work;
 use whitted::metrics::ErrorReport;
@@ -61,9 +61,9 @@ pub(crate) struct CompareArgs {
     /// trace the same ray trees; f32 and f64 put a few rays on different sides of an edge (at
     /// most 0.055% measured, a cloud of 74 glass spheres at depth 8; with many lights one such
     /// ray brings a shadow ray per light: raise this there). Rays lost to a driver's loop limit
-    /// are caught by the GPU's own check, which fails the render.
-    #[arg(long, value_name = "SHARE", default_value_t = 0.001, value_parser = parse_finite)]
-    max_ray_diff: f64,
+    /// are caught by the GPU's own check, which fails the render. Default 0.001.
+    #[arg(long, value_name = "SHARE", value_parser = parse_finite)]
+    max_ray_diff: Option<f64>,
 }
 
 /// `whitted compare`: both renders (or two image files), the table of their difference, the
@@ -78,6 +78,13 @@ pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
     };
     let spec = match args.scene.as_slice() {
         [a, b] => return compare_images(&args, a, b, diff_out),
+        [spec] if whitted::image::Format::from_path(std::path::Path::new(spec)).is_ok() => {
+            anyhow::bail!(
+                "{}: compare takes two images (compare A.png B.png), or a scene; this is one \
+                 image",
+                whitted::escape(spec, 200)
+            )
+        }
         [spec] => spec.clone(),
         _ => "cornell".to_string(),
     };
@@ -199,9 +206,7 @@ fn compare_images(
     diff_out: Option<whitted::fsio::PendingFile>,
 ) -> Result<ExitCode> {
     use whitted::image::{Format, PngEncoding};
-    if args.region.is_some() {
-        anyhow::bail!("--region applies to a scene's renders, not to two image files");
-    }
+    check_image_args(args, a, b)?;
     let png = match args.linear {
         true => PngEncoding::Linear,
         false => PngEncoding::Srgb,
@@ -272,6 +277,55 @@ fn compare_images(
     })
 }
 
+/// Refuses what two image files cannot take (--region, a --diff over an input) and notes the
+/// flags of a scene's renders given to them.
+fn check_image_args(args: &CompareArgs, a: &str, b: &str) -> Result<()> {
+    if args.region.is_some() {
+        anyhow::bail!("--region applies to a scene's renders, not to two image files");
+    }
+    if let Some(diff) = &args.diff {
+        for input in [a, b] {
+            if whitted::fsio::same_file(std::path::Path::new(input), diff) {
+                anyhow::bail!(
+                    "--diff {}: that is the input {}; the sheet would overwrite it (name \
+                     another file)",
+                    whitted::escape(&diff.to_string_lossy(), 200),
+                    whitted::escape(input, 200)
+                );
+            }
+        }
+    }
+    let ignored = ignored_by_images(args);
+    if !ignored.is_empty() {
+        tell!(
+            "note: {} {} to a scene's renders; two image files are compared as they are",
+            ignored.join(", "),
+            if ignored.len() == 1 {
+                "applies"
+            } else {
+                "apply"
+            }
+        );
+    }
+    Ok(())
+}
+
+/// The flags given to `compare A B` that only a scene's renders use (said once, not refused:
+/// a script that compares both ways may pass them to either).
+fn ignored_by_images(args: &CompareArgs) -> Vec<&'static str> {
+    let mut given = args.overrides.given();
+    if args.frame.is_some() {
+        given.push("--frame");
+    }
+    if args.shader.given() {
+        given.push("--shader");
+    }
+    if args.max_ray_diff.is_some() {
+        given.push("--max-ray-diff");
+    }
+    given
+}
+
 /// Writes the sheet of `sheet` (the two images and their names) to `diff_out`, then prints
 /// `rows`, the peak memory and where the sheet is (its panels named `sides`). The sheet is written before the table is
 /// printed, so that a reader of the table that stops early (`| head -1`) does not lose it.
@@ -327,14 +381,28 @@ fn table(rep: &ErrorReport, stats: &[RenderStats; 2]) -> Vec<(&'static str, Stri
     rows
 }
 
+/// `--max-ray-diff`'s default.
+const MAX_RAY_DIFF: f64 = 0.001;
+
 /// The rows of the measures of `rep` alone: how two images differ (`non_finite` names the row
 /// of their NaN/Inf counts).
 fn table_of_images(rep: &ErrorReport, non_finite: &'static str) -> Vec<(&'static str, String)> {
     let d = &rep.difference;
     let share = |n: usize| 100.0 * n as f64 / d.pixels.max(1) as f64;
+    // Over the pixels finite on both sides: where none is, there is no such figure (round
+    // three: an all-NaN image read "max abs error 0.000000").
+    let finite = |v: f64| {
+        if d.non_finite_a == d.pixels || d.non_finite_b == d.pixels {
+            "NaN (no pixel is finite in both images)".to_string()
+        } else if d.non_finite_a + d.non_finite_b > 0 {
+            format!("{v:.6} (over the pixels finite in both images)")
+        } else {
+            format!("{v:.6}")
+        }
+    };
     vec![
-        ("max abs error", format!("{:.6}", d.max_abs)),
-        ("RMSE", format!("{:.6}", d.rmse)),
+        ("max abs error", finite(d.max_abs as f64)),
+        ("RMSE", finite(d.rmse)),
         ("PSNR", format!("{:.2} dB", rep.psnr)),
         ("mean FLIP", format!("{:.6}", rep.flip_mean)),
         ("99th percentile error", format!("{:.6}", rep.p99)),
@@ -393,18 +461,21 @@ fn missed_thresholds(
         if !ok {
             failed = true;
             tell!(
-                "threshold exceeded: {name} is {value:.6}, {} {limit}",
-                if is_min { "below" } else { "above" }
+                "threshold exceeded: {name} is {}, {} {}",
+                number(value, false),
+                if is_min { "below" } else { "above" },
+                number(limit, true)
             );
         }
     }
     // A ray count off by more than f32 against f64 explains means rays went missing (or
     // appeared): the image may still look close, so this fails even without thresholds.
+    let max_ray_diff = args.max_ray_diff.unwrap_or(MAX_RAY_DIFF);
     if let Some(stats) = stats
         && let ray_diff = ray_difference(stats)
         && ray_diff
             .abs()
-            .partial_cmp(&args.max_ray_diff)
+            .partial_cmp(&max_ray_diff)
             .is_none_or(|o| o.is_gt())
     {
         failed = true;
@@ -413,7 +484,7 @@ fn missed_thresholds(
             100.0 * ray_diff,
             stats[1].rays,
             stats[0].rays,
-            100.0 * args.max_ray_diff
+            number(100.0 * max_ray_diff, true)
         );
     }
     // NaN or Inf on either side fails any threshold check.

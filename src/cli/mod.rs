@@ -2,13 +2,8 @@
 //! scene reaches the GPU, the flags that override a scene's `[render]` table, loading a scene
 //! with its memory checks, the summary of a render's time and the progress bar.
 
-use std::io::IsTerminal;
-use std::sync::Once;
-use std::time::{Duration, Instant};
-
 use anyhow::Result;
 use clap::{Args, ValueEnum};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use whitted::Work;
 use whitted::gpu::ShaderChoice;
@@ -17,11 +12,14 @@ use whitted::{Accel, Numerics, RayOffset, Scene, SphereFormula};
 
 mod bench;
 mod compare;
+mod progress;
 mod render;
 mod stitch;
 
 pub(crate) use bench::{BenchArgs, bench};
 pub(crate) use compare::{CompareArgs, compare};
+use progress::Progress;
+pub(crate) use progress::{QUIET, check_environment};
 pub(crate) use render::{RenderArgs, render};
 pub(crate) use stitch::{StitchArgs, stitch};
 
@@ -45,6 +43,11 @@ enum ShaderArg {
 }
 
 impl ShaderArgs {
+    /// Whether `--shader` chose other than its default.
+    fn given(&self) -> bool {
+        self.shader != ShaderArg::Auto
+    }
+
     fn choice(&self) -> ShaderChoice {
         match self.shader {
             ShaderArg::Auto => ShaderChoice::Auto,
@@ -95,6 +98,25 @@ struct Overrides {
     /// `[render] accel`.
     #[arg(long, value_enum)]
     accel: Option<AccelArg>,
+}
+
+impl Overrides {
+    /// The flags given (or, for those with a default, given other than it), by name.
+    fn given(&self) -> Vec<&'static str> {
+        let options = [
+            ("--width", self.width.is_some()),
+            ("--height", self.height.is_some()),
+            ("--samples", self.samples.is_some()),
+            ("--max-depth", self.max_depth.is_some()),
+            ("--min-weight", self.min_weight.is_some()),
+            ("--adaptive", self.adaptive.is_some()),
+            ("--adaptive-depth", self.adaptive_depth.is_some()),
+            ("--sphere-formula", self.sphere_formula != SphereArg::Stable),
+            ("--ray-offset", self.ray_offset != RayOffset::Scaled),
+            ("--accel", self.accel.is_some()),
+        ];
+        (options.into_iter()).filter(|o| o.1).map(|o| o.0).collect()
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -263,6 +285,14 @@ fn load(spec: &str, overrides: &Overrides, work: Work) -> Result<Scene> {
         camera_relative: true,
     };
     check_memory(&scene, work)?;
+    if let Some(d) = overrides.adaptive_depth
+        && scene.render.adaptive == 0.0
+    {
+        tell!(
+            "note: --adaptive-depth {d} applies to adaptive sampling, which this render does not \
+             use (give --adaptive T, or `adaptive` in [render])"
+        );
+    }
     if whitted::scene::BUILTIN_NAMES.contains(&spec) && std::path::Path::new(spec).exists() {
         tell!(
             "warning: `{spec}` is the built-in scene, not the file or folder of that name here \
@@ -277,6 +307,20 @@ fn load(spec: &str, overrides: &Overrides, work: Work) -> Result<Scene> {
         );
     }
     Ok(scene)
+}
+
+/// A measure (`given` false: six decimals) or a threshold as given (its shortest form) for a
+/// line; outside the range such figures have, the shortest exponent form that reads back as
+/// the same number (round three: a threshold of 1e300 was printed in 301 digits).
+pub(crate) fn number(v: f64, given: bool) -> String {
+    match (
+        v == 0.0 || !v.is_finite() || (1e-4..1e6).contains(&v.abs()),
+        given,
+    ) {
+        (true, false) => format!("{v:.6}"),
+        (true, true) => format!("{v}"),
+        (false, _) => format!("{v:e}"),
+    }
 }
 
 /// A render's time, rays and speed, as `render` and `compare` print them: "0.110 s (shader
@@ -314,141 +358,6 @@ fn time_parts(stats: &whitted::RenderStats, gpu: bool) -> String {
         String::new()
     } else {
         format!(" ({})", parts.join(", "))
-    }
-}
-
-/// `--quiet`: no progress on stderr ([`Progress`]).
-pub(crate) static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-
-/// How often a render whose stderr is not a terminal prints a progress line, and after how
-/// long the first: a log of a long render shows it is alive and how far it is. The
-/// environment's WHITTED_PROGRESS_SECONDS replaces it (the tests print them sooner).
-fn progress_line_every() -> Duration {
-    std::env::var("WHITTED_PROGRESS_SECONDS")
-        .ok()
-        .and_then(|v| v.parse::<f64>().ok())
-        .filter(|s| s.is_finite() && *s >= 0.0 && *s < 1e9)
-        .map_or(Duration::from_secs(10), Duration::from_secs_f64)
-}
-
-/// Progress on stderr, unless `--quiet`: on a terminal a bar that appears only once the work
-/// has taken about a second; otherwise (a log file, a pipe) a plain line every
-/// [`progress_line_every`] of a long render, with the share done, the elapsed time and an
-/// estimate of the time left.
-struct Progress {
-    bar: ProgressBar,
-    start: Instant,
-    show: Once,
-    terminal: bool,
-    /// The scenes of a batch's bar ([`Progress::batch`]).
-    scenes: Option<usize>,
-    /// When the last plain line was printed (or the work began).
-    last_line: std::sync::Mutex<Instant>,
-    /// How often a plain line is printed.
-    every: Duration,
-}
-
-impl Progress {
-    fn new() -> Progress {
-        Progress::with_template("{bar:40} {percent:>3}% of the samples, {eta} left")
-    }
-
-    /// A bar over a batch of `scenes` scenes ([`Progress::set_in_batch`]).
-    fn batch(scenes: usize) -> Progress {
-        let mut p = Progress::with_template(&format!(
-            "{{bar:40}} {{percent:>3}}% of {scenes} scenes, {{eta}} left"
-        ));
-        p.scenes = Some(scenes);
-        p
-    }
-
-    /// Moves a batch's bar to `done` of `total` camera samples of its scene `index` of
-    /// `scenes`: each scene is an equal share of the bar (the next scene's size is not known
-    /// before it is loaded, and loading them all first would hold every one in memory).
-    fn set_in_batch(&self, index: usize, scenes: usize, done: u64, total: u64) {
-        const SHARE: u64 = 1 << 20;
-        let part = (done as u128 * SHARE as u128 / total.max(1) as u128) as u64;
-        self.set(
-            index as u64 * SHARE + part.min(SHARE),
-            scenes as u64 * SHARE,
-        );
-    }
-
-    fn with_template(template: &str) -> Progress {
-        let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden());
-        if let Ok(style) = ProgressStyle::with_template(template) {
-            bar.set_style(style);
-        }
-        let start = Instant::now();
-        Progress {
-            bar,
-            start,
-            show: Once::new(),
-            terminal: std::io::stderr().is_terminal(),
-            scenes: None,
-            last_line: std::sync::Mutex::new(start),
-            every: progress_line_every(),
-        }
-    }
-
-    /// Moves the bar to `done` of `total` camera samples (from any thread).
-    fn set(&self, done: u64, total: u64) {
-        if QUIET.load(std::sync::atomic::Ordering::Relaxed) {
-            return;
-        }
-        let elapsed = self.start.elapsed();
-        if !self.terminal {
-            self.line(done, total, elapsed);
-        } else if elapsed > Duration::from_secs(1) {
-            self.show
-                .call_once(|| self.bar.set_draw_target(ProgressDrawTarget::stderr()));
-        }
-        if self.bar.length() != Some(total) {
-            self.bar.set_length(total);
-        }
-        self.bar.set_position(done);
-    }
-}
-
-impl Progress {
-    /// The plain progress line of a stderr that is not a terminal, when it is due.
-    fn line(&self, done: u64, total: u64, elapsed: Duration) {
-        let Ok(mut last) = self.last_line.try_lock() else {
-            return;
-        };
-        if last.elapsed() < self.every || done >= total {
-            return;
-        }
-        *last = Instant::now();
-        let share = done as f64 / total.max(1) as f64;
-        let left = if share > 0.0 {
-            format!(
-                ", about {:.0} s left",
-                elapsed.as_secs_f64() * (1.0 - share) / share
-            )
-        } else {
-            String::new()
-        };
-        let of = match self.scenes {
-            Some(n) => format!("of {n} scenes"),
-            None => format!("of the samples ({done} of {total})"),
-        };
-        tell!(
-            "progress: {:.0}% {of}, {:.0} s elapsed{left}",
-            100.0 * share,
-            elapsed.as_secs_f64()
-        );
-    }
-
-    /// Runs `f` (which prints) with the bar out of the way.
-    fn suspend<R>(&self, f: impl FnOnce() -> R) -> R {
-        self.bar.suspend(f)
-    }
-}
-
-impl Drop for Progress {
-    fn drop(&mut self) {
-        self.bar.finish_and_clear();
     }
 }
 

@@ -224,9 +224,18 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
 /// Refuses a bad output path of the scenes `chosen` before time is spent on any render, and
 /// warns of an EXR among them that `--srgb` or `--linear` does not apply to.
 fn check_outputs(args: &RenderArgs, paths: &[PathBuf], chosen: &[usize]) -> Result<()> {
-    // Refuse a bad output path before spending time on any render.
+    // Refuse a bad output path before spending time on any render. A path of frames is
+    // checked frame by frame once its scene's frames are known ([`render_one`]); here, its
+    // format, and its folder where that does not depend on the frame.
     for &p in chosen {
-        whitted::image::check_output_path(&paths[p])?;
+        let path = &paths[p];
+        let per_frame = path.to_string_lossy().contains("{frame}");
+        let folder_per_frame =
+            per_frame && (path.parent()).is_some_and(|f| f.to_string_lossy().contains("{frame}"));
+        match folder_per_frame {
+            true => whitted::image::Format::from_path(path).map(|_| ())?,
+            false => whitted::image::check_output_path(path).map(|_| ())?,
+        }
     }
     if (args.srgb || args.linear)
         && let Some(&p) = chosen.iter().find(|&&p| is_exr(&paths[p]))
@@ -342,11 +351,17 @@ fn render_one(
         );
     }
     let digits = (total_frames.max(1) - 1).to_string().len();
+    let frame_path = |k: u32| PathBuf::from(template.replace("{frame}", &format!("{k:0digits$}")));
+    // Every frame's folder before any frame is rendered (round three: frame 2's missing folder
+    // was found after frames 0 and 1 had taken their time).
+    for k in frames.clone() {
+        whitted::image::check_output_path(&frame_path(k))?;
+    }
     let start = Instant::now();
     let (count, mut stats) = (frames.len(), RenderStats::default());
     let mut output = output;
     for k in frames {
-        let path = PathBuf::from(template.replace("{frame}", &format!("{k:0digits$}")));
+        let path = frame_path(k);
         let frame = scene.frame(k);
         let s = render_scene(
             args,

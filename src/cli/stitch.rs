@@ -24,6 +24,14 @@ pub(crate) struct StitchArgs {
 
 pub(crate) fn stitch(args: StitchArgs) -> Result<()> {
     whitted::image::check_output_path(&args.output)?;
+    if let Some(tile) = (args.tiles.iter()).find(|t| whitted::fsio::same_file(t, &args.output)) {
+        bail!(
+            "{}: that is the tile {} given; the full image would overwrite it (name another \
+             file for OUT, the first argument)",
+            args.output.display(),
+            tile.display()
+        );
+    }
     let output = whitted::fsio::PendingFile::create(&args.output)?;
     let mut full: Option<(Image, Vec<Option<usize>>)> = None;
     let mut first_render = None;

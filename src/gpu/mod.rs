@@ -44,7 +44,7 @@ pub use fault::Fault;
 pub use key::{ShaderChoice, ShaderKey};
 use layout::Packed;
 pub use plan::{MAX_RECORD_BYTES, Plan, WORK_PER_DISPATCH, WORKGROUP, tile_size};
-pub use refuse::{MAX_ENCLOSING_RATIO, MIN_SAMPLE_ANGLE};
+pub use refuse::{MAX_CHECKER_RATIO, MAX_DISTANCE_RATIO, MAX_ENCLOSING_RATIO, MIN_SAMPLE_ANGLE};
 
 /// Keeps Mesa's Vulkan drivers quiet on a headless machine: its implicit layer
 /// `device_select` probes for a Wayland display while adapters are enumerated, and without
@@ -301,6 +301,7 @@ impl GpuRenderer {
         scene.validate()?;
         refuse::narrow_enough(scene)?;
         refuse::enclosing_resolved(scene)?;
+        refuse::placeable(scene)?;
         crate::raytree::check(scene, None)?;
         let mut hardware = self.takes_hardware(scene, choice)?;
         let mut packed = layout::pack_tree(scene, hardware)?;

@@ -92,16 +92,20 @@ impl Checker {
         }
     }
 
-    /// `shift` plus `by`, reduced modulo 2 size: each component in [0, 2 size).
+    /// `shift` plus `by`, reduced modulo 2 size to the residue nearest zero: each component in
+    /// [-size, size]. Nearest zero, so that a scene placed by a small move (an origin of
+    /// -0.25) gets a small shift: reduced to [0, 2 size) it was 2 size - 0.25, which a GPU's
+    /// f32 rounds by 2^-24 of 2 size, and with cubes of 1e9 a point of the scene lost its
+    /// place in its cube (round three: 26% of the pixels off).
     pub fn shifted(&self, by: DVec3) -> Checker {
         let period = 2.0 * self.size;
+        let near = |v: f64| {
+            let r = v.rem_euclid(period);
+            if r > self.size { r - period } else { r }
+        };
         let s = self.shift + by;
         Checker {
-            shift: DVec3::new(
-                s.x.rem_euclid(period),
-                s.y.rem_euclid(period),
-                s.z.rem_euclid(period),
-            ),
+            shift: DVec3::new(near(s.x), near(s.y), near(s.z)),
             ..*self
         }
     }

@@ -88,8 +88,9 @@ fn f3(v: DVec3) -> [f32; 3] {
 }
 
 /// Packs a (valid) scene, every position relative to the scene's own origin
-/// ([`crate::rules::origin`]), which the camera does not move: the frames of a camera move
-/// differ only in `params`, so they share one baked shader.
+/// ([`crate::rules::origin`]), which the camera moves only where it changes which things are
+/// near it: the frames of a camera move differ otherwise only in `params`, so they share one
+/// baked shader.
 pub fn pack(scene: &Scene) -> Result<Packed> {
     pack_tree(scene, false)
 }

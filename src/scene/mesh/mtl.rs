@@ -26,9 +26,8 @@ pub(super) fn confined(folder: &Path, name: &Path) -> Result<std::path::PathBuf,
              OBJ's folder and below (set WHITTED_MTL_ANYWHERE=1 to allow others)"
         )
     };
-    if name.is_absolute() {
-        return Err(outside());
-    }
+    // An absolute name is judged like any other, by where it leads (round three: one into the
+    // OBJ's own folder was refused).
     let base = folder
         .canonicalize()
         .or_else(|_| Path::new(".").canonicalize())
@@ -39,9 +38,10 @@ pub(super) fn confined(folder: &Path, name: &Path) -> Result<std::path::PathBuf,
         // A file that is not there is refused by the read, which says so; a name that climbs
         // out of the folder is refused here first.
         Err(_)
-            if name
-                .components()
-                .any(|c| c == std::path::Component::ParentDir) =>
+            if name.is_absolute()
+                || name
+                    .components()
+                    .any(|c| c == std::path::Component::ParentDir) =>
         {
             Err(outside())
         }
