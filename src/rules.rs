@@ -12,7 +12,7 @@ use crate::scene::{RayOffset, Scene};
 
 mod placement;
 pub use placement::{
-    CAMERA_RELATIVE_FROM, Item, NEAR_GAP, OUTLIER, PLACE_FROM, items, origin, placed,
+    CAMERA_RELATIVE_FROM, Item, NEAR_GAP, OUTLIER, PLACE_FROM, items, median_size, origin, placed,
 };
 
 /// The angle between neighbouring camera samples of `scene`, in radians: a pixel's height on

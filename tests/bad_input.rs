@@ -654,6 +654,8 @@ fn tints_that_overflow_f32_along_a_deep_path_give_no_nan() {
         return;
     }
     // Two facing mirrors of tint 1e6 at depth 64: weights reach 1e6^64 long before the end.
+    // The GPU's f32 cannot hold them: refused in one line (it used to drop the rays, an image
+    // other than the CPU's: round three's fuzzer). The CPU renders it, without NaN.
     let c = Case::new("tints");
     let text = "[render]\nmax_depth = 64\n[camera]\nposition = [0, 0, 0]\nlook_at = [0, 0, -1]\nfov = 10\n\
         [materials.m]\ntype = \"mirror\"\ntint = [1e6, 1e6, 0]\n\
@@ -661,24 +663,39 @@ fn tints_that_overflow_f32_along_a_deep_path_give_no_nan() {
         [[objects]]\ntype = \"plane\"\npoint = [0, 0, 1]\nnormal = [0, 0, -1]\nmaterial = \"m\"\n";
     let scene = c.scene(text);
     let exr = c.dir.join("t.exr");
-    let o = c.run(
-        &[
+    let args = |backend: &'static str| {
+        let s = scene.to_str().unwrap().to_string();
+        let e = exr.to_str().unwrap().to_string();
+        [
             "render",
-            scene.to_str().unwrap(),
+            &s,
+            "--backend",
+            backend,
             "--width",
             "8",
             "--height",
             "8",
             "-o",
-            exr.to_str().unwrap(),
-        ],
-        &[],
+            &e,
+        ]
+        .map(String::from)
+    };
+    let gpu = args("gpu");
+    let o = c.run(&gpu.iter().map(String::as_str).collect::<Vec<_>>(), &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("material `m` has a tint of 1e6, which over max_depth 64 bounces"),
+        "{err}"
     );
+    assert!(!exr.exists());
+    let cpu = args("cpu");
+    let o = c.run(&cpu.iter().map(String::as_str).collect::<Vec<_>>(), &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let img = whitted::Image::open(&exr).unwrap();
     assert!(
         img.pixels.iter().flatten().all(|v| !v.is_nan()),
-        "NaN on the GPU"
+        "NaN on the CPU"
     );
 }
 

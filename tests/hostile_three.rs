@@ -613,3 +613,42 @@ fn ignored_flags_self_overwrites_and_odd_numbers_are_said_as_they_are() {
         "{out}"
     );
 }
+
+#[test]
+fn what_the_differential_fuzzer_found_is_refused() {
+    // Item 8's fuzzer found, past this round's eight: a quad 1e5 long through the glass_in_out
+    // scene (11 of 4096 pixels over 0.1 at 64x64), and a mirror chain tinted 1e5 at depth 8,
+    // past f32's range (181 of 576 pixels off). Both are refused now; 3e4 and a tint of 1
+    // agree.
+    let d = dir("three-fuzzer");
+    if gpu_skipped("what_the_differential_fuzzer_found_is_refused") {
+        return;
+    }
+    let scene = |rel: &str| {
+        std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("tests/scenes")
+                .join(rel),
+        )
+        .unwrap()
+    };
+    let glass = scene("parity/glass_in_out.toml");
+    assert!(glass.contains("v = [0, 0, 0.8]"));
+    let long = |v: &str| glass.replace("v = [0, 0, 0.8]", &format!("v = [{v}, 0, 0.8]"));
+    refused(
+        &write(&d, "quad1e5.toml", &long("1e5")),
+        &[
+            "(a triangle at [50000, -0.95, 0.7]) is 100000 across, 33330 times the scene's \
+             median object (3)",
+            "split it into triangles at most 98304 across (32768 times the median)",
+        ],
+    );
+    agrees(&write(&d, "quad3e4.toml", &long("3e4")));
+    let chain = scene("parity/mirror_chain.toml");
+    assert!(chain.contains("tint = [0.9, 0.95, 0.9]"));
+    let tinted = chain.replace("tint = [0.9, 0.95, 0.9]", "tint = [0.9, 1e5, 0.9]");
+    refused(
+        &write(&d, "tint.toml", &tinted),
+        &["has a tint of 100000, which over max_depth 8 bounces carries a colour to about 2^"],
+    );
+}

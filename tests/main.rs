@@ -10,6 +10,7 @@ mod bad_input;
 mod bvh;
 mod cli;
 mod cpu_reference;
+mod differential;
 mod docs;
 mod gpu_properties;
 mod hard_geometry;

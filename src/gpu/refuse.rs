@@ -143,8 +143,101 @@ pub const MAX_CHECKER_RATIO: f64 = 4096.0;
 /// f32 errors are what is measured.
 pub(super) fn placeable(scene: &Scene) -> Result<()> {
     normal_scales(scene)?;
+    in_range(scene)?;
     if scene.render.numerics.camera_relative {
         resolved_where_placed(scene)?;
+        triangles_resolved(scene)?;
+    }
+    Ok(())
+}
+
+/// How many times the median object's size a triangle that reaches the rest of the scene may
+/// be on the GPU: 2^15. Its f32 intersection is known to 2^-24 of its extent, so near the
+/// rest its surface is off by up to 2^-9 of the median object, which shadows and contacts
+/// show. Measured on the glass_in_out parity scene (median about 1) with a quad's edge made
+/// long (64x64, lavapipe): 1e4 1 pixel over 1/255, 3e4 4, 1e5 15 and 11 over 0.1 (round
+/// three's fuzzer).
+pub const MAX_TRIANGLE_RATIO: f64 = 32_768.0;
+
+/// Refuses a triangle more than [`MAX_TRIANGLE_RATIO`] times the median object's size that
+/// reaches where the scene is placed (its box within its size of the origin).
+fn triangles_resolved(scene: &Scene) -> Result<()> {
+    let items = crate::rules::items(scene);
+    let median = crate::rules::median_size(&items);
+    let origin = crate::rules::origin(scene);
+    let triangle = |it: &crate::rules::Item| {
+        it.kind == "object"
+            && matches!(
+                scene.objects.get(it.number - 1).map(|o| &o.shape),
+                Some(crate::Shape::Triangle { .. })
+            )
+    };
+    for it in items.iter().filter(|it| triangle(it)) {
+        if median > 0.0 && it.size > MAX_TRIANGLE_RATIO * median && it.distance(origin) < it.size {
+            return Err(Error::Limits(format!(
+                "{} is {} across, {} times the scene's median object ({}): near the rest of the \
+                 scene f32 finds its surface only to {} (2^-24 of its size), and the GPU's \
+                 shadows and contacts there would silently be others; split it into triangles \
+                 at most {} across ({MAX_TRIANGLE_RATIO} times the median) or render with \
+                 --backend cpu",
+                label(scene, it),
+                short(it.size),
+                short(it.size / median),
+                short(median),
+                short(it.size * f32::EPSILON as f64 / 2.0),
+                short(MAX_TRIANGLE_RATIO * median),
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The largest value a ray's colour may reach on the GPU: 2^96, leaving f32 (whose largest is
+/// about 2^128) room for the sums and products of shading.
+const MAX_VALUE_LOG2: f64 = 96.0;
+
+/// Refuses tints above 1 that over `max_depth` bounces carry the brightest local term past
+/// [`MAX_VALUE_LOG2`]: f32 overflows where f64 does not (round three's fuzzer: a mirror chain
+/// with a tint of -1e5 at depth 8, 181 of 576 pixels off).
+fn in_range(scene: &Scene) -> Result<()> {
+    let tinted = scene
+        .materials
+        .iter()
+        .filter(|m| m.kind != crate::MaterialKind::Diffuse);
+    let Some(worst) = tinted.max_by(|a, b| {
+        let t = |m: &crate::Material| m.tint.abs().max_element();
+        t(a).total_cmp(&t(b))
+    }) else {
+        return Ok(());
+    };
+    let tint = worst.tint.abs().max_element();
+    if tint <= 1.0 {
+        return Ok(());
+    }
+    let lights: f64 = (scene.lights.iter())
+        .map(|l| (l.color * l.intensity).abs().max_element())
+        .sum();
+    let local = (scene.materials.iter())
+        .map(|m| {
+            let c = m
+                .checker
+                .map_or(m.color, |k| m.color.abs().max(k.color.abs()));
+            (m.ambient.abs() + m.diffuse.abs()) * c.abs().max_element() + m.specular.abs()
+        })
+        .fold(scene.render.background.abs().max_element(), f64::max);
+    let depth = scene.render.max_depth as f64;
+    let log2 = (1.0 + lights).log2() + local.max(1.0).log2() + depth * tint.log2();
+    if log2 > MAX_VALUE_LOG2 {
+        return Err(Error::Limits(format!(
+            "material `{}` has a tint of {}, which over max_depth {} bounces carries a colour \
+             to about 2^{:.0}, past the 2^{MAX_VALUE_LOG2} the GPU's f32 holds in its shading \
+             (f64 holds it, and the image would silently be another); lower the tint or \
+             max_depth, or render with --backend cpu",
+            crate::escape(&worst.name, 40),
+            short(tint),
+            scene.render.max_depth,
+            log2
+        )));
     }
     Ok(())
 }

@@ -172,13 +172,7 @@ pub fn origin(scene: &Scene) -> DVec3 {
     let eye = scene.camera.position;
     let items = items(scene);
     let bounded: Vec<&Item> = items.iter().filter(|i| i.bounds.is_some()).collect();
-    let mut sizes: Vec<f64> = bounded.iter().map(|i| i.size).collect();
-    let mid = sizes.len() / 2;
-    let median = if sizes.is_empty() {
-        0.0
-    } else {
-        *sizes.select_nth_unstable_by(mid, f64::total_cmp).1
-    };
+    let median = median_size(&items);
     let ordinary: Vec<&Item> = (bounded.iter().copied())
         .filter(|i| bounded.len() < 2 || i.size <= OUTLIER * median)
         .collect();
@@ -213,6 +207,20 @@ pub fn origin(scene: &Scene) -> DVec3 {
     };
     let snapped = (centre / grid).round() * grid;
     if snapped.is_finite() { snapped } else { centre }
+}
+
+/// The median size of the bounded `items` (the upper one of an even count); 0 without any.
+pub fn median_size(items: &[Item]) -> f64 {
+    let mut sizes: Vec<f64> = (items.iter())
+        .filter(|i| i.bounds.is_some())
+        .map(|i| i.size)
+        .collect();
+    let mid = sizes.len() / 2;
+    if sizes.is_empty() {
+        0.0
+    } else {
+        *sizes.select_nth_unstable_by(mid, f64::total_cmp).1
+    }
 }
 
 /// The point of a plane (`point`, unit `normal`) that [`origin`] counts: the foot of the
