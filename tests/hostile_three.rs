@@ -617,9 +617,9 @@ fn ignored_flags_self_overwrites_and_odd_numbers_are_said_as_they_are() {
 #[test]
 fn what_the_differential_fuzzer_found_is_refused() {
     // Item 8's fuzzer found, past this round's eight: a quad 1e5 long through the glass_in_out
-    // scene (11 of 4096 pixels over 0.1 at 64x64), and a mirror chain tinted 1e5 at depth 8,
-    // past f32's range (181 of 576 pixels off). Both are refused now; 3e4 and a tint of 1
-    // agree.
+    // scene (11 of 4096 pixels over 0.1 at 64x64), a mirror chain tinted 1e5 at depth 8, past
+    // f32's range (181 of 576 pixels off), extreme iors and a camera on a floor. All are
+    // refused now; a quad of 3e4, an ior of 50 and a camera 1e-6 above the floor agree.
     let d = dir("three-fuzzer");
     if gpu_skipped("what_the_differential_fuzzer_found_is_refused") {
         return;
@@ -638,9 +638,9 @@ fn what_the_differential_fuzzer_found_is_refused() {
     refused(
         &write(&d, "quad1e5.toml", &long("1e5")),
         &[
-            "(a triangle at [50000, -0.95, 0.7]) is 100000 across, 33330 times the scene's \
-             median object (3)",
-            "split it into triangles at most 98304 across (32768 times the median)",
+            "(a triangle at [50000, -0.95, 0.7]) has a triangle 100000 across, 33330 times the \
+             size of the rest of the scene (3)",
+            "keep its triangles at most 98304 across (32768 times the rest)",
         ],
     );
     agrees(&write(&d, "quad3e4.toml", &long("3e4")));
@@ -650,5 +650,44 @@ fn what_the_differential_fuzzer_found_is_refused() {
     refused(
         &write(&d, "tint.toml", &tinted),
         &["has a tint of 100000, which over max_depth 8 bounces carries a colour to about 2^"],
+    );
+    // An ior of 1000 in the total_internal scene (old: 40 of 4096 pixels over 0.1); 50 agrees.
+    let dense = scene("parity/total_internal.toml");
+    assert!(dense.contains("ior = 2.42"));
+    refused(
+        &write(&d, "ior.toml", &dense.replace("ior = 2.42", "ior = 1000")),
+        &["material `diamond` has an ior of 1000, outside the 1/128 to 128 the GPU's f32"],
+    );
+    agrees(&write(
+        &d,
+        "ior50.toml",
+        &dense.replace("ior = 2.42", "ior = 50"),
+    ));
+    // A camera 1e-7 or 1e-45 above a checker floor (old: 153 and 288 of 576 pixels off); 1e-6
+    // agrees.
+    let ball = sphere("[0.5, 0.5, 0]", "0.5", "red");
+    let low = |h: &str| floor("0.5", &format!("[0, {h}, 10]"), "[0, 10, 0]", 24, &ball);
+    for h in ["1e-7", "1e-45"] {
+        refused(
+            &write(&d, &format!("low{h}.toml"), &low(h)),
+            &[
+                &format!("the camera is {h} from the plane of object 1 (a plane through"),
+                "move it at least 4.768e-7 off the plane",
+            ],
+        );
+    }
+    agrees(&write(&d, "low1e-6.toml", &low("1e-6")));
+    // A tetrahedron instance stretched by 1e11 around the camera over a floor (old: 258 of
+    // 576 pixels over 1/255, a shading gradient): its triangles against the camera's distance.
+    let stretched = floor(
+        "0.5",
+        "[0, 3, 6]",
+        "[0, 10, 0]",
+        24,
+        &tetra(&d, "red", "scale = [1, 1e11, 1e8]"),
+    );
+    refused(
+        &write(&d, "stretched.toml", &stretched),
+        &["instance 1 (of mesh `t` at [0, 1e10, -1e7]) has a triangle 8e10 across"],
     );
 }

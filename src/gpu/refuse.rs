@@ -144,9 +144,75 @@ pub const MAX_CHECKER_RATIO: f64 = 4096.0;
 pub(super) fn placeable(scene: &Scene) -> Result<()> {
     normal_scales(scene)?;
     in_range(scene)?;
+    iors_resolved(scene)?;
     if scene.render.numerics.camera_relative {
         resolved_where_placed(scene)?;
         triangles_resolved(scene)?;
+        camera_off_planes(scene)?;
+    }
+    Ok(())
+}
+
+/// The largest index of refraction, and the inverse of the smallest, the GPU renders: 2^7.
+/// Past it the directions a refraction leaves in crowd within 1/ior of the normal, and f32's
+/// rounding decides total internal reflection differently from f64. Measured on the
+/// total_internal parity scene (64x64, lavapipe): ior 128 0 pixels over 0.1, 200 2, 400 10,
+/// 1000 40 (1%); an ior of 1.3e-8 in an opened water box, 54 of 576 (round three's fuzzer).
+pub const MAX_IOR: f64 = 128.0;
+
+/// Refuses a refractive material whose ior is past [`MAX_IOR`] or below its inverse.
+fn iors_resolved(scene: &Scene) -> Result<()> {
+    for m in &scene.materials {
+        if let crate::MaterialKind::Refractive { ior, .. } = m.kind
+            && !(1.0 / MAX_IOR..=MAX_IOR).contains(&ior)
+        {
+            return Err(Error::Limits(format!(
+                "material `{}` has an ior of {}, outside the 1/{MAX_IOR} to {MAX_IOR} the GPU's \
+                 f32 refracts like f64 (its total internal reflection would silently differ); \
+                 keep it within those or render with --backend cpu",
+                crate::escape(&m.name, 40),
+                short(ior)
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// How many times f32's resolution of its height the camera must be from a plane on the GPU:
+/// 4. Nearer, its rays' side of the plane is f32's rounding. Measured on a checker floor with
+/// the camera 10 from the origin and at a height h (24x24, lavapipe): 1e-6 0 pixels over
+/// 1/255, 1e-7 (about twice the resolution) 153 over 0.1, 1e-45 (flushed to 0) half the image;
+/// with the origin on the floor (its height then exact in f32), 1e-15 0 and 1e-17 half.
+pub const MIN_PLANE_HEIGHT: f64 = 4.0;
+
+/// Refuses a camera within [`MIN_PLANE_HEIGHT`] times f32's resolution of its height above
+/// a plane: the rounding of the camera's and the plane's placed coordinates along the normal.
+fn camera_off_planes(scene: &Scene) -> Result<()> {
+    let origin = crate::rules::origin(scene);
+    let eye = scene.camera.position;
+    for it in crate::rules::items(scene) {
+        let Some((point, normal)) = it.plane else {
+            continue;
+        };
+        let ulp = |v: glam::DVec3| (v - origin).abs().dot(normal.abs()) * f32::EPSILON as f64;
+        // And at least 2^-40 of the camera's and the plane's distance from the origin: nearer,
+        // where one backend takes a hit at t ~ 0 the other does not (a camera 1e-17 above a
+        // floor 10 away, half the image apart; 1e-15 none).
+        let far = (eye - origin).abs().max_element() + (point - origin).abs().max_element();
+        let resolution = (ulp(eye) + ulp(point)).max(far * 2f64.powi(-40));
+        let height = (eye - point).dot(normal).abs();
+        if height < MIN_PLANE_HEIGHT * resolution {
+            return Err(Error::Limits(format!(
+                "the camera is {} from the plane of {}, where the GPU's f32 resolves its height \
+                 only to {}: which side its rays leave from would silently be f32's rounding; \
+                 move it at least {} off the plane ({MIN_PLANE_HEIGHT} times that) or render \
+                 with --backend cpu",
+                short(height),
+                label(scene, &it),
+                short(resolution),
+                short(MIN_PLANE_HEIGHT * resolution)
+            )));
+        }
     }
     Ok(())
 }
@@ -159,33 +225,59 @@ pub(super) fn placeable(scene: &Scene) -> Result<()> {
 /// three's fuzzer).
 pub const MAX_TRIANGLE_RATIO: f64 = 32_768.0;
 
-/// Refuses a triangle more than [`MAX_TRIANGLE_RATIO`] times the median object's size that
-/// reaches where the scene is placed (its box within its size of the origin).
+/// Refuses a triangle more than [`MAX_TRIANGLE_RATIO`] times the rest of the scene's size that
+/// reaches where the scene is placed (its box within its size of the origin): a triangle
+/// object, or an instance's largest triangle as scaled. The rest's size is the median of the
+/// other bounded things, or without any the camera's distance from the origin (a mesh
+/// instance stretched by 1e11 around the camera over a floor: 258 of 576 pixels over 1/255).
 fn triangles_resolved(scene: &Scene) -> Result<()> {
     let items = crate::rules::items(scene);
-    let median = crate::rules::median_size(&items);
     let origin = crate::rules::origin(scene);
-    let triangle = |it: &crate::rules::Item| {
-        it.kind == "object"
-            && matches!(
-                scene.objects.get(it.number - 1).map(|o| &o.shape),
-                Some(crate::Shape::Triangle { .. })
-            )
-    };
-    for it in items.iter().filter(|it| triangle(it)) {
-        if median > 0.0 && it.size > MAX_TRIANGLE_RATIO * median && it.distance(origin) < it.size {
+    let median = crate::rules::median_size(&items);
+    let bounded = items.iter().filter(|i| i.bounds.is_some()).count();
+    let camera = scene.camera.position.distance(origin);
+    // Each mesh's largest triangle extent along each axis, in its own space.
+    let extents: Vec<glam::DVec3> = (scene.meshes.iter())
+        .map(|m| {
+            (m.triangles.iter()).fold(glam::DVec3::ZERO, |e, t| {
+                e.max(t[0].max(t[1]).max(t[2]) - t[0].min(t[1]).min(t[2]))
+            })
+        })
+        .collect();
+    for it in &items {
+        let triangle = match it.kind {
+            "object" => match scene.objects.get(it.number - 1).map(|o| &o.shape) {
+                Some(crate::Shape::Triangle { .. }) => it.size,
+                _ => continue,
+            },
+            _ => match scene.instances.get(it.number - 1) {
+                Some(i) => extents
+                    .get(i.mesh.0)
+                    .map_or(0.0, |e| (i.transform.scale.abs() * *e).length()),
+                None => continue,
+            },
+        };
+        // The rest: with the thing itself the only bounded one, or the larger of two (which
+        // the median then is), the camera's distance.
+        let rest = if bounded > 1 { median } else { camera };
+        let rest = if rest == it.size && bounded <= 2 {
+            camera
+        } else {
+            rest
+        };
+        if rest > 0.0 && triangle > MAX_TRIANGLE_RATIO * rest && it.distance(origin) < triangle {
             return Err(Error::Limits(format!(
-                "{} is {} across, {} times the scene's median object ({}): near the rest of the \
-                 scene f32 finds its surface only to {} (2^-24 of its size), and the GPU's \
-                 shadows and contacts there would silently be others; split it into triangles \
-                 at most {} across ({MAX_TRIANGLE_RATIO} times the median) or render with \
+                "{} has a triangle {} across, {} times the size of the rest of the scene ({}): \
+                 near the rest f32 finds its surface only to {} (2^-24 of its size), and the \
+                 GPU's shadows and contacts there would silently be others; keep its triangles \
+                 at most {} across ({MAX_TRIANGLE_RATIO} times the rest) or render with \
                  --backend cpu",
                 label(scene, it),
-                short(it.size),
-                short(it.size / median),
-                short(median),
-                short(it.size * f32::EPSILON as f64 / 2.0),
-                short(MAX_TRIANGLE_RATIO * median),
+                short(triangle),
+                short(triangle / rest),
+                short(rest),
+                short(triangle * f32::EPSILON as f64 / 2.0),
+                short(MAX_TRIANGLE_RATIO * rest),
             )));
         }
     }
