@@ -13,6 +13,7 @@ use crate::scene::{RayOffset, Scene};
 mod placement;
 pub use placement::{
     CAMERA_RELATIVE_FROM, Item, NEAR_GAP, OUTLIER, PLACE_FROM, items, median_size, origin, placed,
+    placement,
 };
 
 /// The angle between neighbouring camera samples of `scene`, in radians: a pixel's height on

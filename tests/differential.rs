@@ -162,29 +162,74 @@ fn judge(
     choice: ShaderChoice,
     accel: Accel,
 ) -> Result<Verdict, String> {
-    let mut scene = scene.clone();
-    scene.render.accel = accel;
+    judge_pair(gpu, scene, scene, choice, accel)
+}
+
+/// [`judge`] of the CPU's image of `scene` against the GPU's of `on_gpu` (the same scene, but
+/// for the negative control, which moves a light on the GPU's side).
+fn judge_pair(
+    gpu: &whitted::GpuRenderer,
+    scene: &Scene,
+    on_gpu: &Scene,
+    choice: ShaderChoice,
+    accel: Accel,
+) -> Result<Verdict, String> {
+    let with = |s: &Scene| {
+        let mut s = s.clone();
+        s.render.accel = accel;
+        s
+    };
+    let (scene, on_gpu) = (with(scene), with(on_gpu));
     let Ok(cpu) = Backend::Cpu.render(&scene, &|_, _| {}) else {
         return Ok(Verdict::Invalid);
     };
-    let g = match Backend::Gpu(gpu, choice).render(&scene, &|_, _| {}) {
+    let g = match Backend::Gpu(gpu, choice).render(&on_gpu, &|_, _| {}) {
         Ok(g) => g,
         Err(whitted::Error::Limits(m)) if !m.contains('\n') => return Ok(Verdict::Refused),
         Err(e) => return Err(format!("the GPU failed: {e}")),
     };
     let rays = (cpu.stats.rays, g.stats.rays);
-    match within_bounds(&cpu.image, &g.image, rays, scene.lights.len()) {
-        Ok(()) => Ok(Verdict::Agrees),
-        Err(why) if scene.materials.iter().any(|m| m.checker.is_some()) => {
-            let mut plain = scene.clone();
-            plain.materials.iter_mut().for_each(|m| m.checker = None);
-            match judge(gpu, &plain, choice, accel) {
-                Ok(Verdict::Agrees) => Ok(Verdict::Checker),
-                _ => Err(why),
-            }
+    let Err(why) = within_bounds(&cpu.image, &g.image, rays, scene.lights.len()) else {
+        return Ok(Verdict::Agrees);
+    };
+    // Checker cells apart through glass are a few pixels, and near a horizon in view many may
+    // be; more elsewhere is no such flip (round three's swapped checker: every pixel).
+    let d = whitted::metrics::difference(&cpu.image, &g.image).map_err(|e| e.to_string())?;
+    let few = d.over_0_1 as f64 <= 0.03 * d.pixels as f64;
+    if (few || horizon_in_view(&scene)) && scene.materials.iter().any(|m| m.checker.is_some()) {
+        let plain = |s: &Scene| {
+            let mut p = s.clone();
+            p.materials.iter_mut().for_each(|m| m.checker = None);
+            p
+        };
+        if judge_pair(gpu, &plain(&scene), &plain(&on_gpu), choice, accel) == Ok(Verdict::Agrees) {
+            return Ok(Verdict::Checker);
         }
-        Err(why) => Err(why),
     }
+    Err(why)
+}
+
+/// Whether a plane's horizon is in the camera's view (its corner rays on both sides of the
+/// plane's direction): there a checker's far cells are smaller than a pixel, and many pixels
+/// may flip between f32 and f64 (a camera looking level over a floor).
+fn horizon_in_view(scene: &Scene) -> bool {
+    let Ok(basis) = scene.camera.basis() else {
+        return false;
+    };
+    let (w, h) = (scene.render.width, scene.render.height);
+    let corners = [
+        (0.0, 0.0),
+        (w as f64, 0.0),
+        (0.0, h as f64),
+        (w as f64, h as f64),
+    ];
+    scene.objects.iter().any(|o| {
+        let Some((_, n)) = o.shape.plane().filter(|_| o.shape.bounds().is_none()) else {
+            return false;
+        };
+        let sides = corners.map(|(x, y)| basis.direction(x, y, w, h).dot(n) > 0.0);
+        sides.iter().any(|s| *s) && sides.iter().any(|s| !*s)
+    })
 }
 
 /// Whether the GPU's image `g` (with the rays of both) is within the bounds of the CPU's `c`.
@@ -285,6 +330,29 @@ fn mutated_scenes_agree_on_both_backends_or_are_refused() {
         assert!(failures.is_empty(), "{}", failures.join("\n"));
         // Most cases must render: a mutation that only ever broke the files would test nothing.
         assert!(tally[2] >= tally[0] || cases < 8, "{tally:?}");
+    });
+}
+
+#[test]
+fn the_judge_fails_a_gpu_image_of_another_scene() {
+    // End to end: each seed with its first light moved by 5% of its distance from the camera,
+    // on the GPU's side only, is judged to differ (not agreeing, nor passed as the checker's).
+    common::with_gpu("differential_control", |gpu| {
+        let mut caught = 0;
+        for seed in [
+            "differential/checker_huge.toml",
+            "parity/fresnel.toml",
+            "parity/mirror_chain.toml",
+        ] {
+            let scene = common::scene(seed);
+            let mut moved = scene.clone();
+            let reach = (scene.lights[0].position - scene.camera.position).length();
+            moved.lights[0].position += glam::DVec3::new(0.05, 0.05, 0.0) * reach;
+            let v = judge_pair(gpu, &scene, &moved, ShaderChoice::Generic, Accel::Software);
+            eprintln!("{seed}: {v:?}");
+            caught += v.is_err() as usize;
+        }
+        assert_eq!(caught, 3);
     });
 }
 

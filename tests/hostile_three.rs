@@ -175,7 +175,8 @@ fn a_small_far_object_is_refused_and_the_near_scene_keeps_its_precision() {
         &[
             "object 2 (a sphere of radius 0.5 at [1e9, 0, 0]) is 1 across and 1e9 from where \
              the GPU places the scene (among what the camera sees near it, [0, 0, 0])",
-            "keep it within 65536 of that point (65536 times its size), make it larger",
+            "f32 resolves 59.6 there, more than 1/256 of its size",
+            "keep it within 65536 of that point (65536 times that), make it larger",
         ],
     );
     // An instance translated to 9e14 (old: 195 of 256 pixels off).
@@ -638,9 +639,9 @@ fn what_the_differential_fuzzer_found_is_refused() {
     refused(
         &write(&d, "quad1e5.toml", &long("1e5")),
         &[
-            "(a triangle at [50000, -0.95, 0.7]) has a triangle 100000 across, 33330 times the \
-             size of the rest of the scene (3)",
-            "keep its triangles at most 98304 across (32768 times the rest)",
+            "(a triangle at [50000, -0.95, 0.7]) has a triangle 100000 across, 18180 times the \
+             size of the scene near the camera (5.5)",
+            "keep its triangles at most 45056 across (8192 times that size)",
         ],
     );
     agrees(&write(&d, "quad3e4.toml", &long("3e4")));

@@ -7,7 +7,10 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::Args;
 
-use super::{Overrides, Progress, ShaderArgs, load, number, parse_finite, parse_region, timing};
+use super::{
+    Overrides, Progress, ShaderArgs, load, number, parse_finite, parse_region, table_of_images,
+    timing,
+};
 use whitted::Region;
 use whitted::Work;
 use whitted::metrics::ErrorReport;
@@ -383,49 +386,6 @@ fn table(rep: &ErrorReport, stats: &[RenderStats; 2]) -> Vec<(&'static str, Stri
 
 /// `--max-ray-diff`'s default.
 const MAX_RAY_DIFF: f64 = 0.001;
-
-/// The rows of the measures of `rep` alone: how two images differ (`non_finite` names the row
-/// of their NaN/Inf counts).
-fn table_of_images(rep: &ErrorReport, non_finite: &'static str) -> Vec<(&'static str, String)> {
-    let d = &rep.difference;
-    let share = |n: usize| 100.0 * n as f64 / d.pixels.max(1) as f64;
-    // Over the pixels finite on both sides: where none is, there is no such figure (round
-    // three: an all-NaN image read "max abs error 0.000000").
-    let finite = |v: f64| {
-        if d.non_finite_a == d.pixels || d.non_finite_b == d.pixels {
-            "NaN (no pixel is finite in both images)".to_string()
-        } else if d.non_finite_a + d.non_finite_b > 0 {
-            format!("{v:.6} (over the pixels finite in both images)")
-        } else {
-            format!("{v:.6}")
-        }
-    };
-    vec![
-        ("max abs error", finite(d.max_abs as f64)),
-        ("RMSE", finite(d.rmse)),
-        ("PSNR", format!("{:.2} dB", rep.psnr)),
-        ("mean FLIP", format!("{:.6}", rep.flip_mean)),
-        ("99th percentile error", format!("{:.6}", rep.p99)),
-        ("99.9th percentile error", format!("{:.6}", rep.p999)),
-        (
-            "pixels over 1/255",
-            format!(
-                "{} of {} ({:.4}%)",
-                d.over_1_255,
-                d.pixels,
-                share(d.over_1_255)
-            ),
-        ),
-        (
-            "pixels over 0.1",
-            format!("{} ({:.4}%)", d.over_0_1, share(d.over_0_1)),
-        ),
-        (
-            non_finite,
-            format!("{} / {}", d.non_finite_a, d.non_finite_b),
-        ),
-    ]
-}
 
 /// Checks the measures against the thresholds given, and the ray counts of renders (`stats`)
 /// against `--max-ray-diff`, with a line on stderr for each one missed. True when one was.

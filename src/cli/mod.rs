@@ -323,6 +323,62 @@ pub(crate) fn number(v: f64, given: bool) -> String {
     }
 }
 
+/// The rows of the measures of `rep` alone: how two images differ (`non_finite` names the row
+/// of their NaN/Inf counts).
+pub(crate) fn table_of_images(
+    rep: &whitted::metrics::ErrorReport,
+    non_finite: &'static str,
+) -> Vec<(&'static str, String)> {
+    let d = &rep.difference;
+    let share = |n: usize| 100.0 * n as f64 / d.pixels.max(1) as f64;
+    // Over the pixels finite on both sides: where none is, there is no such figure (round
+    // three: an all-NaN image read "max abs error 0.000000").
+    let none = d.non_finite_a == d.pixels || d.non_finite_b == d.pixels;
+    let some = d.non_finite_a + d.non_finite_b > 0;
+    let finite = |v: String, partly: &str| match (none, some) {
+        (true, _) => "NaN (no pixel is finite in both images)".to_string(),
+        (false, true) => format!("{v} ({partly})"),
+        (false, false) => v,
+    };
+    vec![
+        (
+            "max abs error",
+            finite(
+                format!("{:.6}", d.max_abs),
+                "over the pixels finite in both images",
+            ),
+        ),
+        (
+            "RMSE",
+            finite(format!("{:.6}", d.rmse), "NaN/Inf pixels counted as 0"),
+        ),
+        (
+            "PSNR",
+            finite(format!("{:.2} dB", rep.psnr), "NaN/Inf pixels counted as 0"),
+        ),
+        ("mean FLIP", format!("{:.6}", rep.flip_mean)),
+        ("99th percentile error", format!("{:.6}", rep.p99)),
+        ("99.9th percentile error", format!("{:.6}", rep.p999)),
+        (
+            "pixels over 1/255",
+            format!(
+                "{} of {} ({:.4}%)",
+                d.over_1_255,
+                d.pixels,
+                share(d.over_1_255)
+            ),
+        ),
+        (
+            "pixels over 0.1",
+            format!("{} ({:.4}%)", d.over_0_1, share(d.over_0_1)),
+        ),
+        (
+            non_finite,
+            format!("{} / {}", d.non_finite_a, d.non_finite_b),
+        ),
+    ]
+}
+
 /// A render's time, rays and speed, as `render` and `compare` print them: "0.110 s (shader
 /// compile 0.016 s), 586064 rays, 6.25 Mrays/s".
 fn timing(stats: &whitted::RenderStats, gpu: bool) -> String {

@@ -44,7 +44,10 @@ pub use fault::Fault;
 pub use key::{ShaderChoice, ShaderKey};
 use layout::Packed;
 pub use plan::{MAX_RECORD_BYTES, Plan, WORK_PER_DISPATCH, WORKGROUP, tile_size};
-pub use refuse::{MAX_CHECKER_RATIO, MAX_DISTANCE_RATIO, MAX_ENCLOSING_RATIO, MIN_SAMPLE_ANGLE};
+pub use refuse::{
+    MAX_CHECKER_RATIO, MAX_DISTANCE_RATIO, MAX_ENCLOSING_RATIO, MAX_IOR, MAX_TRIANGLE_RATIO,
+    MIN_PLANE_HEIGHT, MIN_SAMPLE_ANGLE,
+};
 
 /// Keeps Mesa's Vulkan drivers quiet on a headless machine: its implicit layer
 /// `device_select` probes for a Wayland display while adapters are enumerated, and without

@@ -104,13 +104,23 @@ pub fn items(scene: &Scene) -> Vec<Item> {
             checker,
         });
     }
+    // Each mesh's box and materials once: instances of one mesh are many (1e4 of a mesh of
+    // 5e4 triangles is a scene the format takes).
+    let meshes: Vec<(Aabb, (bool, Option<f64>))> = (scene.meshes.iter())
+        .map(|m| {
+            let mut ids: Vec<crate::MaterialId> = m.materials.clone();
+            ids.sort_unstable_by_key(|id| id.0);
+            ids.dedup();
+            (m.bounds(), of(&mut ids.into_iter()))
+        })
+        .collect();
     for (i, inst) in scene.instances.iter().enumerate() {
-        let Some(mesh) = scene.meshes.get(inst.mesh.0) else {
+        let Some((mesh_box, mesh_kind)) = meshes.get(inst.mesh.0) else {
             continue;
         };
         let (secondary, checker) = match inst.material {
             Some(m) => of(&mut std::iter::once(m)),
-            None => of(&mut mesh.materials.iter().copied()),
+            None => *mesh_kind,
         };
         let local = crate::Instance {
             transform: crate::MeshTransform {
@@ -120,11 +130,11 @@ pub fn items(scene: &Scene) -> Vec<Item> {
             offset: DVec3::ZERO,
             ..*inst
         };
-        let turned = local.placed_box(&mesh.bounds());
+        let turned = local.placed_box(mesh_box);
         out.push(Item {
             kind: "instance",
             number: i + 1,
-            bounds: Some(inst.bounds(&mesh.bounds())),
+            bounds: Some(inst.bounds(mesh_box)),
             size: (turned.max - turned.min).max_element(),
             plane: None,
             secondary,
@@ -169,10 +179,15 @@ pub fn items(scene: &Scene) -> Vec<Item> {
 /// count and is too far to be resolved beside the rest, the GPU refuses
 /// (docs/numerics.md, "Things too far or too small for f32").
 pub fn origin(scene: &Scene) -> DVec3 {
+    placement(scene, &items(scene)).0
+}
+
+/// [`origin`] from the scene's [`items`], with the size of the box it is the centre of (the
+/// largest side of the near scene; 0 where only planes count, or nothing does).
+pub fn placement(scene: &Scene, items: &[Item]) -> (DVec3, f64) {
     let eye = scene.camera.position;
-    let items = items(scene);
     let bounded: Vec<&Item> = items.iter().filter(|i| i.bounds.is_some()).collect();
-    let median = median_size(&items);
+    let median = median_size(items);
     let ordinary: Vec<&Item> = (bounded.iter().copied())
         .filter(|i| bounded.len() < 2 || i.size <= OUTLIER * median)
         .collect();
@@ -194,7 +209,7 @@ pub fn origin(scene: &Scene) -> DVec3 {
         .filter(|i| i.distance(eye) <= reach)
         .filter_map(|i| i.plane.map(|p| plane_anchor(p, eye, reach)));
     let Some((lo, hi)) = around(kept).or_else(|| around(plane_points)) else {
-        return DVec3::ZERO;
+        return (DVec3::ZERO, 0.0);
     };
     let centre = 0.5 * lo + 0.5 * hi;
     let size = (hi - lo).max_element();
@@ -206,7 +221,7 @@ pub fn origin(scene: &Scene) -> DVec3 {
         2f64.powi(centre.abs().max_element().max(1.0).log2().floor() as i32 - 20)
     };
     let snapped = (centre / grid).round() * grid;
-    if snapped.is_finite() { snapped } else { centre }
+    (if snapped.is_finite() { snapped } else { centre }, size)
 }
 
 /// The median size of the bounded `items` (the upper one of an even count); 0 without any.

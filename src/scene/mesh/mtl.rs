@@ -37,11 +37,16 @@ pub(super) fn confined(folder: &Path, name: &Path) -> Result<std::path::PathBuf,
         Ok(_) => Err(outside()),
         // A file that is not there is refused by the read, which says so; a name that climbs
         // out of the folder is refused here first.
+        // An absolute name of a missing file: by where its folder is (the read then says
+        // the file is missing).
+        Err(_) if name.is_absolute() => match file.parent().map(Path::canonicalize) {
+            Some(Ok(dir)) if dir.starts_with(&base) => Ok(file),
+            _ => Err(outside()),
+        },
         Err(_)
-            if name.is_absolute()
-                || name
-                    .components()
-                    .any(|c| c == std::path::Component::ParentDir) =>
+            if name
+                .components()
+                .any(|c| c == std::path::Component::ParentDir) =>
         {
             Err(outside())
         }
