@@ -15,11 +15,13 @@ fn leave(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
 
 // The colour of the local term at p (normal n, facing the ray): the material's, or its
 // checker's (Checker in src/scene/material.rs: the cube of the point CHECKER_INSET sides
-// behind the surface, shifted by the scene's origin modulo two sides).
+// behind the surface, shifted by the scene's origin modulo two sides, and moved up by the tie
+// rule's CHECKER_SNAP of its distance from the camera, at most CHECKER_SNAP_MAX sides).
 fn surface_color(m: Material, p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
 //#if CHECKER
     if m.checker_size > 0.0 {
-        let q = p + m.checker_shift - (m.checker_size * CHECKER_INSET) * n;
+        let snap = min(CHECKER_SNAP * length(p - params.eye), CHECKER_SNAP_MAX * m.checker_size);
+        let q = p + m.checker_shift - (m.checker_size * CHECKER_INSET) * n + vec3<f32>(snap);
         let c = floor(q / m.checker_size);
         let i = c.x + c.y + c.z;
         // i is a whole number: odd where i - 2 floor(i / 2) is 1.

@@ -692,3 +692,23 @@ fn what_the_differential_fuzzer_found_is_refused() {
         &["instance 1 (of mesh `t` at [0, 1e10, -1e7]) has a triangle 8e10 across"],
     );
 }
+
+#[test]
+fn checker_faces_take_one_cube_on_both_backends() {
+    // Item 3: README's balls.toml with adaptive sampling at 1/64, whose corner samples land
+    // on cube faces, had 3 pixels over 0.1 and 181 over 1/255: f64 put a sample on a face and
+    // f32 just below it. The checker's tie rule (docs/numerics.md, "Ties") gives both one cube.
+    let d = dir("three-checker-faces");
+    if gpu_skipped("checker_faces_take_one_cube_on_both_backends") {
+        return;
+    }
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let start = readme.find("<!-- file: balls.toml -->\n```toml\n").unwrap();
+    let body = &readme[start..];
+    let body = &body[body.find("[render]").unwrap()..];
+    let balls = &body[..body.find("```").unwrap()];
+    assert!(balls.contains("size = 0.5"));
+    let adaptive = balls.replace("[render]\n", "[render]\nadaptive = 0.015625\n");
+    agrees(&write(&d, "balls.toml", &adaptive));
+}

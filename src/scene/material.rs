@@ -74,6 +74,18 @@ pub struct Checker {
 /// How far behind the surface a checker is looked up, in cube sides ([`Checker`]).
 pub const CHECKER_INSET: f64 = 1.0 / 1024.0;
 
+/// The checker's tie rule ([`Checker::color_seen`]): a point less than this share of its
+/// distance from the camera below a cube's face takes the cube above it, 2^-16, on both
+/// backends; at most [`CHECKER_SNAP_MAX`] of a side. f32 knows a point seen from D to about
+/// 2^-24 D, so a point that f64 puts exactly on a face (a sample the symmetry of the view puts
+/// there, as adaptive sampling's corners are) takes the same cube on the GPU. Round three:
+/// README's balls.toml with `--adaptive 1/64`, 3 pixels over 0.1 and 181 over 1/255 without.
+pub const CHECKER_SNAP: f64 = 1.0 / 65536.0;
+
+/// The most of a side [`CHECKER_SNAP`] moves a face, 2^-12: a quarter of the inset, so that a
+/// surface lying on a face keeps the cube behind it.
+pub const CHECKER_SNAP_MAX: f64 = 1.0 / 4096.0;
+
 impl Checker {
     /// Whether the cube of `q` (the point behind the surface, [`Checker`]) takes the second
     /// colour.
@@ -112,7 +124,16 @@ impl Checker {
 
     /// The colour at a hit `p` of normal `n` (facing the ray) of a material of colour `base`.
     pub fn color_at(&self, base: DVec3, p: DVec3, n: DVec3) -> DVec3 {
-        if self.odd(p + self.shift - (self.size * CHECKER_INSET) * n) {
+        self.color_seen(base, p, n, 0.0)
+    }
+
+    /// [`Checker::color_at`] of a point `seen` from the camera, with the tie rule: the point
+    /// moved up by [`CHECKER_SNAP`] of `seen` (at most [`CHECKER_SNAP_MAX`] of a side) along
+    /// each axis before its cube is found, so that one just below a face takes the cube above
+    /// it on both backends.
+    pub fn color_seen(&self, base: DVec3, p: DVec3, n: DVec3, seen: f64) -> DVec3 {
+        let snap = (CHECKER_SNAP * seen).min(CHECKER_SNAP_MAX * self.size);
+        if self.odd(p + self.shift - (self.size * CHECKER_INSET) * n + DVec3::splat(snap)) {
             self.color
         } else {
             base
@@ -230,9 +251,15 @@ impl Material {
     /// The colour of the local term at a hit `p` of normal `n` (facing the ray): `color`, or
     /// the checker's there.
     pub fn color_at(&self, p: DVec3, n: DVec3) -> DVec3 {
+        self.color_seen(p, n, 0.0)
+    }
+
+    /// [`Material::color_at`] of a point `seen` from the camera, with the checker's tie rule
+    /// ([`Checker::color_seen`]): what both backends shade with.
+    pub fn color_seen(&self, p: DVec3, n: DVec3, seen: f64) -> DVec3 {
         match &self.checker {
             None => self.color,
-            Some(c) => c.color_at(self.color, p, n),
+            Some(c) => c.color_seen(self.color, p, n, seen),
         }
     }
 

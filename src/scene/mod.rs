@@ -27,7 +27,9 @@ pub use check::FieldError;
 pub(crate) use instance::Placed;
 pub use instance::{Instance, MeshDef, MeshId};
 pub use light::Light;
-pub use material::{CHECKER_INSET, Checker, Material, MaterialId, MaterialKind};
+pub use material::{
+    CHECKER_INSET, CHECKER_SNAP, CHECKER_SNAP_MAX, Checker, Material, MaterialId, MaterialKind,
+};
 pub use settings::{Accel, Numerics, RayOffset, RenderSettings, SphereFormula};
 pub use shape::{Object, Shape, SmoothTriangle};
 pub use transform::MeshTransform;

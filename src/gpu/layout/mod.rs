@@ -78,6 +78,8 @@ pub fn wgsl() -> String {
         ("BEND", crate::rules::BEND),
         ("GRAZING", crate::rules::GRAZING),
         ("CHECKER_INSET", crate::scene::CHECKER_INSET),
+        ("CHECKER_SNAP", crate::scene::CHECKER_SNAP),
+        ("CHECKER_SNAP_MAX", crate::scene::CHECKER_SNAP_MAX),
     ] {
         s.push_str(&format!("const {name}: f32 = {:?};\n", value as f32));
     }
