@@ -137,7 +137,7 @@ pub(super) fn triangles_resolved(
     for it in items {
         let triangle = match it.kind {
             "object" => match scene.objects.get(it.number - 1).map(|o| &o.shape) {
-                Some(crate::Shape::Triangle { .. }) => it.size,
+                Some(crate::Shape::Triangle { .. } | crate::Shape::SmoothTriangle(_)) => it.size,
                 _ => continue,
             },
             _ => match scene.instances.get(it.number - 1) {
@@ -184,6 +184,7 @@ fn nearest_plane(scene: &Scene, it: &crate::rules::Item, origin: DVec3) -> f64 {
     match it.kind {
         "object" => match scene.objects.get(it.number - 1).map(|o| &o.shape) {
             Some(crate::Shape::Triangle { vertices }) => plane(*vertices),
+            Some(crate::Shape::SmoothTriangle(t)) => plane(t.vertices),
             _ => f64::INFINITY,
         },
         _ => {
