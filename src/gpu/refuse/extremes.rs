@@ -15,15 +15,20 @@ pub(super) fn used_materials(scene: &Scene) -> Vec<bool> {
         }
     };
     scene.objects.iter().for_each(|o| mark(o.material));
+    // A mesh's own materials once, however many instances place it.
+    let mut whole = vec![false; scene.meshes.len()];
     for i in &scene.instances {
         match i.material {
             Some(m) => mark(m),
             None => {
-                if let Some(mesh) = scene.meshes.get(i.mesh.0) {
-                    mesh.materials.iter().for_each(|m| mark(*m));
+                if let Some(w) = whole.get_mut(i.mesh.0) {
+                    *w = true;
                 }
             }
         }
+    }
+    for (mesh, _) in scene.meshes.iter().zip(&whole).filter(|m| *m.1) {
+        mesh.materials.iter().for_each(|m| mark(*m));
     }
     used
 }
