@@ -67,27 +67,7 @@ struct Shape {
 }
 
 fn shape(scene: &Scene) -> Shape {
-    let mut used = vec![false; scene.materials.len()];
-    let mut mark = |id: crate::MaterialId| {
-        if let Some(u) = used.get_mut(id.0) {
-            *u = true;
-        }
-    };
-    scene.objects.iter().for_each(|o| mark(o.material));
-    let mut placed = vec![false; scene.meshes.len()];
-    for i in &scene.instances {
-        match i.material {
-            Some(id) => mark(id),
-            None => {
-                if let Some(p) = placed.get_mut(i.mesh.0) {
-                    *p = true;
-                }
-            }
-        }
-    }
-    for (m, _) in scene.meshes.iter().zip(&placed).filter(|(_, p)| **p) {
-        m.materials.iter().for_each(|id| mark(*id));
-    }
+    let used = scene.used_materials();
     let (mut branching, mut tint) = (0.0f64, 0.0f64);
     for (m, _) in scene.materials.iter().zip(&used).filter(|(_, u)| **u) {
         let b = match m.kind {

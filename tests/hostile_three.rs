@@ -49,6 +49,17 @@ fn tetra(d: &Path, material: &str, placement: &str) -> String {
     )
 }
 
+/// [`floor`] of cubes 0.5 seen from (0, 3, 6), lit from (0, 10, 0), with [`tetra`]'s instance.
+fn tetra_floor(d: &Path, material: &str, placement: &str, px: u32) -> String {
+    floor(
+        "0.5",
+        "[0, 3, 6]",
+        "[0, 10, 0]",
+        px,
+        &tetra(d, material, placement),
+    )
+}
+
 fn write(d: &Path, name: &str, text: &str) -> PathBuf {
     let p = d.join(name);
     std::fs::write(&p, text).unwrap();
@@ -180,13 +191,7 @@ fn a_small_far_object_is_refused_and_the_near_scene_keeps_its_precision() {
         ],
     );
     // An instance translated to 9e14 (old: 195 of 256 pixels off).
-    let inst = floor(
-        "0.5",
-        "[0, 3, 6]",
-        "[0, 10, 0]",
-        16,
-        &tetra(&d, "red", "translate = [9e14, 0, 0]"),
-    );
+    let inst = tetra_floor(&d, "red", "translate = [9e14, 0, 0]", 16);
     refused(
         &write(&d, "instance.toml", &inst),
         &["instance 1 (of mesh `t` at [9e14, 0.1, -0.1]) is 1 across and 9e14 from where"],
@@ -255,13 +260,7 @@ fn an_instance_scaled_below_f32s_normal_numbers_is_refused() {
         return;
     }
     for s in ["1e-39", "1e-45", "1e-300"] {
-        let scene = floor(
-            "0.5",
-            "[0, 3, 6]",
-            "[0, 10, 0]",
-            16,
-            &tetra(&d, "red", &format!("scale = [1, 1, {s}]")),
-        );
+        let scene = tetra_floor(&d, "red", &format!("scale = [1, 1, {s}]"), 16);
         refused(
             &write(&d, &format!("s{s}.toml"), &scene),
             &[
@@ -271,13 +270,7 @@ fn an_instance_scaled_below_f32s_normal_numbers_is_refused() {
         );
     }
     // At f32's smallest normal number it is drawn the same.
-    let edge = floor(
-        "0.5",
-        "[0, 3, 6]",
-        "[0, 10, 0]",
-        16,
-        &tetra(&d, "red", "scale = [1, 1, 1.2e-38]"),
-    );
+    let edge = tetra_floor(&d, "red", "scale = [1, 1, 1.2e-38]", 16);
     agrees(&write(&d, "edge.toml", &edge));
 }
 
@@ -290,13 +283,7 @@ fn a_mirror_mesh_scaled_around_the_camera_is_refused() {
     if gpu_skipped("a_mirror_mesh_scaled_around_the_camera") {
         return;
     }
-    let inst = floor(
-        "0.5",
-        "[0, 3, 6]",
-        "[0, 10, 0]",
-        16,
-        &tetra(&d, "mirror", "scale = 1e14"),
-    );
+    let inst = tetra_floor(&d, "mirror", "scale = 1e14", 16);
     refused(
         &write(&d, "instance.toml", &inst),
         &[
@@ -680,13 +667,7 @@ fn what_the_differential_fuzzer_found_is_refused() {
     agrees(&write(&d, "low1e-6.toml", &low("1e-6")));
     // A tetrahedron instance stretched by 1e11 around the camera over a floor (old: 258 of
     // 576 pixels over 1/255, a shading gradient): its triangles against the camera's distance.
-    let stretched = floor(
-        "0.5",
-        "[0, 3, 6]",
-        "[0, 10, 0]",
-        24,
-        &tetra(&d, "red", "scale = [1, 1e11, 1e8]"),
-    );
+    let stretched = tetra_floor(&d, "red", "scale = [1, 1e11, 1e8]", 24);
     refused(
         &write(&d, "stretched.toml", &stretched),
         &["instance 1 (of mesh `t` at [0, 1e10, -1e7]) has a triangle 8e10 across"],

@@ -8,7 +8,7 @@ use glam::DVec3;
 
 mod extremes;
 pub use extremes::{MAX_IOR, MAX_TRIANGLE_RATIO, MIN_PLANE_HEIGHT};
-use extremes::{camera_off_planes, in_range, iors_resolved, triangles_resolved, used_materials};
+use extremes::{camera_off_planes, in_range, iors_resolved, triangles_resolved};
 
 /// The narrowest angle between neighbouring camera samples the GPU renders: 2^-22 radians,
 /// four units of f32's rounding of a unit direction. Measured on lavapipe, a 64x64 view of a
@@ -148,7 +148,7 @@ pub const MAX_CHECKER_RATIO: f64 = 4096.0;
 /// f32 errors are what is measured.
 pub(super) fn placeable(scene: &Scene) -> Result<()> {
     normal_scales(scene)?;
-    let used = used_materials(scene);
+    let used = scene.used_materials();
     in_range(scene, &used)?;
     iors_resolved(scene, &used)?;
     if scene.render.numerics.camera_relative {

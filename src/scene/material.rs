@@ -251,15 +251,19 @@ impl Material {
     /// The colour of the local term at a hit `p` of normal `n` (facing the ray): `color`, or
     /// the checker's there.
     pub fn color_at(&self, p: DVec3, n: DVec3) -> DVec3 {
-        self.color_seen(p, n, 0.0)
-    }
-
-    /// [`Material::color_at`] of a point `seen` from the camera, with the checker's tie rule
-    /// ([`Checker::color_seen`]): what both backends shade with.
-    pub fn color_seen(&self, p: DVec3, n: DVec3, seen: f64) -> DVec3 {
         match &self.checker {
             None => self.color,
-            Some(c) => c.color_seen(self.color, p, n, seen),
+            Some(c) => c.color_at(self.color, p, n),
+        }
+    }
+
+    /// [`Material::color_at`] of a point seen from the camera at `eye`, with the checker's tie
+    /// rule ([`Checker::color_seen`]): what both backends shade with. The distance is only
+    /// worked out for a checker (the tracer calls this at every hit).
+    pub fn color_seen(&self, p: DVec3, n: DVec3, eye: DVec3) -> DVec3 {
+        match &self.checker {
+            None => self.color,
+            Some(c) => c.color_seen(self.color, p, n, p.distance(eye)),
         }
     }
 

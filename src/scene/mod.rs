@@ -89,6 +89,35 @@ fn check_transform(transform: &MeshTransform) -> Result<()> {
 }
 
 impl Scene {
+    /// Whether each material is used by an object, an instance or a mesh an instance places
+    /// with its own materials (each mesh's read once, however many instances place it): what
+    /// the ray-tree bound and the GPU's refusals judge, a material nothing uses refusing
+    /// nothing.
+    pub fn used_materials(&self) -> Vec<bool> {
+        let mut used = vec![false; self.materials.len()];
+        let mut mark = |id: MaterialId| {
+            if let Some(u) = used.get_mut(id.0) {
+                *u = true;
+            }
+        };
+        self.objects.iter().for_each(|o| mark(o.material));
+        let mut whole = vec![false; self.meshes.len()];
+        for i in &self.instances {
+            match i.material {
+                Some(id) => mark(id),
+                None => {
+                    if let Some(w) = whole.get_mut(i.mesh.0) {
+                        *w = true;
+                    }
+                }
+            }
+        }
+        for (m, _) in self.meshes.iter().zip(&whole).filter(|(_, w)| **w) {
+            m.materials.iter().for_each(|id| mark(*id));
+        }
+        used
+    }
+
     /// An empty scene with the default camera and settings.
     pub fn new() -> Scene {
         Scene::default()

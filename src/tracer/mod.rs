@@ -410,11 +410,7 @@ impl<'a> Tracer<'a> {
         let m = self.material_of(hit.object);
         let n = hit.shading;
         let v = -dir;
-        let color = m.color_seen(
-            hit.point,
-            hit.normal,
-            hit.point.distance(scene.camera.position),
-        );
+        let color = m.color_seen(hit.point, hit.normal, scene.camera.position);
         let mut c = color * m.ambient * scene.render.ambient;
         let off = self.offset_normal(hit, dir);
         let origin = self.spawn_from(hit, off);

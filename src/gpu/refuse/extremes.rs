@@ -5,34 +5,6 @@ use super::label;
 use crate::{Error, Result, Scene, short};
 use glam::DVec3;
 
-/// Whether each material is used by an object, an instance or a mesh (one that is not may not
-/// refuse a render).
-pub(super) fn used_materials(scene: &Scene) -> Vec<bool> {
-    let mut used = vec![false; scene.materials.len()];
-    let mut mark = |m: crate::MaterialId| {
-        if let Some(u) = used.get_mut(m.0) {
-            *u = true;
-        }
-    };
-    scene.objects.iter().for_each(|o| mark(o.material));
-    // A mesh's own materials once, however many instances place it.
-    let mut whole = vec![false; scene.meshes.len()];
-    for i in &scene.instances {
-        match i.material {
-            Some(m) => mark(m),
-            None => {
-                if let Some(w) = whole.get_mut(i.mesh.0) {
-                    *w = true;
-                }
-            }
-        }
-    }
-    for (mesh, _) in scene.meshes.iter().zip(&whole).filter(|m| *m.1) {
-        mesh.materials.iter().for_each(|m| mark(*m));
-    }
-    used
-}
-
 /// The largest index of refraction, and the inverse of the smallest, the GPU renders: 2^7.
 /// Past it the directions a refraction leaves in crowd within 1/ior of the normal, and f32's
 /// rounding decides total internal reflection differently from f64. Measured on the
