@@ -303,11 +303,10 @@ impl GpuRenderer {
         // then costs no packing (2.4 s for 1e6 triangles). pack validates again, in O(objects).
         scene.validate()?;
         refuse::narrow_enough(scene)?;
-        refuse::enclosing_resolved(scene)?;
-        refuse::placeable(scene)?;
+        let origin = refuse::placeable(scene)?;
         crate::raytree::check(scene, None)?;
         let mut hardware = self.takes_hardware(scene, choice)?;
-        let mut packed = layout::pack_tree(scene, hardware)?;
+        let mut packed = layout::pack_at(scene, hardware, origin)?;
         let structures = if hardware {
             match self.build_structures(&packed) {
                 Ok(s) => Some(s),
@@ -315,7 +314,7 @@ impl GpuRenderer {
                 // structures (checked before anything is built).
                 Err(Error::Limits(_)) if scene.render.accel == crate::Accel::Auto => {
                     hardware = false;
-                    packed = layout::pack(scene)?;
+                    packed = layout::pack_at(scene, false, origin)?;
                     None
                 }
                 Err(e) => return Err(e),

@@ -42,9 +42,8 @@ pub const MAX_ENCLOSING_RATIO: f64 = 131_072.0;
 /// reflects back would silently be another. Around the camera: a sphere the camera is inside,
 /// and a triangle or instance whose box is nearer to the camera than its own size (the faces
 /// of a mirror mesh scaled by 1e14 around it: round three, 48-100% of the pixels off).
-pub(super) fn enclosing_resolved(scene: &Scene) -> Result<()> {
+fn enclosing_resolved(scene: &Scene, items: &[crate::rules::Item]) -> Result<()> {
     let eye = scene.camera.position;
-    let items = crate::rules::items(scene);
     let encloses = |it: &crate::rules::Item| {
         it.secondary
             && match sphere_of(scene, it) {
@@ -145,20 +144,25 @@ pub const MAX_CHECKER_RATIO: f64 = 4096.0;
 /// at, or an instance scaled below f32's smallest normal number (flushed to 0 on the GPU: the
 /// instance vanished, round three). The first two only where the scene is placed: packed in
 /// world coordinates (the bench's "world f32" rows, a measurement of what placing buys), its
-/// f32 errors are what is measured.
-pub(super) fn placeable(scene: &Scene) -> Result<()> {
+/// f32 errors are what is measured. The mirror or glass thing around the camera
+/// ([`enclosing_resolved`]) too. Gives where the scene is packed ([`crate::rules::origin`], or
+/// the world's origin unplaced), so that the packing need not work it out again.
+pub(super) fn placeable(scene: &Scene) -> Result<DVec3> {
+    // The scene's items once for every rule (500k triangles: 0.1 s a pass).
+    let items = crate::rules::items(scene);
+    enclosing_resolved(scene, &items)?;
     normal_scales(scene)?;
     let used = scene.used_materials();
     in_range(scene, &used)?;
     iors_resolved(scene, &used)?;
-    if scene.render.numerics.camera_relative {
-        let items = crate::rules::items(scene);
-        let (origin, near) = crate::rules::placement(scene, &items);
-        resolved_where_placed(scene, &items, origin)?;
-        triangles_resolved(scene, &items, origin, near)?;
-        camera_off_planes(scene, &items, origin)?;
+    if !scene.render.numerics.camera_relative {
+        return Ok(DVec3::ZERO);
     }
-    Ok(())
+    let (origin, near) = crate::rules::placement(scene, &items);
+    resolved_where_placed(scene, &items, origin)?;
+    triangles_resolved(scene, &items, origin, near)?;
+    camera_off_planes(scene, &items, origin)?;
+    Ok(origin)
 }
 
 /// The distance and checker rules of [`placeable`].

@@ -88,18 +88,18 @@ pub fn items(scene: &Scene) -> Vec<Item> {
     let mut out = Vec::with_capacity(scene.objects.len() + scene.instances.len());
     for (i, o) in scene.objects.iter().enumerate() {
         let (secondary, checker) = of(&mut std::iter::once(o.material));
-        let plane = o.shape.plane().map(|(p, n)| (p, n.normalize()));
         let bounds = o.shape.bounds();
+        // A plane's point and normal only for what has no box (a triangle has a plane too).
+        let plane = match bounds {
+            Some(_) => None,
+            None => o.shape.plane().map(|(p, n)| (p, n.normalize())),
+        };
         out.push(Item {
             kind: "object",
             number: i + 1,
             bounds,
             size: bounds.map_or(0.0, |b| (b.max - b.min).max_element()),
-            plane: if o.shape.bounds().is_some() {
-                None
-            } else {
-                plane
-            },
+            plane,
             secondary,
             checker,
         });

@@ -13,7 +13,9 @@ pub mod wgsl;
 mod wide;
 
 pub use normal::{decode_normal, encode_normal};
-pub use pack::{MARK_EXIT, NO_MATERIAL, Packed, REF_INSTANCE, REF_SPHERE, kind, pack, pack_tree};
+pub use pack::{
+    MARK_EXIT, NO_MATERIAL, Packed, REF_INSTANCE, REF_SPHERE, kind, pack, pack_at, pack_tree,
+};
 pub use structs::*;
 pub use wgsl::GpuStruct;
 pub use wide::{BvhNode, WIDE_LEAF, collapse};

@@ -98,18 +98,23 @@ pub fn pack(scene: &Scene) -> Result<Packed> {
 /// [`fn@pack`], with the BVH's order and references made whatever the scene's size where
 /// `tree` is set: the hardware traversal's structures are built from them.
 pub fn pack_tree(scene: &Scene, tree: bool) -> Result<Packed> {
+    // Placed unless asked not to (a measurement of what it buys).
+    let origin = match scene.render.numerics.camera_relative {
+        true => crate::rules::origin(scene),
+        false => DVec3::ZERO,
+    };
+    pack_at(scene, tree, origin)
+}
+
+/// [`pack_tree`] relative to `origin`, the scene's [`crate::rules::origin`] (or the world's,
+/// packed unplaced) where the caller has it already (the renderer's refusals work it out).
+pub fn pack_at(scene: &Scene, tree: bool, origin: DVec3) -> Result<Packed> {
     scene.validate()?;
     let basis = scene
         .camera
         .basis()
         .map_err(|e| Error::Invalid(format!("camera: {e}")))?;
     let r = &scene.render;
-    // Placed unless asked not to (a measurement of what it buys).
-    let origin = if r.numerics.camera_relative {
-        crate::rules::origin(scene)
-    } else {
-        DVec3::ZERO
-    };
     let mut p = Packed {
         params: params(scene, &basis, origin),
         numerics: r.numerics,
