@@ -65,6 +65,7 @@ pub use scene::mesh;
 pub mod metrics;
 #[doc(hidden)] // the binary's allocator
 pub mod oom;
+pub mod parity;
 pub mod raytree;
 mod region;
 mod render;

@@ -6,7 +6,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use cli::{BenchArgs, CompareArgs, RenderArgs, StitchArgs};
+use cli::{AdaptersArgs, BenchArgs, CheckArgs, CompareArgs, RenderArgs, StitchArgs};
 
 /// Recursive (Whitted-style) ray tracing on the GPU, checked against a CPU reference.
 ///
@@ -50,6 +50,21 @@ enum Command {
     /// and each backend's time. With a --max-... or --min-psnr threshold the exit status is 3
     /// when a measure misses it (1 is kept for errors), so scripts and CI can use it.
     Compare(CompareArgs),
+    /// Check the GPU against the CPU reference on a suite of scenes, each against its bounds:
+    /// the built-in suite of hard and parity scenes (the project's tests' own), or scene
+    /// files with their `[check]` tables; a PASS or FAIL line each, a total, and reports for
+    /// CI (--json, --junit, --csv), with a baseline of expected failures and a negative
+    /// control that proves the bounds can fail.
+    ///
+    /// Exit status: 0 when every result is as expected, 3 when one is not (a fail, an
+    /// unexpected pass, a fault the negative control missed), 1 when a scene could not be
+    /// rendered (its result is an error; the other scenes still run and the reports are
+    /// written) or the command itself failed (bad arguments, no adapter: no report is
+    /// written).
+    Check(CheckArgs),
+    /// List every GPU adapter wgpu finds, on every API: index, name, API, device type,
+    /// driver, ray queries, subgroup sizes (--adapter INDEX or NAME picks one).
+    Adapters(AdaptersArgs),
     /// Measure speed against error: every configuration timed (a warm-up, then the median of
     /// --runs renders; compile time apart) and measured against a converged f64 CPU reference.
     ///
@@ -152,6 +167,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => cli::render(args).map(|()| ExitCode::SUCCESS),
         Command::Compare(args) => cli::compare(args),
+        Command::Check(args) => cli::check(args),
+        Command::Adapters(args) => cli::adapters(args).map(|()| ExitCode::SUCCESS),
         Command::Bench(args) => cli::bench(args).map(|()| ExitCode::SUCCESS),
         Command::Stitch(args) => cli::stitch(args).map(|()| ExitCode::SUCCESS),
     };
@@ -232,9 +249,9 @@ fn usage_line(text: &str) -> String {
     if parts.is_empty() {
         parts.push("error: invalid arguments".to_string());
     }
-    let sub = std::env::args()
-        .nth(1)
-        .filter(|a| ["render", "compare", "bench", "stitch"].contains(&a.as_str()));
+    let sub = std::env::args().nth(1).filter(|a| {
+        ["render", "compare", "check", "adapters", "bench", "stitch"].contains(&a.as_str())
+    });
     let help = match sub {
         Some(s) => format!("whitted {s} --help"),
         None => "whitted --help".to_string(),

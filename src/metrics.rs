@@ -92,11 +92,18 @@ pub struct ErrorReport {
     pub p99: f32,
     /// 99.9th percentile of the per-pixel error.
     pub p999: f32,
+    /// 99th percentile of the FLIP error map.
+    pub flip_p99: f32,
+    /// The pixel (index into the images' pixels, row by row) with the largest per-pixel error
+    /// (a NaN or Inf counting as the largest), the first of equals; None where no pixel
+    /// differs.
+    pub worst: Option<usize>,
 }
 
 /// Compares `test` with `reference` by every measure [`ErrorReport`] holds.
 pub fn error_report(reference: &Image, test: &Image) -> Result<ErrorReport> {
     let difference = difference(reference, test)?;
+    let mut worst: Option<(usize, f32)> = None;
     let mut errors: Vec<f32> = reference
         .pixels
         .iter()
@@ -106,6 +113,11 @@ pub fn error_report(reference: &Image, test: &Image) -> Result<ErrorReport> {
             if e.is_nan() { f32::INFINITY } else { e }
         })
         .collect();
+    for (i, &e) in errors.iter().enumerate() {
+        if e > 0.0 && worst.is_none_or(|(_, w)| e > w) {
+            worst = Some((i, e));
+        }
+    }
     errors.sort_by(f32::total_cmp);
     let percentile = |q: f64| {
         if errors.is_empty() {
@@ -119,18 +131,26 @@ pub fn error_report(reference: &Image, test: &Image) -> Result<ErrorReport> {
     } else {
         20.0 * (1.0 / difference.rmse).log10()
     };
+    let (flip_mean, flip_p99) = flip_mean_and_p99(reference, test);
     Ok(ErrorReport {
         difference,
         psnr,
-        flip_mean: flip_mean(reference, test),
+        flip_mean,
         p99: percentile(0.99),
         p999: percentile(0.999),
+        flip_p99,
+        worst: worst.map(|(i, _)| i),
     })
 }
 
 /// Mean FLIP error (Andersson et al. 2020, through the nv-flip crate, as wgpu's own image
 /// tests use it) between the 8-bit encodings the PNG writer would produce. Sizes must match.
 pub fn flip_mean(reference: &Image, test: &Image) -> f32 {
+    flip_mean_and_p99(reference, test).0
+}
+
+/// The mean and the 99th percentile of the FLIP error map ([`flip_mean`]).
+pub fn flip_mean_and_p99(reference: &Image, test: &Image) -> (f32, f32) {
     let as_flip =
         |img: &Image| nv_flip::FlipImageRgb8::with_data(img.width, img.height, &img.to_rgb8());
     let map = nv_flip::flip(
@@ -138,7 +158,8 @@ pub fn flip_mean(reference: &Image, test: &Image) -> f32 {
         as_flip(test),
         nv_flip::DEFAULT_PIXELS_PER_DEGREE,
     );
-    nv_flip::FlipPool::from_image(&map).mean()
+    let mut pool = nv_flip::FlipPool::from_image(&map);
+    (pool.mean(), pool.get_percentile(0.99, false))
 }
 
 #[cfg(test)]
@@ -157,6 +178,8 @@ mod tests {
         assert_eq!(r.difference.max_abs, 0.5);
         // 100 pixels: the 99th percentile is the second largest error, the 99.9th the largest.
         assert_eq!((r.p99, r.p999), (0.002, 0.5));
+        assert_eq!(r.worst, Some(0));
+        assert_eq!(error_report(&a, &a).unwrap().worst, None);
         let mse = (0.25f64 + 0.002f64 * 0.002) / 300.0;
         assert!(
             (r.psnr - 10.0 * (1.0 / mse).log10()).abs() < 1e-3,

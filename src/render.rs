@@ -214,6 +214,48 @@ pub fn render_id(scene: &Scene, backend: &str) -> u64 {
     }
     let mut h = Fnv(0xcbf2_9ce4_8422_2325);
     // Writing into the hash cannot fail.
-    let _ = std::fmt::Write::write_fmt(&mut h, format_args!("{scene:?}\n{backend}"));
+    // The scene as its derived Debug wrote it before `check` (which changes no pixel) was
+    // added, so that tiles of earlier binaries stitch with these.
+    let Scene {
+        render,
+        camera,
+        materials,
+        objects,
+        lights,
+        meshes,
+        instances,
+        animation,
+        check: _,
+    } = scene;
+    let _ = std::fmt::Write::write_fmt(
+        &mut h,
+        format_args!(
+            "Scene {{ render: {render:?}, camera: {camera:?}, materials: {materials:?}, \
+             objects: {objects:?}, lights: {lights:?}, meshes: {meshes:?}, instances: \
+             {instances:?}, animation: {animation:?} }}\n{backend}"
+        ),
+    );
     h.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The id hashes the scene as its derived Debug wrote it before `check` was added: the
+    /// text it formats is that Debug less the `check` field.
+    #[test]
+    fn a_render_id_does_not_see_the_check_table() {
+        let mut s = Scene::builtin("cornell").unwrap();
+        let derived = format!("{s:?}\ncpu");
+        let old = derived.replace(", check: None }", " }");
+        let fnv = |t: &str| {
+            t.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+                (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+            })
+        };
+        assert_eq!(render_id(&s, "cpu"), fnv(&old));
+        s.check = Some(crate::parity::Bounds::EXACT);
+        assert_eq!(render_id(&s, "cpu"), fnv(&old));
+    }
 }

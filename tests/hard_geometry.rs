@@ -9,7 +9,7 @@ use crate::common;
 use common::hard::{
     analytic, assert_both_match, assert_both_match_within, cpu_image, gpu_image, hard, without,
 };
-use common::{Bounds, assert_parity_within, parity_verdict, with_gpu};
+use common::{parity_verdict, with_gpu};
 use whitted::Shape;
 use whitted::metrics::difference;
 
@@ -19,7 +19,7 @@ fn the_camera_inside_a_glass_sphere_sees_the_room_unbent() {
         let s = hard("camera_inside_glass");
         let (expected, _) = cpu_image(&without(&s, &[0]));
         assert_both_match(gpu, "camera_inside_glass", &s, &expected);
-        assert_parity_within(gpu, "camera_inside_glass parity", &s, Bounds::EXACT);
+        common::assert_suite(gpu, "camera_inside_glass");
         // Negative control: from off the centre the rays leave obliquely and bend, and the
         // same comparison fails.
         let mut off = s.clone();
@@ -36,7 +36,7 @@ fn a_sphere_of_ior_one_disappears() {
         let s = hard("ior_one");
         let (expected, _) = cpu_image(&without(&s, &[0]));
         assert_both_match(gpu, "ior_one", &s, &expected);
-        assert_parity_within(gpu, "ior_one parity", &s, Bounds::EXACT);
+        common::assert_suite(gpu, "ior_one");
         // Negative control: at ior 1.1 the sphere shows, and the same comparison fails.
         let mut visible = s.clone();
         visible.materials[s.objects[0].material.0].kind = whitted::MaterialKind::Refractive {
@@ -72,7 +72,7 @@ fn total_internal_reflection_in_a_dense_slab_and_sphere() {
             cpu_rays > clear_rays,
             "total internal reflection adds rays: {cpu_rays} at ior 2.42, {clear_rays} at ior 1.0"
         );
-        assert_parity_within(gpu, "tir_dense parity", &s, Bounds::EXACT);
+        common::assert_suite(gpu, "tir_dense");
     });
 }
 
@@ -93,7 +93,7 @@ fn facing_mirrors_reflect_exactly_max_depth_times_on_both_backends() {
                 }
             }
         }
-        assert_parity_within(gpu, "facing_mirrors parity", &s, Bounds::EXACT);
+        common::assert_suite(gpu, "facing_mirrors");
     });
 }
 
@@ -106,7 +106,7 @@ fn no_ray_escapes_a_closed_triangle_box() {
             let leaks = img.pixels.iter().filter(|p| **p == [1.0, 0.0, 1.0]).count();
             assert_eq!(leaks, 0, "{backend}: {leaks} pixels show the background");
         }
-        assert_parity_within(gpu, "closed_box_inside parity", &s, Bounds::EXACT);
+        common::assert_suite(gpu, "closed_box_inside");
         // Negative control: with one triangle taken out, the leak count sees the hole.
         let (holed, _) = gpu_image(gpu, &without(&s, &[0]));
         assert!(
@@ -124,9 +124,9 @@ fn degenerate_triangles_are_never_hit_and_needles_never_give_nan() {
         // Measured [3 over 1/255, 3 over 0.1] on the GPU: needles 1e-7 wide that f32 hits and
         // f64 does not (the CPU measured 0 against the expected image; both are held to the
         // needles' bounds).
-        let needles = Bounds::at_most(64 * 64, 3, 3, 0.5);
+        let needles = common::suite_bounds("degenerate_triangles");
         assert_both_match_within(gpu, "degenerate_triangles", &s, &expected, needles);
-        assert_parity_within(gpu, "degenerate_triangles parity", &s, needles);
+        common::assert_suite(gpu, "degenerate_triangles");
     });
 }
 
@@ -151,7 +151,7 @@ fn a_light_inside_an_opaque_sphere_lights_nothing() {
                 );
             }
         }
-        assert_parity_within(gpu, "light_inside_sphere parity", &s, Bounds::EXACT);
+        common::assert_suite(gpu, "light_inside_sphere");
     });
 }
 
@@ -196,8 +196,7 @@ fn a_light_on_a_surface_leaves_that_surface_unlit() {
         // largest error 0.037, on the sphere's lit rim (a shadow ray grazing the floor the
         // light lies on); 0 since a shadow ray stops short of its light by the tie band
         // (src/rules.rs, TIE), which the floor it lies on no longer blocks.
-        let bounds = Bounds::at_most(64 * 64, 0, 0, 0.05);
-        assert_parity_within(gpu, "light_on_surface parity", &s, bounds);
+        common::assert_suite(gpu, "light_on_surface");
     });
 }
 
@@ -230,6 +229,6 @@ fn phong_extremes_give_no_nan_and_no_highlight_where_r_dot_v_is_negative() {
             eprintln!("phong_extremes ({backend}): highlight pixels {highlight:?}");
             assert!(highlight[1] * 5 < highlight[0], "{backend}: {highlight:?}");
         }
-        assert_parity_within(gpu, "phong_extremes parity", &s, Bounds::EXACT);
+        common::assert_suite(gpu, "phong_extremes");
     });
 }

@@ -7,7 +7,7 @@
 use crate::common;
 
 use common::hard::{analytic, assert_both_match, cornell_128, cpu_image, gpu_image, hard, without};
-use common::{Bounds, assert_parity_within, parity_verdict, report, with_gpu};
+use common::{parity_verdict, report, with_gpu};
 use glam::DVec3;
 use whitted::metrics::difference;
 use whitted::{Image, RayOffset, Scene, SphereFormula};
@@ -18,7 +18,7 @@ fn translated_by_1e5_renders_like_the_untranslated_box() {
         let (expected, _) = cpu_image(&cornell_128());
         let s = hard("translated_1e5");
         assert_both_match(gpu, "translated_1e5", &s, &expected);
-        assert_parity_within(gpu, "translated_1e5 parity", &s, Bounds::EXACT);
+        common::assert_suite(gpu, "translated_1e5");
     });
 }
 
@@ -64,7 +64,7 @@ fn scaled_by_1000_and_by_a_thousandth_render_like_the_unit_box() {
         for name in ["scaled_1e3", "scaled_1e-3"] {
             let s = hard(name);
             assert_both_match(gpu, name, &s, &expected);
-            assert_parity_within(gpu, &format!("{name} parity"), &s, Bounds::EXACT);
+            common::assert_suite(gpu, name);
         }
     });
 }
@@ -132,7 +132,7 @@ fn a_unit_sphere_1e4_away_is_a_disc_of_the_right_size() {
         // Only pixels on the outline may flip: a few of its ~126.
         assert!(covered(&c).abs_diff(expected) <= 4);
         assert!(covered(&g).abs_diff(expected) <= 8);
-        assert_parity_within(gpu, "far_sphere parity", &s, Bounds::EXACT);
+        common::assert_suite(gpu, "far_sphere");
     });
 }
 
@@ -160,7 +160,7 @@ fn grazing_rays_and_a_grazing_light_give_no_acne_and_attached_shadows() {
         let expected = analytic::render(&s);
         analytic::assert_matches("grazing_plane (cpu)", &expected, &cpu_image(&s).0);
         analytic::assert_matches("grazing_plane (gpu)", &expected, &gpu_image(gpu, &s).0);
-        assert_parity_within(gpu, "grazing_plane parity", &s, Bounds::EXACT);
+        common::assert_suite(gpu, "grazing_plane");
         // Negative control: acne is lit floor wrongly found in shadow; at this grazing angle
         // the light adds only about 2/255, so check that an image with every point shadowed
         // (the light removed) fails the same comparison.
@@ -226,6 +226,6 @@ fn contact_shadows_are_present() {
             lit(&gpu_image(gpu, &bare).0).is_some(),
             "the contact check cannot fail"
         );
-        assert_parity_within(gpu, "contact_shadows parity", &s, Bounds::EXACT);
+        common::assert_suite(gpu, "contact_shadows");
     });
 }

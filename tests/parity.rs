@@ -28,19 +28,19 @@ fn cornell(size: u32) -> Scene {
 /// The Cornell box at 256x256 with max_depth 2 or more [2, 1, 0.335]: one pixel where the
 /// glass sphere's silhouette flips, and its neighbour.
 fn cornell_256_bounds() -> Bounds {
-    Bounds::at_most(256 * 256, 3, 1, 0.4)
+    common::suite_bounds("cornell_256")
 }
 
 /// The fresnel trees of parity/fresnel.toml, 96x96 [7, 0, 0.0269]: deep fresnel weights that
 /// f32 and f64 sum differently.
 fn fresnel_bounds() -> Bounds {
-    Bounds::at_most(96 * 96, 8, 0, 0.05)
+    common::suite_bounds("fresnel")
 }
 
 #[test]
 fn cornell_box_256() {
     with_gpu("cornell_box_256", |gpu| {
-        assert_parity_within(gpu, "cornell_256", &cornell(256), cornell_256_bounds());
+        common::assert_suite(gpu, "cornell_256");
     });
 }
 
@@ -48,49 +48,42 @@ fn cornell_box_256() {
 fn mirror_chain() {
     with_gpu("mirror_chain", |gpu| {
         // [1, 0, 0.0256]: one pixel at the end of a chain of mirrors.
-        let bounds = Bounds::at_most(96 * 96, 2, 0, 0.05);
-        let s = scene("parity/mirror_chain.toml");
-        assert_parity_within(gpu, "mirror_chain", &s, bounds);
+        common::assert_suite(gpu, "mirror_chain");
     });
 }
 
 #[test]
 fn refraction_into_and_out_of_spheres_and_boxes() {
     with_gpu("glass_in_out", |gpu| {
-        let s = scene("parity/glass_in_out.toml");
-        assert_parity_within(gpu, "glass_in_out", &s, Bounds::EXACT);
+        common::assert_suite(gpu, "glass_in_out");
     });
 }
 
 #[test]
 fn total_internal_reflection() {
     with_gpu("total_internal", |gpu| {
-        let s = scene("parity/total_internal.toml");
-        assert_parity_within(gpu, "total_internal", &s, Bounds::EXACT);
+        common::assert_suite(gpu, "total_internal");
     });
 }
 
 #[test]
 fn fresnel_ray_trees() {
     with_gpu("fresnel", |gpu| {
-        let s = scene("parity/fresnel.toml");
-        assert_parity_within(gpu, "fresnel", &s, fresnel_bounds());
+        common::assert_suite(gpu, "fresnel");
     });
 }
 
 #[test]
 fn triangles_and_planes() {
     with_gpu("triangles_planes", |gpu| {
-        let s = scene("parity/triangles_planes.toml");
-        assert_parity_within(gpu, "triangles_planes", &s, Bounds::EXACT);
+        common::assert_suite(gpu, "triangles_planes");
     });
 }
 
 #[test]
 fn supersampling() {
     with_gpu("supersampled", |gpu| {
-        let s = scene("parity/supersampled.toml");
-        assert_parity_within(gpu, "supersampled", &s, Bounds::EXACT);
+        common::assert_suite(gpu, "supersampled");
     });
 }
 
@@ -98,16 +91,13 @@ fn supersampling() {
 fn every_depth_and_an_empty_scene() {
     with_gpu("depths", |gpu| {
         // Depth 0 and 1 see no glass silhouette flip [0, 0, 0.00024].
-        for depth in [0, 1, 2, 64] {
-            let mut s = cornell(256);
-            s.render.max_depth = depth;
-            let bounds = if depth < 2 {
-                Bounds::EXACT
-            } else {
-                cornell_256_bounds()
-            };
-            assert_parity_within(gpu, &format!("cornell_depth_{depth}"), &s, bounds);
+        // Depths 0, 1 and 64 are scenes of the built-in suite; depth 2 is held to the box's.
+        for depth in [0, 1, 64] {
+            common::assert_suite(gpu, &format!("cornell_depth_{depth}"));
         }
+        let mut s = cornell(256);
+        s.render.max_depth = 2;
+        assert_parity_within(gpu, "cornell_depth_2", &s, cornell_256_bounds());
         let mut empty = Scene::from_toml_str(
             "[camera]\n[render]\nbackground = [0.2, 0.4, 0.6]\n",
             "empty",

@@ -36,6 +36,8 @@ pub(crate) struct BenchArgs {
     /// depth, min_weight, precision, shader, numerics; numerics on cornell only).
     #[arg(long, value_delimiter = ',', value_parser = parse_family)]
     families: Vec<&'static str>,
+    #[command(flatten)]
+    pub(crate) adapter: super::AdapterArgs,
     /// Where to write the table as CSV.
     #[arg(long, default_value = "bench.csv")]
     pub(crate) csv: PathBuf,
@@ -123,7 +125,7 @@ pub(crate) fn bench(args: BenchArgs) -> Result<()> {
     }
     let scenes = scenes(&args)?;
     let t = Instant::now();
-    let gpu = super::open_gpu()?;
+    let gpu = super::open_gpu(&args.adapter)?;
     let device_ms = t.elapsed().as_secs_f64() * 1e3;
     match plot_out {
         // Only the families draw a plot.

@@ -38,6 +38,8 @@ pub(crate) struct CompareArgs {
     overrides: Overrides,
     #[command(flatten)]
     shader: ShaderArgs,
+    #[command(flatten)]
+    adapter: super::AdapterArgs,
     /// Compare only the pixels X <= x < X+W, Y <= y < Y+H of the full image (each backend
     /// renders just that part, with the full image's sample positions).
     #[arg(long, value_name = "X,Y,W,H", value_parser = parse_region)]
@@ -104,7 +106,7 @@ pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
     if let Some(problem) = region.problem(w, h) {
         anyhow::bail!("{}: --region {problem}", whitted::escape(spec, 200));
     }
-    let gpu = super::open_gpu()?;
+    let gpu = super::open_gpu(&args.adapter)?;
     let bar = Progress::new();
     let progress = |done, total| bar.set(done, total);
     let gpu_backend = Backend::Gpu(&gpu, args.shader.choice());

@@ -10,13 +10,17 @@ use whitted::gpu::ShaderChoice;
 use whitted::scene::limits;
 use whitted::{Accel, Numerics, RayOffset, Scene, SphereFormula};
 
+mod adapters;
 mod bench;
+mod check;
 mod compare;
 mod progress;
 mod render;
 mod stitch;
 
+pub(crate) use adapters::{AdaptersArgs, adapters};
 pub(crate) use bench::{BenchArgs, bench};
+pub(crate) use check::{CheckArgs, check};
 pub(crate) use compare::{CompareArgs, compare};
 use progress::Progress;
 pub(crate) use progress::{QUIET, check_environment};
@@ -436,7 +440,38 @@ fn driver_cache() -> String {
 }
 
 /// The GPU renderer, with the fault WHITTED_FAULT asks the tests to inject.
-fn open_gpu() -> Result<whitted::GpuRenderer> {
+fn open_gpu(adapter: &AdapterArgs) -> Result<whitted::GpuRenderer> {
     let fault = whitted::gpu::Fault::from_env()?;
-    Ok(whitted::GpuRenderer::new()?.with_fault(fault))
+    let gpu = whitted::GpuRenderer::open(&adapter.choice())?.with_fault(fault);
+    if let Some(w) = gpu.fallback() {
+        tell!("{w}");
+    }
+    Ok(gpu)
+}
+
+/// Which GPU adapter a command opens (`whitted adapters` lists them).
+#[derive(Args, Clone, Default)]
+pub(crate) struct AdapterArgs {
+    /// The GPU adapter to use: its index in `whitted adapters`, or a piece of its name (case
+    /// does not matter). Default: WGPU_ADAPTER_NAME, else the adapter wgpu prefers.
+    #[arg(long, value_name = "NAME|INDEX")]
+    adapter: Option<String>,
+    /// The graphics APIs to look on: vulkan, gl, metal, dx12 (several with commas). Default:
+    /// WGPU_BACKEND, else every API, with a warning when no Vulkan adapter is found and
+    /// another API is used instead. An API named that has no adapter is an error.
+    #[arg(long, value_name = "API", value_parser = parse_api)]
+    api: Option<(wgpu::Backends, String)>,
+}
+
+impl AdapterArgs {
+    pub(crate) fn choice(&self) -> whitted::gpu::AdapterChoice {
+        whitted::gpu::AdapterChoice {
+            adapter: self.adapter.clone(),
+            api: self.api.clone(),
+        }
+    }
+}
+
+fn parse_api(s: &str) -> Result<(wgpu::Backends, String), String> {
+    whitted::gpu::parse_api(s).map(|b| (b, s.to_string()))
 }

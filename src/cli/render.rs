@@ -53,6 +53,8 @@ pub(crate) struct RenderArgs {
     overrides: Overrides,
     #[command(flatten)]
     shader: ShaderArgs,
+    #[command(flatten)]
+    adapter: super::AdapterArgs,
 }
 
 /// `--frames A..B`, `A..=B` or `K`, as the half-open range of frames.
@@ -198,7 +200,7 @@ pub(crate) fn render(args: RenderArgs) -> Result<()> {
     }
     check_outputs(&args, &paths, &chosen)?;
     let gpu = match args.backend {
-        Backend::Gpu => Some(super::open_gpu()?),
+        Backend::Gpu => Some(super::open_gpu(&args.adapter)?),
         Backend::Cpu => None,
     };
     let backend = match &gpu {

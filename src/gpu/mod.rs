@@ -12,6 +12,7 @@
 #[doc(hidden)]
 pub mod accel;
 mod accumulate;
+mod adapters;
 mod adaptive;
 #[doc(hidden)]
 pub mod bake;
@@ -40,6 +41,10 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use crate::{Error, Render, RenderStats, Result, Scene};
+pub use adapters::{
+    AdapterChoice, AdapterEntry, api_name, brief, device_type_name, list as list_adapters,
+    parse_api,
+};
 pub use fault::Fault;
 pub use key::{ShaderChoice, ShaderKey};
 use layout::Packed;
@@ -119,6 +124,10 @@ pub struct GpuRenderer {
     /// The device was opened with ray queries (the adapter has them): the hardware traversal
     /// is available.
     ray_queries: bool,
+    /// The adapter asked for ([`GpuRenderer::open`]), which [`GpuRenderer::fresh`] opens again.
+    choice: AdapterChoice,
+    /// The warning that wgpu fell back from Vulkan to GL unasked ([`GpuRenderer::fallback`]).
+    fallback: Option<String>,
 }
 
 impl GpuRenderer {
@@ -132,9 +141,22 @@ impl GpuRenderer {
     /// Like [`GpuRenderer::new`], with the device's limits chosen by `adjust` from everything
     /// the adapter offers (say, to try how a smaller GPU would refuse a large scene).
     pub fn with_limits(adjust: impl FnOnce(wgpu::Limits) -> wgpu::Limits) -> Result<GpuRenderer> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let adapter = pollster::block_on(device::pick_adapter(&instance))?;
+        GpuRenderer::open_with_limits(&AdapterChoice::default(), adjust)
+    }
+
+    /// Opens the adapter `choice` names (`--adapter`, `--api`); where it names none, what
+    /// [`GpuRenderer::new`] opens. An adapter or API it names that is not there is an
+    /// [`Error::NoAdapter`] listing those there are.
+    pub fn open(choice: &AdapterChoice) -> Result<GpuRenderer> {
+        GpuRenderer::open_with_limits(choice, |limits| limits)
+    }
+
+    /// [`GpuRenderer::open`] with the device's limits chosen by `adjust`.
+    pub fn open_with_limits(
+        choice: &AdapterChoice,
+        adjust: impl FnOnce(wgpu::Limits) -> wgpu::Limits,
+    ) -> Result<GpuRenderer> {
+        let (adapter, fallback) = pollster::block_on(adapters::pick(choice))?;
         let info = adapter.get_info();
         // Ray queries wherever the adapter has them (wgpu marks them experimental); only the
         // renders that take the hardware traversal use them.
@@ -191,6 +213,8 @@ impl GpuRenderer {
             budget_override: None,
             fault: None,
             ray_queries,
+            choice: choice.clone(),
+            fallback,
         })
     }
 
@@ -200,7 +224,7 @@ impl GpuRenderer {
     /// process would. `whitted bench` times cold first renders with it.
     pub fn fresh(&self) -> Result<GpuRenderer> {
         let limits = self.device.limits();
-        let mut g = GpuRenderer::with_limits(|_| limits)?;
+        let mut g = GpuRenderer::open_with_limits(&self.choice, |_| limits)?;
         g.budget_override = self.budget_override;
         g.fault = self.fault;
         Ok(g)
@@ -220,6 +244,12 @@ impl GpuRenderer {
     pub fn with_fault(mut self, fault: Option<Fault>) -> GpuRenderer {
         self.fault = fault;
         self
+    }
+
+    /// One line saying that no Vulkan adapter was found and wgpu fell back to another API
+    /// (GL) that nobody named, and why; None when the API is the one asked for or preferred.
+    pub fn fallback(&self) -> Option<&str> {
+        self.fallback.as_deref()
     }
 
     /// The adapter's name, backend and driver.

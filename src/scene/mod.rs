@@ -79,6 +79,9 @@ pub struct Scene {
     /// A camera path (`[animation]` and `[[camera.keys]]`), or None: [`Scene::frame`] gives
     /// the scene of one of its frames.
     pub animation: Option<Animation>,
+    /// The bounds `whitted check` holds this scene to (the file's `[check]` table), or None
+    /// for the documented defaults ([`crate::parity::Bounds::DEFAULT`]). Rendering ignores it.
+    pub check: Option<crate::parity::Bounds>,
 }
 
 /// A mesh transform's rule broken in code, as an error of the library.

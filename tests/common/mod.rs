@@ -186,6 +186,46 @@ pub fn verdict_within(d: &Difference, b: &Bounds) -> Result<(), String> {
     Ok(())
 }
 
+/// The bounds the built-in suite's table (whitted::parity::suite, which `whitted check` runs)
+/// holds the scene `name` to, as this file's [`Bounds`] (its pixel shares as counts of its
+/// image).
+pub fn suite_bounds(name: &str) -> Bounds {
+    let e = whitted::parity::suite::entry_named(name).unwrap_or_else(|e| panic!("{e}"));
+    let s = e.scene().unwrap_or_else(|e| panic!("{e}"));
+    let pixels = f64::from(s.render.width) * f64::from(s.render.height);
+    let b = e.bounds;
+    Bounds {
+        share_over_1_255: b.max_over_1_255.unwrap_or(1.0),
+        over_0_1: (b.max_over_0_1.unwrap_or(1.0) * pixels + 1e-9).floor() as usize,
+        max_abs: b.max_abs.map_or(f32::INFINITY, |v| v as f32),
+    }
+}
+
+/// Asserts GPU-vs-CPU parity on the built-in suite's scene `name` within the bounds its table
+/// gives it, judged by the library's own verdict (what `whitted check` prints), rays
+/// included; on failure writes the images.
+pub fn assert_suite(gpu: &GpuRenderer, name: &str) -> Difference {
+    let e = whitted::parity::suite::entry_named(name).unwrap_or_else(|e| panic!("{e}"));
+    let s = e.scene().unwrap_or_else(|e| panic!("{e}"));
+    let (cpu, g) = render_pair(gpu, &s, Default::default());
+    let rep = whitted::metrics::error_report(&cpu.image, &g.image).expect("same size");
+    report(name, &rep.difference);
+    let m = whitted::parity::Measures {
+        report: rep,
+        cpu_rays: cpu.stats.rays,
+        gpu_rays: g.stats.rays,
+    };
+    let v = whitted::parity::judge(&e.bounds, &m);
+    if !v.pass {
+        let paths = write_failure_images(name, &cpu.image, &g.image);
+        panic!(
+            "{name}: GPU differs from the CPU reference: {}; images: {paths:?}",
+            v.describe(&m)
+        );
+    }
+    rep.difference
+}
+
 /// Writes expected | actual | difference PNGs for `name` and returns their paths.
 pub fn write_failure_images(name: &str, expected: &Image, actual: &Image) -> Vec<PathBuf> {
     let dir = artifacts_dir();

@@ -62,6 +62,15 @@ pub(super) fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result
         let light = light(&src, l)?;
         scene.lights.push(light);
     }
+    if let Some(table) = raw.check {
+        let mut bounds = crate::parity::Bounds::NONE;
+        for (key, value) in table.into_inner() {
+            bounds
+                .set(key.get_ref(), *value.get_ref())
+                .map_err(|e| src.error(key.span(), e))?;
+        }
+        scene.check = Some(bounds);
+    }
     Ok(scene)
 }
 
