@@ -8,6 +8,7 @@ mod common;
 mod adaptive;
 mod bad_input;
 mod bvh;
+mod check;
 mod cli;
 mod cpu_reference;
 mod differential;

@@ -164,7 +164,7 @@ pub(crate) fn check(args: CheckArgs) -> Result<ExitCode> {
         })?;
     }
     let cases = cases(&args.scenes)?;
-    let gpu = super::open_gpu(&args.adapter)?;
+    let mut gpu = super::open_gpu(&args.adapter)?;
     say!(
         "check {} on gpu [{}] against the cpu reference (f64)",
         if args.scenes.is_empty() {
@@ -192,6 +192,12 @@ pub(crate) fn check(args: CheckArgs) -> Result<ExitCode> {
                 _ => case.name.clone(),
             };
             let mut r = run_case(&gpu, case, *accel, &name, None, args.artifacts.as_deref());
+            // A lost device is that scene's crash; the next scene gets a new device.
+            if r.status == Status::Crash
+                && let Ok(g) = gpu.fresh()
+            {
+                gpu = g;
+            }
             if let Some(expected) = baseline.get(&name) {
                 r.status = match r.status {
                     Status::Fail if expected == "Fail" => Status::ExpectedFail,
@@ -300,8 +306,7 @@ fn list_suite() {
     }
 }
 
-/// The scenes to check: the built-in suite, or each SCENE with its own bounds. A scene that
-/// does not load is an error result of its own, not the end of the run.
+/// The scenes to check: the built-in suite, or each SCENE with its own bounds.
 fn cases(specs: &[String]) -> Result<Vec<Case>> {
     if specs.is_empty() {
         return Ok(whitted::parity::suite::SUITE
@@ -329,14 +334,16 @@ fn cases(specs: &[String]) -> Result<Vec<Case>> {
             k += 1;
         }
         names.push(name.clone());
-        let scene = Scene::open(spec).map_err(|e| e.to_string());
-        let (bounds, bounds_from) = match scene.as_ref().ok().and_then(|s| s.check) {
+        // A scene that does not load (a bad [check] key among its faults) is bad input: one
+        // line, before anything is rendered or any report written.
+        let scene = Scene::open(spec)?;
+        let (bounds, bounds_from) = match scene.check {
             Some(b) => (b, "[check]"),
             None => (Bounds::DEFAULT, "default"),
         };
         out.push(Case {
             name,
-            scene,
+            scene: Ok(scene),
             bounds,
             bounds_from,
         });
@@ -454,6 +461,9 @@ fn run_case(
     let (cpu, g, cpu_s, gpu_s) = match rendered {
         Ok(Ok(r)) => r,
         Ok(Err(e)) => {
+            if e.contains("device was lost") {
+                out.status = Status::Crash;
+            }
             out.reason = e;
             return out;
         }

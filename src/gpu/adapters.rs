@@ -159,12 +159,12 @@ pub(super) async fn pick(choice: &AdapterChoice) -> Result<(wgpu::Adapter, Optio
         let Some(adapter) = adapters.into_iter().nth(found) else {
             let there: Vec<String> = list.iter().map(brief).collect();
             return Err(Error::NoAdapter(format!(
-                "{by} {}: no adapter {} that{} (found: {})",
+                "{by} {}: {}{} (found: {})",
                 crate::escape(&wanted, 80),
                 if wanted.trim().parse::<usize>().is_ok() {
-                    "has that index"
+                    "no adapter has that index"
                 } else {
-                    "has a name containing it"
+                    "no adapter's name contains it"
                 },
                 named
                     .as_ref()
