@@ -255,7 +255,7 @@ mod tests {
             })
         };
         assert_eq!(render_id(&s, "cpu"), fnv(&old));
-        s.check = Some(crate::parity::Bounds::EXACT);
+        s.check = Some(crate::scene::bounds::Bounds::EXACT);
         assert_eq!(render_id(&s, "cpu"), fnv(&old));
     }
 }

@@ -3,10 +3,11 @@
 //! own tests. On lavapipe (Mesa 25, which has ray queries) it must agree with the CPU reference
 //! within each parity scene's bounds, with the same ray counts, and with the software
 //! traversal's image (the same f32 tests in another order); the scenes are small, since
-//! lavapipe's ray queries are slower than the software traversal. An adapter without ray
-//! queries fails these tests unless WHITTED_SKIP_HARDWARE=1 asks to skip them, or
-//! WHITTED_EXPECT_MESA=22.3 says the driver is Mesa 22.3, which has none: there each test checks
-//! instead that the hardware traversal is refused in one clear line (CI's older-driver pass).
+//! lavapipe's ray queries are slower than the software traversal. On an adapter without ray
+//! queries (Mesa 22.3's lavapipe, Debian bookworm's own) each test checks instead that the
+//! hardware traversal is refused in one clear line, said once for the run
+//! (common::has_ray_queries); WHITTED_SKIP_HARDWARE=1 skips them, and WHITTED_EXPECT_MESA=25.
+//! (CI) fails them where the ray queries are gone.
 
 use crate::common;
 
@@ -20,26 +21,16 @@ fn on(mut s: Scene, accel: Accel) -> Scene {
     s
 }
 
-/// Runs `body` with a GPU that has ray queries; without them the test fails (it would prove
-/// nothing) unless WHITTED_SKIP_HARDWARE=1 asks to skip, and then says so.
+/// Runs `body` with a GPU that has ray queries; on one without them, checks the one-line
+/// refusal instead (common::has_ray_queries says so once); WHITTED_SKIP_HARDWARE=1 skips.
 fn with_hardware(test: &str, body: impl FnOnce(&GpuRenderer)) {
     with_gpu(test, |gpu| {
-        let old = std::env::var("WHITTED_EXPECT_MESA").is_ok_and(|v| v.starts_with("22."));
-        if gpu.has_ray_queries() {
+        if std::env::var("WHITTED_SKIP_HARDWARE").as_deref() == Ok("1") {
+            eprintln!("{test}: skipped (WHITTED_SKIP_HARDWARE=1)");
+        } else if common::has_ray_queries(gpu) {
             body(gpu);
-        } else if old {
-            refused_without_ray_queries(gpu);
-            eprintln!(
-                "{test}: Mesa 22 has no ray queries: checked that accel = \"hardware\" is refused"
-            );
-        } else if std::env::var("WHITTED_SKIP_HARDWARE").as_deref() == Ok("1") {
-            eprintln!("{test}: skipped (no ray queries on this adapter, WHITTED_SKIP_HARDWARE=1)");
         } else {
-            panic!(
-                "{test}: the adapter ({}) has no ray queries, so the hardware traversal cannot \
-                 be tested (Mesa 25's lavapipe has them; set WHITTED_SKIP_HARDWARE=1 to skip)",
-                gpu.adapter_summary()
-            );
+            refused_without_ray_queries(gpu);
         }
     });
 }

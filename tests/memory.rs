@@ -235,9 +235,10 @@ fn a_thousand_instances_of_a_100k_triangle_mesh_take_under_a_gigabyte() {
         return;
     }
     // Both GPU traversals; the hardware one builds one bottom-level structure of the mesh's
-    // 100k boxes and a top level of 1001 instances (it fails where the adapter has no ray
-    // queries, unless WHITTED_SKIP_HARDWARE=1 asks to skip it, as tests/hardware.rs does). Measured: peak 302.9 MB on the hardware traversal, the same 18 / 6
-    // pixels and 9615 rays as the software one.
+    // 100k boxes and a top level of 1001 instances; where the adapter has no ray queries its
+    // one-line refusal is checked instead, and WHITTED_SKIP_HARDWARE=1 skips it, as
+    // tests/hardware.rs does. Measured: peak 302.9 MB on the hardware traversal, the same
+    // 18 / 6 pixels and 9615 rays as the software one.
     for accel in ["software", "hardware"] {
         if accel == "hardware" && std::env::var("WHITTED_SKIP_HARDWARE").as_deref() == Ok("1") {
             eprintln!("a_thousand_instances: hardware traversal skipped (WHITTED_SKIP_HARDWARE=1)");
@@ -257,6 +258,13 @@ fn a_thousand_instances_of_a_100k_triangle_mesh_take_under_a_gigabyte() {
             "compare --accel {accel}: peak {peak}: {}",
             String::from_utf8_lossy(&o.stdout)
         );
+        if accel == "hardware" && common::gpu().is_some_and(|g| !common::has_ray_queries(g)) {
+            let err = stderr(&o);
+            assert_eq!(o.status.code(), Some(1), "{err}");
+            assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+            assert!(err.contains("needs ray queries"), "{err}");
+            continue;
+        }
         assert!(o.status.success(), "{}", stderr(&o));
         assert!(peak < 1_000_000_000, "compare --accel {accel} peak {peak}");
     }

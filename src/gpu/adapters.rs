@@ -144,40 +144,8 @@ pub(super) async fn pick(choice: &AdapterChoice) -> Result<(wgpu::Adapter, Optio
                 .ok()
                 .map(|w| (w, "WGPU_ADAPTER_NAME"))
         });
-    let adapter = if let Some((wanted, by)) = wanted {
-        let adapters = inst.enumerate_adapters(backends).await;
-        let list = entries(&adapters);
-        let found = match wanted.trim().parse::<usize>() {
-            Ok(i) => i,
-            Err(_) => {
-                let w = wanted.to_lowercase();
-                list.iter()
-                    .position(|e| e.info.name.to_lowercase().contains(&w))
-                    .unwrap_or(usize::MAX)
-            }
-        };
-        let Some(adapter) = adapters.into_iter().nth(found) else {
-            let there: Vec<String> = list.iter().map(brief).collect();
-            return Err(Error::NoAdapter(format!(
-                "{by} {}: {}{} (found: {})",
-                crate::escape(&wanted, 80),
-                if wanted.trim().parse::<usize>().is_ok() {
-                    "no adapter has that index"
-                } else {
-                    "no adapter's name contains it"
-                },
-                named
-                    .as_ref()
-                    .map(|n| format!(" with {n}"))
-                    .unwrap_or_default(),
-                if there.is_empty() {
-                    "none".to_string()
-                } else {
-                    there.join("; ")
-                }
-            )));
-        };
-        adapter
+    let adapter = if let Some(w) = wanted {
+        named_adapter(&inst, backends, w, &named).await?
     } else {
         inst.request_adapter(&wgpu::RequestAdapterOptions {
             power_preference: wgpu::PowerPreference::from_env().unwrap_or_default(),
@@ -193,31 +161,80 @@ pub(super) async fn pick(choice: &AdapterChoice) -> Result<(wgpu::Adapter, Optio
             Error::NoAdapter(format!("no GPU adapter found{chosen} ({e}); {HOW}"))
         })?
     };
-    let info = adapter.get_info();
-    // Vulkan (or Metal, DX12) was not found and wgpu fell back to GL without being asked.
-    let warning = if named.is_none() && info.backend == wgpu::Backend::Gl {
-        let vulkan = instance(wgpu::Backends::VULKAN)
-            .enumerate_adapters(wgpu::Backends::VULKAN)
-            .await;
-        let why =
-            match std::env::var("VK_ICD_FILENAMES").or_else(|_| std::env::var("VK_DRIVER_FILES")) {
-                Ok(icd) => format!(
-                    "the Vulkan loader found no driver where VK_ICD_FILENAMES or VK_DRIVER_FILES \
-                 points ({})",
-                    crate::escape(&icd, 200)
-                ),
-                Err(_) => "the Vulkan loader found no driver".to_string(),
-            };
-        vulkan.is_empty().then(|| {
-            format!(
-                "warning: no Vulkan adapter: {why}; running on {} ({}) instead. Pass --api gl to \
-                 choose it (and not be warned), or fix the Vulkan driver",
-                api_name(info.backend),
-                info.name
-            )
-        })
-    } else {
-        None
+    let warning = match named {
+        None => fall_back_warning(&adapter.get_info()).await,
+        Some(_) => None,
     };
     Ok((adapter, warning))
+}
+
+/// The adapter `wanted` names (an index or a piece of a name; `by` is what gave it), among
+/// those of `backends`, or an error listing them.
+async fn named_adapter(
+    inst: &wgpu::Instance,
+    backends: wgpu::Backends,
+    (wanted, by): (String, &str),
+    named: &Option<String>,
+) -> Result<wgpu::Adapter> {
+    let adapters = inst.enumerate_adapters(backends).await;
+    let list = entries(&adapters);
+    let found = match wanted.trim().parse::<usize>() {
+        Ok(i) => i,
+        Err(_) => {
+            let w = wanted.to_lowercase();
+            list.iter()
+                .position(|e| e.info.name.to_lowercase().contains(&w))
+                .unwrap_or(usize::MAX)
+        }
+    };
+    let Some(adapter) = adapters.into_iter().nth(found) else {
+        let there: Vec<String> = list.iter().map(brief).collect();
+        return Err(Error::NoAdapter(format!(
+            "{by} {}: {}{} (found: {})",
+            crate::escape(&wanted, 80),
+            if wanted.trim().parse::<usize>().is_ok() {
+                "no adapter has that index"
+            } else {
+                "no adapter's name contains it"
+            },
+            named
+                .as_ref()
+                .map(|n| format!(" with {n}"))
+                .unwrap_or_default(),
+            if there.is_empty() {
+                "none".to_string()
+            } else {
+                there.join("; ")
+            }
+        )));
+    };
+    Ok(adapter)
+}
+
+/// The warning when wgpu chose `info`, a GL adapter nobody named, because the Vulkan loader
+/// found no driver: what it found and why.
+async fn fall_back_warning(info: &wgpu::AdapterInfo) -> Option<String> {
+    if info.backend != wgpu::Backend::Gl {
+        return None;
+    }
+    let vulkan = instance(wgpu::Backends::VULKAN)
+        .enumerate_adapters(wgpu::Backends::VULKAN)
+        .await;
+    let why = match std::env::var("VK_ICD_FILENAMES").or_else(|_| std::env::var("VK_DRIVER_FILES"))
+    {
+        Ok(icd) => format!(
+            "the Vulkan loader found no driver where VK_ICD_FILENAMES or VK_DRIVER_FILES \
+             points ({})",
+            crate::escape(&icd, 200)
+        ),
+        Err(_) => "the Vulkan loader found no driver".to_string(),
+    };
+    vulkan.is_empty().then(|| {
+        format!(
+            "warning: no Vulkan adapter: {why}; running on {} ({}) instead. Pass --api gl to \
+             choose it (and not be warned), or fix the Vulkan driver",
+            api_name(info.backend),
+            info.name
+        )
+    })
 }

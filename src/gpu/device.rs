@@ -284,3 +284,42 @@ fn trusted_module(
     // scene's, validated by pack; sample_offsets checks its own) and indices below them.
     unsafe { device.create_shader_module_trusted(desc, checks) }
 }
+
+/// The device of `adapter` (described by `info`), with every limit it offers as `adjust`
+/// leaves them, and ray queries where it has them (then true).
+pub(super) fn open_device(
+    adapter: &wgpu::Adapter,
+    info: &wgpu::AdapterInfo,
+    adjust: impl FnOnce(wgpu::Limits) -> wgpu::Limits,
+) -> Result<(wgpu::Device, wgpu::Queue, bool)> {
+    // Ray queries wherever the adapter has them (wgpu marks them experimental); only the
+    // renders that take the hardware traversal use them.
+    let ray_queries = adapter
+        .features()
+        .contains(wgpu::Features::EXPERIMENTAL_RAY_QUERY);
+    let (required_features, experimental_features) = if ray_queries {
+        // SAFETY: wgpu asks the caller to accept that its experimental ray-query API may
+        // have bugs. The project uses it only through src/gpu/accel.rs (structures built
+        // from validated, finite boxes) and rq_query in ray_query.wgsl, and every hardware
+        // render is checked like any other (ray counts, lost rays, parity tests).
+        #[allow(unsafe_code)]
+        let token = unsafe { wgpu::ExperimentalFeatures::enabled() };
+        (wgpu::Features::EXPERIMENTAL_RAY_QUERY, token)
+    } else {
+        (
+            wgpu::Features::empty(),
+            wgpu::ExperimentalFeatures::disabled(),
+        )
+    };
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("whitted"),
+        required_features,
+        // Everything the adapter offers: large scenes need its full storage-buffer size,
+        // and the hardware traversal its acceleration-structure limits (0 by default).
+        required_limits: adjust(adapter.limits()),
+        experimental_features,
+        ..Default::default()
+    }))
+    .map_err(|e| Error::Gpu(format!("could not open the device of {}: {e}", info.name)))?;
+    Ok((device, queue, ray_queries))
+}

@@ -4,6 +4,7 @@
 
 pub mod aabb;
 mod animation;
+pub mod bounds;
 mod builtin;
 mod camera;
 mod check;
@@ -80,8 +81,8 @@ pub struct Scene {
     /// the scene of one of its frames.
     pub animation: Option<Animation>,
     /// The bounds `whitted check` holds this scene to (the file's `[check]` table), or None
-    /// for the documented defaults ([`crate::parity::Bounds::DEFAULT`]). Rendering ignores it.
-    pub check: Option<crate::parity::Bounds>,
+    /// for the documented defaults ([`bounds::Bounds::DEFAULT`]). Rendering ignores it.
+    pub check: Option<bounds::Bounds>,
 }
 
 /// A mesh transform's rule broken in code, as an error of the library.

@@ -132,6 +132,33 @@ pub fn gpu() -> Option<&'static GpuRenderer> {
     }
 }
 
+/// Whether the hardware traversal's tests can run on `gpu` (it has ray queries). Without them
+/// the caller checks the one-line refusal instead, and this says so once for the whole run, in
+/// one line naming the adapter; unless WHITTED_EXPECT_MESA names a Mesa that has them (25 and
+/// later), where a lost capability fails the test (CI pins what it expects).
+pub fn has_ray_queries(gpu: &GpuRenderer) -> bool {
+    if gpu.has_ray_queries() {
+        return true;
+    }
+    if let Ok(v) = std::env::var("WHITTED_EXPECT_MESA")
+        && !v.starts_with("22.")
+    {
+        panic!(
+            "WHITTED_EXPECT_MESA={v} expects ray queries, and the adapter ({}) has none",
+            gpu.adapter_summary()
+        );
+    }
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        eprintln!(
+            "the adapter ({}) has no ray queries: each hardware-traversal test checks its \
+             one-line refusal instead",
+            gpu.adapter_summary()
+        )
+    });
+    false
+}
+
 /// Runs `body` with the GPU, or prints that the test was skipped on request.
 pub fn with_gpu(test: &str, body: impl FnOnce(&GpuRenderer)) {
     match gpu() {

@@ -63,7 +63,7 @@ pub(super) fn parse(text: &str, origin: &str, base_dir: Option<&Path>) -> Result
         scene.lights.push(light);
     }
     if let Some(table) = raw.check {
-        let mut bounds = crate::parity::Bounds::NONE;
+        let mut bounds = crate::scene::bounds::Bounds::NONE;
         for (key, value) in table.into_inner() {
             bounds
                 .set(key.get_ref(), *value.get_ref())

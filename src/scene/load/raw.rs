@@ -39,7 +39,7 @@ pub(super) struct RawScene {
     pub(super) objects: Vec<Spanned<RawObject>>,
     #[serde(default)]
     pub(super) lights: Vec<Spanned<RawLight>>,
-    /// `whitted check`'s bounds: each key one of [`crate::parity::KEYS`], each value a number.
+    /// `whitted check`'s bounds: each key one of [`crate::scene::bounds::KEYS`], each value a number.
     pub(super) check: Option<Spanned<BTreeMap<Spanned<String>, Spanned<f64>>>>,
 }
 
