@@ -31,6 +31,7 @@ mod new_user;
 mod odd_values;
 mod parity;
 mod properties;
+mod provenance;
 mod ray_tree;
 mod scene_loading;
 mod shader_structure;

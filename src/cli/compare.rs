@@ -7,10 +7,12 @@ use std::process::ExitCode;
 use anyhow::Result;
 use clap::Args;
 
+mod thresholds;
+
 use super::{
-    Overrides, Progress, ShaderArgs, load, number, parse_finite, parse_region, table_of_images,
-    timing,
+    Overrides, Progress, ShaderArgs, load, parse_finite, parse_region, table_of_images, timing,
 };
+use thresholds::missed_thresholds;
 use whitted::Region;
 use whitted::Work;
 use whitted::metrics::ErrorReport;
@@ -18,10 +20,11 @@ use whitted::{Backend, RenderStats};
 
 #[derive(Args)]
 pub(crate) struct CompareArgs {
-    /// Scene file (.toml) or built-in scene name; or two image files (.png or .exr, the same
-    /// size), compared with each other instead of rendering (the first in the place of the
-    /// CPU's image, the second of the GPU's).
-    #[arg(default_value = "cornell", num_args = 1..=2, value_name = "SCENE | A B")]
+    /// Scene files (.toml) or built-in scene names, each compared in a table of its own (exit
+    /// status 3 if any misses a threshold); or two image files (.png or .exr, the same size),
+    /// compared with each other instead of rendering (the first in the place of the CPU's
+    /// image, the second of the GPU's).
+    #[arg(default_value = "cornell", num_args = 1.., value_name = "SCENE... | A B")]
     scene: Vec<String>,
     /// Image inputs: a PNG holds the clamped linear value itself (written with --linear)
     /// rather than the sRGB encoding of it (the default). EXR is always linear.
@@ -81,44 +84,86 @@ pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
         }
         None => None,
     };
-    let spec = match args.scene.as_slice() {
-        [a, b] => return compare_images(&args, a, b, diff_out),
-        [spec] if whitted::image::Format::from_path(std::path::Path::new(spec)).is_ok() => {
+    let is_image = |s: &String| whitted::image::Format::from_path(std::path::Path::new(s)).is_ok();
+    let specs = match args.scene.as_slice() {
+        [a, b] if is_image(a) || is_image(b) => return compare_images(&args, a, b, diff_out),
+        [spec] if is_image(spec) => {
             anyhow::bail!(
                 "{}: compare takes two images (compare A.png B.png), or a scene; this is one \
                  image",
                 whitted::escape(spec, 200)
             )
         }
-        [spec] => spec.clone(),
-        _ => "cornell".to_string(),
+        [] => vec!["cornell".to_string()],
+        specs => specs.to_vec(),
     };
-    let spec = &spec;
+    if let Some(image) = specs.iter().find(|s| is_image(s)) {
+        anyhow::bail!(
+            "{}: compare takes scenes, or two images (compare A.png B.png), not both",
+            whitted::escape(image, 200)
+        );
+    }
+    if specs.len() > 1 && args.diff.is_some() {
+        anyhow::bail!(
+            "--diff takes one scene; for the sheets of several, use whitted check SCENE... \
+             --artifacts DIR"
+        );
+    }
     if args.linear {
         anyhow::bail!(
             "--linear applies to image files (whitted compare A.png B.png), not to a scene"
         );
     }
+    let gpu = super::open_gpu(&args.adapter)?;
+    let mut diff_out = diff_out;
+    let mut failed = false;
+    for (k, spec) in specs.iter().enumerate() {
+        if k > 0 {
+            say!("");
+        }
+        failed |= compare_scene(&args, spec, &gpu, diff_out.take())?;
+    }
+    Ok(if failed {
+        ExitCode::from(3)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
+
+/// One scene's comparison: its renders, table, sheet and thresholds; true when a threshold
+/// was missed.
+fn compare_scene(
+    args: &CompareArgs,
+    spec: &str,
+    gpu: &whitted::GpuRenderer,
+    diff_out: Option<whitted::fsio::PendingFile>,
+) -> Result<bool> {
     let scene = load(spec, &args.overrides, Work::Compare)?;
-    let scene = frame_of(&args, spec, scene)?;
+    let scene = frame_of(args, spec, scene)?;
     let (w, h) = (scene.render.width, scene.render.height);
     let region = args.region.unwrap_or(Region::full(w, h));
     if let Some(problem) = region.problem(w, h) {
         anyhow::bail!("{}: --region {problem}", whitted::escape(spec, 200));
     }
-    let gpu = super::open_gpu(&args.adapter)?;
     let bar = Progress::new();
     let progress = |done, total| bar.set(done, total);
-    let gpu_backend = Backend::Gpu(&gpu, args.shader.choice());
+    let gpu_backend = Backend::Gpu(gpu, args.shader.choice());
     let (gpu_render, gpu_outcome) = gpu_backend.render_outcome(&scene, region, &progress)?;
     let (cpu_render, cpu_outcome) = Backend::Cpu.render_outcome(&scene, region, &progress)?;
     drop(bar);
     let (cpu_image, gpu_image) = (&cpu_render.image, &gpu_render.image);
     let rep = whitted::metrics::error_report(cpu_image, gpu_image)?;
     let stats = [cpu_render.stats, gpu_render.stats];
-    say_what(spec, &scene, &gpu, args.region);
+    say_what(spec, &scene, gpu, args.region);
     let sheet = (cpu_image, gpu_image, ["cpu (f64)", "gpu (f32)"]);
     let mut rows = table(&rep, &stats);
+    rows.insert(
+        rows.len() - 3,
+        (
+            "worst pixel",
+            worst(&rep, cpu_image, gpu_image, "cpu", "gpu"),
+        ),
+    );
     if let (Some(c), Some(g)) = (&cpu_outcome, &gpu_outcome) {
         rows.push((
             "split differently",
@@ -131,13 +176,25 @@ pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
             ),
         ));
     }
-    report(&args, rows, diff_out, sheet, "cpu | gpu")?;
-    let failed = missed_thresholds(&args, &rep, Some(&stats));
-    Ok(if failed {
-        ExitCode::from(3)
-    } else {
-        ExitCode::SUCCESS
-    })
+    report(args, rows, diff_out, sheet, "cpu | gpu")?;
+    Ok(missed_thresholds(args, &rep, Some(&stats)))
+}
+
+/// The worst pixel's place and both values (`a` and `b` name the images), or that no pixel
+/// differs.
+fn worst(rep: &ErrorReport, ia: &whitted::Image, ib: &whitted::Image, a: &str, b: &str) -> String {
+    let Some(i) = rep.worst else {
+        return "none (no pixel differs)".to_string();
+    };
+    let w = ia.width.max(1) as usize;
+    let v = |p: [f32; 3]| format!("[{:.6}, {:.6}, {:.6}]", p[0], p[1], p[2]);
+    format!(
+        "({}, {}): {a} {}, {b} {}",
+        i % w,
+        i / w,
+        v(ia.pixels[i]),
+        v(ib.pixels[i])
+    )
 }
 
 /// The scene to compare: `scene` itself, or the frame of its camera path that `--frame`
@@ -272,7 +329,8 @@ fn compare_images(
         }
     );
     let (la, lb) = (whitted::escape(a, 40), whitted::escape(b, 40));
-    let rows = table_of_images(&rep, "NaN/Inf pixels (a / b)");
+    let mut rows = table_of_images(&rep, "NaN/Inf pixels (a / b)");
+    rows.push(("worst pixel", worst(&rep, ia, ib, "a", "b")));
     report(args, rows, diff_out, (ia, ib, [&la, &lb]), "a | b")?;
     let failed = missed_thresholds(args, &rep, None);
     Ok(if failed {
@@ -384,75 +442,4 @@ fn table(rep: &ErrorReport, stats: &[RenderStats; 2]) -> Vec<(&'static str, Stri
         ("time gpu", timing(gpu_stats, true)),
     ]);
     rows
-}
-
-/// `--max-ray-diff`'s default.
-const MAX_RAY_DIFF: f64 = 0.001;
-
-/// Checks the measures against the thresholds given, and the ray counts of renders (`stats`)
-/// against `--max-ray-diff`, with a line on stderr for each one missed. True when one was.
-fn missed_thresholds(
-    args: &CompareArgs,
-    rep: &ErrorReport,
-    stats: Option<&[RenderStats; 2]>,
-) -> bool {
-    let d = &rep.difference;
-    let over = |n: usize| n as f64 / d.pixels.max(1) as f64;
-    let checks = [
-        ("max abs error", d.max_abs as f64, args.max_abs, false),
-        ("RMSE", d.rmse, args.max_rmse, false),
-        ("PSNR", rep.psnr, args.min_psnr, true),
-        ("mean FLIP", rep.flip_mean as f64, args.max_flip, false),
-        (
-            "share over 1/255",
-            over(d.over_1_255),
-            args.max_over_1_255,
-            false,
-        ),
-        ("share over 0.1", over(d.over_0_1), args.max_over_0_1, false),
-    ];
-    let mut failed = false;
-    for (name, value, limit, is_min) in checks {
-        let Some(limit) = limit else { continue };
-        // A NaN measure never meets a threshold.
-        let ok = if is_min {
-            value.partial_cmp(&limit).is_some_and(|o| o.is_ge())
-        } else {
-            value.partial_cmp(&limit).is_some_and(|o| o.is_le())
-        };
-        if !ok {
-            failed = true;
-            tell!(
-                "threshold exceeded: {name} is {}, {} {}",
-                number(value, false),
-                if is_min { "below" } else { "above" },
-                number(limit, true)
-            );
-        }
-    }
-    // A ray count off by more than f32 against f64 explains means rays went missing (or
-    // appeared): the image may still look close, so this fails even without thresholds.
-    let max_ray_diff = args.max_ray_diff.unwrap_or(MAX_RAY_DIFF);
-    if let Some(stats) = stats
-        && let ray_diff = ray_difference(stats)
-        && ray_diff
-            .abs()
-            .partial_cmp(&max_ray_diff)
-            .is_none_or(|o| o.is_gt())
-    {
-        failed = true;
-        tell!(
-            "threshold exceeded: rays differ by {:+.4}% (gpu {} against cpu {}), more than {}%",
-            100.0 * ray_diff,
-            stats[1].rays,
-            stats[0].rays,
-            number(100.0 * max_ray_diff, true)
-        );
-    }
-    // NaN or Inf on either side fails any threshold check.
-    if (d.non_finite_a > 0 || d.non_finite_b > 0) && checks.iter().any(|c| c.2.is_some()) {
-        failed = true;
-        tell!("threshold exceeded: NaN/Inf pixels present");
-    }
-    failed
 }

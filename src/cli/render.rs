@@ -9,7 +9,12 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use clap::{Args, ValueEnum};
 
+mod parse;
+mod provenance;
+
 use super::{Overrides, Progress, ShaderArgs, load, parse_region, timing};
+use parse::{Shard, parse_frames, parse_shard};
+use provenance::provenance;
 use whitted::Work;
 use whitted::image::{PngEncoding, Save};
 use whitted::{Region, Render, RenderStats};
@@ -57,59 +62,12 @@ pub(crate) struct RenderArgs {
     adapter: super::AdapterArgs,
 }
 
-/// `--frames A..B`, `A..=B` or `K`, as the half-open range of frames.
-fn parse_frames(s: &str) -> Result<std::ops::Range<u32>, String> {
-    let form = || {
-        format!(
-            "expected A..B (frames A to B - 1), A..=B or K (whole numbers, e.g. 0..8), got `{s}`"
-        )
-    };
-    let number = |t: &str| t.trim().parse::<u32>().map_err(|_| form());
-    let range = if let Some((a, b)) = s.split_once("..=") {
-        number(a)?..number(b)?.checked_add(1).ok_or_else(form)?
-    } else if let Some((a, b)) = s.split_once("..") {
-        number(a)?..number(b)?
-    } else {
-        let k = number(s)?;
-        k..k.checked_add(1).ok_or_else(form)?
-    };
-    if range.is_empty() {
-        return Err(format!("`{s}` holds no frame: B must be past A"));
-    }
-    Ok(range)
-}
-
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Backend {
     /// The WGSL compute shader through wgpu.
     Gpu,
     /// The f64 reference renderer on all CPU cores.
     Cpu,
-}
-
-/// `--shard I/N`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-struct Shard {
-    index: usize,
-    count: usize,
-}
-
-fn parse_shard(s: &str) -> Result<Shard, String> {
-    let form = || format!("expected I/N (whole numbers with 0 <= I < N, e.g. 0/4), got `{s}`");
-    let (i, n) = s.split_once('/').ok_or_else(form)?;
-    let (Ok(index), Ok(count)) = (i.trim().parse::<usize>(), n.trim().parse::<usize>()) else {
-        return Err(form());
-    };
-    if count == 0 {
-        return Err(format!("`{s}`: N must be at least 1"));
-    }
-    if index >= count {
-        return Err(format!(
-            "`{s}`: I must be less than N (the shards of {count} are 0 to {})",
-            count - 1
-        ));
-    }
-    Ok(Shard { index, count })
 }
 
 /// The name `{name}` stands for: the scene file's name without its extension, or the
@@ -458,6 +416,7 @@ fn render_scene(
         true => rendered?,
     };
     let save = Save {
+        provenance: provenance(spec, scene, backend, &stats, args.shader.choice()),
         png: match (args.srgb, args.linear) {
             (true, _) => PngEncoding::Srgb,
             (_, true) => PngEncoding::Linear,

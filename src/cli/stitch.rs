@@ -35,6 +35,7 @@ pub(crate) fn stitch(args: StitchArgs) -> Result<()> {
     let output = whitted::fsio::PendingFile::create(&args.output)?;
     let mut full: Option<(Image, Vec<Option<usize>>)> = None;
     let mut first_render = None;
+    let mut first_provenance = Vec::new();
     for (k, path) in args.tiles.iter().enumerate() {
         let tile = Tile::open(path)?;
         let (w, h) = tile.full;
@@ -52,6 +53,9 @@ pub(crate) fn stitch(args: StitchArgs) -> Result<()> {
             );
         }
         first_render = tile.render;
+        if k == 0 {
+            first_provenance = tile.provenance.clone();
+        }
         let (image, owner) =
             full.get_or_insert_with(|| (Image::new(w, h), vec![None; w as usize * h as usize]));
         if (image.width, image.height) != (w, h) {
@@ -73,8 +77,10 @@ pub(crate) fn stitch(args: StitchArgs) -> Result<()> {
         true => whitted::image::PngEncoding::Linear,
         false => whitted::image::PngEncoding::Srgb,
     };
+    // The first tile's provenance: every tile is of the same render (whittedRender).
     let save = whitted::image::Save {
         png,
+        provenance: first_provenance,
         ..Default::default()
     };
     image.save_pending(output, save)?;

@@ -24,13 +24,15 @@ pub fn srgb(v: f32) -> f32 {
 
 /// A PNG of `rgb8` (`img`'s size) that says its encoding: an sRGB one carries the sRGB chunk
 /// (with its gAMA and cHRM fallbacks), so that a viewer that reads colour information shows
-/// it as sRGB; a linear one carries none, its bytes as earlier versions wrote them.
+/// it as sRGB; a linear one carries none, its bytes as earlier versions wrote them. `text`
+/// goes in tEXt chunks (the provenance: [`super::Save::provenance`]).
 pub(super) fn encode_png_as(
     img: &Image,
     rgb8: Vec<u8>,
     encoding: PngEncoding,
+    text: &[(String, String)],
 ) -> Result<Vec<u8>, String> {
-    if encoding == PngEncoding::Linear {
+    if encoding == PngEncoding::Linear && text.is_empty() {
         return encode_png(img, rgb8);
     }
     if rgb8.len() as u64 != 3 * img.width as u64 * img.height as u64 {
@@ -40,7 +42,26 @@ pub(super) fn encode_png_as(
     let mut e = png::Encoder::new(&mut out, img.width, img.height);
     e.set_color(png::ColorType::Rgb);
     e.set_depth(png::BitDepth::Eight);
-    e.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+    if encoding == PngEncoding::Srgb {
+        e.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+    }
+    // tEXt holds Latin-1; a keyword is 1 to 79 of its printable characters.
+    let latin1 = |s: &str, most: usize| -> String {
+        s.chars()
+            .map(|c| {
+                if (' '..='~').contains(&c) || ('\u{a1}'..='\u{ff}').contains(&c) {
+                    c
+                } else {
+                    '?'
+                }
+            })
+            .take(most)
+            .collect()
+    };
+    for (k, v) in text {
+        e.add_text_chunk(latin1(k, 79), latin1(v, 65536))
+            .map_err(|e| e.to_string())?;
+    }
     let mut w = e.write_header().map_err(|e| e.to_string())?;
     w.write_image_data(&rgb8).map_err(|e| e.to_string())?;
     w.finish().map_err(|e| e.to_string())?;

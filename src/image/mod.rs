@@ -182,8 +182,10 @@ impl Image {
     pub fn save_pending(&self, out: crate::fsio::PendingFile, how: Save) -> Result<()> {
         let path = out.path();
         let format = Format::from_path(path)?;
-        let bytes = match (format, how) {
-            (Format::Png, Save { png, .. }) => encode_png_as(self, self.to_png8(png), png),
+        let bytes = match (format, &how) {
+            (Format::Png, Save { png, .. }) => {
+                encode_png_as(self, self.to_png8(*png), *png, &how.provenance)
+            }
             (
                 Format::Exr,
                 Save {
@@ -191,7 +193,11 @@ impl Image {
                     render,
                     ..
                 },
-            ) => self.encode_exr_region(at, w, h, render),
+            ) => self.encode_exr_region(*at, Some((*w, *h)), *render, &how.provenance),
+            (Format::Exr, _) if !how.provenance.is_empty() => {
+                let all = crate::Region::full(self.width, self.height);
+                self.encode_exr_region(all, None, None, &how.provenance)
+            }
             _ => self.encode(format),
         }
         .map_err(|message| Error::Output {
@@ -268,7 +274,7 @@ impl Image {
 }
 
 /// How [`Image::save_with`] writes an image besides its format.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Save {
     /// PNG only: how the 8 bits encode the value (sRGB by default).
     pub png: PngEncoding,
@@ -278,7 +284,23 @@ pub struct Save {
     /// EXR regions only: what identifies the render ([`render_id`]), recorded in the file
     /// ([`RENDER_ATTRIBUTE`]) so that `whitted stitch` refuses tiles of different renders.
     pub render: Option<u64>,
+    /// Where the image came from, recorded in the file as text, key and value in order: the
+    /// program and its version, the backend, the adapter and driver, the scene, its hash and
+    /// the settings ([`PROVENANCE_KEYS`]). A PNG holds them as tEXt chunks (a character
+    /// outside Latin-1 written as `?`), an EXR as text attributes of its header.
+    pub provenance: Vec<(String, String)>,
 }
+
+/// The keys of [`Save::provenance`] that `whitted render` writes (`Software` as PNG's own
+/// keyword), and `whitted stitch` carries from the first tile to the stitched image.
+pub const PROVENANCE_KEYS: [&str; 6] = [
+    "Software",
+    "whittedBackend",
+    "whittedAdapter",
+    "whittedScene",
+    "whittedSceneHash",
+    "whittedSettings",
+];
 
 /// Checks, before any work is done, that an image can be saved at `path`: a known extension
 /// and an existing folder. Returns the format.

@@ -26,6 +26,9 @@ pub struct Tile {
     pub full: (u32, u32),
     /// The render it is of ([`render_id`]), where the file records one.
     pub render: Option<u64>,
+    /// Its provenance ([`super::PROVENANCE_KEYS`] the file holds as text), which `whitted
+    /// stitch` carries into the stitched image.
+    pub provenance: Vec<(String, String)>,
 }
 
 impl Tile {
@@ -44,8 +47,16 @@ impl Tile {
             full,
         } = placement(&decoded, path)?;
         let render = render_of(&decoded, path)?;
+        let provenance = super::PROVENANCE_KEYS
+            .iter()
+            .filter_map(|k| match decoded.attribute(k) {
+                Some(exr::prelude::AttributeValue::Text(t)) => Some((k.to_string(), t.to_string())),
+                _ => None,
+            })
+            .collect();
         Ok(Tile {
             render,
+            provenance,
             image: Image {
                 width,
                 height,
@@ -235,12 +246,14 @@ impl Image {
     /// An EXR of this image as `at` of a `full_w` x `full_h` image: its data and display
     /// windows both at (at.x, at.y), so that every reader sees this image's own size, and the
     /// full image's window in the attribute [`FULL_IMAGE_ATTRIBUTE`].
+    /// With `full` None the file is a whole image of its own (no region attributes), written
+    /// this way for its `text` attributes (the provenance: [`super::Save::provenance`]).
     pub(super) fn encode_exr_region(
         &self,
         at: crate::Region,
-        full_w: u32,
-        full_h: u32,
+        full: Option<(u32, u32)>,
         render: Option<u64>,
+        text: &[(String, String)],
     ) -> Result<Vec<u8>, String> {
         use exr::prelude::{
             AttributeValue, Encoding, IntegerBounds, Layer, LayerAttributes, SpecificChannels,
@@ -261,13 +274,30 @@ impl Image {
         });
         let layer = Layer::new((w, h), attributes, Encoding::FAST_LOSSLESS, channels);
         let mut img = exr::image::Image::from_layer(layer);
-        img.attributes.other.insert(
-            Text::from(FULL_IMAGE_ATTRIBUTE),
-            AttributeValue::IntegerBounds(IntegerBounds::new(
-                (0, 0),
-                (full_w as usize, full_h as usize),
-            )),
-        );
+        if let Some((full_w, full_h)) = full {
+            img.attributes.other.insert(
+                Text::from(FULL_IMAGE_ATTRIBUTE),
+                AttributeValue::IntegerBounds(IntegerBounds::new(
+                    (0, 0),
+                    (full_w as usize, full_h as usize),
+                )),
+            );
+        }
+        for (k, v) in text {
+            let bytes = |s: &str| -> String {
+                s.chars()
+                    .map(|c| if (c as u32) < 256 { c } else { '?' })
+                    .collect()
+            };
+            let (Some(key), Some(value)) =
+                (Text::new_or_none(bytes(k)), Text::new_or_none(bytes(v)))
+            else {
+                continue;
+            };
+            img.attributes
+                .other
+                .insert(key, AttributeValue::Text(value));
+        }
         if let Some(id) = render {
             img.attributes.other.insert(
                 Text::from(RENDER_ATTRIBUTE),
