@@ -191,7 +191,8 @@ fn a_tree_the_estimate_misses_is_stopped_as_it_runs() {
     // each of the three pixels gets about 45 rays further in one).
     for b in backends("a_tree_the_estimate_misses_is_stopped_as_it_runs") {
         let o = out(&format!("slit-{b}.png"));
-        let (r, took) = render(&scene("ray_tree/slit_box"), b, &o, "2e4", &[]);
+        // -q: on a loaded machine the render may pass the 10 s of a progress line.
+        let (r, took) = render(&scene("ray_tree/slit_box"), b, &o, "2e4", &["-q"]);
         let err = refused(&r, &o);
         assert!(err.contains("was stopped after"), "{b}: {err}");
         let rays = number(&err, "stopped after ", " rays");

@@ -149,12 +149,16 @@ pub fn has_ray_queries(gpu: &GpuRenderer) -> bool {
         );
     }
     static ONCE: std::sync::Once = std::sync::Once::new();
+    // Straight to the process's stderr, which the test harness does not capture: the run
+    // shows it whether or not a test fails.
     ONCE.call_once(|| {
-        eprintln!(
-            "the adapter ({}) has no ray queries: each hardware-traversal test checks its \
+        use std::io::Write as _;
+        let _ = writeln!(
+            std::io::stderr(),
+            "note: the adapter ({}) has no ray queries: each hardware-traversal test checks its \
              one-line refusal instead",
             gpu.adapter_summary()
-        )
+        );
     });
     false
 }
