@@ -238,9 +238,18 @@ fn a_scene_failing_its_bounds_fails_the_run_and_a_baseline_expects_it() {
             "{suffix}"
         );
     }
-    // A baseline that lists the failure: expected, and the run passes.
-    let (o, v, xml, csv) = run(Some("# known\ntight,Fail\n"));
+    // A baseline that lists the failure (a results line of the CSV, with a comment): expected,
+    // and the run passes; a name it lists that nothing ran is warned of.
+    let (o, v, xml, csv) = run(Some(
+        "# known\ntight,Fail,0.5  # flips\nno_such_scene,Fail\n",
+    ));
     assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("warning: the baseline lists 1 name this run has no result of")
+            && err.contains("no_such_scene"),
+        "{err}"
+    );
     assert!(stdout(&o).contains("XFAIL tight: "), "{}", stdout(&o));
     assert_eq!(v["results"][0]["status"], "expected-fail");
     assert!(!xml.contains("<failure"), "{xml}");
@@ -301,7 +310,11 @@ fn the_negative_control_catches_each_fault_and_fails_bounds_that_cannot() {
             .arg("check")
             .arg(&held)
             .arg(&loose)
-            .arg("--negative-control"),
+            .arg("--negative-control")
+            .arg("--junit")
+            .arg(d.join("r.xml"))
+            .arg("--csv")
+            .arg(d.join("r.csv")),
         300,
     );
     let out = stdout(&o);
@@ -310,6 +323,27 @@ fn the_negative_control_catches_each_fault_and_fails_bounds_that_cannot() {
     assert!(
         out.contains("negative control: caught 1 of 2 faults"),
         "{out}"
+    );
+    // The miss is a failure in the reports CI reads too, not only in the exit status.
+    let csv = std::fs::read_to_string(d.join("r.csv")).unwrap();
+    assert!(
+        csv.contains("\nheld@negative-control,Pass,")
+            && csv.contains("\nloose@negative-control,Fail,"),
+        "{csv}"
+    );
+    let xml = std::fs::read_to_string(d.join("r.xml")).unwrap();
+    let elements = xml_elements(&xml);
+    assert!(
+        elements
+            .iter()
+            .any(|(n, a)| n == "testcase" && a["name"] == "loose@negative-control"),
+        "{xml}"
+    );
+    let failures: Vec<_> = elements.iter().filter(|(n, _)| n == "failure").collect();
+    assert_eq!(failures.len(), 1, "{xml}");
+    assert!(
+        failures[0].1["message"].contains("missed the fault"),
+        "{xml}"
     );
     std::fs::remove_dir_all(&d).unwrap();
 }
@@ -531,5 +565,45 @@ fn a_broken_vulkan_driver_is_never_a_silent_fall_back() {
         120,
     );
     fails_with(&o, &["no GPU adapter found with --api vulkan"]);
+    std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn suite_names_run_with_their_bounds_and_a_baseline_takes_errors() {
+    if gpu_skipped("check_names") {
+        return;
+    }
+    let d = dir("check-names");
+    let j = d.join("r.json");
+    let o = within(
+        whitted()
+            .args(["check", "cornell_depth_0", "tir_dense", "--json"])
+            .arg(&j),
+        300,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
+    let v = json(&j);
+    for (i, name) in ["cornell_depth_0", "tir_dense"].iter().enumerate() {
+        assert_eq!(v["results"][i]["scene"], *name);
+        assert_eq!(v["results"][i]["bounds_from"], "suite", "{v}");
+    }
+    // A scene the GPU refuses (a small sphere 1e9 away) is an error result, exit 1; listed in
+    // a baseline (as deqp-runner lists crashes) it is expected.
+    let far = d.join("far.toml");
+    std::fs::write(&far, "[render]\nwidth = 16\nheight = 16\n[camera]\nposition = [0, 0, 3]\n[materials.m]\ntype = \"diffuse\"\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"m\"\n[[objects]]\ntype = \"sphere\"\ncenter = [1e9, 0, 0]\nradius = 0.5\nmaterial = \"m\"\n[[lights]]\nposition = [2, 2, 2]\n").unwrap();
+    let o = within(whitted().arg("check").arg(&far), 120);
+    assert_eq!(o.status.code(), Some(1), "{}{}", stdout(&o), stderr(&o));
+    assert!(stdout(&o).contains("ERROR far: "), "{}", stdout(&o));
+    std::fs::write(d.join("b.csv"), "far,Crash\n").unwrap();
+    let o = within(
+        whitted()
+            .arg("check")
+            .arg(&far)
+            .arg("--baseline")
+            .arg(d.join("b.csv")),
+        120,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
+    assert!(stdout(&o).contains("XFAIL far: "), "{}", stdout(&o));
     std::fs::remove_dir_all(&d).unwrap();
 }

@@ -23,9 +23,10 @@ use whitted::{GpuRenderer, Scene};
 
 #[derive(Args)]
 pub(crate) struct CheckArgs {
-    /// Scene files (.toml) or built-in scene names to check, each against its `[check]`
-    /// bounds (or the defaults). None: the built-in suite, each scene with the bounds the
-    /// project's tests hold it to (`--list` shows them).
+    /// Scene files (.toml), names of the built-in suite (`--list`: each with its bounds) or
+    /// built-in scene names to check, a file against its `[check]` bounds (or the defaults).
+    /// None: the whole built-in suite, each scene with the bounds the project's tests hold it
+    /// to.
     #[arg(value_name = "SCENE")]
     scenes: Vec<String>,
     /// Print the built-in suite (names, bounds, what each tests) and exit.
@@ -43,8 +44,8 @@ pub(crate) struct CheckArgs {
     /// reason, the adapter as properties).
     #[arg(long, value_name = "FILE")]
     junit: Option<PathBuf>,
-    /// Write the results in deqp-runner's CSV form: `name,Pass|Fail|ExpectedFail|
-    /// UnexpectedPass|Crash,seconds`.
+    /// Write the results in deqp-runner's CSV form:
+    /// `name,Pass|Fail|ExpectedFail|UnexpectedPass|Crash,seconds`.
     #[arg(long, value_name = "FILE")]
     csv: Option<PathBuf>,
     /// For each result that is not a pass, write both images and the difference sheet
@@ -56,9 +57,10 @@ pub(crate) struct CheckArgs {
     /// passes is an unexpected pass, and fails it.
     #[arg(long, value_name = "FILE")]
     baseline: Option<PathBuf>,
-    /// Run the suite a second time with a known fault put into the GPU side's scene (its
-    /// first light moved by 2% of the scene's size, or, with no light, its first object by 5%
-    /// of its own): passes only if every scene's bounds catch their fault.
+    /// Run every scene a second time with a known fault put into the GPU side's scene: the
+    /// first of its first light moved by 2% of the scene's size, its first object moved by 5%
+    /// of its own, or that object's material 5% darker, that the CPU reference's image shows.
+    /// Passes only if every scene's bounds catch their fault (it prints how many did).
     #[arg(long)]
     negative_control: bool,
     #[command(flatten)]
@@ -170,15 +172,32 @@ pub(crate) fn check(args: CheckArgs) -> Result<ExitCode> {
     );
     let started = Instant::now();
     let runs = runs(&cases, &args.accel);
+    let stale: Vec<&str> = (baseline.keys())
+        .filter(|k| !runs.iter().any(|(_, _, n)| n == *k))
+        .map(String::as_str)
+        .collect();
+    if !stale.is_empty() {
+        tell!(
+            "warning: the baseline lists {} name{} this run has no result of (a typo, or a \
+             scene no longer run): {}",
+            stale.len(),
+            if stale.len() == 1 { "" } else { "s" },
+            stale
+                .iter()
+                .take(10)
+                .map(|s| whitted::escape(s, 80))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     let mut results = Vec::new();
     for (case, accel, name) in &runs {
         let mut r = run_case(&gpu, case, *accel, name, None, args.artifacts.as_deref());
         renew_if_lost(&mut gpu, &r);
         if baseline.contains_key(name) {
             r.status = match r.status {
-                Status::Fail => Status::ExpectedFail,
                 Status::Pass => Status::UnexpectedPass,
-                s => s,
+                _ => Status::ExpectedFail,
             };
         }
         print_line(&r);
@@ -207,9 +226,9 @@ pub(crate) fn check(args: CheckArgs) -> Result<ExitCode> {
         let text = if Some(&path) == args.json.as_ref() {
             json_report(&info, &results, &control, elapsed)
         } else if Some(&path) == args.junit.as_ref() {
-            junit_report(&info, &results, elapsed)?
+            junit_report(&info, &results, &control, elapsed)?
         } else {
-            csv_report(&results)
+            csv_report(&results, &control)
         };
         pending.commit(text.as_bytes())?;
     }
@@ -232,6 +251,12 @@ fn outputs(args: &CheckArgs) -> Result<Vec<(PathBuf, whitted::fsio::PendingFile)
         outputs.push((p.clone(), whitted::fsio::PendingFile::create(p)?));
     }
     if let Some(dir) = &args.artifacts {
+        if dir.exists() && !dir.is_dir() {
+            anyhow::bail!(
+                "--artifacts {}: that is a file; name a folder (it is made if missing)",
+                whitted::escape(&dir.to_string_lossy(), 200)
+            );
+        }
         std::fs::create_dir_all(dir).map_err(|e| {
             anyhow::anyhow!(
                 "--artifacts {}: {e}",
@@ -348,6 +373,20 @@ fn cases(specs: &[String]) -> Result<Vec<Case>> {
     let mut names: Vec<String> = Vec::new();
     let mut out = Vec::new();
     for spec in specs {
+        // A name of the built-in suite (`cornell_256`) is that scene with its bounds, unless a
+        // file of that name is there.
+        if let Ok(e) = whitted::parity::suite::entry_named(spec)
+            && !Path::new(spec).exists()
+        {
+            names.push(e.name.to_string());
+            out.push(Case {
+                name: e.name.to_string(),
+                scene: e.scene().map_err(|e| e.to_string()),
+                bounds: e.bounds,
+                bounds_from: "suite",
+            });
+            continue;
+        }
         let stem = Path::new(spec)
             .file_stem()
             .map(|s| s.to_string_lossy().to_string())
@@ -386,8 +425,9 @@ fn read_baseline(path: &Path) -> Result<BTreeMap<String, String>> {
         .map_err(|_| anyhow::anyhow!("--baseline {shown}: not UTF-8 text"))?;
     let mut out = BTreeMap::new();
     for (i, line) in text.lines().enumerate() {
-        let line = line.trim();
-        if line.is_empty() || line.starts_with('#') {
+        // A `#` starts a comment, on a line of its own or after an entry.
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
             continue;
         }
         let bad = |why: &str| {
@@ -401,14 +441,20 @@ fn read_baseline(path: &Path) -> Result<BTreeMap<String, String>> {
         let Some((name, status)) = line.split_once(',') else {
             return Err(bad("no comma"));
         };
+        // A results line of deqp-runner's or this program's CSV (`name,Fail,0.52`) is taken
+        // as it is: its further columns are left.
+        let status = status.split(',').next().unwrap_or("");
         let (name, status) = (name.trim(), status.trim());
         if name.is_empty() {
             return Err(bad("no scene name"));
         }
-        // Crash and the other statuses of deqp-runner's baselines are read as Fail: this
-        // suite tells them apart only in its reports.
+        // Crash and the other statuses of deqp-runner's baselines mean the same here: the
+        // result may be anything but a pass.
         if !["Fail", "Crash", "Flake", "Timeout"].contains(&status) {
-            return Err(bad("the status must be Fail (or Crash, Flake, Timeout)"));
+            return Err(bad(&format!(
+                "the status must be Fail, Crash, Flake or Timeout, not `{}`",
+                whitted::escape(status, 40)
+            )));
         }
         out.insert(name.to_string(), "Fail".to_string());
     }

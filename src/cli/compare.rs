@@ -121,7 +121,14 @@ pub(crate) fn compare(args: CompareArgs) -> Result<ExitCode> {
         if k > 0 {
             say!("");
         }
-        failed |= compare_scene(&args, spec, &gpu, diff_out.take())?;
+        let missed = compare_scene(&args, spec, &gpu, diff_out.take())?;
+        if missed && specs.len() > 1 {
+            tell!(
+                "{}: missed a threshold (the lines above)",
+                whitted::escape(spec, 200)
+            );
+        }
+        failed |= missed;
     }
     Ok(if failed {
         ExitCode::from(3)
@@ -280,9 +287,7 @@ fn compare_images(
         let path = std::path::Path::new(name);
         let shown = whitted::escape(name, 200);
         let format = Format::from_path(path).map_err(|_| {
-            anyhow::anyhow!(
-                "{shown}: compare takes one scene, or two images ending in .png or .exr"
-            )
+            anyhow::anyhow!("{shown}: compare takes scenes, or two images ending in .png or .exr")
         })?;
         images.push(whitted::Image::open_with(path, png)?);
         formats.push(format);

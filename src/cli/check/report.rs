@@ -127,9 +127,15 @@ pub(super) fn json_report(
 /// The wgpu this binary was built with (Cargo.lock's; checked by a test against it).
 pub(super) const WGPU_VERSION: &str = "30.0.2";
 
+/// The name of a negative control's result in JUnit and CSV: `NAME@negative-control`.
+fn control_name(name: &str) -> String {
+    format!("{name}@negative-control")
+}
+
 pub(super) fn junit_report(
     info: &wgpu::AdapterInfo,
     results: &[Outcome],
+    control: &[(String, bool, Outcome)],
     seconds: f64,
 ) -> Result<String> {
     use quick_junit::{NonSuccessKind, Property, Report, TestCase, TestCaseStatus, TestSuite};
@@ -174,6 +180,27 @@ pub(super) fn junit_report(
         }
         suite.add_test_case(case);
     }
+    // The negative control's results as testcases of their own: a fault its bounds missed
+    // is a failure there too, not only in the exit status.
+    for (name, caught, r) in control {
+        let status = match caught {
+            true => TestCaseStatus::success(),
+            false => {
+                let mut s = TestCaseStatus::non_success(NonSuccessKind::Failure);
+                s.set_message(format!(
+                    "the bounds missed the fault ({}): {}",
+                    r.fault.as_deref().unwrap_or("none could be put in"),
+                    r.reason
+                ));
+                s.set_type("missed");
+                s
+            }
+        };
+        let mut case = TestCase::new(control_name(name), status);
+        case.set_classname("whitted.check.negative_control");
+        case.set_time(std::time::Duration::from_secs_f64(r.seconds.max(0.0)));
+        suite.add_test_case(case);
+    }
     let mut report = Report::new("whitted check");
     report.set_time(std::time::Duration::from_secs_f64(seconds.max(0.0)));
     report.add_test_suite(suite);
@@ -182,13 +209,28 @@ pub(super) fn junit_report(
         .map_err(|e| anyhow::anyhow!("writing the JUnit report: {e}"))
 }
 
-pub(super) fn csv_report(results: &[Outcome]) -> String {
+/// deqp-runner's rows; a negative control's as `NAME@negative-control,Pass` (its fault
+/// caught) or `Fail`.
+pub(super) fn csv_report(results: &[Outcome], control: &[(String, bool, Outcome)]) -> String {
+    // A name with a comma would break the row: the suite's names have none, a file's stem
+    // might.
+    let clean = |n: &str| n.replace([',', '\n', '\r'], "_");
     let mut s = String::new();
     for r in results {
-        // A name with a comma would break the row: the suite's names have none, a file's
-        // stem might.
-        let name = r.name.replace([',', '\n', '\r'], "_");
-        s.push_str(&format!("{name},{},{:.3}\n", r.status.csv(), r.seconds));
+        s.push_str(&format!(
+            "{},{},{:.3}\n",
+            clean(&r.name),
+            r.status.csv(),
+            r.seconds
+        ));
+    }
+    for (name, caught, r) in control {
+        let status = if *caught { "Pass" } else { "Fail" };
+        s.push_str(&format!(
+            "{},{status},{:.3}\n",
+            clean(&control_name(name)),
+            r.seconds
+        ));
     }
     s
 }
