@@ -549,7 +549,7 @@ fn a_broken_vulkan_driver_is_never_a_silent_fall_back() {
             err.contains("no-such-icd.json") && err.contains("--api gl"),
             "{err}"
         );
-        assert!(stdout(&o).contains(", Gl, "), "{}", stdout(&o));
+        assert!(stdout(&o).contains(", GL, "), "{}", stdout(&o));
     } else {
         fails_with(&o, &["no GPU adapter"]);
     }

@@ -72,7 +72,7 @@ fn assert_provenance(what: &str, t: &BTreeMap<String, String>, backend: &str) {
     match backend {
         "gpu" => assert!(
             t.get("whittedAdapter")
-                .is_some_and(|a| a.contains(", Vulkan, ") || a.contains(", Gl, ")),
+                .is_some_and(|a| a.contains(", Vulkan, ") || a.contains(", GL, ")),
             "{what}: {t:?}"
         ),
         _ => assert!(!t.contains_key("whittedAdapter"), "{what}: {t:?}"),

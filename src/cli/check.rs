@@ -172,24 +172,7 @@ pub(crate) fn check(args: CheckArgs) -> Result<ExitCode> {
     );
     let started = Instant::now();
     let runs = runs(&cases, &args.accel);
-    let stale: Vec<&str> = (baseline.keys())
-        .filter(|k| !runs.iter().any(|(_, _, n)| n == *k))
-        .map(String::as_str)
-        .collect();
-    if !stale.is_empty() {
-        tell!(
-            "warning: the baseline lists {} name{} this run has no result of (a typo, or a \
-             scene no longer run): {}",
-            stale.len(),
-            if stale.len() == 1 { "" } else { "s" },
-            stale
-                .iter()
-                .take(10)
-                .map(|s| whitted::escape(s, 80))
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-    }
+    warn_of_stale(&baseline, &runs);
     let mut results = Vec::new();
     for (case, accel, name) in &runs {
         let mut r = run_case(&gpu, case, *accel, name, None, args.artifacts.as_deref());
@@ -285,6 +268,29 @@ fn runs<'a>(cases: &'a [Case], accel: &[AccelArg]) -> Vec<(&'a Case, Option<Acce
         }
     }
     out
+}
+
+/// One line naming the baseline's entries that no run of this check has (a typo, a scene no
+/// longer run), which would otherwise go unnoticed.
+fn warn_of_stale(baseline: &BTreeMap<String, String>, runs: &[(&Case, Option<AccelArg>, String)]) {
+    let stale: Vec<&str> = (baseline.keys())
+        .filter(|k| !runs.iter().any(|(_, _, n)| n == *k))
+        .map(String::as_str)
+        .collect();
+    if !stale.is_empty() {
+        tell!(
+            "warning: the baseline lists {} name{} this run has no result of (a typo, or a \
+             scene no longer run): {}",
+            stale.len(),
+            if stale.len() == 1 { "" } else { "s" },
+            stale
+                .iter()
+                .take(10)
+                .map(|s| whitted::escape(s, 80))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
 }
 
 /// A lost device is that scene's crash; the next scene gets a new device.

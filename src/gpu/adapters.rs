@@ -128,7 +128,7 @@ pub fn brief(e: &AdapterEntry) -> String {
 
 const HOW: &str = "install a Vulkan driver (on Debian/Ubuntu without a GPU: \
                    `apt-get install mesa-vulkan-drivers` for the lavapipe software driver), \
-                   or render with --backend cpu";
+                   or render on the CPU reference (`whitted render --backend cpu`)";
 
 /// The adapter `choice` names, and the warning to print when it is a fall-back
 /// from Vulkan that nobody asked for.
@@ -158,7 +158,18 @@ pub(super) async fn pick(choice: &AdapterChoice) -> Result<(wgpu::Adapter, Optio
                 .as_ref()
                 .map(|n| format!(" with {n} (name another API, or leave it out)"))
                 .unwrap_or_default();
-            Error::NoAdapter(format!("no GPU adapter found{chosen} ({e}); {HOW}"))
+            // A Vulkan driver named by the environment that loads nothing is the likelier
+            // cause where one is named.
+            let icd = std::env::var("VK_ICD_FILENAMES")
+                .or_else(|_| std::env::var("VK_DRIVER_FILES"))
+                .map(|p| {
+                    format!(
+                        " (VK_ICD_FILENAMES or VK_DRIVER_FILES names {})",
+                        crate::escape(&p, 200)
+                    )
+                })
+                .unwrap_or_default();
+            Error::NoAdapter(format!("no GPU adapter found{chosen}{icd} ({e}); {HOW}"))
         })?
     };
     let warning = match named {

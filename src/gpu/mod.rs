@@ -233,10 +233,13 @@ impl GpuRenderer {
     /// `llvmpipe (LLVM 15.0.6, 256 bits), Vulkan, llvmpipe Mesa 22.3.6 (LLVM 15.0.6)`.
     pub fn adapter_summary(&self) -> String {
         let i = &self.info;
-        format!(
-            "{}, {:?}, {} {}",
-            i.name, i.backend, i.driver, i.driver_info
-        )
+        // GL adapters name no driver, only its info (`4.5 (Core Profile) Mesa 25.0.7`).
+        let driver = [i.driver.as_str(), i.driver_info.as_str()]
+            .into_iter()
+            .filter(|s| !s.is_empty())
+            .collect::<Vec<_>>()
+            .join(" ");
+        format!("{}, {}, {driver}", i.name, api_name(i.backend))
     }
 
     /// The pipelines this renderer has compiled so far (its cache: one per shader key, the

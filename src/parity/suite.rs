@@ -142,7 +142,7 @@ pub const SUITE: &[Entry] = &[
         "fresnel",
         file!("parity/fresnel.toml"),
         Bounds::counts(96 * 96, 8, 0, 0.05),
-        "fresnel ray trees, whose deep weights f32 and f64 sum differently [7, 0, 0.0269]",
+        "fresnel ray trees, whose deep weights f32 and f64 sum differently (bounds set when it measured [7, 0, 0.0269]; [0, 0, 0.0019] on Mesa 22.3.6 and 25.0.7 with this version)",
     ),
     entry(
         "triangles_planes",
