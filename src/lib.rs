@@ -50,10 +50,11 @@ pub use glam;
 
 pub mod adaptive;
 mod backend;
-#[cfg(feature = "gpu")]
+#[cfg(feature = "bench")]
 pub mod bench;
 pub mod bvh;
 pub mod cpu;
+#[cfg(feature = "bench")]
 mod font;
 #[doc(hidden)] // for the binary and the tests, not part of the library's API
 pub mod fsio;
@@ -70,6 +71,7 @@ pub mod raytree;
 mod region;
 mod render;
 #[doc(hidden)] // what the command line shows of two images (compare's sheet and heat map)
+#[cfg(feature = "bench")]
 pub mod report;
 pub mod rules;
 #[doc(hidden)] // for the tests that check the GPU's sample positions against it

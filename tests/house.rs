@@ -529,3 +529,75 @@ fn the_cycle_check_finds_a_made_up_cycle() {
     );
     assert!(cycles(&acyclic).is_empty(), "{:?}", cycles(&acyclic));
 }
+
+/// What a feature list of Cargo.toml's `[features]` table holds: `name = [...]` on one line.
+fn feature(cargo: &str, name: &str) -> Option<Vec<String>> {
+    let line = cargo
+        .lines()
+        .find(|l| l.trim_start().starts_with(&format!("{name} = [")))?;
+    let inner = line.split_once('[')?.1.split_once(']')?.0;
+    Some(
+        inner
+            .split(',')
+            .map(|s| s.trim().trim_matches('"').to_string())
+            .filter(|s| !s.is_empty())
+            .collect(),
+    )
+}
+
+/// Why a library of `gpu` alone would build the bench or plotters, if it would.
+fn gpu_alone_problems(cargo: &str, lib: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let gpu = feature(cargo, "gpu").unwrap_or_default();
+    for bad in ["dep:plotters", "bench"] {
+        if gpu.iter().any(|f| f == bad) {
+            out.push(format!("the gpu feature enables {bad}"));
+        }
+    }
+    let lines: Vec<&str> = lib.lines().collect();
+    for module in ["pub mod bench;", "mod font;", "pub mod report;"] {
+        let gated = lines
+            .iter()
+            .position(|l| l.trim() == module)
+            .is_some_and(|i| {
+                lines[..i]
+                    .iter()
+                    .rev()
+                    .take_while(|l| l.trim_start().starts_with('#'))
+                    .any(|l| l.contains("cfg(feature = \"bench\")"))
+            });
+        if !gated {
+            out.push(format!(
+                "src/lib.rs: `{module}` is not behind the bench feature"
+            ));
+        }
+    }
+    out
+}
+
+/// The bench, its plot (plotters), compare's sheet and their font sit behind the `bench`
+/// feature, which the binary enables: a library user with only `gpu` builds none of them
+/// (.ci/run also builds the crate with `--no-default-features --features gpu`).
+#[test]
+fn the_gpu_feature_alone_builds_no_bench_and_no_plotters() {
+    let cargo = std::fs::read_to_string(root().join("Cargo.toml")).unwrap();
+    let lib = std::fs::read_to_string(root().join("src/lib.rs")).unwrap();
+    let problems = gpu_alone_problems(&cargo, &lib);
+    assert!(problems.is_empty(), "{problems:?}");
+    assert!(
+        feature(&cargo, "cli")
+            .unwrap()
+            .contains(&"bench".to_string())
+    );
+    // Negative control: plotters back under gpu, and the bench module ungated.
+    let bad_cargo = cargo.replace(
+        "gpu = [\"dep:wgpu\"",
+        "gpu = [\"dep:plotters\", \"dep:wgpu\"",
+    );
+    let bad_lib = lib.replace(
+        "#[cfg(feature = \"bench\")]\npub mod bench;",
+        "pub mod bench;",
+    );
+    let found = gpu_alone_problems(&bad_cargo, &bad_lib);
+    assert_eq!(found.len(), 2, "{found:?}");
+}
