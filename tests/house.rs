@@ -601,3 +601,34 @@ fn the_gpu_feature_alone_builds_no_bench_and_no_plotters() {
     let found = gpu_alone_problems(&bad_cargo, &bad_lib);
     assert_eq!(found.len(), 2, "{found:?}");
 }
+
+/// The rows of Markdown tables in `text` outside code blocks, by line number.
+fn table_rows(text: &str) -> Vec<usize> {
+    let mut in_code = false;
+    let mut rows = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        if line.trim_start().starts_with("```") {
+            in_code = !in_code;
+        } else if !in_code && line.trim_start().starts_with('|') {
+            rows.push(i + 1);
+        }
+    }
+    rows
+}
+
+/// The README shows how to use the program; tables of measurements live in
+/// docs/speed-and-parity.md, which it links.
+#[test]
+fn the_readme_holds_no_table_of_measurements() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let rows = table_rows(&readme);
+    assert!(
+        rows.is_empty(),
+        "README.md has table rows at lines {rows:?}: move them to docs/speed-and-parity.md"
+    );
+    // Negative control: a table is seen, one in a code block is not.
+    assert_eq!(
+        table_rows("a\n| x | y |\n|---|---|\n```\n| z |\n```\n"),
+        vec![2, 3]
+    );
+}
