@@ -5,7 +5,7 @@ use crate::gpu::{GpuRenderer, ShaderChoice};
 use crate::{Region, Render, Result, Scene};
 
 /// Which backend renders a scene, called the same way for both: the command line, `bench` and
-/// the tests choose one and call [`Backend::render`].
+/// the tests choose one and call [`Backend::run`] (or [`Backend::render`] for a whole image).
 ///
 /// ```
 /// use whitted::{Backend, Scene};
@@ -20,7 +20,7 @@ use crate::{Region, Render, Result, Scene};
 pub enum Backend<'a> {
     /// The f64 reference on all cores ([`crate::cpu::render`]).
     Cpu,
-    /// A GPU, with a choice of shader variant ([`GpuRenderer::render_with`]).
+    /// A GPU, with a choice of shader variant ([`GpuRenderer::run`]).
     #[cfg(feature = "gpu")]
     Gpu(&'a GpuRenderer, ShaderChoice),
     /// Never made: holds the lifetime when the crate is built without its GPU backend.
@@ -30,61 +30,51 @@ pub enum Backend<'a> {
 }
 
 impl Backend<'_> {
-    /// Renders `scene`, calling `progress(done, total)` in camera samples as work finishes.
-    pub fn render(&self, scene: &Scene, progress: &(dyn Fn(u64, u64) + Sync)) -> Result<Render> {
+    /// The one call both backends take: renders what `request` asks ([`crate::Request`]). A
+    /// GPU renders with this backend's shader variant, whatever the request's.
+    pub fn run(&self, request: &crate::Request) -> Result<crate::Rendered> {
         match self {
-            Backend::Cpu => crate::cpu::render_with_progress(scene, progress),
+            Backend::Cpu => crate::cpu::run(request),
             #[cfg(feature = "gpu")]
-            Backend::Gpu(gpu, choice) => gpu.render_with(scene, *choice, progress),
+            Backend::Gpu(gpu, choice) => gpu.run(&crate::Request {
+                shader: *choice,
+                ..*request
+            }),
             #[cfg(not(feature = "gpu"))]
             Backend::NoGpu(never, _) => match *never {},
         }
     }
 
-    /// Renders only `region` of `scene`'s image (see [`Region`]): the image is
-    /// `region.width` x `region.height`, equal to that part of [`Backend::render`]'s.
-    ///
-    /// ```
-    /// use whitted::{Backend, Region, Scene};
-    ///
-    /// let mut scene = Scene::builtin("cornell").unwrap();
-    /// (scene.render.width, scene.render.height) = (16, 16);
-    /// let full = Backend::Cpu.render(&scene, &|_, _| {}).unwrap().image;
-    /// let region = Region { x: 4, y: 8, width: 8, height: 4 };
-    /// let part = Backend::Cpu.render_region(&scene, region, &|_, _| {}).unwrap().image;
-    /// assert_eq!((part.width, part.height), (8, 4));
-    /// assert_eq!(part.get(0, 0), full.get(4, 8));
-    /// ```
+    /// Renders `scene`, calling `progress(done, total)` in camera samples as work finishes
+    /// ([`Backend::run`] of a request for all of it).
+    pub fn render(&self, scene: &Scene, progress: &(dyn Fn(u64, u64) + Sync)) -> Result<Render> {
+        Ok(self
+            .run(&crate::Request::new(scene).progress(progress))?
+            .render)
+    }
+
+    /// Renders only `region` of `scene`'s image (see [`Region`]).
+    #[deprecated(note = "use Backend::run with a Request")]
     pub fn render_region(
         &self,
         scene: &Scene,
         region: Region,
         progress: &(dyn Fn(u64, u64) + Sync),
     ) -> Result<Render> {
-        match self {
-            Backend::Cpu => crate::cpu::render_region(scene, region, progress),
-            #[cfg(feature = "gpu")]
-            Backend::Gpu(gpu, choice) => gpu.render_region(scene, *choice, region, progress),
-            #[cfg(not(feature = "gpu"))]
-            Backend::NoGpu(never, _) => match *never {},
-        }
+        let request = crate::Request::new(scene).region(region).progress(progress);
+        Ok(self.run(&request)?.render)
     }
 
-    /// Like [`Backend::render_region`], with an adaptive render's decisions and rays per
-    /// pixel ([`crate::adaptive::Outcome`]; None when the scene is not adaptive).
+    /// Like [`Backend::render_region`], with an adaptive render's decisions.
+    #[deprecated(note = "use Backend::run with a Request")]
     pub fn render_outcome(
         &self,
         scene: &Scene,
         region: Region,
         progress: &(dyn Fn(u64, u64) + Sync),
     ) -> Result<(Render, Option<crate::adaptive::Outcome>)> {
-        match self {
-            Backend::Cpu => crate::cpu::render_outcome(scene, region, progress),
-            #[cfg(feature = "gpu")]
-            Backend::Gpu(gpu, choice) => gpu.render_outcome(scene, *choice, region, progress),
-            #[cfg(not(feature = "gpu"))]
-            Backend::NoGpu(never, _) => match *never {},
-        }
+        let request = crate::Request::new(scene).region(region).progress(progress);
+        crate::request::pair(self.run(&request))
     }
 
     /// `cpu`, or `gpu [adapter, backend, driver]`.

@@ -73,6 +73,7 @@ mod render;
 #[doc(hidden)] // what the command line shows of two images (compare's sheet and heat map)
 #[cfg(feature = "bench")]
 pub mod report;
+mod request;
 pub mod rules;
 #[doc(hidden)] // for the tests that check the GPU's sample positions against it
 pub mod sample;
@@ -84,6 +85,7 @@ pub use crate::backend::Backend;
 pub use crate::gpu::GpuRenderer;
 pub use crate::region::Region;
 pub use crate::render::{AdaptiveStats, Render, RenderStats, Traversal, Work, render_id};
+pub use crate::request::{Progress, Rendered, Request};
 
 /// `text` as it may be shown in a one-line message: control characters (ANSI escapes, line
 /// breaks) and the Unicode bidirectional controls written as `\u{..}` escapes, and text past

@@ -24,7 +24,10 @@ fn cornell(size: u32) -> Scene {
 }
 
 fn outcome(backend: Backend, s: &Scene, region: Region) -> (Render, Outcome) {
-    let (r, o) = backend.render_outcome(s, region, &|_, _| {}).unwrap();
+    let (r, o) = backend
+        .run(&whitted::Request::new(s).region(region))
+        .map(|r| (r.render, r.outcome))
+        .unwrap();
     (r, o.expect("an adaptive render has an outcome"))
 }
 
@@ -269,7 +272,8 @@ fn adaptive_off_renders_as_before_whatever_its_depth() {
         deep.render.adaptive_depth = 4;
         for backend in [Backend::Cpu, Backend::Gpu(gpu, ShaderChoice::Auto)] {
             let (a, none) = backend
-                .render_outcome(&s, Region::full(64, 64), &|_, _| {})
+                .run(&whitted::Request::new(&s).region(Region::full(64, 64)))
+                .map(|r| (r.render, r.outcome))
                 .unwrap();
             let b = backend.render(&deep, &|_, _| {}).unwrap();
             assert!(none.is_none() && a.stats.adaptive.is_none());

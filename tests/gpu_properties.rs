@@ -194,7 +194,10 @@ fn generated_scenes_past_every_limit_match_the_reference_on_every_variant() {
                 let Render {
                     image: actual,
                     stats: g,
-                } = match gpu.render_with(&s, choice, &|_, _| {}) {
+                } = match gpu
+                    .run(&whitted::Request::new(&s).shader(choice))
+                    .map(|r| r.render)
+                {
                     Ok(r) => r,
                     Err(e) => {
                         failures.push(format!("{name} {c:?}: {e}"));

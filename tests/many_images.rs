@@ -512,8 +512,24 @@ fn gpu_regions_hold_through_suspended_pixels() {
                 width: w,
                 height: h,
             };
-            let r = tiny.render_region(&scene, choice, region, &none).unwrap();
-            let normal = gpu.render_region(&scene, choice, region, &none).unwrap();
+            let r = tiny
+                .run(
+                    &whitted::Request::new(&scene)
+                        .shader(choice)
+                        .region(region)
+                        .progress(&none),
+                )
+                .map(|r| r.render)
+                .unwrap();
+            let normal = gpu
+                .run(
+                    &whitted::Request::new(&scene)
+                        .shader(choice)
+                        .region(region)
+                        .progress(&none),
+                )
+                .map(|r| r.render)
+                .unwrap();
             assert!(
                 r.stats.dispatches > normal.stats.dispatches,
                 "pixels suspended: {:?} against {:?}",

@@ -331,7 +331,8 @@ fn every_frame_of_a_path_reuses_one_pipeline() {
     ] {
         let before = gpu.pipeline_count();
         for k in 0..scene.frame_count() {
-            gpu.render_with(&scene.frame(k), choice, &|_, _| {})
+            gpu.run(&whitted::Request::new(&scene.frame(k)).shader(choice))
+                .map(|r| r.render)
                 .unwrap();
         }
         assert_eq!(gpu.pipeline_count() - before, 1, "{choice:?}");

@@ -309,7 +309,10 @@ fn every_shader_variant_matches_the_reference() {
                 let Render {
                     image: actual,
                     stats,
-                } = gpu.render_with(&s, choice, &|_, _| {}).unwrap();
+                } = gpu
+                    .run(&whitted::Request::new(&s).shader(choice))
+                    .map(|r| r.render)
+                    .unwrap();
                 images.push((choice, actual.clone(), stats.rays));
                 let d = whitted::metrics::difference(&expected, &actual).unwrap();
                 report(&format!("{name} {choice:?}"), &d);
@@ -334,7 +337,8 @@ fn every_shader_variant_matches_the_reference() {
             let mut brighter = s.clone();
             brighter.lights[0].intensity *= 1.001;
             let Render { image: other, .. } = gpu
-                .render_with(&brighter, ShaderChoice::Baked, &|_, _| {})
+                .run(&whitted::Request::new(&brighter).shader(ShaderChoice::Baked))
+                .map(|r| r.render)
                 .unwrap();
             assert!(differing(first, &other) > 0, "{name}: a brighter light");
         }

@@ -60,7 +60,11 @@ fn the_frames_of_a_camera_move_share_one_pipeline() {
     };
     for choice in [ShaderChoice::Auto, ShaderChoice::Baked] {
         let renders: Vec<Render> = (0..4)
-            .map(|i| gpu.render_with(&frame(i), choice, &|_, _| {}).unwrap())
+            .map(|i| {
+                gpu.run(&whitted::Request::new(&frame(i)).shader(choice))
+                    .map(|r| r.render)
+                    .unwrap()
+            })
             .collect();
         // The first frame of the first choice compiles (Auto bakes the box: the two are one
         // pipeline), and the driver's part of it is measured.
@@ -94,7 +98,8 @@ fn the_frames_of_a_camera_move_share_one_pipeline() {
         panic!("the box's last object is the glass sphere");
     }
     let r = gpu
-        .render_with(&moved, ShaderChoice::Baked, &|_, _| {})
+        .run(&whitted::Request::new(&moved).shader(ShaderChoice::Baked))
+        .map(|r| r.render)
         .unwrap();
     assert!(
         r.stats.setup > std::time::Duration::ZERO,

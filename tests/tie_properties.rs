@@ -193,7 +193,10 @@ fn generated_scenes_full_of_ties_match_the_reference() {
             }
             for choice in choices {
                 let name = format!("ties_seed{seed}_{choice:?}");
-                let g = match gpu.render_with(&s, choice, &|_, _| {}) {
+                let g = match gpu
+                    .run(&whitted::Request::new(&s).shader(choice))
+                    .map(|r| r.render)
+                {
                     Ok(g) => g,
                     Err(e) => {
                         failures.push(format!("{name} {c:?}: {e}"));

@@ -226,7 +226,11 @@ fn coincident_surfaces_show_the_object_listed_first_on_every_path() {
                     if k > 1 && choice == ShaderChoice::Baked {
                         continue;
                     }
-                    let img = gpu.render_with(&s, choice, &|_, _| {}).unwrap().image;
+                    let img = gpu
+                        .run(&whitted::Request::new(&s).shader(choice))
+                        .map(|r| r.render)
+                        .unwrap()
+                        .image;
                     let d = difference(&cpu, &img).unwrap();
                     assert_eq!(
                         (d.over_0_1, red_green(&img)),

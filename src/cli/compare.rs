@@ -155,8 +155,13 @@ fn compare_scene(
     let bar = Progress::new();
     let progress = |done, total| bar.set(done, total);
     let gpu_backend = Backend::Gpu(gpu, args.shader.choice());
-    let (gpu_render, gpu_outcome) = gpu_backend.render_outcome(&scene, region, &progress)?;
-    let (cpu_render, cpu_outcome) = Backend::Cpu.render_outcome(&scene, region, &progress)?;
+    let request = whitted::Request::new(&scene)
+        .region(region)
+        .progress(&progress);
+    let gpu_run = gpu_backend.run(&request)?;
+    let cpu_run = Backend::Cpu.run(&request)?;
+    let (gpu_render, gpu_outcome) = (gpu_run.render, gpu_run.outcome);
+    let (cpu_render, cpu_outcome) = (cpu_run.render, cpu_run.outcome);
     drop(bar);
     let (cpu_image, gpu_image) = (&cpu_render.image, &gpu_render.image);
     let rep = whitted::metrics::error_report(cpu_image, gpu_image)?;

@@ -409,7 +409,10 @@ fn render_scene(
         Some((k, n)) => bar.set_in_batch(k, n, done, total),
         None => bar.set(done, total),
     };
-    let rendered = backend.render_region(scene, region, &progress);
+    let request = whitted::Request::new(scene)
+        .region(region)
+        .progress(&progress);
+    let rendered = backend.run(&request).map(|r| r.render);
     let gpu = !matches!(backend, whitted::Backend::Cpu);
     let Render { image, stats } = match gpu {
         false => rendered.context("CPU render failed")?,

@@ -31,29 +31,46 @@ use crate::{Image, Render, RenderStats, Result};
 /// assert_eq!(image.non_finite_count(), 0);
 /// ```
 pub fn render(scene: &Scene) -> Result<Render> {
-    render_with_progress(scene, &|_, _| {})
+    Ok(run(&crate::Request::new(scene))?.render)
 }
 
-/// Like [`render`], calling `progress(done, total)` as rows finish (from any thread), in camera
-/// samples (pixels times samples per pixel).
+/// The one entry point: renders what `request` asks ([`crate::Request`]: a region, a frame,
+/// progress as rows finish, from any thread, in camera samples), with an adaptive render's
+/// decisions and rays per pixel. The rows and columns outside the region are not traced.
+pub fn run(request: &crate::Request) -> Result<crate::Rendered> {
+    let (scene, region) = request.resolved();
+    render_outcome_of(&scene, region, request.progress).map(crate::Rendered::of)
+}
+
+/// Like [`render`], calling `progress(done, total)` as rows finish.
+#[deprecated(note = "use cpu::run with a Request")]
 pub fn render_with_progress(scene: &Scene, progress: &(dyn Fn(u64, u64) + Sync)) -> Result<Render> {
-    let full = crate::Region::full(scene.render.width, scene.render.height);
-    render_region(scene, full, progress)
+    Ok(run(&crate::Request::new(scene).progress(progress))?.render)
 }
 
-/// Like [`render_with_progress`], for only the pixels of `region` ([`crate::Region`]): the
-/// rows and columns outside it are not traced.
+/// Like [`render`], for only the pixels of `region` ([`crate::Region`]).
+#[deprecated(note = "use cpu::run with a Request")]
 pub fn render_region(
     scene: &Scene,
     region: crate::Region,
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<Render> {
-    Ok(render_outcome(scene, region, progress)?.0)
+    Ok(run(&crate::Request::new(scene).region(region).progress(progress))?.render)
 }
 
-/// Like [`render_region`], with an adaptive render's decisions and rays per pixel
-/// ([`crate::adaptive::Outcome`]; None when the scene is not adaptive).
+/// Like [`render`] for `region`, with an adaptive render's decisions.
+#[deprecated(note = "use cpu::run with a Request")]
 pub fn render_outcome(
+    scene: &Scene,
+    region: crate::Region,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<(Render, Option<crate::adaptive::Outcome>)> {
+    crate::request::pair(run(&crate::Request::new(scene)
+        .region(region)
+        .progress(progress)))
+}
+
+fn render_outcome_of(
     scene: &Scene,
     region: crate::Region,
     progress: &(dyn Fn(u64, u64) + Sync),

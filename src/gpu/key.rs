@@ -68,21 +68,7 @@ pub struct ShaderKey {
     pub points: bool,
 }
 
-/// Which shader variant renders a scene.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum ShaderChoice {
-    /// Baked for scenes of at most [`BAKE_LIMIT`] primitives, specialised otherwise.
-    #[default]
-    Auto,
-    /// One shader for every scene: every primitive kind and material feature, the deepest
-    /// stack, the scene in storage buffers.
-    Generic,
-    /// Only the primitive kinds and material features the scene uses, the stack it needs,
-    /// the scene in storage buffers.
-    Specialised,
-    /// Specialised, and the primitives and lights written into the source as constants.
-    Baked,
-}
+pub use crate::request::ShaderChoice;
 
 /// The largest scene (spheres + planes + triangles) that [`ShaderChoice::Auto`] bakes.
 pub const BAKE_LIMIT: usize = 64;

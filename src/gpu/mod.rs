@@ -255,47 +255,19 @@ impl GpuRenderer {
 
     /// Renders `scene` on the GPU.
     pub fn render(&self, scene: &Scene) -> Result<Render> {
-        self.render_with_progress(scene, &|_, _| {})
+        Ok(self.run(&crate::Request::new(scene))?.render)
     }
 
-    /// Like [`GpuRenderer::render`], calling `progress(done, total)` after each dispatch, in
-    /// camera samples (pixels times samples per pixel).
-    pub fn render_with_progress(
-        &self,
-        scene: &Scene,
-        progress: &(dyn Fn(u64, u64) + Sync),
-    ) -> Result<Render> {
-        self.render_with(scene, ShaderChoice::Auto, progress)
+    /// The one entry point: renders what `request` asks ([`crate::Request`]: a region, a
+    /// frame, the shader variant, progress after each dispatch in camera samples), with an
+    /// adaptive render's decisions and rays per pixel.
+    pub fn run(&self, request: &crate::Request) -> Result<crate::Rendered> {
+        let (scene, region) = request.resolved();
+        self.render_outcome_of(&scene, request.shader, region, request.progress)
+            .map(crate::Rendered::of)
     }
 
-    /// Renders with a chosen shader variant (see [`ShaderChoice`]), reporting progress as
-    /// [`GpuRenderer::render_with_progress`] does.
-    pub fn render_with(
-        &self,
-        scene: &Scene,
-        choice: ShaderChoice,
-        progress: &(dyn Fn(u64, u64) + Sync),
-    ) -> Result<Render> {
-        let full = crate::Region::full(scene.render.width, scene.render.height);
-        self.render_region(scene, choice, full, progress)
-    }
-
-    /// Renders only `region` of the scene's image ([`crate::Region`]): the plan's tiles are
-    /// cut from the region alone, and each pixel keeps its place in the full image (its sample
-    /// positions), so the result is that part of the full render, bit for bit.
-    pub fn render_region(
-        &self,
-        scene: &Scene,
-        choice: ShaderChoice,
-        region: crate::Region,
-        progress: &(dyn Fn(u64, u64) + Sync),
-    ) -> Result<Render> {
-        Ok(self.render_outcome(scene, choice, region, progress)?.0)
-    }
-
-    /// Like [`GpuRenderer::render_region`], with an adaptive render's decisions and rays per
-    /// pixel ([`crate::adaptive::Outcome`]; None when the scene is not adaptive).
-    pub fn render_outcome(
+    fn render_outcome_of(
         &self,
         scene: &Scene,
         choice: ShaderChoice,

@@ -151,14 +151,16 @@ fn render_both(
     let progress = |done, total| bar.set(done, total);
     let region = Region::full(scene.render.width, scene.render.height);
     let tg = Instant::now();
-    let (g, _) = Backend::Gpu(gpu, Default::default())
-        .render_outcome(gpu_scene, region, &progress)
-        .map_err(|e| e.to_string())?;
+    let request = |s| whitted::Request::new(s).region(region).progress(&progress);
+    let g = Backend::Gpu(gpu, Default::default())
+        .run(&request(gpu_scene))
+        .map_err(|e| e.to_string())?
+        .render;
     let gpu_s = tg.elapsed().as_secs_f64();
     let tc = Instant::now();
-    let (c, _) = Backend::Cpu
-        .render_outcome(scene, region, &progress)
-        .map_err(|e| e.to_string())?;
+    let c = (Backend::Cpu.run(&request(scene)))
+        .map_err(|e| e.to_string())?
+        .render;
     Ok((c, g, tc.elapsed().as_secs_f64(), gpu_s))
 }
 
