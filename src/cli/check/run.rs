@@ -11,11 +11,11 @@ use crate::cli::Progress;
 use whitted::parity::{Measures, judge};
 use whitted::{Backend, GpuRenderer, Region, Scene};
 
-/// Renders `case` (with the traversal `accel`) on both backends and judges it; with
-/// `fault`, the GPU's scene has the negative control's fault put in.
 const NO_FAULT: &str = "no fault of the negative control shows in its reference image \
                         (moving its first light or object, darkening its material)";
 
+/// Renders `case` (with the traversal `accel`) on both backends and judges it; with
+/// `fault`, the GPU's scene has the negative control's fault put in.
 pub(super) fn run_case(
     gpu: &GpuRenderer,
     case: &Case,
