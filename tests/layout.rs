@@ -45,7 +45,7 @@ fn wgsl_layout(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
 
 fn full_key() -> ShaderKey {
     // Everything on, a stack of 6, no BVH: the first of `all` is everything off.
-    ShaderKey::full(6, ShaderKey::all(&[1]).remove(0))
+    ShaderKey::full(6, crate::common::keys::all_keys(&[1]).remove(0))
 }
 
 #[test]
@@ -56,7 +56,12 @@ fn shared_structs_have_the_same_layout_on_both_sides() {
     bvh.bvh = Some(8);
     let mut instances = bvh;
     instances.instances = true;
-    for key in [full_key(), bvh, instances, ShaderKey::all(&[1]).remove(0)] {
+    for key in [
+        full_key(),
+        bvh,
+        instances,
+        crate::common::keys::all_keys(&[1]).remove(0),
+    ] {
         let module = parse(&shader::trace_source(&key, None));
         layout::check_module(&module).unwrap_or_else(|e| panic!("{key:?}: {e}"));
     }
@@ -246,7 +251,7 @@ fn baked_constructors_put_every_field_in_its_member() {
 
 #[test]
 fn every_shader_variant_parses_and_validates() {
-    let keys = ShaderKey::all(&[1, 2, 65]);
+    let keys = crate::common::keys::all_keys(&[1, 2, 65]);
     assert!(keys.len() > 40, "{}", keys.len());
     for key in keys {
         let src = shader::trace_source(&key, None);

@@ -255,7 +255,7 @@ fn check_charges(key: &ShaderKey, src: &str) -> Result<(), String> {
 
 #[test]
 fn every_loop_of_every_variant_pays_its_weight() {
-    let keys = ShaderKey::all(&[1, 2, 65]);
+    let keys = crate::common::keys::all_keys(&[1, 2, 65]);
     for key in &keys {
         let src = shader::trace_source(key, None);
         check_charges(key, &src).unwrap_or_else(|e| panic!("{key:?}: {e}"));
@@ -273,7 +273,7 @@ fn every_loop_of_every_variant_pays_its_weight() {
 }
 
 fn fullest_key() -> ShaderKey {
-    ShaderKey::all(&[1, 65])
+    crate::common::keys::all_keys(&[1, 65])
         .into_iter()
         .find(|k| k.bvh.is_some() && k.spheres && k.lights && k.resumable)
         .expect("a key with a BVH")
@@ -392,7 +392,7 @@ const MAX_NESTING: u32 = 48;
 #[test]
 fn no_variant_nests_control_flow_near_llvmpipes_limit() {
     let mut deepest = 0;
-    for key in ShaderKey::all(&[1, 65]) {
+    for key in crate::common::keys::all_keys(&[1, 65]) {
         let n = nesting(&parse(&shader::trace_source(&key, None)));
         assert!(n <= MAX_NESTING, "{key:?}: {n}");
         deepest = deepest.max(n);
@@ -490,7 +490,7 @@ fn no_variant_reads_a_uniform_buffer() {
     let scene = whitted::Scene::builtin("cornell").unwrap();
     let p = whitted::gpu::layout::pack(&scene).unwrap();
     let baked = ShaderKey::choose(&p, ShaderChoice::Baked);
-    for key in ShaderKey::all(&[1, 2, 65]) {
+    for key in crate::common::keys::all_keys(&[1, 2, 65]) {
         let found = uniform_buffers(&parse(&shader::trace_source(&key, None)));
         assert!(found.is_empty(), "{key:?} reads uniform buffers {found:?}");
     }
@@ -508,4 +508,14 @@ fn the_uniform_check_sees_a_uniform_buffer() {
         "var<uniform> params: Params;",
     );
     assert_eq!(uniform_buffers(&parse(&src)), vec!["params".to_string()]);
+}
+
+/// Every key composes, and every line of the composed source knows the shader file and line
+/// it came from (what a naga error is reported at).
+#[test]
+fn every_key_composes_and_every_line_knows_its_origin() {
+    for key in crate::common::keys::all_keys(&[1, 65]) {
+        let c = shader::compose_trace(&key, None).unwrap();
+        assert_eq!(c.source.lines().count(), c.origins.len(), "{key:?}");
+    }
 }

@@ -197,7 +197,31 @@ mod tests {
 
     #[test]
     fn the_budget_leaves_room_for_real_work() {
-        let key = ShaderKey::all(&[1, 65]).into_iter().last().expect("keys");
+        // The last key of the tests' walk over every variant (tests/common/keys.rs): the
+        // hardware traversal with planes, every material feature, the naive numerics,
+        // resumable and restarting, adaptive points.
+        let key = ShaderKey {
+            spheres: false,
+            planes: true,
+            triangles: false,
+            smooth: false,
+            instances: false,
+            lights: true,
+            secondary: true,
+            refractive: true,
+            fresnel: true,
+            checker: true,
+            stack_size: 65,
+            naive_sphere: true,
+            fixed_offset: Some(1e-4f32.to_bits()),
+            baked: None,
+            bvh: None,
+            resumable: true,
+            restart: true,
+            one_query: false,
+            ray_query: true,
+            points: true,
+        };
         for lanes in [1, 4, 8, 16] {
             let b = lane_budget(&key, 65535, lanes);
             assert!(b as u64 * lanes as u64 + slack(&key) as u64 <= 65535 / 2);

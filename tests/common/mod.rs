@@ -7,6 +7,8 @@ pub mod binary;
 pub mod edges;
 /// The hard scenes: each backend's image, both against an expected one, a closed-form renderer.
 pub mod hard;
+/// Every shader key, for the tests that validate every variant.
+pub mod keys;
 /// Deterministic randomness for generated scenes.
 pub mod rng;
 

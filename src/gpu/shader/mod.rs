@@ -312,13 +312,36 @@ mod tests {
         assert_eq!(run(src, &[("X", false)]).unwrap(), "a\nb\n");
     }
 
-    #[test]
-    fn every_key_composes_and_every_line_knows_its_origin() {
-        for key in ShaderKey::all(&[1, 65]) {
-            let c = compose_trace(&key, None).unwrap();
-            assert_eq!(c.source.lines().count(), c.origins.len(), "{key:?}");
+    /// The key of no primitive kind and no material feature.
+    fn bare_key() -> ShaderKey {
+        ShaderKey {
+            spheres: false,
+            planes: false,
+            triangles: false,
+            smooth: false,
+            instances: false,
+            lights: false,
+            secondary: false,
+            refractive: false,
+            fresnel: false,
+            checker: false,
+            stack_size: 1,
+            naive_sphere: false,
+            fixed_offset: None,
+            baked: None,
+            bvh: None,
+            resumable: false,
+            restart: false,
+            one_query: false,
+            ray_query: false,
+            points: false,
         }
-        let key = ShaderKey::all(&[1]).remove(0);
+    }
+
+    /// (Every key composes with an origin for each line: tests/shader_structure.rs.)
+    #[test]
+    fn a_line_knows_its_origin() {
+        let key = bare_key();
         let c = compose_trace(&key, None).unwrap();
         let line = c
             .source
@@ -341,7 +364,7 @@ mod tests {
 
     #[test]
     fn a_naga_error_is_reported_where_it_was_written() {
-        let key = ShaderKey::all(&[1]).remove(0);
+        let key = bare_key();
         let mut c = compose_trace(&key, None).unwrap();
         // Break one line of trace.wgsl in the composed source: the report names that file
         // and line, not the line of the joined string.
