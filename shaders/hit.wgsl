@@ -69,9 +69,8 @@ fn shade_begin() {
 // The lights of a hit, one shadow query each (the rules of src/tracer/mod.rs): shade_lights opens
 // the query of the next light on the normal's side, skipping the others, and the step loop runs
 // it (trace_step: one call site of the query for both kinds, so that the driver compiles one
-// copy of the traversal, not two; measured on Mesa 25: 3.3 -> 2.0 s for the BVH kernel without
-// its second copy). False when the budget ran out; with light_open false and true returned,
-// every light is done.
+// copy of the traversal, not two: docs/speed-and-parity.md has what it saves). False when the
+// budget ran out; with light_open false and true returned, every light is done.
 fn shade_lights() -> bool {
 //#if LIGHTS
     loop {

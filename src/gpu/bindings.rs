@@ -12,9 +12,9 @@ pub enum Resource {
     /// The dispatch's [`super::layout::Params`], in a read-only storage buffer rather than a
     /// uniform buffer: Mesa 22.3's lavapipe inlines a uniform buffer's values into the shader
     /// and compiles it again at every dispatch (`update_inline_shader_state`, no cache of the
-    /// variants but the disk cache), measured at 0.55-0.69 s a dispatch of the box with the
-    /// driver cache off and 20 ms with it warm, against 2 ms from a storage buffer. Loads at
-    /// a constant index are one load for all lanes on llvmpipe either way.
+    /// variants but the disk cache; the cost per dispatch is in docs/speed-and-parity.md,
+    /// "Start-up and the two Mesa drivers"). Loads at a constant index are one load for all
+    /// lanes on llvmpipe either way.
     Params,
     /// The materials.
     Materials,

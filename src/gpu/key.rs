@@ -46,16 +46,15 @@ pub struct ShaderKey {
     /// The variant without records can run a tile's later dispatches too, beginning each
     /// suspended pixel's sample in progress again (src/gpu/plan.rs, `Work::resumed`). Set
     /// where pixels are expected to suspend (an adapter with a loop cap, a chosen budget):
-    /// the code costs compile time (Mesa 25: 0.15 s of the Cornell box's 0.9 s cold start),
-    /// and elsewhere a suspended pixel goes to the resumable variant at once. The resumable
-    /// variant always has it.
+    /// the code costs compile time, and elsewhere a suspended pixel goes to the resumable
+    /// variant at once. The resumable variant always has it.
     pub restart: bool,
     /// One call site of the query in the step loop for the closest hit and the shadows (the
     /// light loop only opens the next light's query), so that the driver compiles one copy of
-    /// the traversal instead of two: measured on Mesa 25 with the 100k-triangle glass knot,
-    /// driver compile 3.1 -> 2.1 s and the same warm speed, but on Mesa 22 25% slower warm
-    /// on meshes and 80% on the baked Cornell box. Chosen by the host for BVH variants on
-    /// Mesa 25's llvmpipe ([`crate::gpu::GpuRenderer`]).
+    /// the traversal instead of two. It shortens Mesa 25's driver compile at the same warm
+    /// speed and slows Mesa 22 down warm (docs/speed-and-parity.md, "Start-up and the two
+    /// Mesa drivers", has the figures), so the host chooses it for BVH variants on Mesa 25's
+    /// llvmpipe only ([`crate::gpu::GpuRenderer`]).
     pub one_query: bool,
     /// Closest hits and shadows through the adapter's ray queries (`[render] accel`,
     /// [`crate::Accel`]): spheres and triangles, and each instanced mesh, in acceleration

@@ -426,8 +426,7 @@ impl<'a> Tracer<'a> {
             // many of the tracer's rounding units (256 ulps of the hit's scale; 4.6 for a
             // point reached by a ray from 3e5 away in f32), and seen from there a light could
             // be on the other side, or shade the surface darker or brighter by the move over
-            // its distance (measured: a floor seen in a mirror 1e4 away, 4% darker on the GPU
-            // when it shaded from the moved point, black from 3e5 away).
+            // its distance (docs/numerics.md, "The methods").
             let l = (light.position - hit.point).normalize_or_zero();
             let n_dot_l = n.dot(l);
             if n_dot_l <= GRAZING {
