@@ -65,34 +65,24 @@ fn shade_begin() {
     phase = PHASE_LIGHTS;
 }
 
-//#if ONE_QUERY
-// The lights of a hit, one shadow query each (the rules of src/tracer/mod.rs): shade_lights opens
-// the query of the next light on the normal's side, skipping the others, and the step loop runs
-// it (trace_step: one call site of the query for both kinds, so that the driver compiles one
-// copy of the traversal, not two: docs/speed-and-parity.md has what it saves). False when the
-// budget ran out; with light_open false and true returned, every light is done.
-fn shade_lights() -> bool {
+// Opens the shadow query of light `light` where it is at a finite distance on the normal's
+// side (the rules of src/tracer/mod.rs), or skips it (light += 1): true when opened.
+fn open_light() -> bool {
 //#if LIGHTS
-    loop {
-        if light_open || light >= params.n_lights {
-            break;
-        }
-        if !charge(LIGHT_WEIGHT) {
-            return false;
-        }
-        let position = light_at(light).position;
-        let to_light = position - shadow_o;
-        let dist = length(to_light);
-        if !(dist > 0.0 && dist < T_INF) || dot(hit_s, toward(position)) <= GRAZING {
-            light += 1u;
-            continue;
-        }
-        rays += 1u;
-        query_begin(shadow_o, to_light / dist, dist - TIE * dist);
-        light_open = true;
+    let position = light_at(light).position;
+    let to_light = position - shadow_o;
+    let dist = length(to_light);
+    if !(dist > 0.0 && dist < T_INF) || dot(hit_s, toward(position)) <= GRAZING {
+        light += 1u;
+        return false;
     }
-//#endif
+    rays += 1u;
+    query_begin(shadow_o, to_light / dist, dist - TIE * dist);
+    light_open = true;
     return true;
+//#else
+    return false;
+//#endif
 }
 
 // After the shadow query of the open light: its diffuse and specular unless it is blocked.
@@ -110,12 +100,33 @@ fn close_light(m: Material) {
     }
 //#endif
 }
+
+//#if ONE_QUERY
+// The lights of a hit, one shadow query each: shade_lights opens the query of the next light
+// on the normal's side, skipping the others, and the step loop runs it (trace_step: one call
+// site of the query for both kinds, so that the driver compiles one copy of the traversal,
+// not two: docs/speed-and-parity.md has what it saves). False when the budget ran out; with
+// light_open false and true returned, every light is done.
+fn shade_lights() -> bool {
+//#if LIGHTS
+    loop {
+        if light_open || light >= params.n_lights {
+            break;
+        }
+        if !charge(LIGHT_WEIGHT) {
+            return false;
+        }
+        open_light();
+    }
+//#endif
+    return true;
+}
 //#else
 // Diffuse and specular from every light on the normal's side that no shadow-blocking object
-// hides (the rules of src/tracer/mod.rs), one light per iteration; false when the budget ran out.
+// hides, one light per iteration (opened, its shadow query run here, closed); false when the
+// budget ran out.
 fn shade_lights(m: Material) -> bool {
 //#if LIGHTS
-    let v = -ray.dir;
     loop {
         if light >= params.n_lights {
             break;
@@ -123,19 +134,8 @@ fn shade_lights(m: Material) -> bool {
         if !charge(LIGHT_WEIGHT) {
             return false;
         }
-        let l_i = light_at(light);
-        let to_light = l_i.position - shadow_o;
-        let dist = length(to_light);
-        let l = toward(l_i.position);
-        let n_dot_l = dot(hit_s, l);
-        if !light_open {
-            if !(dist > 0.0 && dist < T_INF) || n_dot_l <= GRAZING {
-                light += 1u;
-                continue;
-            }
-            rays += 1u;
-            query_begin(shadow_o, to_light / dist, dist - TIE * dist);
-            light_open = true;
+        if !light_open && !open_light() {
+            continue;
         }
         // The rule that keeps the surfaces the point lies on from blocking it (leaves).
         q_din = ray.dir;
@@ -143,14 +143,7 @@ fn shade_lights(m: Material) -> bool {
         if !shadow_query() {
             return false;
         }
-        light_open = false;
-        light += 1u;
-        if q_best.prim == PRIM_BLOCKED {
-            continue;
-        }
-        let r = 2.0 * n_dot_l * hit_s - l;
-        color += ray.weight * (hit_color * m.diffuse * n_dot_l * l_i.radiance
-            + m.specular * phong(dot(r, v), m.shininess) * l_i.radiance);
+        close_light(m);
     }
 //#endif
     return true;
