@@ -370,7 +370,7 @@ fn bad_input_to_check_is_one_line_and_writes_no_report() {
         &check(&["--baseline", d.join("b.csv").to_str().unwrap()]),
         &["b.csv:2:", "name,Fail"],
     );
-    std::fs::write(d.join("c.csv"), "cornell_256,Pass\n").unwrap();
+    std::fs::write(d.join("c.csv"), "cornell_256,Maybe\n").unwrap();
     no_report(
         &check(&["--baseline", d.join("c.csv").to_str().unwrap()]),
         &["c.csv:1:", "Fail"],
@@ -391,6 +391,17 @@ fn bad_input_to_check_is_one_line_and_writes_no_report() {
         no_report(&o, words);
         assert!(stderr(&o).contains("bad.toml:"), "{}", stderr(&o));
     }
+    let same = d.join("same.xml");
+    let o = within(
+        whitted()
+            .arg("check")
+            .arg("--json")
+            .arg(&same)
+            .arg("--junit")
+            .arg(&same),
+        60,
+    );
+    fails_with(&o, &["same.xml", "named for two reports"]);
     let o = within(
         whitted().args(["check", "--json", "/nonexistent-dir/r.json"]),
         60,
@@ -605,5 +616,39 @@ fn suite_names_run_with_their_bounds_and_a_baseline_takes_errors() {
     );
     assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
     assert!(stdout(&o).contains("XFAIL far: "), "{}", stdout(&o));
+    // The negative control skips it (a fault there proves nothing), and this run's CSV,
+    // given back as the baseline, expects the same.
+    let c = d.join("r.csv");
+    let o = within(
+        whitted()
+            .arg("check")
+            .arg(&far)
+            .arg("cornell_depth_1")
+            .args(["--negative-control", "--csv"])
+            .arg(&c)
+            .arg("--baseline")
+            .arg(d.join("b.csv")),
+        300,
+    );
+    let out = stdout(&o);
+    assert_eq!(o.status.code(), Some(0), "{out}{}", stderr(&o));
+    assert!(
+        out.contains("SKIPPED far: its result without the fault is XFAIL"),
+        "{out}"
+    );
+    assert!(
+        out.contains("negative control: caught 1 of 1 faults"),
+        "{out}"
+    );
+    let o = within(
+        whitted()
+            .arg("check")
+            .arg(&far)
+            .arg("cornell_depth_1")
+            .arg("--baseline")
+            .arg(&c),
+        300,
+    );
+    assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
     std::fs::remove_dir_all(&d).unwrap();
 }

@@ -512,24 +512,12 @@ fn gpu_regions_hold_through_suspended_pixels() {
                 width: w,
                 height: h,
             };
-            let r = tiny
-                .run(
-                    &whitted::Request::new(&scene)
-                        .shader(choice)
-                        .region(region)
-                        .progress(&none),
-                )
-                .map(|r| r.render)
-                .unwrap();
-            let normal = gpu
-                .run(
-                    &whitted::Request::new(&scene)
-                        .shader(choice)
-                        .region(region)
-                        .progress(&none),
-                )
-                .map(|r| r.render)
-                .unwrap();
+            let request = whitted::Request::new(&scene)
+                .shader(choice)
+                .region(region)
+                .progress(&none);
+            let r = tiny.run(&request).map(|r| r.render).unwrap();
+            let normal = gpu.run(&request).map(|r| r.render).unwrap();
             assert!(
                 r.stats.dispatches > normal.stats.dispatches,
                 "pixels suspended: {:?} against {:?}",

@@ -187,7 +187,7 @@ pub(crate) fn check(args: CheckArgs) -> Result<ExitCode> {
         results.push(r);
     }
     let control = match args.negative_control {
-        true => negative_control(&mut gpu, &runs),
+        true => negative_control(&mut gpu, &runs, &results),
         false => Vec::new(),
     };
     let elapsed = started.elapsed().as_secs_f64();
@@ -229,8 +229,14 @@ pub(crate) fn check(args: CheckArgs) -> Result<ExitCode> {
 /// The reports' files, created (as temporary files) before anything runs, and the
 /// artifacts' folder.
 fn outputs(args: &CheckArgs) -> Result<Vec<(PathBuf, whitted::fsio::PendingFile)>> {
-    let mut outputs = Vec::new();
+    let mut outputs: Vec<(PathBuf, whitted::fsio::PendingFile)> = Vec::new();
     for p in [&args.json, &args.junit, &args.csv].into_iter().flatten() {
+        if outputs.iter().any(|(q, _)| q == p) {
+            anyhow::bail!(
+                "{}: named for two reports (--json, --junit, --csv); give each its own file",
+                whitted::escape(&p.to_string_lossy(), 200)
+            );
+        }
         outputs.push((p.clone(), whitted::fsio::PendingFile::create(p)?));
     }
     if let Some(dir) = &args.artifacts {
@@ -303,13 +309,23 @@ fn renew_if_lost(gpu: &mut GpuRenderer, r: &Outcome) {
 }
 
 /// Every run again with its fault in the GPU's scene: each with whether its bounds caught it.
+/// Only the runs whose result without the fault passed are tried: a fault in a scene that
+/// fails, errs or crashes already proves nothing (they are said to be skipped).
 fn negative_control(
     gpu: &mut GpuRenderer,
     runs: &[(&Case, Option<AccelArg>, String)],
+    results: &[Outcome],
 ) -> Vec<(String, bool, Outcome)> {
     say!("negative control: each scene again with a fault put into the GPU's scene");
     let mut control = Vec::new();
-    for (case, accel, name) in runs {
+    for ((case, accel, name), clean) in runs.iter().zip(results) {
+        if !matches!(clean.status, Status::Pass | Status::UnexpectedPass) {
+            say!(
+                "  SKIPPED {name}: its result without the fault is {} (a fault there proves nothing)",
+                clean.status.line()
+            );
+            continue;
+        }
         let r = run_case(gpu, case, *accel, name, Some(()), None);
         renew_if_lost(gpu, &r);
         let caught = matches!(r.status, Status::Fail);
@@ -384,9 +400,10 @@ fn cases(specs: &[String]) -> Result<Vec<Case>> {
         if let Ok(e) = whitted::parity::suite::entry_named(spec)
             && !Path::new(spec).exists()
         {
-            names.push(e.name.to_string());
+            let name = unique(&names, e.name);
+            names.push(name.clone());
             out.push(Case {
-                name: e.name.to_string(),
+                name,
                 scene: e.scene().map_err(|e| e.to_string()),
                 bounds: e.bounds,
                 bounds_from: "suite",
@@ -397,13 +414,7 @@ fn cases(specs: &[String]) -> Result<Vec<Case>> {
             .file_stem()
             .map(|s| s.to_string_lossy().to_string())
             .unwrap_or_else(|| spec.clone());
-        // Two files of one stem (a/x.toml, b/x.toml) would report under one name.
-        let mut name = stem.clone();
-        let mut k = 2;
-        while names.contains(&name) {
-            name = format!("{stem}~{k}");
-            k += 1;
-        }
+        let name = unique(&names, &stem);
         names.push(name.clone());
         // A scene that does not load (a bad [check] key among its faults) is bad input: one
         // line, before anything is rendered or any report written.
@@ -420,6 +431,18 @@ fn cases(specs: &[String]) -> Result<Vec<Case>> {
         });
     }
     Ok(out)
+}
+
+/// `stem`, or `stem~2`, `stem~3`, ... where one of `names` is it already: two files of one
+/// stem (a/x.toml, b/x.toml), or a suite scene named twice, would report under one name.
+fn unique(names: &[String], stem: &str) -> String {
+    let mut name = stem.to_string();
+    let mut k = 2;
+    while names.contains(&name) {
+        name = format!("{stem}~{k}");
+        k += 1;
+    }
+    name
 }
 
 /// A baseline file: `name,Fail` a line (deqp-runner's), blank lines and `#` comments
@@ -456,7 +479,11 @@ fn read_baseline(path: &Path) -> Result<BTreeMap<String, String>> {
         }
         // Crash and the other statuses of deqp-runner's baselines mean the same here: the
         // result may be anything but a pass.
-        if !["Fail", "Crash", "Flake", "Timeout"].contains(&status) {
+        // A results CSV given as a baseline: its passes expect nothing.
+        if ["Pass", "UnexpectedPass", "Skip"].contains(&status) {
+            continue;
+        }
+        if !["Fail", "Crash", "Flake", "Timeout", "ExpectedFail"].contains(&status) {
             return Err(bad(&format!(
                 "the status must be Fail, Crash, Flake or Timeout, not `{}`",
                 whitted::escape(status, 40)

@@ -173,7 +173,12 @@ fn compare_scene(
         rows.len() - 3,
         (
             "worst pixel",
-            worst(&rep, cpu_image, gpu_image, "cpu", "gpu"),
+            worst(
+                &rep,
+                (cpu_image, gpu_image),
+                (region.x, region.y),
+                ["cpu", "gpu"],
+            ),
         ),
     );
     if let (Some(c), Some(g)) = (&cpu_outcome, &gpu_outcome) {
@@ -192,9 +197,14 @@ fn compare_scene(
     Ok(missed_thresholds(args, &rep, Some(&stats)))
 }
 
-/// The worst pixel's place and both values (`a` and `b` name the images), or that no pixel
-/// differs.
-fn worst(rep: &ErrorReport, ia: &whitted::Image, ib: &whitted::Image, a: &str, b: &str) -> String {
+/// The worst pixel's place in the full image (the images are the region at `at`) and both
+/// values (named by `names`), or that no pixel differs.
+fn worst(
+    rep: &ErrorReport,
+    (ia, ib): (&whitted::Image, &whitted::Image),
+    at: (u32, u32),
+    [a, b]: [&str; 2],
+) -> String {
     let Some(i) = rep.worst else {
         return "none (no pixel differs)".to_string();
     };
@@ -202,8 +212,8 @@ fn worst(rep: &ErrorReport, ia: &whitted::Image, ib: &whitted::Image, a: &str, b
     let v = |p: [f32; 3]| format!("[{:.6}, {:.6}, {:.6}]", p[0], p[1], p[2]);
     format!(
         "({}, {}): {a} {}, {b} {}",
-        i % w,
-        i / w,
+        at.0 as usize + i % w,
+        at.1 as usize + i / w,
         v(ia.pixels[i]),
         v(ib.pixels[i])
     )
@@ -340,7 +350,7 @@ fn compare_images(
     );
     let (la, lb) = (whitted::escape(a, 40), whitted::escape(b, 40));
     let mut rows = table_of_images(&rep, "NaN/Inf pixels (a / b)");
-    rows.push(("worst pixel", worst(&rep, ia, ib, "a", "b")));
+    rows.push(("worst pixel", worst(&rep, (ia, ib), (0, 0), ["a", "b"])));
     report(args, rows, diff_out, (ia, ib, [&la, &lb]), "a | b")?;
     let failed = missed_thresholds(args, &rep, None);
     Ok(if failed {

@@ -6,7 +6,8 @@ use crate::scene::{RayOffset, SphereFormula};
 
 /// What the trace shader is specialised to: which primitive kinds and material features occur
 /// in the scene, and how deep the bounce stack must be.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+/// The default is no primitive kind and no feature at all (a stack of size 0: set one).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct ShaderKey {
     /// The scene has spheres.
     pub spheres: bool,

@@ -109,6 +109,7 @@ impl Bounds {
     /// Sets `key` to `value`, refusing a value that is not a finite number at least 0 (a
     /// share at most 1).
     pub fn set(&mut self, key: &str, value: f64) -> Result<(), String> {
+        self.slot(key)?;
         if !value.is_finite() || value < 0.0 {
             return Err(format!(
                 "{key} must be a finite number at least 0, got {value}"

@@ -23,26 +23,12 @@ pub fn all_keys(stack_sizes: &[u32]) -> Vec<ShaderKey> {
                 continue;
             }
             let none = ShaderKey {
-                spheres: false,
-                planes: false,
-                triangles: false,
-                smooth: false,
-                instances: false,
                 lights,
                 secondary,
                 refractive,
                 fresnel,
-                checker: false,
                 stack_size,
-                naive_sphere: false,
-                fixed_offset: None,
-                baked: None,
-                bvh: None,
-                resumable: false,
-                restart: false,
-                one_query: false,
-                ray_query: false,
-                points: false,
+                ..ShaderKey::default()
             };
             let key = (Primitive::ALL.iter().enumerate())
                 .fold(none, |key, (i, &k)| key.with(k, b(i as u32)));

@@ -36,7 +36,8 @@ pub(super) fn run_case(
     if let Some(a) = accel {
         scene.render.accel = whitted::Accel::from(a);
     }
-    out.hash = Some(format!("{:016x}", whitted::render_id(&scene, "check")));
+    // The same hash as the images' whittedSceneHash.
+    out.hash = Some(format!("{:016x}", whitted::render_id(&scene, "")));
     let gpu_scene = match fault {
         None => scene.clone(),
         Some(()) => match visible_fault(&scene) {

@@ -315,26 +315,8 @@ mod tests {
     /// The key of no primitive kind and no material feature.
     fn bare_key() -> ShaderKey {
         ShaderKey {
-            spheres: false,
-            planes: false,
-            triangles: false,
-            smooth: false,
-            instances: false,
-            lights: false,
-            secondary: false,
-            refractive: false,
-            fresnel: false,
-            checker: false,
             stack_size: 1,
-            naive_sphere: false,
-            fixed_offset: None,
-            baked: None,
-            bvh: None,
-            resumable: false,
-            restart: false,
-            one_query: false,
-            ray_query: false,
-            points: false,
+            ..ShaderKey::default()
         }
     }
 
