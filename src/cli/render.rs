@@ -426,15 +426,19 @@ fn render_scene(
             _ => scene.render.png,
         },
         region: args.region.map(|at| (at, r.width, r.height)),
-        render: Some(whitted::render_id(
-            scene,
-            &format!(
-                "{} {:?} {}",
-                backend.describe(),
-                args.shader.choice(),
-                stats.traversal.name()
-            ),
-        )),
+        // Only a region's EXR records its render's id (what stitch matches tiles by): hashing
+        // the whole scene again costs a large mesh's render tens of ms.
+        render: args.region.map(|_| {
+            whitted::render_id(
+                scene,
+                &format!(
+                    "{} {:?} {}",
+                    backend.describe(),
+                    args.shader.choice(),
+                    stats.traversal.name()
+                ),
+            )
+        }),
     };
     image.save_pending(output, save)?;
     let size = match args.region {
