@@ -10,9 +10,8 @@
 // host. (Measured against the binary tree, side by side: x0.94 of the GPU time on bench
 // --meshes.)
 
-// The farther children waiting, and (with instances) the marks of the way out of a mesh.
-var<private> bstack: array<u32, BVH_STACK>;
-var<private> bsp: u32;
+// The farther children waiting, and (with instances) the marks of the way out of a mesh, are
+// st.bvh, its top st.bsp (struct State).
 
 // 1 + 2 gamma(3) in f32: pbrt's bound on the rounding error of the slab test, rounded up.
 const BOX_WIDEN: f32 = 1.0000004;
@@ -83,26 +82,26 @@ fn bvh_query(any_hit: bool) -> bool {
         return true;
     }
     // The ray in the space of the tree being traversed: the scene's, or an instance's mesh's.
-    var o = q_o;
-    var d = q_d;
+    var o = st.q.o;
+    var d = st.q.d;
 //#if INSTANCES
     // Within an instance's mesh (a query resumed there: load in resume.wgsl finds its exit mark
     // on the stack).
-    if q_inst != NO_INSTANCE {
-        o = to_mesh(instances[q_inst], q_o);
-        d = dir_to_mesh(instances[q_inst], q_d);
+    if st.q.inst != NO_INSTANCE {
+        o = to_mesh(instances[st.q.inst], st.q.o);
+        d = dir_to_mesh(instances[st.q.inst], st.q.d);
     }
 //#endif
     var ray = tree_ray(o, d);
     // How far a hit may lie: the shadow query's end, or within a tie of the closest so far.
-    var limit = q_best.t;
+    var limit = st.q.best.t;
     var edge = 0.0;
     if !any_hit {
-        limit = tie_limit(q_best.t);
+        limit = tie_limit(st.q.best.t);
         edge = TIE;
     }
     loop {
-        let e = q_node;
+        let e = st.q.node;
         let leaf = (e & WIDE_LEAF) != 0u;
         let count = select(0u, ((e >> 28u) & 7u) + 1u, leaf);
         // The node's iteration, the leaf loop's pass, and a leaf's references.
@@ -151,7 +150,7 @@ fn visit_node(e: u32, ray: TreeRay, limit: f32) -> u32 {
     order(&k1, &v1, &k3, &v3);
     order(&k1, &v1, &k2, &v2);
     if k0 < miss {
-        q_node = v0;
+        st.q.node = v0;
         if k3 < miss {
             push_node(v3);
         }
@@ -179,7 +178,7 @@ fn visit_leaf(first: u32, count: u32, any_hit: bool, ray: ptr<function, TreeRay>
         let r = i;
 //#endif
 //#if INSTANCES
-        if q_inst != NO_INSTANCE {
+        if st.q.inst != NO_INSTANCE {
             if visit_mesh_triangle(r, *ray, any_hit, limit, edge) {
                 return VISIT_ANSWERED;
             }
@@ -200,16 +199,16 @@ fn visit_leaf(first: u32, count: u32, any_hit: bool, ray: ptr<function, TreeRay>
 // Reference r of a leaf of the scene's tree, tested with the query's ray: true when it blocks
 // a shadow ray; a closest hit's narrows `limit`.
 fn visit_ref(r: u32, ray: TreeRay, any_hit: bool, limit: ptr<function, f32>, edge: f32) -> bool {
-    let t = hit_ref(r, ray.o, q_d, ray.sh, *limit, edge);
+    let t = hit_ref(r, ray.o, st.q.d, ray.sh, *limit, edge);
     if t > 0.0 {
         if any_hit {
             if ref_blocks(r, t) {
-                q_best.prim = PRIM_BLOCKED;
+                st.q.best.prim = PRIM_BLOCKED;
                 return true;
             }
         } else {
             consider_ref(t, r);
-            *limit = tie_limit(q_best.t);
+            *limit = tie_limit(st.q.best.t);
         }
     }
     return false;
@@ -219,19 +218,19 @@ fn visit_ref(r: u32, ray: TreeRay, any_hit: bool, limit: ptr<function, f32>, edg
 // Triangle r of the mesh of the instance the traversal is in, tested in the mesh's space (the
 // same t: the ray's direction is mapped, not normalised): as visit_ref.
 fn visit_mesh_triangle(r: u32, ray: TreeRay, any_hit: bool, limit: ptr<function, f32>, edge: f32) -> bool {
-    let inst = instances[q_inst];
+    let inst = instances[st.q.inst];
     let tri = triangles[r];
     let t = hit_triangle(tri.v0, tri.v1, tri.v2, ray.o, ray.sh, *limit, edge);
     if t > 0.0 {
         if any_hit {
             if instance_blocks(inst, tri, t) {
-                q_best.prim = PRIM_BLOCKED;
+                st.q.best.prim = PRIM_BLOCKED;
                 return true;
             }
         } else {
             let v = inst.base + tri.object;
             consider(t, PRIM_INSTANCE, v, v);
-            *limit = tie_limit(q_best.t);
+            *limit = tie_limit(st.q.best.t);
         }
     }
     return false;
@@ -244,11 +243,11 @@ fn enter_instance(index: u32, i: u32, end: u32, ray: ptr<function, TreeRay>) {
     if i + 1u < end {
         push_node(WIDE_LEAF | ((end - i - 2u) << 28u) | (i + 1u));
     }
-    q_inst = index;
-    push_node(MARK_EXIT | q_inst);
-    let inst = instances[q_inst];
-    *ray = tree_ray(to_mesh(inst, q_o), dir_to_mesh(inst, q_d));
-    q_node = inst.root;
+    st.q.inst = index;
+    push_node(MARK_EXIT | st.q.inst);
+    let inst = instances[st.q.inst];
+    *ray = tree_ray(to_mesh(inst, st.q.o), dir_to_mesh(inst, st.q.d));
+    st.q.node = inst.root;
 }
 //#endif
 
@@ -256,29 +255,29 @@ fn enter_instance(index: u32, i: u32, end: u32, ray: ptr<function, TreeRay>) {
 // answered). Out of an instance's mesh at its exit mark: back to the scene's space, and on
 // with what was stacked before the mesh was entered.
 fn pop_node(ray: ptr<function, TreeRay>) -> bool {
-    if bsp == 0u {
+    if st.bsp == 0u {
         return false;
     }
-    bsp -= 1u;
-    q_node = bstack[bsp];
+    st.bsp -= 1u;
+    st.q.node = st.bvh[st.bsp];
 //#if INSTANCES
-    if (q_node & 0xe0000000u) == MARK_EXIT {
-        q_inst = NO_INSTANCE;
-        *ray = tree_ray(q_o, q_d);
-        if bsp == 0u {
+    if (st.q.node & 0xe0000000u) == MARK_EXIT {
+        st.q.inst = NO_INSTANCE;
+        *ray = tree_ray(st.q.o, st.q.d);
+        if st.bsp == 0u {
             return false;
         }
-        bsp -= 1u;
-        q_node = bstack[bsp];
+        st.bsp -= 1u;
+        st.q.node = st.bvh[st.bsp];
     }
 //#endif
     return true;
 }
 
 fn push_node(e: u32) {
-    if bsp < BVH_STACK {
-        bstack[bsp] = e;
-        bsp += 1u;
+    if st.bsp < BVH_STACK {
+        st.bvh[st.bsp] = e;
+        st.bsp += 1u;
     } else {
         // The stack holds three entries per level of the tree: unreachable, reported if not.
         lost += 1u;

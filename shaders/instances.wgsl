@@ -3,9 +3,9 @@
 // points, directions and normals between the spaces and find the instance of a primitive.
 
 //#if INSTANCES
-// The instance whose mesh the traversal is in, or NO_INSTANCE in the top-level tree.
+// The instance whose mesh the traversal is in (st.q.inst), or NO_INSTANCE in the top-level
+// tree.
 const NO_INSTANCE: u32 = 0xffffffffu;
-var<private> q_inst: u32;
 
 // A point of the scene (relative to its origin) in the mesh space of `inst`.
 fn to_mesh(inst: Instance, p: vec3<f32>) -> vec3<f32> {

@@ -4,13 +4,6 @@
 // hit spawns at most one ray, and the stack is a single slot: no dynamically indexed array,
 // which llvmpipe keeps in memory and reaches with a gather per SIMD lane.
 
-struct Pending {
-    origin: vec3<f32>,
-    depth: u32,
-    dir: vec3<f32>,
-    weight: vec3<f32>,
-}
-
 // Whether a secondary ray is traced: its weight is still finite (tints up to 1e6 multiplied
 // along a deep path can overflow f32, and an infinite weight times a zero colour would be NaN;
 // such a ray is dropped), and not below min_weight (the same rule as src/tracer/mod.rs).
@@ -26,44 +19,40 @@ fn traced(w: vec3<f32>) -> bool {
 var<private> lost: u32;
 
 //#if FRESNEL
-var<private> stack: array<Pending, STACK_SIZE>;
-var<private> sp: u32;
-
+// The stack is st.stack, its top st.sp; without fresnel materials the slot is st.slot, full
+// when st.full is 1 (struct State).
 fn push(p: Pending) {
     if !traced(p.weight) {
         return;
     }
-    if sp < STACK_SIZE {
-        stack[sp] = p;
-        sp += 1u;
+    if st.sp < STACK_SIZE {
+        st.stack[st.sp] = p;
+        st.sp += 1u;
     } else {
         lost += 1u;
     }
 }
 
 fn pop() -> Pending {
-    sp -= 1u;
-    return stack[sp];
+    st.sp -= 1u;
+    return st.stack[st.sp];
 }
 
 fn pending() -> bool {
-    return sp > 0u;
+    return st.sp > 0u;
 }
 //#else
-var<private> slot: Pending;
-var<private> full: bool;
-
 fn push(p: Pending) {
-    slot = p;
-    full = traced(p.weight);
+    st.slot = p;
+    st.full = u32(traced(p.weight));
 }
 
 fn pop() -> Pending {
-    full = false;
-    return slot;
+    st.full = 0u;
+    return st.slot;
 }
 
 fn pending() -> bool {
-    return full;
+    return st.full != 0u;
 }
 //#endif

@@ -15,20 +15,20 @@
 // Whether the closest hit so far is this primitive: a candidate reported again (the API lets
 // a box be reported more than once) is not considered twice, which would tie it with itself.
 fn is_best(prim: u32, index: u32) -> bool {
-    return q_best.prim == prim && q_best.index == index;
+    return st.q.best.prim == prim && st.q.best.index == index;
 }
 
 fn rq_query(any_hit: bool) -> bool {
     // How far a hit may lie: the shadow query's end, or within a tie of the closest so far.
-    var limit = q_best.t;
+    var limit = st.q.best.t;
     var edge = 0.0;
     if !any_hit {
-        limit = tie_limit(q_best.t);
+        limit = tie_limit(st.q.best.t);
         edge = TIE;
     }
-    let sh = make_shear(q_d);
+    let sh = make_shear(st.q.d);
     var rq: ray_query;
-    rayQueryInitialize(&rq, scene_tlas, RayDesc(RAY_FLAG_NONE, 0xffu, 0.0, limit, q_o, q_d));
+    rayQueryInitialize(&rq, scene_tlas, RayDesc(RAY_FLAG_NONE, 0xffu, 0.0, limit, st.q.o, st.q.d));
     // The distance the structure was last told of (it skips boxes beyond it).
     var committed = limit;
     loop {
@@ -39,42 +39,43 @@ fn rq_query(any_hit: bool) -> bool {
         }
         let c = rayQueryGetCandidateIntersection(&rq);
         prims += 1u;
-        // What the top-level entry holds: RQ_MESH, RQ_SPHERES, RQ_TRIANGLES or RQ_NOTHING
-        // (composed in from src/gpu/accel.rs, KIND_*).
+        // What the top-level entry holds: RQ_MESH (an instance's mesh), RQ_NOTHING, or the
+        // scene's own primitives of one tree kind, by its code (src/gpu/accel.rs).
         let kind = c.instance_custom_data;
 //#if INSTANCES
         if kind == RQ_MESH {
             let inst = instances[c.instance_index];
             let tri = triangles[inst.first + c.primitive_index];
-            let rd = dir_to_mesh(inst, q_d);
-            let t = hit_triangle(tri.v0, tri.v1, tri.v2, to_mesh(inst, q_o), make_shear(rd), limit, edge);
+            let rd = dir_to_mesh(inst, st.q.d);
+            let t = hit_triangle(tri.v0, tri.v1, tri.v2, to_mesh(inst, st.q.o), make_shear(rd), limit, edge);
             let v = inst.base + tri.object;
             if t > 0.0 {
                 if any_hit {
                     if instance_blocks(inst, tri, t) {
-                        q_best.prim = PRIM_BLOCKED;
+                        st.q.best.prim = PRIM_BLOCKED;
                         break;
                     }
                 } else if !is_best(PRIM_INSTANCE, v) {
                     consider(t, PRIM_INSTANCE, v, v);
-                    limit = tie_limit(q_best.t);
+                    limit = tie_limit(st.q.best.t);
                 }
             }
         }
 //#endif
-        // The scene's own spheres or triangles.
-        if kind == RQ_SPHERES || kind == RQ_TRIANGLES {
-            let r = select(c.primitive_index, REF_SPHERE | c.primitive_index, kind == RQ_SPHERES);
-            let t = hit_ref(r, q_o, q_d, sh, limit, edge);
+        // The scene's own primitives of one kind: its code and the candidate's index are the
+        // tree reference.
+        if kind != RQ_MESH && kind != RQ_NOTHING {
+            let r = (kind << REF_KIND_SHIFT) | c.primitive_index;
+            let t = hit_ref(r, st.q.o, st.q.d, sh, limit, edge);
             if t > 0.0 {
                 if any_hit {
                     if ref_blocks(r, t) {
-                        q_best.prim = PRIM_BLOCKED;
+                        st.q.best.prim = PRIM_BLOCKED;
                         break;
                     }
-                } else if !is_best(select(PRIM_TRIANGLE, PRIM_SPHERE, kind == RQ_SPHERES), c.primitive_index) {
+                } else if !is_best(ref_prim(r), c.primitive_index) {
                     consider_ref(t, r);
-                    limit = tie_limit(q_best.t);
+                    limit = tie_limit(st.q.best.t);
                 }
             }
         }

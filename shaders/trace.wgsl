@@ -21,12 +21,8 @@ const PHASE_CLOSEST: u32 = 2u; // the current ray's closest-hit query
 const PHASE_LIGHTS: u32 = 3u;  // the hit's local light, a shadow query per light; then spawn
 const PHASE_DONE: u32 = 4u;
 
-var<private> phase: u32;
-// The sample in progress, its colour so far; the sum of the colours of the pixel's samples
-// ended so far (carried from dispatch to dispatch, reported when the last sample ends).
-var<private> sample: u32;
-var<private> color: vec3<f32>;
-var<private> sum: vec3<f32>;
+// The state of the pixel's evaluation is `st` (struct State, declared with its fields in
+// src/gpu/state.rs); what follows counts this dispatch's work, for its output.
 var<private> done: u32;
 var<private> rays: u32;
 // Of `rays`, those of the samples this dispatch ended.
@@ -34,42 +30,27 @@ var<private> rays_done: u32;
 
 // params.resume, how this dispatch begins each pixel of the tile, is one of RESUME_NONE,
 // RESUME_RECORD and RESUME_RESTART (src/gpu/plan.rs, Resume).
-// The ray being traced and, once its closest hit is known, what shading it needs.
-var<private> ray: Pending;
-var<private> hit_p: vec3<f32>;
-// The colour of the hit's local term (surface_color).
-var<private> hit_color: vec3<f32>;
-var<private> hit_n: vec3<f32>;
-// The shading normal (facing like hit_n): interpolated on a smooth triangle, else hit_n.
-var<private> hit_s: vec3<f32>;
-var<private> hit_front: bool;
-var<private> hit_mat: u32;
-var<private> hit_scale: f32;
-var<private> shadow_o: vec3<f32>;
-// The next light to shade, and whether its shadow query has begun.
-var<private> light: u32;
-var<private> light_open: bool;
 
 // After a ray: the next pending one, or, when the tree is done, the end of the sample (in the
 // same step, so that no step is spent on the transition alone).
 fn ray_done() {
     if pending() {
-        phase = PHASE_NEXT;
+        st.phase = PHASE_NEXT;
         return;
     }
-    sum += color;
+    st.sum += st.color;
     done += 1u;
     rays_done = rays;
-    sample += 1u;
-    phase = select(PHASE_CAMERA, PHASE_DONE, sample >= params.sample_start + params.sample_count);
+    st.sample += 1u;
+    st.phase = select(PHASE_CAMERA, PHASE_DONE, st.sample >= params.sample_start + params.sample_count);
 }
 
 fn begin_ray(r: Pending) {
-    ray = r;
+    st.ray = r;
     rays += 1u;
     query_begin(r.origin, r.dir, T_INF);
-    q_tie = NO_TIE;
-    phase = PHASE_CLOSEST;
+    st.q.tie_prim = PRIM_NONE;
+    st.phase = PHASE_CLOSEST;
 }
 
 // The samples this pixel finished in the tile's earlier dispatches.
@@ -85,8 +66,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let pixel = y * params.width + x;
     let idx = gid.y * params.tile_w + gid.x;
     let end = params.sample_start + params.sample_count;
-    sample = params.sample_start;
-    phase = PHASE_CAMERA;
+    st.sample = params.sample_start;
+    st.phase = PHASE_CAMERA;
     // RESTART: composed in where pixels are expected to suspend (it costs compile time).
 //#if RESTART
     if !restart(idx) {
@@ -104,20 +85,20 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     // What computing one sample position costs the budget (its two cycle walks).
     let sample_cost = 1u + permute_bound(grid.x) + permute_bound(grid.y);
     loop {
-        if suspended || phase == PHASE_DONE {
+        if suspended || st.phase == PHASE_DONE {
             break;
         }
         if !charge(STEP_WEIGHT) {
             break;
         }
-        if phase == PHASE_NEXT {
+        if st.phase == PHASE_NEXT {
             begin_ray(pop());
         }
-        if phase == PHASE_CAMERA {
-            if sample >= end {
-                phase = PHASE_DONE;
+        if st.phase == PHASE_CAMERA {
+            if st.sample >= end {
+                st.phase = PHASE_DONE;
             } else if charge(sample_cost) {
-                color = vec3<f32>(0.0);
+                st.color = vec3<f32>(0.0);
                 begin_ray(camera_ray(x, y, pixel, grid));
             }
         }
@@ -144,8 +125,8 @@ fn restart(idx: u32) -> bool {
     // samples finished (their sum carried on, so that a pixel's samples are added up in the
     // same order however often it is suspended).
     finished = before.finished;
-    sample += finished;
-    sum = before.sum;
+    st.sample += finished;
+    st.sum = before.sum;
 //#if RESUMABLE
     if params.resume == RESUME_RECORD {
         // Where the record says, the sample in progress and the sum included.
@@ -190,7 +171,7 @@ fn camera_ray(x: u32, y: u32, pixel: u32, grid: vec2<u32>) -> Pending {
     let px = (2.0 * point.x / w - 1.0) * params.tan_half_fov * params.aspect;
     let py = (1.0 - 2.0 * point.y / h) * params.tan_half_fov;
 //#else
-    let off = sample_offset(pixel, sample, params.samples, grid);
+    let off = sample_offset(pixel, st.sample, params.samples, grid);
     let px = (2.0 * (f32(x) + off.x) / w - 1.0) * params.tan_half_fov * params.aspect;
     let py = (1.0 - 2.0 * (f32(y) + off.y) / h) * params.tan_half_fov;
 //#endif
@@ -201,66 +182,52 @@ fn camera_ray(x: u32, y: u32, pixel: u32, grid: vec2<u32>) -> Pending {
 // After the closest-hit query: the background where the ray missed everything, else the
 // shading of its hit begins.
 fn closest_done() {
-    if q_best.prim == PRIM_NONE {
-        color += ray.weight * params.background;
+    if st.q.best.prim == PRIM_NONE {
+        st.color += st.ray.weight * params.background;
         ray_done();
     } else {
         shade_begin();
     }
 }
 
+// The rest of a step: the current ray's closest-hit query, then the lights of its hit (a
+// shadow query each) and the secondary rays. With ONE_QUERY the step runs its one query, the
+// closest hit or the open light's shadow, from one call site (shade_lights in hit.wgsl says
+// why); without it the closest-hit query runs here and each shadow query in shade_lights.
+fn trace_step() {
 //#if ONE_QUERY
-// The rest of a step, with one call site of the query for both kinds (shade_lights in hit.wgsl
-// says why): the next light of a hit opened, or after the last the secondary rays spawned, and
-// the step's one query run: the current ray's closest hit, or the open light's shadow.
-fn trace_step() {
-    if phase == PHASE_LIGHTS && !light_open {
-        // After the last light: the secondary rays.
-        if shade_lights() && !light_open {
-            spawn(material_at(hit_mat));
-            ray_done();
-        }
-    }
-    let shadow = phase == PHASE_LIGHTS && light_open;
-    if (phase == PHASE_CLOSEST || shadow) && !suspended {
-        if shadow {
-            // The rule that keeps the surfaces the point lies on from blocking it (leaves).
-            q_din = ray.dir;
-            q_tol = 2.0 * length(shadow_o - hit_p);
-        }
-        if query(shadow) {
-            if shadow {
-                close_light(material_at(hit_mat));
-            } else {
-                closest_done();
-            }
-        }
-    }
-}
+    let lights = st.phase == PHASE_LIGHTS && st.hit.open == 0u;
 //#else
-// The rest of a step: the current ray's closest-hit query, then the lights of its hit with a
-// shadow query each and the secondary rays.
-fn trace_step() {
-    if phase == PHASE_CLOSEST {
-        if closest_query() {
-            closest_done();
-        }
+    if st.phase == PHASE_CLOSEST && query(false) {
+        closest_done();
     }
-    if phase == PHASE_LIGHTS {
-        let m = material_at(hit_mat);
-        if shade_lights(m) {
+    let lights = st.phase == PHASE_LIGHTS;
+//#endif
+    if lights {
+        let m = material_at(st.hit.mat);
+        // Every light done: the secondary rays.
+        if shade_lights(m) && st.hit.open == 0u {
             spawn(m);
             ray_done();
         }
     }
-}
+//#if ONE_QUERY
+    let shadow = st.phase == PHASE_LIGHTS && st.hit.open != 0u;
+    if (st.phase == PHASE_CLOSEST || shadow) && !suspended && query(shadow) {
+        if shadow {
+            close_light(material_at(st.hit.mat));
+        } else {
+            closest_done();
+        }
+    }
 //#endif
+}
 
 // The end of the pixel's dispatch: its output, and where it was suspended its state saved.
 fn finish(idx: u32) {
     // Neither finished nor suspended: a driver cut the loop short (llvmpipe's loop limiter,
     // which the budget exists to stay clear of). Reported, so that no image is written.
-    if !suspended && phase != PHASE_DONE {
+    if !suspended && st.phase != PHASE_DONE {
         lost += 1u;
     }
     if suspended {
@@ -272,5 +239,5 @@ fn finish(idx: u32) {
         rays = rays_done;
 //#endif
     }
-    output[idx] = PixelOut(sum, rays, charged, select(0u, 1u, suspended), lost, done, nodes, prims, finished + done, 0u);
+    output[idx] = PixelOut(st.sum, rays, charged, select(0u, 1u, suspended), lost, done, nodes, prims, finished + done, 0u);
 }

@@ -6,6 +6,11 @@
 
 //#insert structs
 
+// The trace shader's state (struct State, from src/gpu/state.rs): what a resume record
+// saves whole.
+//#insert state
+var<private> st: State;
+
 var<private> nodes: u32;
 var<private> prims: u32;
 
@@ -25,10 +30,10 @@ fn charge(w: u32) -> bool {
     return true;
 }
 
+// Hit::prim: no hit, or a kind's PRIM_NAME (composed at `//#insert kinds` from the kind table,
+// src/gpu/primitive.rs), or one of these.
 const PRIM_NONE: u32 = 0u;
-const PRIM_SPHERE: u32 = 1u;
-const PRIM_PLANE: u32 = 2u;
-const PRIM_TRIANGLE: u32 = 3u;
+//#insert kinds
 // What a shadow query finds when a shadow-blocking primitive lies before its end.
 const PRIM_BLOCKED: u32 = 4u;
 // A triangle an instance places: the hit's index and object are its primitive index (the

@@ -3,7 +3,10 @@
 //! - no cycles between modules: within each module, the graph of its children (an edge where
 //!   code under one names a path under another) has no cycle, in the library and in the binary;
 //! - no function in src/ or shaders/ over [`MAX_FUNCTION_LINES`] lines, no file over
-//!   [`MAX_FILE_LINES`].
+//!   [`MAX_FILE_LINES`];
+//! - the trace shader's state declared once (at most [`MAX_PRIVATE`] `var<private>` in
+//!   shaders/), and no run of six lines repeated in shaders/;
+//! - the `gpu` feature alone builds no bench, and the README holds no table of measurements.
 //!
 //! Each check has a negative control on a made-up tree or text, so that a parser that sees
 //! nothing cannot pass.
@@ -631,4 +634,144 @@ fn the_readme_holds_no_table_of_measurements() {
         table_rows("a\n| x | y |\n|---|---|\n```\n| z |\n```\n"),
         vec![2, 3]
     );
+}
+
+/// The most `var<private>` declarations shaders/ may hold: the trace shader's state is one
+/// struct, `st` (src/gpu/state.rs), saved and resumed whole; the others count one
+/// dispatch's work for its output.
+const MAX_PRIVATE: usize = 12;
+
+/// The shader files, each with its name relative to shaders/.
+fn shader_texts() -> Vec<(String, String)> {
+    let dir = root().join("shaders");
+    files(&dir, &["wgsl"])
+        .into_iter()
+        .map(|p| {
+            let name = p.strip_prefix(&dir).unwrap().display().to_string();
+            (name, std::fs::read_to_string(&p).unwrap())
+        })
+        .collect()
+}
+
+/// The `var<private>` declarations of a WGSL text, outside comments.
+fn private_vars(text: &str) -> usize {
+    text.lines()
+        .filter(|l| l.split("//").next().unwrap_or("").contains("var<private>"))
+        .count()
+}
+
+#[test]
+fn the_shader_state_is_declared_once() {
+    let n: usize = shader_texts().iter().map(|(_, t)| private_vars(t)).sum();
+    assert!(
+        n <= MAX_PRIVATE,
+        "shaders/ declare {n} var<private>, past {MAX_PRIVATE}: a field of the trace's state \
+         goes into struct State (src/gpu/state.rs), which a resume record saves whole"
+    );
+    // Negative control: declarations are counted, comments are not.
+    let text = "var<private> a: u32;\n// var<private> b: u32;\n  var<private> c: State; // x\n";
+    assert_eq!(private_vars(text), 2);
+}
+
+/// The shape of a WGSL line for finding repeated code: comments dropped, every name and
+/// number one placeholder (keywords kept); None for a line with no code or only braces.
+fn shape(line: &str) -> Option<String> {
+    const KEYWORDS: [&str; 12] = [
+        "fn", "let", "var", "if", "else", "for", "loop", "return", "break", "continue", "struct",
+        "select",
+    ];
+    let code = line.split("//").next().unwrap_or("").trim();
+    if code.chars().all(|c| "{}();, ".contains(c)) {
+        return None;
+    }
+    let mut out = String::new();
+    let mut word = String::new();
+    for c in code.chars().chain(std::iter::once(' ')) {
+        if c.is_alphanumeric()
+            || c == '_'
+            || (c == '.' && word.starts_with(|d: char| d.is_ascii_digit()))
+        {
+            word.push(c);
+            continue;
+        }
+        if !word.is_empty() {
+            out.push_str(if KEYWORDS.contains(&word.as_str()) {
+                &word
+            } else {
+                "x"
+            });
+            word.clear();
+        }
+        if !c.is_whitespace() {
+            out.push(c);
+        }
+    }
+    Some(out)
+}
+
+/// Runs of `min` or more code lines of the same shape in two places of `texts` (the same lines,
+/// or the same with other names and numbers), as `file:line ~ file:line`. A shape that stands
+/// in more than 8 places (a list of calls in a row) and a run that overlaps its own repeat are
+/// not counted, as the project's `duplicates` tool does.
+fn repeated_runs(texts: &[(String, String)], min: usize) -> Vec<String> {
+    let mut lines: Vec<(String, usize, String)> = Vec::new();
+    for (name, text) in texts {
+        for (i, l) in text.lines().enumerate() {
+            if let Some(s) = shape(l) {
+                lines.push((name.clone(), i + 1, s));
+            }
+        }
+    }
+    let mut seen: BTreeMap<Vec<&str>, Vec<usize>> = BTreeMap::new();
+    for start in 0..lines.len().saturating_sub(min - 1) {
+        let window = &lines[start..start + min];
+        if window.iter().any(|(f, _, _)| *f != window[0].0) {
+            continue;
+        }
+        let key: Vec<&str> = window.iter().map(|(_, _, s)| s.as_str()).collect();
+        seen.entry(key).or_default().push(start);
+    }
+    let mut pairs = BTreeSet::new();
+    for starts in seen.values().filter(|s| s.len() > 1 && s.len() <= 8) {
+        let (a, b) = (starts[0], starts[1]);
+        if lines[a].0 != lines[b].0 || b - a >= min {
+            pairs.insert((a, b));
+        }
+    }
+    // A run longer than `min` is one pair: its first window's.
+    (pairs.iter())
+        .filter(|&&(a, b)| a == 0 || !pairs.contains(&(a - 1, b - 1)))
+        .map(|&(a, b)| {
+            format!(
+                "{}:{} ~ {}:{}",
+                lines[a].0, lines[a].1, lines[b].0, lines[b].1
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn shaders_hold_no_repeated_code() {
+    let found = repeated_runs(&shader_texts(), 6);
+    assert!(
+        found.is_empty(),
+        "shaders/ repeat six or more lines (the same, or the same shape with other names): \
+         {found:?}; write it once (a function, or code generated from a table: \
+         src/gpu/shader/kinds.rs)"
+    );
+    // Negative control: a loop copied with other names into a second file is found, a
+    // repeated one-line call list is not.
+    let a = "fn a(x: u32) -> u32 {\n    var s = 0u;\n    for (var i = 0u; i < x; i++) {\n        s += spheres[i].radius;\n        if s > 1.0 {\n            return s;\n        }\n        s = s * 2.0;\n    }\n    return s;\n}\n";
+    let b = a
+        .replace("spheres", "planes")
+        .replace("radius", "size")
+        .replace("1.0", "2.5");
+    let calls = "lo = f(lo, 1u);\n".repeat(12);
+    let texts = [
+        ("a.wgsl".to_string(), a.to_string()),
+        ("b.wgsl".to_string(), b),
+        ("c.wgsl".to_string(), calls),
+    ];
+    let found = repeated_runs(&texts, 6);
+    assert_eq!(found, vec!["a.wgsl:1 ~ b.wgsl:1".to_string()], "{found:?}");
 }

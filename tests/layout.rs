@@ -6,6 +6,7 @@ use naga::proc::Layouter;
 use naga::valid::{Capabilities, ValidationFlags, Validator};
 use whitted::glam::DVec3;
 use whitted::gpu::layout::{self, GpuStruct, wgsl::WgslValue};
+use whitted::gpu::primitive::Primitive;
 use whitted::gpu::{ShaderChoice, ShaderKey, shader};
 
 fn parse(src: &str) -> naga::Module {
@@ -73,8 +74,10 @@ fn shared_structs_have_the_same_layout_on_both_sides() {
 }
 
 #[test]
-fn resume_records_have_the_size_the_host_allocates() {
-    // The host never reads a record, but sizes the buffer of a tile's records.
+fn the_state_has_the_layout_the_host_computes() {
+    // The host never reads a resume record (the shader's whole State), but sizes the buffer
+    // of a tile's records from the field list of src/gpu/state.rs; naga's layout of
+    // every state struct must be the one computed there, in every variant.
     for stack_size in [1, 6, 65] {
         for (bvh, smooth) in [
             (None, false),
@@ -91,14 +94,29 @@ fn resume_records_have_the_size_the_host_allocates() {
                 ..full_key()
             };
             let module = parse(&shader::trace_source(&key, None));
-            let (size, _) = wgsl_layout(&module, "Resume");
+            whitted::gpu::state::check_state(&module, &key)
+                .unwrap_or_else(|e| panic!("{key:?}: {e}"));
+            let (size, _) = wgsl_layout(&module, "State");
             assert_eq!(
                 size as u64,
-                whitted::gpu::budget::resume_record_bytes(&key),
+                whitted::gpu::state::record_bytes(&key),
                 "{key:?}"
             );
         }
     }
+    // With instances, the query keeps the instance it is in.
+    let mut key = full_key();
+    key.bvh = Some(8);
+    key.instances = true;
+    let module = parse(&shader::trace_source(&key, None));
+    whitted::gpu::state::check_state(&module, &key).unwrap();
+    let members = whitted::gpu::state::layout(&key, "Query").members;
+    assert!(members.iter().any(|&(n, _)| n == "inst"), "{members:?}");
+    // A negative control: a copy with two members of State swapped fails, naming the struct.
+    let src = shader::trace_source(&key, None);
+    let module = parse(&swap_members(&src, "State", "sample", "phase"));
+    let e = whitted::gpu::state::check_state(&module, &key).expect_err("a swapped copy passes");
+    assert!(e.starts_with("struct State: computed"), "{e}");
 }
 
 /// `src` with the member lines `first` and `second` of `struct name` swapped.
@@ -264,17 +282,13 @@ fn every_shader_variant_parses_and_validates() {
             "{key:?}"
         );
         assert!(!(key.ray_query && src.contains("bvh_wide")), "{key:?}");
-        // Code for a missing primitive kind is left out, bindings and all.
-        assert_eq!(
-            src.contains("var<storage, read> spheres"),
-            key.spheres,
-            "{key:?}"
-        );
-        assert_eq!(
-            src.contains("var<storage, read> triangles"),
-            key.triangles,
-            "{key:?}"
-        );
+        // Code for a missing primitive kind is left out, bindings and snippet too.
+        for k in Primitive::ALL {
+            let binding = format!("var<storage, read> {}s", k.name());
+            let snippet = format!("fn {}_hit(", k.name());
+            assert_eq!(src.contains(&binding), key.has(k), "{key:?}");
+            assert_eq!(src.contains(&snippet), key.has(k), "{key:?}");
+        }
         assert_eq!(
             src.contains("fn refract_dir") && src.contains("r.ok"),
             key.refractive,
@@ -292,9 +306,10 @@ fn keys_follow_the_scene() {
     assert_eq!(
         key,
         ShaderKey {
-            spheres: true,
-            planes: false,
-            triangles: true,
+            kinds: ShaderKey::default()
+                .with(Primitive::Sphere, true)
+                .with(Primitive::Triangle, true)
+                .kinds,
             smooth: false,
             instances: false,
             lights: true,
@@ -513,7 +528,7 @@ fn baked_and_generic_shaders_validate_for_every_test_scene() {
             // A baked shader reads no primitive from a buffer.
             assert_eq!(
                 src.contains("var<storage, read> triangles"),
-                !baked && key.triangles
+                !baked && key.has(Primitive::Triangle)
             );
         }
     }

@@ -193,7 +193,7 @@ fn loops_of(src: &str) -> (Vec<LoopInfo>, Vec<Prepaid>) {
 /// cycle walk.
 const PREPAID: [&str; 2] = ["visit_leaf", "cmj_permute"];
 /// Loops outside every paid loop, counted in budget::slack.
-const SLACK: [&str; 3] = ["cmj_grid", "save", "load"];
+const SLACK: [&str; 1] = ["cmj_grid"];
 
 /// Checks the budget rule for a composed source; the first broken loop, if any.
 fn check_charges(key: &ShaderKey, src: &str) -> Result<(), String> {
@@ -275,7 +275,12 @@ fn every_loop_of_every_variant_pays_its_weight() {
 fn fullest_key() -> ShaderKey {
     crate::common::keys::all_keys(&[1, 65])
         .into_iter()
-        .find(|k| k.bvh.is_some() && k.spheres && k.lights && k.resumable)
+        .find(|k| {
+            k.bvh.is_some()
+                && k.has(whitted::gpu::primitive::Primitive::Sphere)
+                && k.lights
+                && k.resumable
+        })
         .expect("a key with a BVH")
 }
 
@@ -323,12 +328,13 @@ fn the_charge_check_finds_prepaid_loops_not_paid_for() {
 
 #[test]
 fn the_charge_check_finds_a_loop_that_pays_nothing() {
-    // Negative control: the sphere loop of a query without its charge.
+    // Negative control: the sphere loop of a query (generated from the kind table) without
+    // its charge.
     let key = fullest_key();
     let src = shader::trace_source(&key, None);
     let free = src.replace(
-        "        if !charge(1u) {\n            return QUERY_SUSPENDED;\n        }\n        prims += 1u;\n        let s = spheres[q_cursor];",
-        "        let s = spheres[q_cursor];",
+        "        if !charge(1u) {\n            return QUERY_SUSPENDED;\n        }\n        prims += 1u;\n        let i = st.q.cursor - before;\n        let r = spheres[i];",
+        "        let i = st.q.cursor - before;\n        let r = spheres[i];",
     );
     assert_ne!(free, src);
     let e = check_charges(&key, &free).unwrap_err();

@@ -23,7 +23,8 @@ use crate::{Error, Result};
 /// f32's rounding of a coordinate of that size.
 pub const PAD: f64 = 1.0 / 32768.0;
 
-pub use super::layout::{KIND_MESH, KIND_NOTHING, KIND_SPHERES, KIND_TRIANGLES};
+pub use super::layout::{KIND_MESH, KIND_NOTHING};
+use super::primitive::Primitive;
 
 /// One box of AABB geometry, as the structures read it (24 bytes: min, then max).
 #[repr(C)]
@@ -216,11 +217,11 @@ fn geometry(p: &Packed, ranges: &[(u32, u32)], extent: f64) -> (Vec<Vec<Aabb>>, 
     let mut own: Vec<(usize, u32)> = Vec::new();
     let spheres = p.spheres.len();
     for (kind, boxes) in [
-        (KIND_SPHERES, loose[..spheres].to_vec()),
-        (KIND_TRIANGLES, loose[spheres..].to_vec()),
+        (Primitive::Sphere, loose[..spheres].to_vec()),
+        (Primitive::Triangle, loose[spheres..].to_vec()),
     ] {
-        if !boxes.is_empty() {
-            own.push((geometry.len(), kind));
+        if let (Some(code), false) = (kind.ref_code(), boxes.is_empty()) {
+            own.push((geometry.len(), code));
             geometry.push(boxes);
         }
     }

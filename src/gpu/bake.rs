@@ -13,10 +13,6 @@ use super::primitive::{self, Primitive};
 use crate::gpu::layout::wgsl::WgslValue;
 use crate::gpu::layout::{GpuStruct, Material, Packed};
 
-fn f(v: f32) -> String {
-    v.literal()
-}
-
 fn v3(v: [f32; 3]) -> String {
     v.literal()
 }
@@ -63,67 +59,26 @@ fn blocks(p: &Packed, material: u32) -> bool {
         .is_some_and(|m| m.shadow != 0)
 }
 
-/// `closest_hit`: every primitive tested in straight-line code.
+/// `closest_hit`: every primitive tested in straight-line code, through its kind's snippet
+/// (`NAME_hit` of shaders/kinds/) with its record written in.
 fn closest_hit(w: &mut String, p: &Packed) {
-    // It leaves its answer in q_best and q_tie (consider, in ties.wgsl).
+    // It leaves its answer in st.q.best and st.q.tie_prim (consider, in ties.wgsl).
     let _ = writeln!(w, "fn closest_hit(o: vec3<f32>, d: vec3<f32>) {{");
     let _ = writeln!(w, "    var t = 0.0;");
+    if primitive::total(p) > 0 {
+        let _ = writeln!(w, "    let sh = make_shear(d);");
+    }
     for k in Primitive::ALL {
-        for line in hit_tests(p, k) {
-            let _ = writeln!(w, "{line}");
+        for (i, (record, object, _)) in k.literals(p).iter().enumerate() {
+            let _ = writeln!(
+                w,
+                "    t = {n}_hit({record}, o, d, sh, tie_limit(st.q.best.t), TIE);\n    if t > 0.0 {{ consider(t, PRIM_{N}, {i}u, {object}u); }}",
+                n = k.name(),
+                N = k.name().to_uppercase()
+            );
         }
     }
     let _ = writeln!(w, "}}\n");
-}
-
-/// The closest-hit tests of the primitives of kind `k`, a line each (after the setup they
-/// share, if any).
-fn hit_tests(p: &Packed, k: Primitive) -> Vec<String> {
-    match k {
-        Primitive::Sphere => (p.spheres.iter().enumerate())
-            .map(|(i, sp)| {
-                format!(
-                    "    t = hit_sphere({}, {}, o, d, tie_limit(q_best.t));\n    if t > 0.0 {{ consider(t, PRIM_SPHERE, {i}u, {o}u); }}",
-                    v3(sp.center),
-                    f(sp.radius),
-                    o = sp.object
-                )
-            })
-            .collect(),
-        Primitive::Plane => (p.planes.iter().enumerate())
-            .map(|(i, pl)| {
-                format!(
-                    "    t = hit_plane({}, {}, o, d, tie_limit(q_best.t));\n    if t > 0.0 {{ consider(t, PRIM_PLANE, {i}u, {o}u); }}",
-                    v3(pl.point),
-                    v3(pl.normal),
-                    o = pl.object
-                )
-            })
-            .collect(),
-        Primitive::Triangle => with_shear(
-            (p.triangles.iter().enumerate())
-                .map(|(i, tr)| {
-                    format!(
-                        "    t = hit_triangle({}, {}, {}, o, sh, tie_limit(q_best.t), TIE);\n    if t > 0.0 {{ consider(t, PRIM_TRIANGLE, {i}u, {o}u); }}",
-                        v3(tr.v0),
-                        v3(tr.v1),
-                        v3(tr.v2),
-                        o = tr.object
-                    )
-                })
-                .collect(),
-        ),
-    }
-}
-
-/// Triangle tests after the ray's shear, computed once (when there are any).
-fn with_shear(tests: Vec<String>) -> Vec<String> {
-    if tests.is_empty() {
-        return tests;
-    }
-    std::iter::once("    let sh = make_shear(d);".to_string())
-        .chain(tests)
-        .collect()
 }
 
 /// `occluded`: the shadow-blocking primitives tested in straight-line code.
@@ -134,49 +89,25 @@ fn occluded(w: &mut String, p: &Packed) {
         w,
         "fn occluded(o: vec3<f32>, d: vec3<f32>, t_max: f32) -> bool {{\n    var blocked = false;"
     );
-    for k in Primitive::ALL {
-        for line in shadow_tests(p, k) {
-            let _ = writeln!(w, "{line}");
-        }
+    let blocking: Vec<(Primitive, String)> = Primitive::ALL
+        .into_iter()
+        .flat_map(|k| {
+            (k.literals(p).into_iter())
+                .filter(|&(_, _, m)| blocks(p, m))
+                .map(move |(record, _, _)| (k, record))
+        })
+        .collect();
+    if !blocking.is_empty() {
+        let _ = writeln!(w, "    let sh = make_shear(d);");
+    }
+    for (k, record) in blocking {
+        let _ = writeln!(
+            w,
+            "    if !blocked {{ let r = {record}; let t = {n}_hit(r, o, d, sh, t_max, 0.0); blocked = t > 0.0 && !{n}_passes(r, t); }}",
+            n = k.name()
+        );
     }
     let _ = writeln!(w, "    return blocked;\n}}\n");
-}
-
-/// The shadow tests of the blocking primitives of kind `k`, a line each.
-fn shadow_tests(p: &Packed, k: Primitive) -> Vec<String> {
-    match k {
-        Primitive::Sphere => (p.spheres.iter().filter(|x| blocks(p, x.material)))
-            .map(|sp| {
-                format!(
-                    "    if !blocked {{ blocked = hit_sphere({}, {}, o, d, t_max) > 0.0; }}",
-                    v3(sp.center),
-                    f(sp.radius)
-                )
-            })
-            .collect(),
-        Primitive::Plane => (p.planes.iter().filter(|x| blocks(p, x.material)))
-            .map(|pl| {
-                format!(
-                    "    if !blocked {{ let t = hit_plane({}, {n}, o, d, t_max); blocked = t > 0.0 && !leaves({n}, t); }}",
-                    v3(pl.point),
-                    n = v3(pl.normal)
-                )
-            })
-            .collect(),
-        Primitive::Triangle => with_shear(
-            (p.triangles.iter().filter(|x| blocks(p, x.material)))
-                .map(|tr| {
-                    format!(
-                        "    if !blocked {{ let t = hit_triangle({}, {}, {}, o, sh, t_max, 0.0); blocked = t > 0.0 && !leaves(decode_normal({}u), t); }}",
-                        v3(tr.v0),
-                        v3(tr.v1),
-                        v3(tr.v2),
-                        tr.normal_oct
-                    )
-                })
-                .collect(),
-        ),
-    }
 }
 
 /// `surface`: the normal and material of a hit primitive.
@@ -186,52 +117,22 @@ fn surface(w: &mut String, p: &Packed) {
     // ignored everything past 80 levels: lights past the 80th, materials past the 79th).
     let _ = writeln!(w, "fn surface(h: Hit, p: vec3<f32>) -> Surface {{");
     for k in Primitive::ALL {
-        let (prim, returns) = surfaces(p, k);
+        let returns: Vec<String> = (k.literals(p).into_iter())
+            .map(|(record, _, material)| {
+                format!(
+                    "return Surface({}_normal({record}, p), {material}u);",
+                    k.name()
+                )
+            })
+            .collect();
         if returns.is_empty() {
             continue;
         }
-        let _ = writeln!(w, "    if h.prim == {prim} {{");
+        let _ = writeln!(w, "    if h.prim == PRIM_{} {{", k.name().to_uppercase());
         if_tree(w, "h.index", &returns, 2);
         let _ = writeln!(w, "    }}");
     }
     let _ = writeln!(w, "    return Surface(vec3<f32>(0.0, 0.0, 1.0), 0u);\n}}\n");
-}
-
-/// The shader's name of kind `k` (its `Hit::prim`) and the `return Surface(...)` of each of
-/// its primitives.
-fn surfaces(p: &Packed, k: Primitive) -> (&'static str, Vec<String>) {
-    match k {
-        Primitive::Sphere => (
-            "PRIM_SPHERE",
-            (p.spheres.iter())
-                .map(|sp| {
-                    format!(
-                        "return Surface((p - {}) / {}, {}u);",
-                        v3(sp.center),
-                        f(sp.radius),
-                        sp.material
-                    )
-                })
-                .collect(),
-        ),
-        Primitive::Plane => (
-            "PRIM_PLANE",
-            (p.planes.iter())
-                .map(|pl| format!("return Surface({}, {}u);", v3(pl.normal), pl.material))
-                .collect(),
-        ),
-        Primitive::Triangle => (
-            "PRIM_TRIANGLE",
-            (p.triangles.iter())
-                .map(|tr| {
-                    format!(
-                        "return Surface(decode_normal({}u), {}u);",
-                        tr.normal_oct, tr.material
-                    )
-                })
-                .collect(),
-        ),
-    }
 }
 
 /// `shading_at` (scenes with smooth triangles only): the shading normal of a hit, each smooth

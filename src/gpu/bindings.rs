@@ -112,8 +112,8 @@ pub const TRACE: [Binding; 14] = [
     Binding {
         number: 9,
         resource: Resource::Resume,
-        wgsl: "var<storage, read_write> resume: array<Resume>;",
-        doc: "One resume record per pixel of the tile (struct Resume in resume.wgsl).",
+        wgsl: "var<storage, read_write> resume: array<State>;",
+        doc: "One resume record per pixel of the tile (the whole struct State, src/gpu/state.rs).",
     },
     Binding {
         number: 10,
@@ -152,9 +152,7 @@ impl Resource {
             Resource::Lights => stored && key.lights,
             Resource::Primitives(k) => stored && key.has(k),
             Resource::BvhNodes => stored && key.bvh.is_some() && !key.ray_query,
-            Resource::BvhRefs => {
-                stored && key.bvh.is_some() && !key.ray_query && (key.spheres || key.instances)
-            }
+            Resource::BvhRefs => stored && key.refs(),
             Resource::Resume => key.resumable,
             Resource::SmoothNormals => stored && key.smooth,
             Resource::Instances => key.tree() && key.instances,

@@ -146,16 +146,6 @@ pub fn min_budget(key: &ShaderKey, samples: u32) -> u32 {
     step + sample.max(light + leaf)
 }
 
-/// Bytes of one resume record (struct Resume of trace.wgsl): a ray, nine 16-byte groups of
-/// state (ten with smooth shading, for the shading normal), the pending-ray stack and the BVH
-/// stack, rounded to the struct's 16-byte alignment.
-pub fn resume_record_bytes(key: &ShaderKey) -> u64 {
-    let pending = 48;
-    let groups = 9 + key.smooth as u64;
-    let bytes = pending + groups * 16 + pending * key.stack_size as u64 + 4 * bvh_stack(key) as u64;
-    bytes.div_ceil(16) * 16
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -201,9 +191,8 @@ mod tests {
         // hardware traversal with planes, every material feature, the naive numerics,
         // resumable and restarting, adaptive points.
         let key = ShaderKey {
-            spheres: false,
-            planes: true,
-            triangles: false,
+            kinds: crate::gpu::key::Kinds::default()
+                .with(crate::gpu::primitive::Primitive::Plane, true),
             smooth: false,
             instances: false,
             lights: true,

@@ -9,12 +9,9 @@ use crate::scene::{RayOffset, SphereFormula};
 /// The default is no primitive kind and no feature at all (a stack of size 0: set one).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub struct ShaderKey {
-    /// The scene has spheres.
-    pub spheres: bool,
-    /// The scene has planes.
-    pub planes: bool,
-    /// The scene has (hittable) triangles.
-    pub triangles: bool,
+    /// The primitive kinds the scene has (their snippets, loops and bindings): [`Self::has`]
+    /// and [`Self::with`].
+    pub kinds: Kinds,
     /// Some triangle is smooth: shading normals are interpolated from vertex normals.
     pub smooth: bool,
     /// The scene has instanced meshes: the BVH's leaves may name an instance, whose mesh's
@@ -114,9 +111,9 @@ impl ShaderKey {
         let secondary = (mirror || refractive) && depth > 0;
         let has = |k: Primitive| k.count(p) > 0;
         ShaderKey {
-            spheres: has(Primitive::Sphere),
-            planes: has(Primitive::Plane),
-            triangles: has(Primitive::Triangle),
+            kinds: Primitive::ALL
+                .into_iter()
+                .fold(Kinds::default(), |s, k| s.with(k, has(k))),
             smooth: !p.smooth.is_empty(),
             instances: !p.instances.is_empty(),
             lights: !p.lights.is_empty(),
@@ -156,21 +153,25 @@ impl ShaderKey {
 
     /// Whether the variant has primitives of kind `k` (their code, loop and binding).
     pub fn has(&self, k: Primitive) -> bool {
-        match k {
-            Primitive::Sphere => self.spheres,
-            Primitive::Plane => self.planes,
-            Primitive::Triangle => self.triangles,
-        }
+        self.kinds.has(k)
     }
 
     /// This key with kind `k` on or off.
-    pub fn with(mut self, k: Primitive, on: bool) -> ShaderKey {
-        match k {
-            Primitive::Sphere => self.spheres = on,
-            Primitive::Plane => self.planes = on,
-            Primitive::Triangle => self.triangles = on,
+    pub fn with(self, k: Primitive, on: bool) -> ShaderKey {
+        ShaderKey {
+            kinds: self.kinds.with(k, on),
+            ..self
         }
-        self
+    }
+
+    /// Whether a tree's leaves name their primitives in a reference list (bvh_refs): where a
+    /// tree kind other than triangles (whose code is 0) or an instance is in the BVH;
+    /// triangles alone are stored in the order the leaves name them.
+    pub fn refs(&self) -> bool {
+        let coded = Primitive::ALL
+            .iter()
+            .any(|&k| self.has(k) && k.ref_code().is_some_and(|c| c != 0));
+        self.bvh.is_some() && !self.ray_query && (coded || self.instances)
     }
 
     /// Whether spheres and triangles are found through a tree: the BVH or the structures.
@@ -181,9 +182,7 @@ impl ShaderKey {
     /// `base` with every primitive kind and material feature on and a stack of `stack_size`.
     pub fn full(stack_size: u32, base: ShaderKey) -> ShaderKey {
         ShaderKey {
-            spheres: true,
-            planes: true,
-            triangles: true,
+            kinds: Kinds::ALL,
             lights: true,
             secondary: true,
             refractive: true,
@@ -224,7 +223,7 @@ impl ShaderKey {
             ("TREE", self.tree()),
             ("RAY_QUERY", self.ray_query && self.baked.is_none()),
             // Leaves name their entries in bvh_refs (triangles alone are stored in leaf order).
-            ("REFS", bvh && (self.spheres || self.instances)),
+            ("REFS", bvh && self.refs()),
             ("ONE_QUERY", self.one_query),
             ("RESUMABLE", self.resumable),
             ("RESTART", self.restart || self.resumable),
@@ -242,5 +241,43 @@ impl ShaderKey {
         ];
         flags.extend(kinds);
         flags
+    }
+}
+
+/// A set of primitive kinds, one bit per kind of [`Primitive::ALL`] (in its order).
+#[derive(Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub struct Kinds(u8);
+
+impl Kinds {
+    /// Every kind.
+    pub const ALL: Kinds = Kinds((1 << Primitive::ALL.len()) - 1);
+
+    fn bit(k: Primitive) -> u8 {
+        let i = Primitive::ALL.iter().position(|&x| x == k).unwrap_or(0);
+        1 << i
+    }
+
+    /// Whether `k` is in the set.
+    pub fn has(self, k: Primitive) -> bool {
+        self.0 & Kinds::bit(k) != 0
+    }
+
+    /// The set with `k` in or out.
+    pub fn with(self, k: Primitive, on: bool) -> Kinds {
+        if on {
+            Kinds(self.0 | Kinds::bit(k))
+        } else {
+            Kinds(self.0 & !Kinds::bit(k))
+        }
+    }
+}
+
+impl std::fmt::Debug for Kinds {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let names: Vec<&str> = (Primitive::ALL.iter())
+            .filter(|&&k| self.has(k))
+            .map(|k| k.name())
+            .collect();
+        write!(f, "{{{}}}", names.join(", "))
     }
 }

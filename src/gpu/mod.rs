@@ -35,6 +35,8 @@ mod refuse;
 mod samples;
 #[doc(hidden)]
 pub mod shader;
+#[doc(hidden)]
+pub mod state;
 
 use std::collections::{HashMap, HashSet};
 use std::sync::{Arc, Mutex};

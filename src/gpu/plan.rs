@@ -120,7 +120,7 @@ pub fn plan(p: &Packed, key: &ShaderKey, adapter: &Adapter, over: Overrides) -> 
     let (mut tile_w, mut tile_h) = tile_size(width, height, per_pixel);
     // The tile's output and resume records must fit the device's largest storage binding,
     // and the records MAX_RECORD_BYTES.
-    let record_bytes = budget::resume_record_bytes(key);
+    let record_bytes = super::state::record_bytes(key);
     let out_bytes = std::mem::size_of::<PixelOut>() as u64;
     let max_pixels = (adapter.max_binding / out_bytes)
         .min(adapter.max_binding / record_bytes)

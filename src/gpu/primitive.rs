@@ -5,7 +5,8 @@
 //! [`super::ShaderKey::has`], so that a new kind is a compile error wherever it must be
 //! handled (docs/architecture.md, "Adding a primitive kind").
 
-use super::layout::Packed;
+use super::layout::{GpuStruct, Packed};
+pub use super::layout::{REF_KIND_BITS, REF_KIND_SHIFT, reference};
 
 /// A kind of primitive the GPU stores, tests and bakes on its own.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -73,6 +74,89 @@ impl Primitive {
             Primitive::Sphere => p.spheres.iter().map(|x| x.material).collect(),
             Primitive::Plane => p.planes.iter().map(|x| x.material).collect(),
             Primitive::Triangle => p.triangles.iter().map(|x| x.material).collect(),
+        }
+    }
+    /// Its name in the shaders: its snippet's file (shaders/kinds/NAME.wgsl) and the prefix
+    /// of the snippet's functions (`sphere_hit`, `sphere_normal`, `sphere_passes`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Primitive::Sphere => "sphere",
+            Primitive::Plane => "plane",
+            Primitive::Triangle => "triangle",
+        }
+    }
+
+    /// Its snippet: the path of shaders/kinds/NAME.wgsl and its text, composed in where the
+    /// variant has the kind. Its fixed interface, for a record `r` of the kind's struct:
+    /// `NAME_hit(r, o, d, sh, t_max, edge) -> f32` (the distance in (0, t_max), or -1; `sh`
+    /// the ray's shear and `edge` the triangle test's edge tolerance, for kinds that use them),
+    /// `NAME_normal(r, p) -> vec3<f32>` (the outward unit normal at p) and
+    /// `NAME_passes(r, t) -> bool` (whether a shadow ray that meets it at t leaves it: `leaves`
+    /// for flat kinds, false for solids).
+    pub fn snippet(self) -> (&'static str, &'static str) {
+        match self {
+            Primitive::Sphere => (
+                "shaders/kinds/sphere.wgsl",
+                include_str!("../../shaders/kinds/sphere.wgsl"),
+            ),
+            Primitive::Plane => (
+                "shaders/kinds/plane.wgsl",
+                include_str!("../../shaders/kinds/plane.wgsl"),
+            ),
+            Primitive::Triangle => (
+                "shaders/kinds/triangle.wgsl",
+                include_str!("../../shaders/kinds/triangle.wgsl"),
+            ),
+        }
+    }
+
+    /// Its `Hit::prim` value in the shaders (PRIM_NAME; 0 is no hit, PRIM_BLOCKED and
+    /// PRIM_INSTANCE take 4 and 5).
+    pub fn prim(self) -> u32 {
+        match self {
+            Primitive::Sphere => 1,
+            Primitive::Plane => 2,
+            Primitive::Triangle => 3,
+        }
+    }
+
+    /// Its code in the kind field of a tree reference (the top [`REF_KIND_BITS`] bits of a BVH
+    /// leaf's reference, and the custom data of its ray-query structure), for the finite kinds
+    /// that trees hold; None for a kind always tested in a flat loop. Triangles have 0, so
+    /// that a tree of triangles alone needs no reference list; the instance's code is
+    /// [`super::layout::REF_INSTANCE`]'s.
+    pub fn ref_code(self) -> Option<u32> {
+        match self {
+            Primitive::Sphere => Some(4),
+            Primitive::Plane => None,
+            Primitive::Triangle => Some(0),
+        }
+    }
+
+    /// The field of [`super::layout::Params`] that holds its count.
+    pub fn count_param(self) -> &'static str {
+        match self {
+            Primitive::Sphere => "n_spheres",
+            Primitive::Plane => "n_planes",
+            Primitive::Triangle => "n_triangles",
+        }
+    }
+
+    /// Each packed record as a WGSL value, with its object and material indices (the baked
+    /// shader's constants).
+    pub fn literals(self, p: &Packed) -> Vec<(String, u32, u32)> {
+        fn each<T: GpuStruct>(v: &[T], f: impl Fn(&T) -> (u32, u32)) -> Vec<(String, u32, u32)> {
+            v.iter()
+                .map(|r| {
+                    let (object, material) = f(r);
+                    (r.literal(), object, material)
+                })
+                .collect()
+        }
+        match self {
+            Primitive::Sphere => each(&p.spheres, |r| (r.object, r.material)),
+            Primitive::Plane => each(&p.planes, |r| (r.object, r.material)),
+            Primitive::Triangle => each(&p.triangles, |r| (r.object, r.material)),
         }
     }
 }

@@ -71,14 +71,14 @@ fn feature_walk(last: ShaderKey) -> Vec<ShaderKey> {
     keys.push(full);
     full.bvh = Some(24);
     keys.push(full);
-    full.spheres = false;
+    full = full.with(Primitive::Sphere, false);
     keys.push(full);
     // Smooth shading, with and without the BVH, with spheres, and with no secondary rays.
     full.smooth = true;
     keys.push(full);
     full.bvh = None;
     keys.push(full);
-    full.spheres = true;
+    full = full.with(Primitive::Sphere, true);
     keys.push(full);
     (
         full.secondary,
@@ -124,7 +124,7 @@ fn tree_walk(full: ShaderKey) -> Vec<ShaderKey> {
     inst.bvh = Some(24);
     inst.one_query = false;
     keys.push(inst);
-    inst.spheres = false;
+    inst = inst.with(Primitive::Sphere, false);
     inst.smooth = true;
     keys.push(inst);
     inst.lights = false;
@@ -137,7 +137,7 @@ fn tree_walk(full: ShaderKey) -> Vec<ShaderKey> {
     keys.push(inst);
     inst.one_query = true;
     inst.lights = true;
-    inst.spheres = true;
+    inst = inst.with(Primitive::Sphere, true);
     keys.push(inst);
     // The hardware traversal: with and without instances, spheres, planes, smooth,
     // lights and secondary rays.
@@ -145,21 +145,25 @@ fn tree_walk(full: ShaderKey) -> Vec<ShaderKey> {
     keys.push(rq);
     rq.instances = false;
     keys.push(rq);
-    rq.spheres = false;
-    rq.planes = false;
+    rq = rq
+        .with(Primitive::Sphere, false)
+        .with(Primitive::Plane, false);
     keys.push(rq);
     rq.instances = true;
     rq.smooth = false;
     rq.lights = false;
     keys.push(rq);
-    rq.spheres = true;
+    rq = rq.with(Primitive::Sphere, true);
     rq.lights = true;
     (rq.secondary, rq.refractive, rq.fresnel, rq.stack_size) = (true, true, true, 65);
     keys.push(rq);
     // Spheres alone, and planes alone (the top level then names nothing).
-    (rq.instances, rq.triangles) = (false, false);
+    rq.instances = false;
+    rq = rq.with(Primitive::Triangle, false);
     keys.push(rq);
-    (rq.spheres, rq.planes) = (false, true);
+    rq = rq
+        .with(Primitive::Sphere, false)
+        .with(Primitive::Plane, true);
     keys.push(rq);
     rq.points = true;
     keys.push(rq);

@@ -14,7 +14,8 @@ mod wide;
 
 pub use normal::{decode_normal, encode_normal};
 pub use pack::{
-    MARK_EXIT, NO_MATERIAL, Packed, REF_INSTANCE, REF_SPHERE, kind, pack, pack_at, pack_tree,
+    MARK_EXIT, NO_MATERIAL, Packed, REF_INSTANCE, REF_KIND_BITS, REF_KIND_SHIFT, REF_SPHERE, kind,
+    pack, pack_at, pack_tree, reference,
 };
 pub use structs::*;
 pub use wgsl::GpuStruct;
@@ -32,16 +33,14 @@ pub enum Resume {
     Restart = 2,
 }
 
-/// The kind of a top-level entry, in its custom data (RQ_MESH, RQ_SPHERES, RQ_TRIANGLES and
-/// RQ_NOTHING in the shader): an instance's mesh (the entry's index is the instance's), the
-/// scene's own spheres or triangles (the candidate's primitive index is theirs), or nothing.
-pub const KIND_MESH: u32 = 0;
+/// The kind of a top-level entry of the ray queries' structure, in its custom data (RQ_MESH
+/// and RQ_NOTHING in the shader): an instance's mesh (the entry's index is the instance's; the
+/// instance's reference code), or nothing (no reference code). An entry of the scene's own
+/// primitives of one kind holds the kind's reference code (`Primitive::ref_code`)
+/// (the candidate's primitive index is theirs).
+pub const KIND_MESH: u32 = REF_INSTANCE >> REF_KIND_SHIFT;
 /// See [`KIND_MESH`].
-pub const KIND_SPHERES: u32 = 1;
-/// See [`KIND_MESH`].
-pub const KIND_TRIANGLES: u32 = 2;
-/// See [`KIND_MESH`].
-pub const KIND_NOTHING: u32 = 3;
+pub const KIND_NOTHING: u32 = 1 << REF_KIND_BITS;
 
 /// The structs and constants the shaders share with the host, as WGSL (composed into
 /// shaders/types.wgsl at `//#insert structs`).
@@ -59,8 +58,6 @@ pub fn wgsl() -> String {
         ("RESUME_RECORD", Resume::Record as u32),
         ("RESUME_RESTART", Resume::Restart as u32),
         ("RQ_MESH", KIND_MESH),
-        ("RQ_SPHERES", KIND_SPHERES),
-        ("RQ_TRIANGLES", KIND_TRIANGLES),
         ("RQ_NOTHING", KIND_NOTHING),
     ];
     let mut s = declarations();

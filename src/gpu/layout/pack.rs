@@ -12,6 +12,18 @@ use crate::{Error, Result};
 mod meshes;
 use meshes::attach_meshes;
 
+/// Bits of a tree reference's kind field, above its index: 8 codes, one of them the
+/// instance's.
+pub const REF_KIND_BITS: u32 = 3;
+
+/// The shift of a tree reference's kind field.
+pub const REF_KIND_SHIFT: u32 = 32 - REF_KIND_BITS;
+
+/// A tree reference of kind code `code` (a kind's `Primitive::ref_code`) and index `i`.
+pub fn reference(code: u32, i: u32) -> u32 {
+    (code << REF_KIND_SHIFT) | i
+}
+
 /// The top bit of a BVH reference: set for a sphere, clear for a triangle; the other bits
 /// index `spheres` or `triangles`.
 pub const REF_SPHERE: u32 = 1 << 31;
