@@ -108,12 +108,10 @@ pub fn extent(p: &Packed) -> f64 {
     for l in &p.lights {
         r = r.max(v(l.position).abs().max_element());
     }
-    for s in &p.spheres {
-        r = r.max(v(s.center).abs().max_element() + s.radius as f64);
-    }
-    for i in 0..p.loose_triangles as usize {
-        let (lo, hi) = triangle_box(p, i);
-        r = r.max(lo.abs().max(hi.abs()).max_element());
+    for k in Primitive::ALL {
+        for (lo, hi) in k.boxes(p) {
+            r = r.max(lo.abs().max(hi.abs()).max_element());
+        }
     }
     let ranges = mesh_ranges(p);
     let boxes: Vec<(DVec3, DVec3)> = ranges
@@ -144,20 +142,21 @@ pub fn extent(p: &Packed) -> f64 {
     if r.is_finite() && r > 0.0 { r } else { 1.0 }
 }
 
-/// The boxes of the scene's own structure: its spheres, then its triangles (the order in
-/// which the shader names them by the candidate's primitive index).
-pub fn loose_boxes(p: &Packed, extent: f64) -> Vec<Aabb> {
+/// The boxes of the scene's own structures: the primitives of each tree kind, in the kind
+/// table's order, each kind's in the order of its records (by which the shader names them:
+/// the candidate's primitive index).
+pub fn loose_boxes(p: &Packed, extent: f64) -> Vec<(Primitive, Vec<Aabb>)> {
     let pad = PAD * extent;
-    let spheres = p.spheres.iter().map(|s| {
-        let c = v(s.center);
-        let r = DVec3::splat(s.radius as f64);
-        Aabb::widened(c - r, c + r, pad)
-    });
-    let triangles = (0..p.loose_triangles as usize).map(|i| {
-        let (lo, hi) = triangle_box(p, i);
-        Aabb::widened(lo, hi, pad)
-    });
-    spheres.chain(triangles).collect()
+    (Primitive::ALL.into_iter())
+        .filter(|k| k.ref_code().is_some())
+        .map(|k| {
+            let boxes = k.boxes(p).into_iter();
+            (
+                k,
+                boxes.map(|(lo, hi)| Aabb::widened(lo, hi, pad)).collect(),
+            )
+        })
+        .collect()
 }
 
 /// The boxes of the mesh whose triangles are `first .. first + count`, in its own space,
@@ -212,14 +211,9 @@ pub(super) struct Structures {
 /// planes alone still binds a top level: one box that names nothing. Returns them with the
 /// scene's own structures, (index in the boxes, kind).
 fn geometry(p: &Packed, ranges: &[(u32, u32)], extent: f64) -> (Vec<Vec<Aabb>>, Vec<(usize, u32)>) {
-    let loose = loose_boxes(p, extent);
     let mut geometry: Vec<Vec<Aabb>> = ranges.iter().map(|&r| mesh_boxes(p, r, extent)).collect();
     let mut own: Vec<(usize, u32)> = Vec::new();
-    let spheres = p.spheres.len();
-    for (kind, boxes) in [
-        (Primitive::Sphere, loose[..spheres].to_vec()),
-        (Primitive::Triangle, loose[spheres..].to_vec()),
-    ] {
+    for (kind, boxes) in loose_boxes(p, extent) {
         if let (Some(code), false) = (kind.ref_code(), boxes.is_empty()) {
             own.push((geometry.len(), code));
             geometry.push(boxes);

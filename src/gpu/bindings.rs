@@ -3,6 +3,8 @@
 //! of the host's bind groups, so the two cannot disagree on a number or on which bindings a
 //! variant has.
 
+use std::borrow::Cow;
+
 use super::ShaderKey;
 use super::primitive::Primitive;
 
@@ -41,102 +43,85 @@ pub enum Resource {
 }
 
 /// One binding of group 0.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct Binding {
     /// Its `@binding` number.
     pub number: u32,
     /// What it holds.
     pub resource: Resource,
     /// Its WGSL declaration after `@group(0) @binding(N) `.
-    pub wgsl: &'static str,
+    pub wgsl: Cow<'static, str>,
     /// A comment written above it in the WGSL.
     pub doc: &'static str,
 }
 
-/// Every binding of the trace shader; [`bindings`] picks those of a variant.
-pub const TRACE: [Binding; 14] = [
+/// Every binding of the trace shader but the primitives' (one per kind, from the kind
+/// table: [`trace`]).
+const FIXED: [Binding; 11] = [
     Binding {
         number: 0,
         resource: Resource::Params,
-        wgsl: "var<storage, read> params: Params;",
+        wgsl: Cow::Borrowed("var<storage, read> params: Params;"),
         doc: "",
     },
     Binding {
         number: 1,
         resource: Resource::Materials,
-        wgsl: "var<storage, read> materials: array<Material>;",
+        wgsl: Cow::Borrowed("var<storage, read> materials: array<Material>;"),
         doc: "",
     },
     Binding {
         number: 2,
         resource: Resource::Lights,
-        wgsl: "var<storage, read> lights: array<Light>;",
-        doc: "",
-    },
-    Binding {
-        number: 3,
-        resource: Resource::Primitives(Primitive::Sphere),
-        wgsl: "var<storage, read> spheres: array<Sphere>;",
-        doc: "",
-    },
-    Binding {
-        number: 4,
-        resource: Resource::Primitives(Primitive::Plane),
-        wgsl: "var<storage, read> planes: array<Plane>;",
-        doc: "",
-    },
-    Binding {
-        number: 5,
-        resource: Resource::Primitives(Primitive::Triangle),
-        wgsl: "var<storage, read> triangles: array<Triangle>;",
+        wgsl: Cow::Borrowed("var<storage, read> lights: array<Light>;"),
         doc: "",
     },
     Binding {
         number: 6,
         resource: Resource::Output,
-        wgsl: "var<storage, read_write> output: array<PixelOut>;",
+        wgsl: Cow::Borrowed("var<storage, read_write> output: array<PixelOut>;"),
         doc: "One entry per pixel of the tile.",
     },
     Binding {
         number: 7,
         resource: Resource::BvhNodes,
-        wgsl: "var<storage, read> bvh_wide: array<WideNode>;",
+        wgsl: Cow::Borrowed("var<storage, read> bvh_wide: array<WideNode>;"),
         doc: "",
     },
     Binding {
         number: 8,
         resource: Resource::BvhRefs,
-        wgsl: "var<storage, read> bvh_refs: array<u32>;",
+        wgsl: Cow::Borrowed("var<storage, read> bvh_refs: array<u32>;"),
         doc: "With spheres or instances in the tree a leaf names its primitives here; triangles alone need no list.",
     },
     Binding {
         number: 9,
         resource: Resource::Resume,
-        wgsl: "var<storage, read_write> resume: array<State>;",
+        wgsl: Cow::Borrowed("var<storage, read_write> resume: array<State>;"),
         doc: "One resume record per pixel of the tile (the whole struct State, src/gpu/state.rs).",
     },
     Binding {
         number: 10,
         resource: Resource::SmoothNormals,
-        wgsl: "var<storage, read> smooth_normals: array<SmoothNormals>;",
+        wgsl: Cow::Borrowed("var<storage, read> smooth_normals: array<SmoothNormals>;"),
         doc: "The vertex normals of each triangle, in the triangles' order.",
     },
     Binding {
         number: 11,
         resource: Resource::Instances,
-        wgsl: "var<storage, read> instances: array<Instance>;",
+        wgsl: Cow::Borrowed("var<storage, read> instances: array<Instance>;"),
         doc: "The instances, in the order of their first primitive index.",
     },
     Binding {
         number: 12,
         resource: Resource::Tlas,
-        wgsl: "var scene_tlas: acceleration_structure;",
+        wgsl: Cow::Borrowed("var scene_tlas: acceleration_structure;"),
         doc: "The hardware traversal's top level: each instance's mesh, and the scene's own spheres and triangles last.",
     },
     Binding {
         number: 13,
         resource: Resource::Points,
-        wgsl: "var<storage, read> points: array<vec2<u32>>;",
+        wgsl: Cow::Borrowed("var<storage, read> points: array<vec2<u32>>;"),
         doc: "An adaptive render's lattice points (u, v), the image point (u, v) / params.point_side.",
     },
 ];
@@ -162,9 +147,30 @@ impl Resource {
     }
 }
 
+/// Every binding of the trace shader, in binding order: the fixed ones, and each primitive
+/// kind's buffer at its number ([`Primitive::binding`]); [`bindings`] picks those of a
+/// variant.
+pub fn trace() -> Vec<Binding> {
+    let kinds = Primitive::ALL.map(|k| Binding {
+        number: k.binding(),
+        resource: Resource::Primitives(k),
+        wgsl: Cow::Owned(format!(
+            "var<storage, read> {}: array<{}>;",
+            k.buffer(),
+            k.record()
+        )),
+        doc: "",
+    });
+    let mut all: Vec<Binding> = FIXED.into_iter().chain(kinds).collect();
+    all.sort_by_key(|b| b.number);
+    all
+}
+
 /// The bindings the variant `key` declares, in binding order.
-pub fn bindings(key: &ShaderKey) -> impl Iterator<Item = &'static Binding> + '_ {
-    TRACE.iter().filter(|b| b.resource.wanted(key))
+pub fn bindings(key: &ShaderKey) -> Vec<Binding> {
+    (trace().into_iter())
+        .filter(|b| b.resource.wanted(key))
+        .collect()
 }
 
 /// The WGSL declarations of `key`'s bindings.
@@ -186,8 +192,8 @@ mod tests {
     #[test]
     fn every_primitive_kind_has_one_binding_of_its_buffer() {
         for k in Primitive::ALL {
-            let of_k: Vec<_> = TRACE
-                .iter()
+            let all = trace();
+            let of_k: Vec<_> = (all.iter())
                 .filter(|b| b.resource == Resource::Primitives(k))
                 .collect();
             assert_eq!(of_k.len(), 1, "{k:?}: {of_k:?}");
@@ -198,7 +204,8 @@ mod tests {
 
     #[test]
     fn binding_numbers_are_distinct_and_in_order() {
-        for (i, b) in TRACE.iter().enumerate() {
+        // The fixed bindings and the three kinds' fill 0..14; a new kind takes the next.
+        for (i, b) in trace().iter().enumerate() {
             assert_eq!(b.number, i as u32, "{b:?}");
         }
     }

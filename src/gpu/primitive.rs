@@ -5,6 +5,8 @@
 //! [`super::ShaderKey::has`], so that a new kind is a compile error wherever it must be
 //! handled (docs/architecture.md, "Adding a primitive kind").
 
+use glam::DVec3;
+
 use super::layout::{GpuStruct, Packed};
 pub use super::layout::{REF_KIND_BITS, REF_KIND_SHIFT, reference};
 
@@ -56,6 +58,46 @@ impl Primitive {
             Primitive::Sphere => bytemuck::cast_slice(&p.spheres),
             Primitive::Plane => bytemuck::cast_slice(&p.planes),
             Primitive::Triangle => bytemuck::cast_slice(&p.triangles),
+        }
+    }
+
+    /// Its record's struct in WGSL (declared from src/gpu/layout/structs.rs).
+    pub fn record(self) -> &'static str {
+        match self {
+            Primitive::Sphere => <super::layout::Sphere as GpuStruct>::NAME,
+            Primitive::Plane => <super::layout::Plane as GpuStruct>::NAME,
+            Primitive::Triangle => <super::layout::Triangle as GpuStruct>::NAME,
+        }
+    }
+
+    /// The `@binding` number of its buffer: past the fixed bindings of src/gpu/bindings.rs
+    /// (0-2 and 6-13), a new kind takes 14, 15, ...
+    pub fn binding(self) -> u32 {
+        match self {
+            Primitive::Sphere => 3,
+            Primitive::Plane => 4,
+            Primitive::Triangle => 5,
+        }
+    }
+
+    /// The box of each of its records that the scene's own tree holds (triangles: those no
+    /// instance places), in f64 from the packed values; none for a kind never in a tree.
+    pub fn boxes(self, p: &Packed) -> Vec<(DVec3, DVec3)> {
+        let v = |a: [f32; 3]| DVec3::from(a.map(f64::from));
+        match self {
+            Primitive::Sphere => (p.spheres.iter())
+                .map(|s| {
+                    let (c, r) = (v(s.center), DVec3::splat(s.radius as f64));
+                    (c - r, c + r)
+                })
+                .collect(),
+            Primitive::Plane => Vec::new(),
+            Primitive::Triangle => (p.triangles.iter().take(p.loose_triangles as usize))
+                .map(|t| {
+                    let (a, b, c) = (v(t.v0), v(t.v1), v(t.v2));
+                    (a.min(b).min(c), a.max(b).max(c))
+                })
+                .collect(),
         }
     }
 
