@@ -13,7 +13,7 @@ pub use crate::scene::bounds::{Bounds, KEYS, SUITE_RAY_DIFF};
 use glam::DVec3;
 
 use crate::metrics::ErrorReport;
-use crate::scene::{Scene, Shape};
+use crate::scene::Scene;
 
 /// What one comparison measured: the images' difference and both ray counts.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -245,17 +245,21 @@ pub fn faults(scene: &Scene) -> Vec<(Scene, String)> {
         ));
     }
     if let Some(o) = scene.objects.first() {
-        let (by, what) = match &o.shape {
-            Shape::Sphere { radius, .. } => (DVec3::X * (0.1 * radius), "of its size"),
-            Shape::Plane { normal, .. } => (
-                normal.normalize_or(DVec3::Y) * (0.05 * size),
+        // 5% of a triangle's longest edge, of a finite shape's box (a sphere's diameter), or
+        // of the scene along an infinite plane's normal.
+        let (by, what) = match (o.shape.triangle(), o.shape.bounds(), o.shape.plane()) {
+            (Some(v), _, _) => (DVec3::X * (0.05 * longest(v)), "of its size"),
+            (None, Some(b), _) => (
+                DVec3::X * (0.05 * (b.max - b.min).max_element()),
+                "of its size",
+            ),
+            (None, None, normal) => (
+                normal.map_or(DVec3::Y, |(_, n)| n.normalize_or(DVec3::Y)) * (0.05 * size),
                 "of the scene's size",
             ),
-            Shape::Triangle { vertices } => (DVec3::X * (0.05 * longest(vertices)), "of its size"),
-            Shape::SmoothTriangle(t) => (DVec3::X * (0.05 * longest(&t.vertices)), "of its size"),
         };
         let mut s = scene.clone();
-        s.objects[0].shape = moved(&o.shape, by);
+        s.objects[0].shape.translate(by);
         out.push((
             s,
             format!("object 1 moved by {} (5% {what})", figure(by.length())),
@@ -275,17 +279,6 @@ fn longest(v: &[DVec3; 3]) -> f64 {
         .length()
         .max((v[1] - v[2]).length())
         .max((v[2] - v[0]).length())
-}
-
-fn moved(shape: &Shape, by: DVec3) -> Shape {
-    let mut s = shape.clone();
-    match &mut s {
-        Shape::Sphere { center, .. } => *center += by,
-        Shape::Plane { point, .. } => *point += by,
-        Shape::Triangle { vertices } => vertices.iter_mut().for_each(|v| *v += by),
-        Shape::SmoothTriangle(t) => t.vertices.iter_mut().for_each(|v| *v += by),
-    }
-    s
 }
 
 /// Whether a fault shows in the reference: `faulty`'s image has at least 1% of its pixels

@@ -103,9 +103,8 @@ pub mod analytic {
                     let t = normal.dot(point - o) / den;
                     (den != 0.0 && t > 1e-9).then_some(t)
                 }
-                Shape::Triangle { .. } | Shape::SmoothTriangle(..) => {
-                    panic!("the analytic renderer has no triangles")
-                }
+                // (Its scenes are made of spheres and planes only.)
+                _ => panic!("the analytic renderer has spheres and planes only"),
             };
             if let Some(t) = t
                 && t < t_max
@@ -142,7 +141,7 @@ pub mod analytic {
                 let mut n = match obj.shape {
                     Shape::Sphere { center, radius } => (p - center) / radius,
                     Shape::Plane { normal, .. } => normal.normalize(),
-                    Shape::Triangle { .. } | Shape::SmoothTriangle(..) => unreachable!(),
+                    _ => unreachable!("spheres and planes only"),
                 };
                 if n.dot(d) > 0.0 {
                     n = -n;
