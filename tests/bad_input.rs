@@ -1,9 +1,21 @@
 //! Every row of the "Bad input" table of docs/command-line.md, run through the real binary: the exit status,
 //! one line on stderr (naming the file, line and column where there is one), no panic, and an
-//! output file that was there before left byte for byte as it was.
+//! output file that was there before left byte for byte as it was. After them, the rows of
+//! "What a new user trips over" and of "Hostile and unlucky inputs" that are a refusal (or a
+//! note) in one line: messages that point the right way, a misspelt key, a bad progress
+//! interval, baking too large a scene, `compare` of one image, flags that are ignored. The
+//! rows about files are tests/files.rs, those about the GPU's f32 tests/f32_limits.rs, odd
+//! values and text tests/odd_values.rs.
 
+use crate::common;
+
+use common::binary::mtl_mesh_scene as mesh_scene;
+use common::binary::{
+    BALL, cpu_render, dir, fails_with, gpu_skipped, stderr, whitted, within, write,
+};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use std::time::{Duration, Instant};
 
 const PRECIOUS: &[u8] = b"an earlier render that must survive";
 
@@ -432,7 +444,7 @@ fn mtl_materials_that_are_missing_unknown_or_malformed() {
     obj("bad.obj", "bad.mtl", "red");
     obj("value.obj", "value.mtl", "red");
     // docs/command-line.md, "Hostile and unlucky inputs": an mtllib that is a device is refused unread (as
-    // outside the OBJ's folder; tests/hostile.rs has one inside it).
+    // outside the OBJ's folder; tests/files.rs has one inside it).
     obj("device.obj", "/dev/zero", "red");
     for (file, line) in [
         (
@@ -865,5 +877,387 @@ fn adaptive_threshold_and_depth_out_of_range() {
     assert!(
         err.contains("samples = 4 is unused: adaptive sampling"),
         "{err}"
+    );
+}
+
+// The rows of "What a new user trips over" and "Hostile and unlucky inputs" that are a
+// refusal or a note in one line.
+
+#[test]
+fn messages_point_the_right_way() {
+    let d = dir("messages");
+    // An unknown object type with keys of its own is named as such.
+    let boxed = write(
+        &d,
+        "box.toml",
+        "[camera]\n[materials.m]\n[[objects]]\ntype = \"box\"\nmin = [0, 0, 0]\nmax = [1, 1, 1]\nmaterial = \"m\"\n",
+    );
+    let o = within(
+        whitted().args(["render", "--backend", "cpu"]).arg(&boxed),
+        60,
+    );
+    fails_with(
+        &o,
+        &[
+            "box.toml:4:8",
+            "unknown object type `box` (expected sphere, plane",
+        ],
+    );
+    // An output given as a scene.
+    let o = within(whitted().args(["render", "cornell", "out.png"]), 60);
+    fails_with(
+        &o,
+        &["`out.png` is an image file name, not a scene", "-o out.png"],
+    );
+    // A PNG given to stitch.
+    let png = d.join("tile.png");
+    let o = within(&mut common::binary::cpu_render(&png, 8), 60);
+    assert!(o.status.success());
+    let o = within(
+        whitted().arg("stitch").arg(d.join("full.exr")).arg(&png),
+        60,
+    );
+    fails_with(
+        &o,
+        &[
+            "tile.png",
+            "it is a PNG: tiles are the EXR files of `whitted render --region",
+        ],
+    );
+    // Colours in 0-255: a warning, and the render goes on.
+    let bright = write(
+        &d,
+        "bright.toml",
+        &BALL.replace("0.8, 0.3, 0.2", "255, 0, 0"),
+    );
+    let o = within(
+        whitted()
+            .args(["render", "--backend", "cpu"])
+            .arg(&bright)
+            .arg("-o")
+            .arg(d.join("b.png")),
+        60,
+    );
+    assert!(o.status.success());
+    assert!(
+        stderr(&o).contains("colours are linear values from 0 to 1"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn a_misspelt_key_or_a_checker_of_the_wrong_form_says_what_was_meant() {
+    let d = dir("misspelt");
+    let sphere = "[camera]\n[materials.m]\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\n";
+    let typo = write(
+        &d,
+        "typo.toml",
+        &format!("{sphere}raduis = 1\nmaterial = \"m\"\n"),
+    );
+    let o = within(
+        whitted().args(["render", "--backend", "cpu"]).arg(&typo),
+        60,
+    );
+    fails_with(
+        &o,
+        &[
+            "typo.toml:6:1",
+            "`raduis` is not a key of a sphere object (its keys: type, material, center, radius); did you mean `radius`?",
+        ],
+    );
+    // A light's misspelt key keeps serde's list of the light's keys.
+    let light = write(
+        &d,
+        "light.toml",
+        &format!(
+            "{sphere}radius = 1\nmaterial = \"m\"\n[[lights]]\nposition = [1, 1, 1]\nintensty = 2\n"
+        ),
+    );
+    let o = within(
+        whitted().args(["render", "--backend", "cpu"]).arg(&light),
+        60,
+    );
+    fails_with(
+        &o,
+        &["unknown field `intensty`, expected one of `position`, `color`, `intensity`"],
+    );
+    let checker = write(
+        &d,
+        "checker.toml",
+        &format!("{sphere}radius = 1\nmaterial = \"m\"\n").replace(
+            "[materials.m]\n",
+            "[materials.m]\nchecker = [0.2, 0.2, 0.6]\n",
+        ),
+    );
+    let o = within(
+        whitted().args(["render", "--backend", "cpu"]).arg(&checker),
+        60,
+    );
+    fails_with(
+        &o,
+        &[
+            "checker.toml:3:11",
+            "checker must be a table { color = [r, g, b], size = s }",
+        ],
+    );
+}
+
+#[test]
+fn small_ones_of_the_second_round() {
+    // Issue 26 (8), each failing on the code before.
+    let d = dir("small-ones");
+    // A scene named `...toml`: {name} would be `..`, out/{name}/img.png out/../img.png.
+    let dots = d.join("...toml");
+    std::fs::write(&dots, "[camera]\n").unwrap();
+    std::fs::create_dir_all(d.join("out")).unwrap();
+    let o = within(cpu_render(&d.join("out/{name}/img.png"), 8).arg(&dots), 60);
+    fails_with(&o, &["cannot stand for {name}", "`..`"]);
+    assert!(!d.join("img.png").exists());
+    // The summary line escapes an output path's control characters, as the errors do.
+    let out = d.join("o\u{1b}[31m.png");
+    let o = within(&mut cpu_render(&out, 8), 60);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        !stdout.contains('\u{1b}') && stdout.contains("\\u{1b}"),
+        "{stdout:?}"
+    );
+    // A width past u32 says the range, not "non-negative".
+    let wide = d.join("wide.toml");
+    std::fs::write(&wide, "[render]\nwidth = 4294967296\n[camera]\n").unwrap();
+    let o = within(cpu_render(&d.join("w.png"), 8).arg(&wide), 60);
+    fails_with(
+        &o,
+        &["wide.toml:2:9: width must be in 1..=16384, got 4294967296"],
+    );
+    // A small memory limit is written in MiB, not as "0.0 GiB".
+    let o = within(
+        whitted()
+            .args(["render", "cornell", "--backend", "cpu", "-o"])
+            .arg(d.join("m.png"))
+            .env("WHITTED_MAX_MEMORY", "10M"),
+        60,
+    );
+    fails_with(&o, &["more than the 10.0 MiB available"]);
+    // `stitch OUT` alone names the missing argument.
+    let o = within(whitted().args(["stitch", "OUT.exr"]), 60);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("<TILE.exr>"), "{}", stderr(&o));
+    // A Latin-1 byte in an OBJ comment: the line is named.
+    let latin = b"v -1 -1 0\n# caf\xe9\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n";
+    let scene = mesh_scene(&d, latin);
+    let text = std::fs::read_to_string(&scene).unwrap();
+    std::fs::write(
+        &scene,
+        text.replace("type = \"mesh\"", "type = \"mesh\"\nmaterial = \"m\"")
+            .replace("[[objects]]", "[materials.m]\n[[objects]]"),
+    )
+    .unwrap();
+    let o = within(cpu_render(&d.join("l.png"), 8).arg(&scene), 60);
+    fails_with(&o, &["t.obj", "line 2 is not UTF-8 text"]);
+    // Faces before the positions they name (tobj allows it) render with smooth = true as
+    // they do flat, and as the same mesh written in order.
+    let smooth_text = std::fs::read_to_string(&scene)
+        .unwrap()
+        .replace("material = \"m\"", "material = \"m\"\nsmooth = true");
+    std::fs::write(&scene, &smooth_text).unwrap();
+    let mut images = Vec::new();
+    for (name, obj) in [
+        ("forward", "f 1 2 3\nv -1 -1 0\nv 1 -1 0\nv 0 1 0\n"),
+        ("in_order", "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1 2 3\n"),
+    ] {
+        std::fs::write(d.join("t.obj"), obj).unwrap();
+        let out = d.join(format!("{name}.png"));
+        let o = within(cpu_render(&out, 16).arg(&scene), 60);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        images.push(std::fs::read(&out).unwrap());
+    }
+    assert_eq!(images[0], images[1]);
+    // A dangling link as the scene is a file that is missing, not an unknown built-in.
+    let link = d.join("dangling");
+    std::os::unix::fs::symlink(d.join("nowhere.toml"), &link).unwrap();
+    let o = within(cpu_render(&d.join("x.png"), 8).arg(&link), 60);
+    fails_with(&o, &["dangling", "No such file"]);
+    assert!(!stderr(&o).contains("built-in"), "{}", stderr(&o));
+}
+
+#[test]
+fn baking_a_large_scene_is_refused_at_once() {
+    // Issue 26 (6): `--shader baked` on a 968-triangle mesh was still compiling after 90 s at
+    // 2.15 GB. Past MAX_BAKED primitives and lights it is refused before any compile.
+    if gpu_skipped("baking_a_large_scene_is_refused_at_once") {
+        return;
+    }
+    let d = dir("bake-limit");
+    let mut s = String::from(
+        "[render]\nwidth = 16\nheight = 16\n[camera]\nposition = [0, 0, 4]\n[materials.m]\n",
+    );
+    for i in 0..968 {
+        let x = (i % 44) as f64 * 0.05 - 1.1;
+        let y = (i / 44) as f64 * 0.1 - 1.1;
+        s.push_str(&format!(
+            "[[objects]]\ntype = \"triangle\"\nvertices = [[{x}, {y}, 0], [{}, {y}, 0], [{x}, {}, 0]]\nmaterial = \"m\"\n",
+            x + 0.04,
+            y + 0.08
+        ));
+    }
+    s.push_str("[[lights]]\nposition = [0, 0, 4]\n");
+    let scene = d.join("mesh.toml");
+    std::fs::write(&scene, s).unwrap();
+    let start = Instant::now();
+    let o = within(
+        whitted()
+            .args(["render", "--shader", "baked", "-o"])
+            .arg(d.join("o.png"))
+            .arg(&scene),
+        60,
+    );
+    fails_with(
+        &o,
+        &[
+            "--shader baked",
+            "969 primitives and lights",
+            "past the 256",
+        ],
+    );
+    assert!(
+        start.elapsed() < Duration::from_secs(30),
+        "{:?}",
+        start.elapsed()
+    );
+    assert!(!d.join("o.png").exists());
+}
+
+#[test]
+fn compare_of_one_image_says_it_takes_two() {
+    // Item 10: "the scene file is not UTF-8 text".
+    let d = dir("three-compare-one");
+    let png = d.join("r.png");
+    let o = within(&mut cpu_render(&png, 8), 60);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = within(whitted().arg("compare").arg(&png), 60);
+    fails_with(
+        &o,
+        &["r.png: compare takes two images (compare A.png B.png), or a scene; this is one"],
+    );
+    // Its sheet may not be written over an input.
+    let o = within(
+        whitted()
+            .args(["compare", "--diff"])
+            .arg(&png)
+            .arg(&png)
+            .arg(d.join("./r.png")),
+        60,
+    );
+    fails_with(&o, &["--diff", "that is the input", "would overwrite it"]);
+    assert!(whitted::Image::open(&png).is_ok(), "the input is intact");
+    // Flags of a scene's renders are said to be ignored, once.
+    let o = within(
+        whitted()
+            .args([
+                "compare", "--width", "9", "--frame", "1", "--shader", "baked",
+            ])
+            .arg(&png)
+            .arg(&png),
+        60,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert_eq!(
+        err.matches("note: --width, --frame, --shader apply to a scene's renders")
+            .count(),
+        1,
+        "{err}"
+    );
+    // Without them, no note.
+    let o = within(whitted().arg("compare").arg(&png).arg(&png), 60);
+    assert!(!stderr(&o).contains("note:"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_bad_progress_interval_is_refused() {
+    // Item 11: WHITTED_PROGRESS_SECONDS=text (or -1, nan, inf, "", 1s) was taken as 10.
+    let d = dir("three-progress");
+    for bad in ["text", "-1", "nan", "inf", "", "1s", "1e9"] {
+        let o = within(
+            cpu_render(&d.join("p.png"), 8).env("WHITTED_PROGRESS_SECONDS", bad),
+            60,
+        );
+        fails_with(
+            &o,
+            &[
+                &format!("WHITTED_PROGRESS_SECONDS={bad}: expected a number of seconds"),
+                "at least 0 and below 1e9",
+            ],
+        );
+        assert!(!d.join("p.png").exists());
+    }
+    let o = within(
+        cpu_render(&d.join("p.png"), 8).env("WHITTED_PROGRESS_SECONDS", "0.5"),
+        60,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn ignored_flags_self_overwrites_and_odd_numbers_are_said_as_they_are() {
+    let d = dir("three-cheap");
+    // --adaptive-depth without adaptive sampling: said once.
+    let png = d.join("r.png");
+    let o = within(cpu_render(&png, 8).args(["--adaptive-depth", "3"]), 60);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        stderr(&o)
+            .matches("note: --adaptive-depth 3 applies to adaptive sampling")
+            .count(),
+        1,
+        "{}",
+        stderr(&o)
+    );
+    let o = within(
+        cpu_render(&png, 8).args(["--adaptive-depth", "3", "--adaptive", "1/64"]),
+        60,
+    );
+    assert!(!stderr(&o).contains("note:"), "{}", stderr(&o));
+    // stitch over its own tile.
+    let top = d.join("top.exr");
+    let o = within(cpu_render(&top, 8).args(["--region", "0,0,8,8"]), 60);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let before = std::fs::read(&top).unwrap();
+    let o = within(whitted().arg("stitch").arg(&top).arg(&top), 60);
+    fails_with(&o, &["top.exr: that is the tile", "would overwrite it"]);
+    assert_eq!(std::fs::read(&top).unwrap(), before);
+    // A threshold of 1e300 in its shortest form, not 301 digits.
+    let other = d.join("o.png");
+    let mut dark = whitted::Image::open(&png).unwrap();
+    dark.pixels.iter_mut().for_each(|p| *p = [0.0; 3]);
+    dark.save(&other).unwrap();
+    let o = within(
+        whitted()
+            .args(["compare", "--min-psnr", "1e300"])
+            .arg(&png)
+            .arg(&other),
+        60,
+    );
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("below 1e300"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("000000000000"), "{}", stderr(&o));
+    // An all-NaN image: its max abs error is no number, not 0.
+    let nan = d.join("nan.exr");
+    let mut n = dark.clone();
+    n.pixels.iter_mut().for_each(|p| *p = [f32::NAN; 3]);
+    n.save(&nan).unwrap();
+    let e = d.join("e.exr");
+    dark.save(&e).unwrap();
+    let o = within(whitted().arg("compare").arg(&e).arg(&nan), 60);
+    let out = String::from_utf8_lossy(&o.stdout);
+    let line = out
+        .lines()
+        .find(|l| l.contains("max abs error"))
+        .unwrap_or("");
+    assert!(
+        line.contains("NaN (no pixel is finite in both images)"),
+        "{out}"
     );
 }

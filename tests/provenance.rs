@@ -1,12 +1,14 @@
 //! Where an image came from, recorded in it (issue 39): a render's PNG (tEXt chunks) and EXR
 //! (header attributes) name the program and version, the backend, the adapter and driver, the
-//! scene, its hash and the settings, and `stitch` keeps them; and `compare` names its worst
-//! pixel and takes several scenes, a table each, failing if any misses a threshold.
+//! scene, its hash and the settings, and `stitch` keeps them, refusing tiles of different
+//! renders (the EXR's `whittedRender`: docs/command-line.md, "render", `--region`); and
+//! `compare` names its worst pixel and takes several scenes, a table each, failing if any
+//! misses a threshold.
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use crate::common::binary::{dir, gpu_skipped, stderr, whitted, within};
+use crate::common::binary::{cpu_render, dir, fails_with, gpu_skipped, stderr, whitted, within};
 
 fn png_text(path: &Path) -> BTreeMap<String, String> {
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
@@ -239,4 +241,64 @@ fn compare_names_its_worst_pixel_and_takes_several_scenes() {
     );
     crate::common::binary::fails_with(&o, &["--diff takes one scene", "check"]);
     std::fs::remove_dir_all(&d).unwrap();
+}
+
+#[test]
+fn stitch_refuses_tiles_of_different_renders() {
+    // Issue 26 (5): stitch put together tiles of different scenes, sample counts or backends,
+    // though the manual said it refused tiles of different images. Each region's EXR now
+    // records its render (a hash of the scene as loaded and of the backend).
+    let d = dir("stitch-mixed");
+    let tile = |name: &str, region: &str, extra: &[&str]| {
+        let out = d.join(format!("{name}.exr"));
+        let o = within(
+            cpu_render(&out, 16).args(["--region", region]).args(extra),
+            60,
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        out
+    };
+    let left = tile("left", "0,0,8,16", &[]);
+    let right = tile("right", "8,0,8,16", &[]);
+    let right4 = tile("right4", "8,0,8,16", &["--samples", "4"]);
+    let right_d1 = tile("right_d1", "8,0,8,16", &["--max-depth", "1"]);
+    let o = within(
+        whitted()
+            .arg("stitch")
+            .arg(d.join("ok.exr"))
+            .arg(&left)
+            .arg(&right),
+        60,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    for other in [&right4, &right_d1] {
+        let out = d.join("mixed.exr");
+        let o = within(whitted().arg("stitch").arg(&out).arg(&left).arg(other), 60);
+        fails_with(
+            &o,
+            &["a tile of another render than", "left.exr", "whittedRender"],
+        );
+        assert!(!out.exists());
+    }
+    // Another backend: the GPU's tile of the same scene and region.
+    if !gpu_skipped("stitch_refuses_tiles_of_different_renders") {
+        let gpu = d.join("right_gpu.exr");
+        let o = within(
+            whitted()
+                .args(["render", "cornell", "--width", "16", "--height", "16"])
+                .args(["--region", "8,0,8,16", "-o"])
+                .arg(&gpu),
+            120,
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        let o = within(
+            whitted()
+                .arg("stitch")
+                .arg(d.join("m.exr"))
+                .arg(&left)
+                .arg(&gpu),
+            60,
+        );
+        fails_with(&o, &["a tile of another render than"]);
+    }
 }

@@ -1,5 +1,7 @@
 //! Scene loading: the format's own example parses, every invalid case gives its own clear error
-//! at the right line and column, and the Scene API counts what it holds.
+//! at the right line and column, the Scene API counts what it holds, and each material type
+//! has its own defaults (docs/scene-format.md, "Every key, with its default": a mirror or
+//! glass has no local colour).
 
 use glam::DVec3;
 use whitted::{Error, Light, Material, MaterialKind, Scene, Shape};
@@ -417,4 +419,46 @@ fn a_key_left_in_the_wrong_table_says_which_table_it_belongs_in() {
         .unwrap_err()
         .to_string();
     assert!(!e.contains("belongs in"), "{e}");
+}
+
+#[test]
+fn mirror_and_glass_default_to_no_local_colour() {
+    let glass = |extra: &str| {
+        format!(
+            "[camera]\n[materials.g]\ntype = \"refractive\"\nior = 1.5\n{extra}[[objects]]\n\
+             type = \"sphere\"\ncenter = [0, 0, 0]\nradius = 1\nmaterial = \"g\"\n"
+        )
+    };
+    let s = whitted::Scene::from_toml_str(&glass(""), "g.toml").unwrap();
+    let m = &s.materials[0];
+    assert_eq!(
+        (m.ambient, m.diffuse, m.specular, m.shininess),
+        (0.0, 0.0, 0.5, 50.0)
+    );
+    let mirror = whitted::Material::mirror("m", whitted::glam::DVec3::ONE);
+    assert_eq!((mirror.ambient, mirror.diffuse), (0.0, 0.0));
+    // The diffuse defaults are unchanged, and the old ones are a call (or four keys) away.
+    let diffuse = whitted::Material::diffuse("d", whitted::glam::DVec3::ONE);
+    assert_eq!(
+        (diffuse.ambient, diffuse.diffuse, diffuse.specular),
+        (0.1, 0.7, 0.0)
+    );
+    let classic = whitted::Material::classic("g", m.kind);
+    let old = whitted::Scene::from_toml_str(
+        &glass("ambient = 0.1\ndiffuse = 0.7\nspecular = 0\nshininess = 32\n"),
+        "old.toml",
+    )
+    .unwrap();
+    assert_eq!(old.materials[0], classic);
+    // Negative control: the two glasses render differently (the old one milky).
+    let render = |s: &whitted::Scene| {
+        let mut s = s.clone();
+        s.render.width = 16;
+        s.render.height = 16;
+        s.lights.push(whitted::Light::new(whitted::glam::DVec3::new(
+            2.0, 3.0, 3.0,
+        )));
+        whitted::cpu::render(&s).unwrap().image
+    };
+    assert_ne!(render(&s), render(&old));
 }

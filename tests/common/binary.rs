@@ -1,6 +1,7 @@
-//! Helpers for the tests that run the real binary on hostile and unlucky inputs
-//! (tests/hostile.rs, tests/odd_values.rs, tests/memory.rs): a scratch folder, the command, a
-//! bounded wait, and the one-line failure contract.
+//! Helpers for the tests that run the real binary (tests/files.rs, tests/bad_input.rs,
+//! tests/odd_values.rs, tests/memory.rs, tests/f32_limits.rs and others): a scratch folder, the
+//! command, a bounded wait, the one-line failure contract, small scenes several files render,
+//! and `compare` within the bounds of an agreeing image.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -81,7 +82,7 @@ pub fn temporaries(d: &Path) -> Vec<String> {
 }
 
 /// A scene of one mesh `obj` (written into `d` as t.obj) whose materials come from its MTL
-/// files (tests/hostile.rs, tests/memory.rs).
+/// files (tests/files.rs, tests/memory.rs).
 pub fn mtl_mesh_scene(d: &Path, obj: &[u8]) -> PathBuf {
     std::fs::write(d.join("t.obj"), obj).unwrap();
     let scene = d.join("s.toml");
@@ -101,4 +102,70 @@ pub fn gpu_skipped(test: &str) -> bool {
         eprintln!("{test}: GPU part skipped (WHITTED_SKIP_GPU=1)");
     }
     skip
+}
+
+/// Writes `text` to `d`/`name` and gives its path.
+pub fn write(d: &Path, name: &str, text: &str) -> PathBuf {
+    let p = d.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// A small lit ball, 32x24.
+pub const BALL: &str = "[render]\nwidth = 32\nheight = 24\n[camera]\nposition = [0, 0.5, 4]\n\
+    [materials.m]\ncolor = [0.8, 0.3, 0.2]\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\n\
+    radius = 1\nmaterial = \"m\"\n[[lights]]\nposition = [2, 3, 3]\n";
+
+/// The camera path of tests/camera_paths.rs's ORBIT, 3 frames at `px` pixels square.
+pub fn orbit(px: u32) -> String {
+    format!(
+        "[render]\nwidth = {px}\nheight = {px}\n[animation]\nframes = 3\n[camera]\n\
+         position = [0, 0.5, 4]\n[[camera.keys]]\nframe = 0\nposition = [-2, 0.5, 3.5]\n\
+         [[camera.keys]]\nframe = 2\nposition = [2, 0.5, 3.5]\n[materials.m]\n\
+         color = [0.8, 0.3, 0.2]\n[[objects]]\ntype = \"sphere\"\ncenter = [0, 0, 0]\n\
+         radius = 1\nmaterial = \"m\"\n[[lights]]\nposition = [2, 3, 3]\n"
+    )
+}
+
+/// [`orbit`]'s scene without its camera path.
+pub fn still(px: u32) -> String {
+    let text = orbit(px).replace("[animation]\nframes = 3\n", "");
+    let keys = text.find("[[camera.keys]]").unwrap();
+    let end = text.find("[materials.m]").unwrap();
+    format!("{}{}", &text[..keys], &text[end..])
+}
+
+/// The bounds issue 38 holds an agreeing image to: no pixel over 0.1, at most 0.5% over 1/255.
+pub const AGREES: [&str; 4] = ["--max-over-0-1", "0", "--max-over-1-255", "0.005"];
+
+/// `compare` of `scene` within [`AGREES`] on the software traversal, and on the hardware one
+/// where the adapter has ray queries (Mesa 25's lavapipe; 22.3 has none, and says so).
+pub fn agrees(scene: &Path) {
+    let hardware = super::gpu().is_some_and(|g| g.has_ray_queries());
+    let accels: &[&str] = if hardware {
+        &["software", "hardware"]
+    } else {
+        eprintln!(
+            "{}: no ray queries here, the software traversal only",
+            scene.display()
+        );
+        &["software"]
+    };
+    for accel in accels {
+        let o = within(
+            whitted()
+                .arg("compare")
+                .args(AGREES)
+                .args(["--accel", accel])
+                .arg(scene),
+            120,
+        );
+        assert!(
+            o.status.success(),
+            "{} ({accel}): {}{}",
+            scene.display(),
+            String::from_utf8_lossy(&o.stdout),
+            stderr(&o)
+        );
+    }
 }
