@@ -6,9 +6,12 @@
 
 use std::ops::Range;
 
-use super::raw::RawObject;
-use super::source::Source;
+use glam::DVec3;
+
+use super::raw::{RawObject, v3};
+use super::source::{Source, Spans};
 use crate::Result;
+use crate::scene::Shape;
 
 /// Each object type of the scene file and the geometry keys it takes (besides `type` and
 /// `material`): the one list the loader's checks and messages read.
@@ -20,6 +23,100 @@ pub(super) const OBJECT_KEYS: [(&str, &[&str]); 6] = [
     ("mesh", &["file", "scale", "rotate", "translate", "smooth"]),
     ("instance", &["mesh", "scale", "rotate", "translate"]),
 ];
+
+/// Makes the shapes of one object of a geometric type from its keys.
+pub(super) type Build = fn(&mut Geometry) -> Result<Vec<Shape>>;
+
+/// The object types whose shapes follow from their keys alone, each with how its shapes are
+/// made (a quad is two triangles); `mesh` and `instance` load a file or place a mesh
+/// (object.rs). A new geometric type is its line here and in [`OBJECT_KEYS`].
+pub(super) const SHAPES: [(&str, Build); 4] = [
+    ("sphere", |g| {
+        Ok(vec![Shape::Sphere {
+            center: g.vec("center")?,
+            radius: g.num("radius")?,
+        }])
+    }),
+    ("plane", |g| {
+        Ok(vec![Shape::Plane {
+            point: g.vec("point")?,
+            normal: g.vec("normal")?,
+        }])
+    }),
+    ("triangle", |g| {
+        Ok(vec![Shape::Triangle {
+            vertices: g.vertices("vertices")?,
+        }])
+    }),
+    ("quad", |g| {
+        let (c, u, v) = (g.vec("corner")?, g.vec("u")?, g.vec("v")?);
+        Ok(Shape::quad(c, u, v).to_vec())
+    }),
+];
+
+/// The geometry keys of one object table, each taken (its position kept for messages) as its
+/// type's shapes are made ([`SHAPES`]).
+pub(super) struct Geometry<'a> {
+    /// The scene file.
+    pub(super) src: &'a Source<'a>,
+    /// Where the table and its keys are written.
+    pub(super) sp: &'a mut Spans,
+    /// The table.
+    pub(super) o: RawObject,
+    /// Its type.
+    pub(super) kind: &'a str,
+}
+
+impl Geometry<'_> {
+    fn need(&self, key: &str) -> crate::Error {
+        let what = format!("{} object needs `{key}`", self.kind);
+        self.src.error(self.sp.table.clone(), what)
+    }
+
+    /// The vector of `key` (center, point, normal, corner, u or v).
+    pub(super) fn vec(&mut self, key: &'static str) -> Result<DVec3> {
+        let value = match key {
+            "center" => self.o.center.take(),
+            "point" => self.o.point.take(),
+            "normal" => self.o.normal.take(),
+            "corner" => self.o.corner.take(),
+            "u" => self.o.u.take(),
+            "v" => self.o.v.take(),
+            _ => None,
+        };
+        let v = self.sp.take(key, value);
+        v.map(v3).ok_or_else(|| self.need(key))
+    }
+
+    /// The number of `key` (radius).
+    pub(super) fn num(&mut self, key: &'static str) -> Result<f64> {
+        let value = match key {
+            "radius" => self.o.radius.take(),
+            _ => None,
+        };
+        let v = self.sp.take(key, value);
+        v.ok_or_else(|| self.need(key))
+    }
+
+    /// The three points of `key` (vertices).
+    pub(super) fn vertices(&mut self, key: &'static str) -> Result<[DVec3; 3]> {
+        let value = match key {
+            "vertices" => self.o.vertices.take(),
+            _ => None,
+        };
+        let v = self.sp.take(key, value);
+        v.map(|v| v.0.map(v3)).ok_or_else(|| self.need(key))
+    }
+}
+
+/// The object types, as a message lists them: `sphere, plane, ..., mesh or instance`.
+pub(super) fn type_names() -> String {
+    let names: Vec<&str> = OBJECT_KEYS.iter().map(|(name, _)| *name).collect();
+    match names.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+        _ => names.join(", "),
+    }
+}
 
 /// The message for an object type that is none of [`OBJECT_KEYS`].
 pub(super) fn unknown_object_type(kind: &str) -> String {
@@ -287,5 +384,21 @@ mod tests {
             assert_eq!(&listed, fields, "{table}: TABLE_KEYS against raw.rs");
         }
         // Not in the hint's list at all: the `[meshes.NAME]` tables (RawMesh, checked above).
+    }
+
+    #[test]
+    fn every_geometric_type_has_its_shapes() {
+        // Every type but mesh and instance (which load a file or place a mesh) is made by its
+        // line of SHAPES, and SHAPES names no type OBJECT_KEYS lacks.
+        let types: BTreeSet<&str> = OBJECT_KEYS.iter().map(|(n, _)| *n).collect();
+        let built: BTreeSet<&str> = SHAPES.iter().map(|(n, _)| *n).collect();
+        let geometric: BTreeSet<&str> = (types.iter().copied())
+            .filter(|n| *n != "mesh" && *n != "instance")
+            .collect();
+        assert_eq!(built, geometric);
+        assert_eq!(
+            type_names(),
+            "sphere, plane, triangle, quad, mesh or instance"
+        );
     }
 }

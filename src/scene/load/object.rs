@@ -8,7 +8,7 @@ use toml::Spanned;
 
 use glam::DVec3;
 
-use super::keys::{check_keys, unknown_object_type};
+use super::keys::{Geometry, SHAPES, check_keys, type_names, unknown_object_type};
 use super::raw::{RawMesh, RawObject, S, Scale, V3, v3};
 use super::source::{Source, Spans};
 use crate::scene::aabb::Aabb;
@@ -32,7 +32,7 @@ pub(super) fn object(
     let Some(kind) = o.kind.take() else {
         return Err(src.error(
             sp.table,
-            "an object needs `type` (sphere, plane, triangle, quad, mesh or instance)",
+            format!("an object needs `type` ({})", type_names()),
         ));
     };
     let kind_span = kind.span();
@@ -110,35 +110,12 @@ fn some_names<'a>(names: impl Iterator<Item = &'a str>, count: usize) -> String 
 
 /// The shapes of an object of type `kind` (checked by [`check_keys`]), not yet validated.
 fn shapes(src: &Source, sp: &mut Spans, o: RawObject, kind: &str) -> Result<Vec<Shape>> {
-    let table = sp.table.clone();
-    let need = |key: &str| src.error(table.clone(), format!("{kind} object needs `{key}`"));
-    Ok(match kind {
-        "sphere" => vec![Shape::Sphere {
-            center: v3(sp.take("center", o.center).ok_or_else(|| need("center"))?),
-            radius: sp.take("radius", o.radius).ok_or_else(|| need("radius"))?,
-        }],
-        "plane" => vec![Shape::Plane {
-            point: v3(sp.take("point", o.point).ok_or_else(|| need("point"))?),
-            normal: v3(sp.take("normal", o.normal).ok_or_else(|| need("normal"))?),
-        }],
-        "triangle" => {
-            let v = sp
-                .take("vertices", o.vertices)
-                .ok_or_else(|| need("vertices"))?;
-            vec![Shape::Triangle {
-                vertices: v.0.map(v3),
-            }]
-        }
-        "quad" => {
-            let c = v3(sp.take("corner", o.corner).ok_or_else(|| need("corner"))?);
-            let u = v3(sp.take("u", o.u).ok_or_else(|| need("u"))?);
-            let v = v3(sp.take("v", o.v).ok_or_else(|| need("v"))?);
-            Shape::quad(c, u, v).to_vec()
-        }
-        // check_keys refused every other type already; a new one in OBJECT_KEYS without its
-        // arm here is this error, never a quad.
-        other => return Err(src.error(sp.table.clone(), unknown_object_type(other))),
-    })
+    // check_keys refused every other type already; a new one in OBJECT_KEYS without its
+    // line in SHAPES is this error, never another type's shape.
+    let Some(&(_, build)) = SHAPES.iter().find(|(name, _)| *name == kind) else {
+        return Err(src.error(sp.table.clone(), unknown_object_type(kind)));
+    };
+    build(&mut Geometry { src, sp, o, kind })
 }
 
 /// A mesh object: its transform checked, then its file (relative to the scene file's folder)
