@@ -79,8 +79,9 @@ pub fn bvh_stack(key: &ShaderKey) -> u32 {
 
 /// Vector counts from loops no lane pays for: the two loops of the sample grid (at most three
 /// passes each), the step loop's last pass (when the last lanes leave, the vector still runs
-/// its body masked, and with it one pass of every loop inside: STEP_WEIGHT), and the loops
-/// that load and save the pending-ray and BVH stacks (each at most its size + 1).
+/// its body masked, and with it one pass of every loop inside: STEP_WEIGHT), and room for
+/// the copies that save and load the state's two stacks (resume.wgsl copies the state whole;
+/// a driver may make a loop of each array's copy, at most its size + 1).
 pub fn slack(key: &ShaderKey) -> u32 {
     let stacks = (key.stack_size + 1) + (bvh_stack(key) + 1);
     2 * 3 + weights(key).0 + 2 * stacks
