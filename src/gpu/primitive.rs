@@ -1,30 +1,20 @@
-//! The GPU path's primitive kinds, in one table: every per-kind list of the host (the shader
+//! The GPU path's side of the primitive kinds (the list both backends share, with what a kind
+//! is on both: src/scene/shape.rs), in one table: every per-kind list of the host (the shader
 //! key's flags and the variants it enumerates, the bindings and their buffers, the loop
 //! budget's count of flat loops, the baked code, the counts the plan and the bake limit read)
-//! goes through [`Primitive::ALL`] and the exhaustive matches here and in
-//! [`super::ShaderKey::has`], so that a new kind is a compile error wherever it must be
-//! handled (docs/architecture.md, "Adding a primitive kind").
+//! goes through [`Primitive::ALL`] and the exhaustive matches here, so that a new kind is a
+//! compile error wherever it must be handled (docs/architecture.md, "Adding a primitive
+//! kind").
 
 use glam::DVec3;
 
 use super::layout::{GpuStruct, Packed};
 pub use super::layout::{REF_KIND_BITS, REF_KIND_SHIFT, reference};
 
-/// A kind of primitive the GPU stores, tests and bakes on its own.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Primitive {
-    /// Spheres (`Sphere` in the shaders; in BVH order when there is one).
-    Sphere,
-    /// Infinite planes (`Plane`; always in a flat loop).
-    Plane,
-    /// Flat and smooth triangles (`Triangle`; in BVH order when there is one).
-    Triangle,
-}
+pub use crate::scene::Primitive;
 
+/// The GPU's side of each kind of the one list ([`Primitive`], src/scene/shape.rs).
 impl Primitive {
-    /// Every kind, in the order of the shader's flat loops, the key's bits and the bindings.
-    pub const ALL: [Primitive; 3] = [Primitive::Sphere, Primitive::Plane, Primitive::Triangle];
-
     /// The composer's flag that keeps the kind's code (`//#if SPHERES` in shaders/).
     pub fn flag(self) -> &'static str {
         match self {
@@ -206,4 +196,38 @@ impl Primitive {
 /// The primitives of every kind in the packed scene (instanced meshes' triangles apart).
 pub fn total(p: &Packed) -> usize {
     Primitive::ALL.iter().map(|k| k.count(p)).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gpu::layout::{REF_INSTANCE, REF_SPHERE};
+
+    #[test]
+    fn the_gpu_side_of_a_kind_agrees_with_what_the_kind_is() {
+        for k in Primitive::ALL {
+            // A finite kind is in the trees, with a code of its own; an infinite one is not.
+            assert_eq!(k.ref_code().is_some(), k.bounded(), "{k:?}");
+            // A flat kind's snippet passes a leaving shadow ray (leaves), a solid's never.
+            let (_, text) = k.snippet();
+            let passes = text
+                .split(&format!("fn {}_passes(", k.name()))
+                .nth(1)
+                .unwrap_or("");
+            let body = passes.split("\n}").next().unwrap_or("");
+            assert_eq!(body.contains("leaves("), k.flat(), "{k:?}: {body}");
+        }
+        // Codes differ from each other and from the instance's; the sphere's is REF_SPHERE.
+        let codes: Vec<u32> = Primitive::ALL.iter().filter_map(|k| k.ref_code()).collect();
+        let mut distinct = codes.clone();
+        distinct.sort();
+        distinct.dedup();
+        assert_eq!(distinct.len(), codes.len());
+        assert!(!codes.contains(&(REF_INSTANCE >> REF_KIND_SHIFT)));
+        assert!(codes.iter().all(|&c| c < 1 << REF_KIND_BITS));
+        assert_eq!(
+            Primitive::Sphere.ref_code().map(|c| reference(c, 0)),
+            Some(REF_SPHERE)
+        );
+    }
 }

@@ -32,7 +32,7 @@ pub use material::{
     CHECKER_INSET, CHECKER_SNAP, CHECKER_SNAP_MAX, Checker, Material, MaterialId, MaterialKind,
 };
 pub use settings::{Accel, Numerics, RayOffset, RenderSettings, SphereFormula};
-pub use shape::{Object, Shape, SmoothTriangle};
+pub use shape::{Object, Primitive, Shape, SmoothTriangle};
 pub use transform::MeshTransform;
 
 use crate::{Error, Result};

@@ -114,22 +114,26 @@ impl Shape {
         }
     }
 
-    /// Whether the shape is finite: it has bounds ([`Shape::bounds`]) and goes
-    /// into the BVH; an infinite one (a plane) is tested in the flat loop on both backends.
-    pub fn is_bounded(&self) -> bool {
+    /// Its kind, of the one list both backends share.
+    pub fn kind(&self) -> Primitive {
         match self {
-            Shape::Sphere { .. } | Shape::Triangle { .. } | Shape::SmoothTriangle(..) => true,
-            Shape::Plane { .. } => false,
+            Shape::Sphere { .. } => Primitive::Sphere,
+            Shape::Plane { .. } => Primitive::Plane,
+            Shape::Triangle { .. } | Shape::SmoothTriangle(..) => Primitive::Triangle,
         }
     }
 
+    /// Whether the shape is finite: it has bounds ([`Shape::bounds`]) and goes into the BVH;
+    /// an infinite one (a plane) is tested in the flat loop on both backends
+    /// ([`Primitive::bounded`]).
+    pub fn is_bounded(&self) -> bool {
+        self.kind().bounded()
+    }
+
     /// Whether the surface is flat: a shadow ray that leaves it at a concave edge
-    /// ([`crate::rules::Leaving`]) passes it.
+    /// ([`crate::rules::Leaving`]) passes it ([`Primitive::flat`]).
     pub fn is_flat(&self) -> bool {
-        match self {
-            Shape::Plane { .. } | Shape::Triangle { .. } | Shape::SmoothTriangle(..) => true,
-            Shape::Sphere { .. } => false,
-        }
+        self.kind().flat()
     }
 
     /// Checks the rules of the format.
@@ -172,6 +176,45 @@ impl Shape {
             }
         }
         Ok(())
+    }
+}
+
+/// A kind of primitive, of the one list both backends share: every [`Shape`] is of one
+/// ([`Shape::kind`]), and what a kind is on either side is declared here once: whether it is
+/// finite (in the BVH on the CPU, a tree reference on the GPU) and whether it is flat (a
+/// shadow ray leaving it at a concave edge passes it: the CPU's [`crate::rules::Leaving`], the
+/// GPU's `NAME_passes`). The GPU's per-kind table (its buffers, snippets, codes:
+/// src/gpu/primitive.rs) extends this enum.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Primitive {
+    /// Spheres.
+    Sphere,
+    /// Infinite planes.
+    Plane,
+    /// Flat and smooth triangles.
+    Triangle,
+}
+
+impl Primitive {
+    /// Every kind, in the order of the GPU shader's flat loops, the key's bits and the
+    /// bindings.
+    pub const ALL: [Primitive; 3] = [Primitive::Sphere, Primitive::Plane, Primitive::Triangle];
+
+    /// Whether a shape of this kind is finite: it has bounds and goes into the BVH on both
+    /// backends; an infinite one is tested in the flat loop on both.
+    pub fn bounded(self) -> bool {
+        match self {
+            Primitive::Sphere | Primitive::Triangle => true,
+            Primitive::Plane => false,
+        }
+    }
+
+    /// Whether its surface is flat: a shadow ray that leaves it at a concave edge passes it.
+    pub fn flat(self) -> bool {
+        match self {
+            Primitive::Plane | Primitive::Triangle => true,
+            Primitive::Sphere => false,
+        }
     }
 }
 
