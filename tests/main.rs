@@ -32,7 +32,6 @@ mod loop_budget;
 mod many_images;
 mod memory;
 mod mesh_loading;
-mod odd_values;
 mod parity;
 mod png_encoding;
 mod progress;

@@ -1,5 +1,5 @@
 //! Helpers for the tests that run the real binary (tests/files.rs, tests/bad_input.rs,
-//! tests/odd_values.rs, tests/memory.rs, tests/f32_limits.rs and others): a scratch folder, the
+//! tests/memory.rs, tests/f32_limits.rs and others): a scratch folder, the
 //! command, a bounded wait, the one-line failure contract, small scenes several files render,
 //! and `compare` within the bounds of an agreeing image.
 
