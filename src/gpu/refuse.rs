@@ -131,7 +131,7 @@ pub const MAX_DISTANCE_RATIO: f64 = 65_536.0;
 
 /// How many times a checker's cube side the points it is looked up at may be from where the
 /// GPU places the scene: 2^12. There f32 resolves 2^-12 of a side, a quarter of the checker's
-/// inset ([`crate::CHECKER_INSET`], 2^-10 of a side), so the cube behind a surface that lies
+/// inset ([`crate::scene::CHECKER_INSET`], 2^-10 of a side), so the cube behind a surface that lies
 /// on a cube's face is still the one the CPU finds. A thing's points are judged at the
 /// camera's distance from the origin plus twice the thing's from the camera (a floor seen 60
 /// degrees from straight down). Round three: cubes of 1e-5 on a floor 14 away, 88% of the

@@ -16,7 +16,7 @@ use crate::gpu::ShaderKey;
 pub struct StateField {
     /// Its name in WGSL.
     pub name: &'static str,
-    /// Its WGSL type: u32, f32, vec3<f32>, a struct declared before it here, or an array of
+    /// Its WGSL type: `u32`, `f32`, `vec3<f32>`, a struct declared before it here, or an array of
     /// one of those whose length is a number or STACK_SIZE or BVH_STACK.
     pub ty: &'static str,
     /// The composer's flag it depends on (`!` for its absence), if any.

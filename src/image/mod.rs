@@ -281,7 +281,7 @@ pub struct Save {
     /// EXR only: the image is this region of a full image of the given width and height,
     /// recorded in the file ([`Tile`]) so that `whitted stitch` can put it back in place.
     pub region: Option<(crate::Region, u32, u32)>,
-    /// EXR regions only: what identifies the render ([`render_id`]), recorded in the file
+    /// EXR regions only: what identifies the render ([`crate::render_id`]), recorded in the file
     /// ([`RENDER_ATTRIBUTE`]) so that `whitted stitch` refuses tiles of different renders.
     pub render: Option<u64>,
     /// Where the image came from, recorded in the file as text, key and value in order: the

@@ -24,7 +24,7 @@ pub struct Tile {
     pub y: u32,
     /// The full image's width and height.
     pub full: (u32, u32),
-    /// The render it is of ([`render_id`]), where the file records one.
+    /// The render it is of ([`crate::render_id`]), where the file records one.
     pub render: Option<u64>,
     /// Its provenance ([`super::PROVENANCE_KEYS`] the file holds as text), which `whitted
     /// stitch` carries into the stitched image.
