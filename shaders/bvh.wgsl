@@ -1,6 +1,6 @@
 // The software traversal of the wide BVH: the ray's slab test of a node's four boxes, the
 // nearest child entered first and the others stacked, a leaf's references tested in order,
-// instances entered and left on the same stack; resumable at any node (q_node, bstack).
+// instances entered and left on the same stack; resumable at any node (st.q.node, st.bvh).
 
 //#if BVH
 // The BVH of src/bvh.rs collapsed into a 4-wide tree (src/gpu/layout/wide.rs collapse), with
@@ -71,10 +71,10 @@ fn tree_ray(o: vec3<f32>, d: vec3<f32>) -> TreeRay {
 
 // What a node's visit leaves the traversal to do next.
 const VISIT_POP: u32 = 0u;      // the node on top of the stack
-const VISIT_DESCEND: u32 = 1u;  // q_node, which the visit set
+const VISIT_DESCEND: u32 = 1u;  // st.q.node, which the visit set
 const VISIT_ANSWERED: u32 = 2u; // nothing: a shadow ray is blocked
 
-// Advances the query through the wide tree from q_node (a node, or a leaf's code); true when
+// Advances the query through the wide tree from st.q.node (a node, or a leaf's code); true when
 // it is answered, false when the loop budget ran out. Each iteration visits one node, whose
 // charge pays for its leaf's references too (the leaf loop of visit_leaf, prepaid).
 fn bvh_query(any_hit: bool) -> bool {
@@ -85,8 +85,7 @@ fn bvh_query(any_hit: bool) -> bool {
     var o = st.q.o;
     var d = st.q.d;
 //#if INSTANCES
-    // Within an instance's mesh (a query resumed there: load in resume.wgsl finds its exit mark
-    // on the stack).
+    // Within an instance's mesh (a query resumed there: the record restored st.q.inst).
     if st.q.inst != NO_INSTANCE {
         o = to_mesh(instances[st.q.inst], st.q.o);
         d = dir_to_mesh(instances[st.q.inst], st.q.d);
@@ -184,8 +183,8 @@ fn visit_leaf(first: u32, count: u32, any_hit: bool, ray: ptr<function, TreeRay>
             }
             continue;
         }
-        if (r & REF_INSTANCE) != 0u {
-            enter_instance(r & ~REF_INSTANCE, i, first + count, ray);
+        if (r >> REF_KIND_SHIFT) == (REF_INSTANCE >> REF_KIND_SHIFT) {
+            enter_instance(r & REF_INDEX, i, first + count, ray);
             return VISIT_DESCEND;
         }
 //#endif
@@ -251,7 +250,7 @@ fn enter_instance(index: u32, i: u32, end: u32, ray: ptr<function, TreeRay>) {
 }
 //#endif
 
-// The next node, off the stack into q_node; false when the stack is empty (the query is
+// The next node, off the stack into st.q.node; false when the stack is empty (the query is
 // answered). Out of an instance's mesh at its exit mark: back to the scene's space, and on
 // with what was stacked before the mesh was entered.
 fn pop_node(ray: ptr<function, TreeRay>) -> bool {

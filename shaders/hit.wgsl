@@ -59,7 +59,8 @@ fn shade_begin() {
     let m = material_at(st.hit.mat);
     st.hit.color = surface_color(m, p, st.hit.n);
     st.color += st.ray.weight * st.hit.color * m.ambient * params.ambient;
-    // The shadow queries leave q_tie as the closest query set it (spawn reads it again).
+    // The shadow queries leave the tie (st.q.tie_prim) as the closest query set it (spawn
+    // reads it again).
     st.hit.shadow_o = leave(p, offset_normal(p, st.hit.n, st.ray.dir));
     st.hit.light = 0u;
     st.hit.open = 0u;

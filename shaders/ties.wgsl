@@ -18,9 +18,10 @@ fn tie_with(prim: u32, index: u32) {
     st.q.tie_index = index;
 }
 
-// A hit at t (below tie_limit(q_best.t)) of primitive `index` of kind `prim`: it replaces
-// q_best when nearer by more than the tolerance, or tied and listed earlier; a tie is
-// remembered in st.q.tie_prim and tie_index (as in the closure of Tracer::closest_hit, src/tracer/mod.rs).
+// A hit at t (below tie_limit(st.q.best.t)) of primitive `index` of kind `prim`: it replaces
+// st.q.best when nearer by more than the tolerance, or tied and listed earlier; a tie is
+// remembered in st.q.tie_prim and tie_index (as in the closure of Tracer::closest_hit,
+// src/tracer/mod.rs).
 fn consider(t: f32, prim: u32, index: u32, object: u32) {
     if t < st.q.best.t - TIE * st.q.best.t {
         st.q.tie_prim = PRIM_NONE;

@@ -30,15 +30,13 @@ fn charge(w: u32) -> bool {
     return true;
 }
 
-// Hit::prim: no hit, or a kind's PRIM_NAME (composed at `//#insert kinds` from the kind table,
-// src/gpu/primitive.rs), or one of these.
+// Hit::prim: PRIM_NONE (no hit), a kind's PRIM_NAME, PRIM_BLOCKED (what a shadow query finds
+// when a shadow-blocking primitive lies before its end) or PRIM_INSTANCE (a triangle an
+// instance places: the hit's index and object are its primitive index, the instance's base
+// plus the triangle's index in its mesh); all but the first composed at `//#insert kinds`
+// from src/gpu/primitive.rs.
 const PRIM_NONE: u32 = 0u;
 //#insert kinds
-// What a shadow query finds when a shadow-blocking primitive lies before its end.
-const PRIM_BLOCKED: u32 = 4u;
-// A triangle an instance places: the hit's index and object are its primitive index (the
-// instance's base plus the triangle's index in its mesh).
-const PRIM_INSTANCE: u32 = 5u;
 
 // The object index of no hit (every object's index is lower: it wins every tie).
 const NO_OBJECT: u32 = 0xffffffffu;

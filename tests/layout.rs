@@ -284,7 +284,7 @@ fn every_shader_variant_parses_and_validates() {
         assert!(!(key.ray_query && src.contains("bvh_wide")), "{key:?}");
         // Code for a missing primitive kind is left out, bindings and snippet too.
         for k in Primitive::ALL {
-            let binding = format!("var<storage, read> {}s", k.name());
+            let binding = format!("var<storage, read> {}", k.buffer());
             let snippet = format!("fn {}_hit(", k.name());
             assert_eq!(src.contains(&binding), key.has(k), "{key:?}");
             assert_eq!(src.contains(&snippet), key.has(k), "{key:?}");

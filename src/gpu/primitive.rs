@@ -13,6 +13,12 @@ pub use super::layout::{REF_KIND_BITS, REF_KIND_SHIFT, reference};
 
 pub use crate::scene::Primitive;
 
+/// `Hit::prim` of a shadow query that met a shadow-blocking primitive (PRIM_BLOCKED); no kind's
+/// [`Primitive::prim`] may take it, nor 0 (no hit) or [`PRIM_INSTANCE`].
+pub const PRIM_BLOCKED: u32 = 4;
+/// `Hit::prim` of a triangle an instance places (PRIM_INSTANCE).
+pub const PRIM_INSTANCE: u32 = 5;
+
 /// The GPU's side of each kind of the one list ([`Primitive`], src/scene/shape.rs).
 impl Primitive {
     /// The composer's flag that keeps the kind's code (`//#if SPHERES` in shaders/).
@@ -142,8 +148,8 @@ impl Primitive {
         }
     }
 
-    /// Its `Hit::prim` value in the shaders (PRIM_NAME; 0 is no hit, PRIM_BLOCKED and
-    /// PRIM_INSTANCE take 4 and 5).
+    /// Its `Hit::prim` value in the shaders (PRIM_NAME; 0 is no hit, [`PRIM_BLOCKED`] and
+    /// [`PRIM_INSTANCE`] take 4 and 5).
     pub fn prim(self) -> u32 {
         match self {
             Primitive::Sphere => 1,
@@ -217,6 +223,13 @@ mod tests {
             let body = passes.split("\n}").next().unwrap_or("");
             assert_eq!(body.contains("leaves("), k.flat(), "{k:?}: {body}");
         }
+        // Hit::prim values differ from each other and from no hit, blocked and instance.
+        let mut prims: Vec<u32> = Primitive::ALL.iter().map(|k| k.prim()).collect();
+        prims.extend([0, PRIM_BLOCKED, PRIM_INSTANCE]);
+        let n = prims.len();
+        prims.sort();
+        prims.dedup();
+        assert_eq!(prims.len(), n, "{prims:?}");
         // Codes differ from each other and from the instance's; the sphere's is REF_SPHERE.
         let codes: Vec<u32> = Primitive::ALL.iter().filter_map(|k| k.ref_code()).collect();
         let mut distinct = codes.clone();

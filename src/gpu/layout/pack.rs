@@ -153,8 +153,8 @@ pub fn pack_at(scene: &Scene, tree: bool, origin: DVec3) -> Result<Packed> {
     p.params.n_triangles = p.triangles.len() as u32;
     p.loose_triangles = p.triangles.len() as u32;
     p.params.n_lights = p.lights.len() as u32;
-    // The shader remembers a tied primitive as its kind in the top 3 bits and its index in
-    // the other 29 (tie_code in ties.wgsl); no device's buffers hold that many anyway.
+    // A tree reference holds a primitive's index in its low 29 bits, under the kind's code
+    // (REF_KIND_BITS); no device's buffers hold that many anyway.
     let most = p.spheres.len().max(p.planes.len()).max(p.triangles.len());
     if most >= 1 << 29 {
         return Err(Error::Limits(format!(

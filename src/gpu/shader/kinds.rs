@@ -7,11 +7,14 @@
 use std::fmt::Write;
 
 use super::ShaderKey;
-use crate::gpu::primitive::{Primitive, REF_KIND_SHIFT};
+use crate::gpu::primitive::{PRIM_BLOCKED, PRIM_INSTANCE, Primitive, REF_KIND_SHIFT};
 
-/// `const PRIM_NAME: u32 = N;` for every kind (composed at `//#insert kinds`).
+/// `const PRIM_NAME: u32 = N;` for every kind, and the two other `Hit::prim` values
+/// (composed at `//#insert kinds`).
 pub fn constants() -> String {
     let mut s = String::new();
+    let _ = writeln!(s, "const PRIM_BLOCKED: u32 = {PRIM_BLOCKED}u;");
+    let _ = writeln!(s, "const PRIM_INSTANCE: u32 = {PRIM_INSTANCE}u;");
     for k in Primitive::ALL {
         let _ = writeln!(
             s,
@@ -44,8 +47,8 @@ pub fn flat_loops(key: &ShaderKey) -> String {
     for k in kinds(key) {
         let _ = writeln!(
             s,
-            "    part = query_{n}s(any_hit);\n    if part != QUERY_ON {{\n        return part;\n    }}",
-            n = k.name()
+            "    part = query_{b}(any_hit);\n    if part != QUERY_ON {{\n        return part;\n    }}",
+            b = k.buffer()
         );
     }
     s.push_str("    return part;\n}\n");
@@ -72,7 +75,7 @@ fn flat_loop(s: &mut String, k: Primitive, before: &[String]) {
     let _ = write!(
         s,
         "
-fn query_{n}s(any_hit: bool) -> u32 {{
+fn query_{b}(any_hit: bool) -> u32 {{
     let sh = make_shear(st.q.d);
     let before = {start};
     let end = before + params.{count};
@@ -82,7 +85,7 @@ fn query_{n}s(any_hit: bool) -> u32 {{
         }}
         prims += 1u;
         let i = st.q.cursor - before;
-        let r = {n}s[i];
+        let r = {b}[i];
         if any_hit {{
             if materials[r.material].shadow != 0u {{
                 let t = {n}_hit(r, st.q.o, st.q.d, sh, st.q.best.t, 0.0);
@@ -102,6 +105,7 @@ fn query_{n}s(any_hit: bool) -> u32 {{
 }}
 ",
         count = k.count_param(),
+        b = k.buffer(),
         N = n.to_uppercase()
     );
 }
@@ -113,8 +117,9 @@ pub fn surfaces(key: &ShaderKey) -> String {
         let n = k.name();
         let _ = writeln!(
             s,
-            "    if h.prim == PRIM_{N} {{\n        let r = {n}s[h.index];\n        return Surface({n}_normal(r, p), r.material);\n    }}",
-            N = n.to_uppercase()
+            "    if h.prim == PRIM_{N} {{\n        let r = {b}[h.index];\n        return Surface({n}_normal(r, p), r.material);\n    }}",
+            N = n.to_uppercase(),
+            b = k.buffer()
         );
     }
     s
@@ -134,7 +139,7 @@ fn dispatch(
     let tree: Vec<Primitive> = kinds(key).filter(|k| k.ref_code().is_some()).collect();
     let _ = writeln!(s, "fn {signature} {{");
     for (j, &k) in tree.iter().enumerate() {
-        let load = format!("let rec = {}s[r & REF_INDEX];", k.name());
+        let load = format!("let rec = {}[r & REF_INDEX];", k.buffer());
         if j + 1 == tree.len() {
             let _ = writeln!(s, "    {load}\n    {}", body(k));
         } else {
