@@ -59,9 +59,13 @@ fn shade_begin() {
     let m = material_at(st.hit.mat);
     st.hit.color = surface_color(m, p, st.hit.n);
     st.color += st.ray.weight * st.hit.color * m.ambient * params.ambient;
-    // The shadow queries leave the tie (st.q.tie_prim) as the closest query set it (spawn
-    // reads it again).
-    st.hit.shadow_o = leave(p, offset_normal(p, st.hit.n, st.ray.dir));
+    // The shadow queries leave the tie (st.q.tie_prim) as the closest query set it (spawn's
+    // `leave` reads it again).
+    let off = offset_normal(p, st.hit.n, st.ray.dir);
+//#if SECONDARY
+    st.hit.off = off;
+//#endif
+    st.hit.shadow_o = leave(p, off);
     st.hit.light = 0u;
     st.hit.open = 0u;
     st.phase = PHASE_LIGHTS;
@@ -112,7 +116,7 @@ fn close_light(m: Material) {
 // (trace_step: one call site of the query for both kinds, so that the driver compiles one copy
 // of the traversal, not two; docs/speed-and-parity.md has what it saves). False when the
 // budget ran out; true with st.hit.open 0 when every light is done.
-fn shade_lights(m: Material) -> bool {
+fn shade_lights() -> bool {
 //#if LIGHTS
     loop {
         if st.hit.light >= params.n_lights {
@@ -130,7 +134,7 @@ fn shade_lights(m: Material) -> bool {
         if !query(true) {
             return false;
         }
-        close_light(m);
+        close_light(material_at(st.hit.mat));
 //#endif
     }
 //#endif
@@ -138,15 +142,19 @@ fn shade_lights(m: Material) -> bool {
 }
 
 // The secondary rays of the hit, pushed for later steps.
-fn spawn(m: Material) {
+fn spawn() {
 //#if SECONDARY
+    let m = material_at(st.hit.mat);
     // A secondary ray is spawned only from a hit at depth < max_depth.
     if st.ray.depth >= params.max_depth || m.kind == KIND_DIFFUSE {
         return;
     }
     let w = st.ray.weight * m.tint;
-    let off = offset_normal(st.hit.p, st.hit.n, st.ray.dir);
-    var next = Pending(leave(st.hit.p, off), st.ray.depth + 1u, bend(reflect_dir(st.ray.dir, st.hit.s), st.hit.n, st.hit.s), w);
+    // The ray pushed last: reflected, or refracted through the surface. Chosen first and made
+    // by one call of `leaving`, so that the driver compiles one copy of the offset and bend.
+    var dir = reflect_dir(st.ray.dir, st.hit.s);
+    var through = false;
+    var weight = w;
 //#if REFRACTIVE
     if m.kind == KIND_REFRACTIVE {
         var n1 = 1.0;
@@ -156,29 +164,39 @@ fn spawn(m: Material) {
             n2 = 1.0;
         }
         let r = refract_dir(st.ray.dir, st.hit.s, n1, n2);
+        // Under total internal reflection the reflected ray alone.
         if r.ok {
-            let through = Pending(leave(st.hit.p, -off), st.ray.depth + 1u, bend(r.dir, -st.hit.n, st.hit.s), w);
 //#if FRESNEL
             if m.fresnel != 0u {
+                // Both, weighted: the refracted ray first.
                 if r.fresnel < 1.0 {
-                    var t = through;
-                    t.weight = w * (1.0 - r.fresnel);
-                    push(t);
+                    push(leaving(r.dir, true, w * (1.0 - r.fresnel)));
                 }
                 if r.fresnel <= 0.0 {
                     return;
                 }
-                next.weight = w * r.fresnel;
+                weight = w * r.fresnel;
             } else {
-                next = through;
+                dir = r.dir;
+                through = true;
             }
 //#else
-            next = through;
+            dir = r.dir;
+            through = true;
 //#endif
         }
-        // Under total internal reflection `next` stays the reflected ray.
     }
 //#endif
-    push(next);
+    push(leaving(dir, through, weight));
 //#endif
 }
+
+//#if SECONDARY
+// A secondary ray of the hit along d, of weight w: on the side the ray came from, or `through`
+// the surface (offset along the other side of the normal, bent to it).
+fn leaving(d: vec3<f32>, through: bool, w: vec3<f32>) -> Pending {
+    let off = select(st.hit.off, -st.hit.off, through);
+    let side = select(st.hit.n, -st.hit.n, through);
+    return Pending(leave(st.hit.p, off), st.ray.depth + 1u, bend(d, side, st.hit.s), w);
+}
+//#endif

@@ -203,13 +203,11 @@ fn trace_step() {
     }
     let lights = st.phase == PHASE_LIGHTS;
 //#endif
-    if lights {
-        let m = material_at(st.hit.mat);
-        // Every light done: the secondary rays.
-        if shade_lights(m) && st.hit.open == 0u {
-            spawn(m);
-            ray_done();
-        }
+    // Every light done: the secondary rays (each loads the material where it needs it, not
+    // every step).
+    if lights && shade_lights() && st.hit.open == 0u {
+        spawn();
+        ray_done();
     }
 //#if ONE_QUERY
     let shadow = st.phase == PHASE_LIGHTS && st.hit.open != 0u;

@@ -322,6 +322,7 @@ fn keys_follow_the_scene() {
             fixed_offset: None,
             baked: None,
             bvh: None,
+            tree_only: false,
             resumable: false,
             restart: false,
             one_query: false,
@@ -343,7 +344,8 @@ fn keys_follow_the_scene() {
     .unwrap();
     let key = ShaderKey::for_scene(&layout::pack(&fresnel).unwrap());
     assert!(key.fresnel);
-    assert_eq!(key.stack_size, fresnel.render.max_depth + 1);
+    // Its stack holds max_depth + 1 rays, rounded up to a power of two (stack_bucket).
+    assert_eq!(key.stack_size, 8, "max_depth {}", fresnel.render.max_depth);
     // Instances: the key says so, with a tree, and Auto never bakes them.
     let shelf = whitted::Scene::load(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -532,4 +534,94 @@ fn baked_and_generic_shaders_validate_for_every_test_scene() {
             );
         }
     }
+}
+
+fn scene(name: &str) -> whitted::Scene {
+    let path = format!("{}/tests/scenes/{name}", env!("CARGO_MANIFEST_DIR"));
+    whitted::Scene::load(&path).unwrap()
+}
+
+/// A scene whose tree holds its spheres and triangles compiles no flat loop for them: the
+/// packer counts none of them for the flat loops, so those loops would be dead code that the
+/// driver compiles all the same. A plane keeps its loop beside the tree.
+#[test]
+fn a_tree_leaves_flat_loops_only_to_what_it_does_not_hold() {
+    let flat_loops = |src: &str| {
+        ["spheres", "planes", "triangles"].map(|b| src.contains(&format!("fn query_{b}(")))
+    };
+    let glass = scene("flat_glass.toml");
+    let p = layout::pack(&glass).unwrap();
+    let key = ShaderKey::for_scene(&p);
+    assert!(key.tree_only && key.bvh.is_some(), "{key:?}");
+    assert_eq!((p.params.n_spheres, p.params.n_triangles), (0, 0));
+    assert_eq!(
+        flat_loops(&shader::trace_source(&key, Some(&p))),
+        [false; 3]
+    );
+    // Negative control: the same variant with the loops kept has them.
+    let kept = ShaderKey {
+        tree_only: false,
+        ..key
+    };
+    assert_eq!(
+        flat_loops(&shader::trace_source(&kept, Some(&p))),
+        [true, false, true]
+    );
+    // The generic variant of a scene without a tree keeps them: it traverses an empty tree.
+    let cornell = layout::pack(&whitted::Scene::builtin("cornell").unwrap()).unwrap();
+    let generic = ShaderKey::choose(&cornell, whitted::gpu::ShaderChoice::Generic);
+    assert!(generic.bvh.is_some() && !generic.tree_only);
+    assert_eq!(
+        flat_loops(&shader::trace_source(&generic, Some(&cornell))),
+        [true; 3]
+    );
+    // Planes beside a tree (and an instance): their loop alone.
+    let tetra = scene("differential/mirror_tetra.toml");
+    let p = layout::pack(&tetra).unwrap();
+    let key = ShaderKey::for_scene(&p);
+    assert!(key.tree_only && key.has(Primitive::Plane), "{key:?}");
+    assert_eq!(
+        flat_loops(&shader::trace_source(&key, Some(&p))),
+        [false, true, false]
+    );
+    // The hardware traversal's packing has the tree's order too.
+    let p = layout::pack_tree(&glass, true).unwrap();
+    let rq = ShaderKey::for_scene(&p).with_ray_query();
+    assert!(rq.tree_only && rq.tree());
+    assert_eq!(flat_loops(&shader::trace_source(&rq, Some(&p))), [false; 3]);
+}
+
+/// Stacks are sized by bucket (a power of two at least what the scene needs), so that scenes
+/// of the same kinds whose trees or depths differ a little compose one shader, which the
+/// driver's disk cache then serves to the second.
+#[test]
+fn stacks_come_in_buckets_so_similar_scenes_share_a_shader() {
+    for name in [
+        "flat_glass.toml",
+        "smooth_glass.toml",
+        "instances/shelf.toml",
+    ] {
+        let p = layout::pack(&scene(name)).unwrap();
+        let need = 3 * p.wide_depth + 1;
+        let got = ShaderKey::for_scene(&p).bvh.unwrap();
+        assert!(
+            got.is_power_of_two() && got >= need && got < 2 * need,
+            "{name}: {got} for {need}"
+        );
+    }
+    let mut fresnel = scene("parity/fresnel.toml");
+    let keys: Vec<ShaderKey> = [4, 5, 6, 7]
+        .map(|depth| {
+            fresnel.render.max_depth = depth;
+            ShaderKey::for_scene(&layout::pack(&fresnel).unwrap())
+        })
+        .into();
+    assert!(keys.iter().all(|k| *k == keys[0] && k.stack_size == 8));
+    // Past the bucket, another shader; at the most, max_depth + 1 exactly.
+    fresnel.render.max_depth = 8;
+    let deeper = ShaderKey::for_scene(&layout::pack(&fresnel).unwrap());
+    assert_eq!(deeper.stack_size, 16);
+    fresnel.render.max_depth = whitted::scene::limits::MAX_DEPTH;
+    let deepest = ShaderKey::for_scene(&layout::pack(&fresnel).unwrap());
+    assert_eq!(deepest.stack_size, whitted::scene::limits::MAX_DEPTH + 1);
 }

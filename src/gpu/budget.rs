@@ -32,13 +32,13 @@
 use super::key::ShaderKey;
 use super::primitive::Primitive;
 
-/// Loop statements in one query (closest hit or shadow): a flat loop per primitive kind the
-/// shader has, and for a BVH its node loop and leaf loop. A baked shader has none.
+/// Loop statements in one query (closest hit or shadow): a flat loop per primitive kind that
+/// has one ([`ShaderKey::flat`]), and for a BVH its node loop and leaf loop. A baked shader has none.
 pub fn query_loops(key: &ShaderKey) -> u32 {
     if key.baked.is_some() {
         return 0;
     }
-    Primitive::ALL.iter().filter(|&&k| key.has(k)).count() as u32
+    Primitive::ALL.iter().filter(|&&k| key.flat(k)).count() as u32
         + if key.ray_query {
             // The candidate loop.
             1
@@ -206,6 +206,7 @@ mod tests {
             fixed_offset: Some(1e-4f32.to_bits()),
             baked: None,
             bvh: None,
+            tree_only: false,
             resumable: true,
             restart: true,
             one_query: false,

@@ -36,8 +36,15 @@ pub struct ShaderKey {
     /// The scene's primitives and lights are compiled in ([`crate::gpu::bake`]); the value is
     /// [`crate::gpu::bake::fingerprint`] of what was baked.
     pub baked: Option<u64>,
-    /// Spheres and triangles are found through a BVH; the value is its traversal stack size.
+    /// Spheres and triangles are found through a BVH; the value is its traversal stack size,
+    /// [`stack_bucket`] of what the tree needs, so that scenes whose trees differ a little
+    /// share a variant (and the driver's disk cache serves the next one).
     pub bvh: Option<u32>,
+    /// The packed scene has a tree, which holds every primitive of a bounded kind: the flat
+    /// loops' counts in `params` are zero for them, so those kinds have no flat loop (dead
+    /// code the driver would compile: a quarter of a mesh scene's compile on Mesa 25). Only
+    /// where [`Self::tree`] holds; the generic variant of a scene without a tree keeps them.
+    pub tree_only: bool,
     /// The variant for a tile's later dispatches: pixels that ran out of loop budget go on
     /// from resume records, and save them again (a tile's first dispatch has none).
     pub resumable: bool,
@@ -66,6 +73,14 @@ pub struct ShaderKey {
 }
 
 pub use crate::request::ShaderChoice;
+
+/// A stack size as composed: `need` rounded up to a power of two, so that scenes whose trees
+/// (or max_depth) differ a little compile the same shader. A larger stack costs no compile
+/// time on lavapipe (measured: BVH stacks of 8, 19 and 64 entries compiled alike on Mesa 25),
+/// only a little private memory.
+pub fn stack_bucket(need: u32) -> u32 {
+    need.next_power_of_two()
+}
 
 /// The largest scene (spheres + planes + triangles) that [`ShaderChoice::Auto`] bakes.
 pub const BAKE_LIMIT: usize = 64;
@@ -121,7 +136,11 @@ impl ShaderKey {
             refractive: secondary && refractive,
             fresnel: secondary && fresnel,
             checker,
-            stack_size: if secondary && fresnel { depth + 1 } else { 1 },
+            stack_size: if secondary && fresnel {
+                stack_bucket(depth + 1).min(crate::scene::limits::MAX_DEPTH + 1)
+            } else {
+                1
+            },
             naive_sphere: p.numerics.sphere == SphereFormula::Naive,
             fixed_offset: match p.numerics.offset {
                 RayOffset::Scaled => None,
@@ -129,7 +148,8 @@ impl ShaderKey {
             },
             baked: None,
             // The wide tree's traversal stacks up to three children per level.
-            bvh: (!p.wide.is_empty()).then_some(3 * p.wide_depth.max(1) + 1),
+            bvh: (!p.wide.is_empty()).then_some(stack_bucket(3 * p.wide_depth.max(1) + 1)),
+            tree_only: !p.wide.is_empty(),
             resumable: false,
             restart: false,
             one_query: false,
@@ -154,6 +174,12 @@ impl ShaderKey {
     /// Whether the variant has primitives of kind `k` (their code, loop and binding).
     pub fn has(&self, k: Primitive) -> bool {
         self.kinds.has(k)
+    }
+
+    /// Whether kind `k` has a flat loop: every kind the variant has, but the bounded ones
+    /// where the tree holds them all ([`Self::tree_only`]).
+    pub fn flat(&self, k: Primitive) -> bool {
+        self.has(k) && !(k.bounded() && self.tree_only && self.tree())
     }
 
     /// This key with kind `k` on or off.

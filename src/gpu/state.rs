@@ -122,6 +122,10 @@ shader_state! {
         shadow_o: "vec3<f32>",
         /// 1 once the shadow query of `light` has begun.
         open: "u32",
+        /// The normal the rays leaving the hit are offset along (offset_normal, which weighs
+        /// in a tie's other surface): worked out once, for the shadow rays and the secondary
+        /// rays alike (one inlined copy of `surface` fewer to compile).
+        off: "vec3<f32>" if "SECONDARY",
     }
 
     /// Everything an invocation needs to go on where it stopped (trace.wgsl's step machine).

@@ -71,6 +71,9 @@ fn feature_walk(last: ShaderKey) -> Vec<ShaderKey> {
     keys.push(full);
     full.bvh = Some(24);
     keys.push(full);
+    // The tree holds every sphere and triangle: only the planes' flat loop.
+    full.tree_only = true;
+    keys.push(full);
     full = full.with(Primitive::Sphere, false);
     keys.push(full);
     // Smooth shading, with and without the BVH, with spheres, and with no secondary rays.
