@@ -151,7 +151,8 @@ fn spawn() {
     }
     let w = st.ray.weight * m.tint;
     // The ray pushed last: reflected, or refracted through the surface. Chosen first and made
-    // by one call of `leaving`, so that the driver compiles one copy of the offset and bend.
+    // by one call of `leaving`, so that the driver compiles one copy of the offset and bend
+    // (two with FRESNEL, whose refracted ray is pushed first, by a call of its own).
     var dir = reflect_dir(st.ray.dir, st.hit.s);
     var through = false;
     var weight = w;

@@ -29,8 +29,8 @@ pub enum ShaderChoice {
     /// One shader for every scene: every primitive kind and material feature, the deepest
     /// stack, the scene in storage buffers.
     Generic,
-    /// Only the primitive kinds and material features the scene uses, the stack it needs,
-    /// the scene in storage buffers.
+    /// Only the primitive kinds and material features the scene uses, the stacks it needs
+    /// (rounded up to a power of two), the scene in storage buffers.
     Specialised,
     /// Specialised, and the primitives and lights written into the source as constants.
     Baked,

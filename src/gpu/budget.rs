@@ -33,12 +33,12 @@ use super::key::ShaderKey;
 use super::primitive::Primitive;
 
 /// Loop statements in one query (closest hit or shadow): a flat loop per primitive kind that
-/// has one ([`ShaderKey::flat`]), and for a BVH its node loop and leaf loop. A baked shader has none.
+/// has one ([`ShaderKey::flat_loop`]), and for a BVH its node loop and leaf loop. A baked shader has none.
 pub fn query_loops(key: &ShaderKey) -> u32 {
     if key.baked.is_some() {
         return 0;
     }
-    Primitive::ALL.iter().filter(|&&k| key.flat(k)).count() as u32
+    Primitive::ALL.iter().filter(|&&k| key.flat_loop(k)).count() as u32
         + if key.ray_query {
             // The candidate loop.
             1
@@ -206,7 +206,7 @@ mod tests {
             fixed_offset: Some(1e-4f32.to_bits()),
             baked: None,
             bvh: None,
-            tree_only: false,
+            tree_only: true,
             resumable: true,
             restart: true,
             one_query: false,

@@ -27,7 +27,8 @@ pub struct ShaderKey {
     pub fresnel: bool,
     /// Some material has a procedural checker (`checker = { color, size }`).
     pub checker: bool,
-    /// Entries of the pending-ray stack: 1, or max_depth + 1 with fresnel materials.
+    /// Entries of the pending-ray stack: 1, or with fresnel materials max_depth + 1 rounded up
+    /// to a power of two ([`stack_bucket`]), at most MAX_DEPTH + 1.
     pub stack_size: u32,
     /// The textbook sphere formula instead of the stable one (for measurements).
     pub naive_sphere: bool,
@@ -43,7 +44,8 @@ pub struct ShaderKey {
     /// The packed scene has a tree, which holds every primitive of a bounded kind: the flat
     /// loops' counts in `params` are zero for them, so those kinds have no flat loop (dead
     /// code the driver would compile: a quarter of a mesh scene's compile on Mesa 25). Only
-    /// where [`Self::tree`] holds; the generic variant of a scene without a tree keeps them.
+    /// where [`Self::tree`] holds; the generic variant of a scene without a tree keeps them
+    /// ([`Self::flat_loop`]).
     pub tree_only: bool,
     /// The variant for a tile's later dispatches: pixels that ran out of loop budget go on
     /// from resume records, and save them again (a tile's first dispatch has none).
@@ -76,8 +78,8 @@ pub use crate::request::ShaderChoice;
 
 /// A stack size as composed: `need` rounded up to a power of two, so that scenes whose trees
 /// (or max_depth) differ a little compile the same shader. A larger stack costs no compile
-/// time on lavapipe (measured: BVH stacks of 8, 19 and 64 entries compiled alike on Mesa 25),
-/// only a little private memory.
+/// time on lavapipe (measured: BVH stacks of 8, 19 and 64 entries compiled alike on Mesa 25);
+/// it takes a little more private memory, resume record and loop-budget slack.
 pub fn stack_bucket(need: u32) -> u32 {
     need.next_power_of_two()
 }
@@ -149,7 +151,11 @@ impl ShaderKey {
             baked: None,
             // The wide tree's traversal stacks up to three children per level.
             bvh: (!p.wide.is_empty()).then_some(stack_bucket(3 * p.wide_depth.max(1) + 1)),
-            tree_only: !p.wide.is_empty(),
+            // (Only where the params say so: a kind whose flat count is not zero keeps its loop.)
+            tree_only: !p.wide.is_empty()
+                && Primitive::ALL
+                    .iter()
+                    .all(|&k| !k.bounded() || k.flat_count(p) == 0),
             resumable: false,
             restart: false,
             one_query: false,
@@ -178,7 +184,7 @@ impl ShaderKey {
 
     /// Whether kind `k` has a flat loop: every kind the variant has, but the bounded ones
     /// where the tree holds them all ([`Self::tree_only`]).
-    pub fn flat(&self, k: Primitive) -> bool {
+    pub fn flat_loop(&self, k: Primitive) -> bool {
         self.has(k) && !(k.bounded() && self.tree_only && self.tree())
     }
 

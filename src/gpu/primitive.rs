@@ -180,6 +180,16 @@ impl Primitive {
         }
     }
 
+    /// The count its flat loop tests: the value of [`Self::count_param`] in `p`'s params (zero
+    /// for a bounded kind where the packer put every record in the tree).
+    pub fn flat_count(self, p: &Packed) -> u32 {
+        match self {
+            Primitive::Sphere => p.params.n_spheres,
+            Primitive::Plane => p.params.n_planes,
+            Primitive::Triangle => p.params.n_triangles,
+        }
+    }
+
     /// Each packed record as a WGSL value, with its object and material indices (the baked
     /// shader's constants).
     pub fn literals(self, p: &Packed) -> Vec<(String, u32, u32)> {

@@ -71,9 +71,12 @@ fn feature_walk(last: ShaderKey) -> Vec<ShaderKey> {
     keys.push(full);
     full.bvh = Some(24);
     keys.push(full);
-    // The tree holds every sphere and triangle: only the planes' flat loop.
-    full.tree_only = true;
-    keys.push(full);
+    // The tree holds every sphere and triangle: only the planes' flat loop (and without it,
+    // as the generic variant of a scene without a tree, in the keys that follow).
+    keys.push(ShaderKey {
+        tree_only: true,
+        ..full
+    });
     full = full.with(Primitive::Sphere, false);
     keys.push(full);
     // Smooth shading, with and without the BVH, with spheres, and with no secondary rays.
@@ -101,6 +104,10 @@ fn feature_walk(last: ShaderKey) -> Vec<ShaderKey> {
     full.one_query = true;
     full.lights = true;
     keys.push(full);
+    keys.push(ShaderKey {
+        tree_only: true,
+        ..full
+    });
     full.bvh = None;
     keys.push(full);
     (
@@ -125,6 +132,8 @@ fn tree_walk(full: ShaderKey) -> Vec<ShaderKey> {
     let mut inst = full;
     inst.instances = true;
     inst.bvh = Some(24);
+    // A scene with instances always has a tree, which holds every sphere and triangle.
+    inst.tree_only = true;
     inst.one_query = false;
     keys.push(inst);
     inst = inst.with(Primitive::Sphere, false);

@@ -44,7 +44,7 @@ pub fn flat_loops(key: &ShaderKey) -> String {
         "// Advances the query through the flat loop of each kind, in order; QUERY_ON once all are\n\
          // done.\nfn query_flat(any_hit: bool) -> u32 {\n    var part = QUERY_ON;\n",
     );
-    for k in Primitive::ALL.into_iter().filter(|&k| key.flat(k)) {
+    for k in Primitive::ALL.into_iter().filter(|&k| key.flat_loop(k)) {
         let _ = writeln!(
             s,
             "    part = query_{b}(any_hit);\n    if part != QUERY_ON {{\n        return part;\n    }}",
@@ -56,7 +56,7 @@ pub fn flat_loops(key: &ShaderKey) -> String {
     // where the variant lacks a kind).
     let mut before: Vec<String> = Vec::new();
     for k in Primitive::ALL {
-        if key.flat(k) {
+        if key.flat_loop(k) {
             flat_loop(&mut s, k, &before);
         }
         before.push(format!("params.{}", k.count_param()));
