@@ -532,6 +532,12 @@ fn baked_and_generic_shaders_validate_for_every_test_scene() {
                 src.contains("var<storage, read> triangles"),
                 !baked && key.has(Primitive::Triangle)
             );
+            // A kind left without its flat loop has nothing there to test.
+            for k in Primitive::ALL {
+                if key.has(k) && !key.flat_loop(k) {
+                    assert_eq!(k.flat_count(&p), 0, "{k:?} in {:?}", key);
+                }
+            }
         }
     }
 }

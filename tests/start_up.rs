@@ -1,6 +1,7 @@
 //! Start-up: the driver a run is on (CI runs these tests on Mesa 25 and again on Mesa 22.3),
-//! the driver's compile time measured as such by the warm-up dispatch, and the frames of a
-//! camera move sharing one pipeline (what is baked does not depend on the camera).
+//! the driver's compile time measured as such by the warm-up dispatch, the frames of a camera
+//! move sharing one pipeline (what is baked does not depend on the camera), and a new mesh of
+//! a known shape sharing the pipeline of the one before.
 
 use crate::common;
 
@@ -106,6 +107,57 @@ fn the_frames_of_a_camera_move_share_one_pipeline() {
         "a moved sphere compiled nothing"
     );
     assert!(r.stats.driver_compile > std::time::Duration::ZERO);
+}
+
+/// The box with a glass mesh in it.
+fn box_with(mesh: &[[DVec3; 3]]) -> Scene {
+    let mut s = small_box();
+    let glass = s
+        .material_id("glass")
+        .expect("the box has a glass material");
+    let at = whitted::MeshTransform::new(0.3, DVec3::new(0.4, -0.6, 0.3));
+    s.add_mesh(mesh, at, glass).unwrap();
+    s
+}
+
+/// A new scene of a shape the renderer has compiled (the same kinds and features, another mesh
+/// whose tree is of another depth) compiles nothing: the stacks are sized by bucket
+/// (key::stack_bucket), so the two compose one shader, and a new process finds it in the
+/// driver's disk cache.
+#[test]
+fn a_new_mesh_of_a_known_shape_compiles_nothing() {
+    let Some(gpu) = fresh("known_shape") else {
+        return;
+    };
+    let ball = box_with(&whitted::mesh::icosphere(3));
+    let ring = box_with(&whitted::mesh::torus(1.0, 0.35, 64, 32));
+    let depth = |s: &Scene| whitted::gpu::layout::pack(s).unwrap().wide_depth;
+    assert_ne!(depth(&ball), depth(&ring), "the two trees must differ");
+    let first = gpu.run(&whitted::Request::new(&ball)).unwrap().render;
+    assert!(first.stats.setup > std::time::Duration::ZERO);
+    let pipelines = gpu.pipeline_count();
+    let second = gpu.run(&whitted::Request::new(&ring)).unwrap().render;
+    assert_eq!(
+        second.stats.setup,
+        std::time::Duration::ZERO,
+        "the torus compiled"
+    );
+    assert_eq!(gpu.pipeline_count(), pipelines);
+    assert!(common::differing_pixels(&first.image, &second.image) > 10);
+    // Negative control: another shape (a smooth mesh) compiles.
+    let mut smooth = small_box();
+    let glass = smooth.material_id("glass").unwrap();
+    let mesh = whitted::mesh::icosphere(3);
+    let at = whitted::MeshTransform::new(0.3, DVec3::new(0.4, -0.6, 0.3));
+    smooth
+        .add_smooth_mesh(&mesh, &whitted::mesh::vertex_normals(&mesh), at, glass)
+        .unwrap();
+    let third = gpu.run(&whitted::Request::new(&smooth)).unwrap().render;
+    assert!(
+        third.stats.setup > std::time::Duration::ZERO,
+        "a smooth mesh compiled nothing"
+    );
+    assert!(gpu.pipeline_count() > pipelines);
 }
 
 #[test]

@@ -33,7 +33,8 @@ use super::key::ShaderKey;
 use super::primitive::Primitive;
 
 /// Loop statements in one query (closest hit or shadow): a flat loop per primitive kind that
-/// has one ([`ShaderKey::flat_loop`]), and for a BVH its node loop and leaf loop. A baked shader has none.
+/// has one ([`ShaderKey::flat_loop`]), and for a BVH its node loop and leaf loop. A baked
+/// shader has none.
 pub fn query_loops(key: &ShaderKey) -> u32 {
     if key.baked.is_some() {
         return 0;
