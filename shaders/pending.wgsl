@@ -1,9 +1,8 @@
 // The pending rays of a ray tree: the rays a hit spawned, waiting for later steps of the trace
 // entry point (WGSL has no recursion). STACK_SIZE is composed in by the host: max_depth + 1
-// with fresnel materials (each level leaves at most one sibling waiting), rounded up to a power
-// of two (key::stack_bucket). Without them every hit spawns at most one ray, and the stack is a
-// single slot: no dynamically indexed array, which llvmpipe keeps in memory and reaches with a
-// gather per SIMD lane.
+// with fresnel materials (each level leaves at most one sibling waiting). Without them every
+// hit spawns at most one ray, and the stack is a single slot: no dynamically indexed array,
+// which llvmpipe keeps in memory and reaches with a gather per SIMD lane.
 
 // Whether a secondary ray is traced: its weight is still finite (tints up to 1e6 multiplied
 // along a deep path can overflow f32, and an infinite weight times a zero colour would be NaN;

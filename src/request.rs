@@ -30,7 +30,7 @@ pub enum ShaderChoice {
     /// stack, the scene in storage buffers.
     Generic,
     /// Only the primitive kinds and material features the scene uses, the stacks it needs
-    /// (rounded up to a power of two), the scene in storage buffers.
+    /// (the BVH's rounded up to a power of two), the scene in storage buffers.
     Specialised,
     /// Specialised, and the primitives and lights written into the source as constants.
     Baked,

@@ -344,8 +344,7 @@ fn keys_follow_the_scene() {
     .unwrap();
     let key = ShaderKey::for_scene(&layout::pack(&fresnel).unwrap());
     assert!(key.fresnel);
-    // Its stack holds max_depth + 1 rays, rounded up to a power of two (stack_bucket).
-    assert_eq!(key.stack_size, 8, "max_depth {}", fresnel.render.max_depth);
+    assert_eq!(key.stack_size, fresnel.render.max_depth + 1);
     // Instances: the key says so, with a tree, and Auto never bakes them.
     let shelf = whitted::Scene::load(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -597,9 +596,11 @@ fn a_tree_leaves_flat_loops_only_to_what_it_does_not_hold() {
     assert_eq!(flat_loops(&shader::trace_source(&rq, Some(&p))), [false; 3]);
 }
 
-/// Stacks are sized by bucket (a power of two at least what the scene needs), so that scenes
-/// of the same kinds whose trees or depths differ a little compose one shader, which the
-/// driver's disk cache then serves to the second.
+/// The BVH's stack is sized by bucket (a power of two at least what the tree needs), so that
+/// scenes of the same kinds whose trees differ a little compose one shader, which the driver's
+/// disk cache then serves to the second. The pending rays' stack is exactly max_depth + 1: the
+/// resumable variant copies it whole, and a bucket of 64 for max_depth 40 more than doubled
+/// its compile on Mesa 22.3.
 #[test]
 fn stacks_come_in_buckets_so_similar_scenes_share_a_shader() {
     for name in [
@@ -616,18 +617,9 @@ fn stacks_come_in_buckets_so_similar_scenes_share_a_shader() {
         );
     }
     let mut fresnel = scene("parity/fresnel.toml");
-    let keys: Vec<ShaderKey> = [4, 5, 6, 7]
-        .map(|depth| {
-            fresnel.render.max_depth = depth;
-            ShaderKey::for_scene(&layout::pack(&fresnel).unwrap())
-        })
-        .into();
-    assert!(keys.iter().all(|k| *k == keys[0] && k.stack_size == 8));
-    // Past the bucket, another shader; at the most, max_depth + 1 exactly.
-    fresnel.render.max_depth = 8;
-    let deeper = ShaderKey::for_scene(&layout::pack(&fresnel).unwrap());
-    assert_eq!(deeper.stack_size, 16);
-    fresnel.render.max_depth = whitted::scene::limits::MAX_DEPTH;
-    let deepest = ShaderKey::for_scene(&layout::pack(&fresnel).unwrap());
-    assert_eq!(deepest.stack_size, whitted::scene::limits::MAX_DEPTH + 1);
+    for depth in [4, 40, whitted::scene::limits::MAX_DEPTH] {
+        fresnel.render.max_depth = depth;
+        let key = ShaderKey::for_scene(&layout::pack(&fresnel).unwrap());
+        assert_eq!(key.stack_size, depth + 1);
+    }
 }

@@ -27,8 +27,7 @@ pub struct ShaderKey {
     pub fresnel: bool,
     /// Some material has a procedural checker (`checker = { color, size }`).
     pub checker: bool,
-    /// Entries of the pending-ray stack: 1, or with fresnel materials max_depth + 1 rounded up
-    /// to a power of two ([`stack_bucket`]), at most MAX_DEPTH + 1.
+    /// Entries of the pending-ray stack: 1, or max_depth + 1 with fresnel materials.
     pub stack_size: u32,
     /// The textbook sphere formula instead of the stable one (for measurements).
     pub naive_sphere: bool,
@@ -76,10 +75,11 @@ pub struct ShaderKey {
 
 pub use crate::request::ShaderChoice;
 
-/// A stack size as composed: `need` rounded up to a power of two, so that scenes whose trees
-/// (or max_depth) differ a little compile the same shader. A larger stack costs no compile
-/// time on lavapipe (measured: BVH stacks of 8, 19 and 64 entries compiled alike on Mesa 25);
-/// it takes a little more private memory, resume record and loop-budget slack.
+/// The BVH's stack size as composed: `need` rounded up to a power of two, so that scenes whose
+/// trees differ a little compile the same shader. A larger stack costs the variant without
+/// records no compile time on lavapipe (measured: BVH stacks of 8, 19 and 64 entries compiled
+/// alike on Mesa 25); it takes a little more private memory, resume record and loop-budget
+/// slack, and the resumable variant copies it whole.
 pub fn stack_bucket(need: u32) -> u32 {
     need.next_power_of_two()
 }
@@ -138,11 +138,10 @@ impl ShaderKey {
             refractive: secondary && refractive,
             fresnel: secondary && fresnel,
             checker,
-            stack_size: if secondary && fresnel {
-                stack_bucket(depth + 1).min(crate::scene::limits::MAX_DEPTH + 1)
-            } else {
-                1
-            },
+            // Exactly what max_depth needs: a state record holds the stack whole, and copying
+            // a larger one costs the resumable variant's compile (a bucket of 64 for
+            // max_depth 40 took Mesa 22.3 79 s to compile, against 32 s for 41 entries).
+            stack_size: if secondary && fresnel { depth + 1 } else { 1 },
             naive_sphere: p.numerics.sphere == SphereFormula::Naive,
             fixed_offset: match p.numerics.offset {
                 RayOffset::Scaled => None,
