@@ -602,7 +602,7 @@ fn a_tree_leaves_flat_loops_only_to_what_it_does_not_hold() {
 /// resumable variant copies it whole, and a bucket of 64 for max_depth 40 more than doubled
 /// its compile on Mesa 22.3.
 #[test]
-fn stacks_come_in_buckets_so_similar_scenes_share_a_shader() {
+fn the_bvh_stack_comes_in_buckets_so_similar_trees_share_a_shader() {
     for name in [
         "flat_glass.toml",
         "smooth_glass.toml",

@@ -121,7 +121,7 @@ fn box_with(mesh: &[[DVec3; 3]]) -> Scene {
 }
 
 /// A new scene of a shape the renderer has compiled (the same kinds and features, another mesh
-/// whose tree is of another depth) compiles nothing: the stacks are sized by bucket
+/// whose tree is of another depth) compiles nothing: the BVH's stack is sized by bucket
 /// (key::stack_bucket), so the two compose one shader, and a new process finds it in the
 /// driver's disk cache.
 #[test]

@@ -139,8 +139,8 @@ impl ShaderKey {
             fresnel: secondary && fresnel,
             checker,
             // Exactly what max_depth needs: a state record holds the stack whole, and copying
-            // a larger one costs the resumable variant's compile (a bucket of 64 for
-            // max_depth 40 took Mesa 22.3 79 s to compile, against 32 s for 41 entries).
+            // a larger one costs the resumable variant's compile (with a bucket of 64 for
+            // max_depth 40, a cold render took 79 s on Mesa 22.3, against 32 s with 41).
             stack_size: if secondary && fresnel { depth + 1 } else { 1 },
             naive_sphere: p.numerics.sphere == SphereFormula::Naive,
             fixed_offset: match p.numerics.offset {
