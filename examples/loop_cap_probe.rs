@@ -6,6 +6,8 @@
 //! `cargo run --release --example loop_cap_probe -- [N...]` (default 1000 65535 70000 1000000).
 use wgpu::util::DeviceExt;
 
+mod common;
+
 const SHADER: &str = r#"
 @group(0) @binding(0) var<uniform> n: vec4<u32>;
 @group(0) @binding(1) var<storage, read_write> counts: array<u32>;
@@ -69,36 +71,11 @@ fn main() {
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: None,
-            layout: &pipeline.get_bind_group_layout(0),
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: uniform.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: out.as_entire_binding(),
-                },
-            ],
+        common::one_workgroup(&device, &queue, &pipeline, &[&uniform, &out], |enc| {
+            enc.copy_buffer_to_buffer(&out, 0, &read, 0, bytes)
         });
-        let mut enc = device.create_command_encoder(&Default::default());
-        {
-            let mut pass = enc.begin_compute_pass(&Default::default());
-            pass.set_pipeline(&pipeline);
-            pass.set_bind_group(0, &group, &[]);
-            pass.dispatch_workgroups(1, 1, 1);
-        }
-        enc.copy_buffer_to_buffer(&out, 0, &read, 0, bytes);
-        queue.submit([enc.finish()]);
         read.slice(..).map_async(wgpu::MapMode::Read, |_| {});
-        device
-            .poll(wgpu::PollType::Wait {
-                submission_index: None,
-                timeout: None,
-            })
-            .expect("the dispatch");
+        common::wait(&device);
         let counts: Vec<u32> =
             bytemuck::cast_slice(&read.slice(..).get_mapped_range().expect("mapped")).to_vec();
         let least = counts.iter().min().copied().unwrap_or(0);

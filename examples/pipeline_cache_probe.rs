@@ -8,6 +8,8 @@
 //! `cargo run --release --example pipeline_cache_probe -- FILE`
 use std::time::Instant;
 
+mod common;
+
 fn shader() -> String {
     let mut s = String::from(
         "@group(0) @binding(0) var<storage, read_write> out: array<f32>;\n\
@@ -81,28 +83,8 @@ fn main() {
         usage: wgpu::BufferUsages::STORAGE,
         mapped_at_creation: false,
     });
-    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: None,
-        layout: &pipeline.get_bind_group_layout(0),
-        entries: &[wgpu::BindGroupEntry {
-            binding: 0,
-            resource: out.as_entire_binding(),
-        }],
-    });
-    let mut enc = device.create_command_encoder(&Default::default());
-    {
-        let mut pass = enc.begin_compute_pass(&Default::default());
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &group, &[]);
-        pass.dispatch_workgroups(1, 1, 1);
-    }
-    queue.submit([enc.finish()]);
-    device
-        .poll(wgpu::PollType::Wait {
-            submission_index: None,
-            timeout: None,
-        })
-        .expect("the dispatch");
+    common::one_workgroup(&device, &queue, &pipeline, &[&out], |_| {});
+    common::wait(&device);
     println!(
         "naga {:.3} s; driver: pipeline created in {:.3} s, first dispatch done at {:.3} s",
         naga.as_secs_f64(),
